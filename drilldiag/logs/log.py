@@ -1,0 +1,61 @@
+"""The validated log that every later stage reads."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from drilldiag.logs import columns
+
+
+@dataclass(frozen=True)
+class Log:
+    """A log in canonical columns (DESIGN §3.1) on a uniform time grid.
+
+    ``frame`` holds the canonical columns first, then every ``ref_`` and unknown column untouched.
+    ``segments`` are the [start, stop) row ranges of contiguous usable data: a long NaN gap splits the
+    log, and later stages restart their filters at each segment's start. ``bridged`` marks rows whose
+    values were interpolated across a short gap. ``notices`` say, in plain words naming file, column and
+    rows, every handling the reader applied (resampling, bridged gaps, splits).
+    """
+
+    frame: pd.DataFrame
+    source: str
+    n_annulus: int
+    sample_period_s: float
+    segments: tuple[tuple[int, int], ...]
+    bridged: np.ndarray
+    notices: tuple[str, ...] = ()
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.frame[columns.TIME].to_numpy(dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.frame)
+
+    def column(self, name: str) -> np.ndarray:
+        return self.frame[name].to_numpy(dtype=float)
+
+    def reference_columns(self) -> tuple[str, ...]:
+        """The ``ref_`` columns: ground truth for plots, never read by the diagnosis."""
+        return tuple(c for c in self.frame.columns if c.startswith(columns.REFERENCE_PREFIX))
+
+    def slice_time(self, start_s: float, end_s: float) -> Log:
+        """Rows with start_s <= t < end_s, segments clipped to them."""
+        t = self.time_s
+        lo, hi = int(np.searchsorted(t, start_s, "left")), int(np.searchsorted(t, end_s, "left"))
+        segs = tuple(
+            (max(a, lo) - lo, min(b, hi) - lo) for a, b in self.segments if min(b, hi) > max(a, lo)
+        )
+        return Log(
+            frame=self.frame.iloc[lo:hi].reset_index(drop=True),
+            source=self.source,
+            n_annulus=self.n_annulus,
+            sample_period_s=self.sample_period_s,
+            segments=segs,
+            bridged=self.bridged[lo:hi],
+            notices=self.notices,
+        )

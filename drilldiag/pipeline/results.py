@@ -1,0 +1,61 @@
+"""Result objects of the Diagnoser: the contract between the core, the CLI and the dashboard.
+
+Event JSON keys follow DESIGN §3.3 exactly; extra keys are allowed, these keep their meaning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+IncidentType = Literal["lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off"]
+INCIDENT_TYPES: tuple[str, ...] = ("lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off")
+#: Incident types whose position along the annulus is localized (eq. 20-22).
+LOCALIZED_TYPES: tuple[str, ...] = ("lost_circulation", "washout", "pack_off")
+
+
+@dataclass(frozen=True)
+class Event:
+    """A maximal stretch with the detection statistic above its threshold (DESIGN §3.3)."""
+
+    type: str
+    position: int | None
+    start_s: float
+    end_s: float
+    magnitude: float | None
+    magnitude_unit: str
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """Everything one run of the Diagnoser produced, sample by sample, plus its events.
+
+    Arrays have one entry per log row. ``estimates`` holds the observer outputs (columns p_p_hat, p_c_hat,
+    q_bit_hat, q_c_hat, theta_c, theta_d, theta_b, theta_a, theta_a1..theta_aN, dq_hat). ``statistics``
+    holds the GLRT traces g(k): g_det_t, g_det_gauss, g_loc_t, g_loc_gauss (NaN where not computed).
+    ``isolated_type`` is "" where there is no alarm; ``position`` is 0 where none is located.
+    ``monitoring`` is False where detection is suppressed (observer condition (8) failed, pump stopped,
+    re-referencing after an operational change); ``rig_state`` names why.
+    """
+
+    time_s: np.ndarray
+    estimates: pd.DataFrame
+    statistics: pd.DataFrame
+    thresholds: dict[str, float]
+    alarm: np.ndarray
+    isolated_type: np.ndarray
+    position: np.ndarray
+    monitoring: np.ndarray
+    rig_state: np.ndarray
+    events: tuple[Event, ...]
+    settings: dict = field(default_factory=dict)
