@@ -1,0 +1,25 @@
+"""`make bench`: run every benchmarks/bench_*.py module's main() and print its figures."""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import sys
+from pathlib import Path
+
+
+def main() -> int:
+    here = Path(__file__).parent
+    sys.path.insert(0, str(here.parent))
+    names = sorted(m.name for m in pkgutil.iter_modules([str(here)]) if m.name.startswith("bench_"))
+    only = set(sys.argv[1:])
+    for name in names:
+        if only and name not in only:
+            continue
+        print(f"== {name}", flush=True)
+        importlib.import_module(f"benchmarks.{name}").main()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
