@@ -1,0 +1,323 @@
+"""Windowed GLRT statistics for a change in the mean of Θ (eq. 14-15), t and Gaussian, exact.
+
+Window convention (DESIGN §3.4): x is (n, p) in time order, k = 0..n−1; the candidate change times at
+sample k are max(0, k−N+1) ≤ j ≤ k−Ñ (N = ``window``, Ñ = ``min_window``), and g[k] = NaN where that
+range is empty. An optional ``valid`` mask (n,) restarts the windows: no window contains a sample where
+``valid`` is False (or where x has a NaN), and g is NaN there. This is how pump stops suppress detection
+without breaking causality.
+
+- ``glrt_t``: eq. 14 for a multivariate t law (μ₀, S, ν) with μ̂₁ the window mean (eq. 15), i.e.
+  g(k) = max_j (p+ν)/2 Σᵢ₌ⱼᵏ [ln(1 + dᵢ(μ₀)/ν) − ln(1 + dᵢ(μ̂₁)/ν)], dᵢ(μ) = (Θᵢ−μ)ᵀS⁻¹(Θᵢ−μ).
+  Because μ̂₁ is the sample mean and not the t-MLE, g can be negative; it is not clipped.
+- ``glrt_gaussian``: max_j (k−j+1)/2 · (μ̂₁−μ₀)ᵀ cov⁻¹ (μ̂₁−μ₀), the known-covariance Gaussian GLRT.
+- ``glrt_univariate``: one Gaussian GLRT per column, (n, p).
+
+The ``*_with_start`` variants also return start[k] = the maximising j (−1 where g is NaN), so that the
+caller can form μ̂₁ = mean(x[start..k]) for isolation.
+
+How it is computed. Samples are transformed once, yᵢ = Lᵀ(Θᵢ−μ₀) with L the Cholesky factor of S⁻¹, so
+every quadratic form is a squared norm. Each sample k sees the N most recent rows (zero-padded before
+the start); inside that window suffix sums give every window mean, one batched matrix product gives all
+yᵢ·ȳⱼ, and only the N(N+1)/2 terms with i ≥ j go through a logarithm. Consecutive samples are processed
+in blocks, and blocks are shared over a small thread pool (numpy releases the GIL in these kernels).
+Nothing is approximated: the streaming classes run the same kernel on their ring buffer.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
+
+import numpy as np
+from scipy import linalg
+
+from drilldiag.errors import DrilldiagError
+
+Kernel = Callable[[np.ndarray], np.ndarray]
+"""Maps windows (B, N, p) of transformed samples to g for every window start, (B, N) or (B, N, p)."""
+
+_BLOCK_ELEMENTS = 1_000_000  # B·N² elements per block of the t kernel: about 8 MB, cache friendly
+_PARALLEL_MIN_WORK = 5_000_000  # n·N² below which threads cost more than they save
+
+
+# ---------------------------------------------------------------------------------------------- kernels
+
+
+def _suffix_sums(a: np.ndarray) -> np.ndarray:
+    """s[..., m, ...] = Σ_{i ≥ m} a[..., i, ...] along axis 1 (window position)."""
+    return np.cumsum(a[:, ::-1], axis=1)[:, ::-1]
+
+
+_TILE = 64  # rows j per tile of the t kernel: the wasted i < j corner is at most _TILE²/2 terms
+
+
+@lru_cache(maxsize=4)
+def _keep_i_ge_j(size: int) -> np.ndarray:
+    return np.triu(np.ones((size, size)))
+
+
+def _t_kernel(nu: float) -> Kernel:
+    def kernel(w: np.ndarray) -> np.ndarray:
+        b, n_win, p = w.shape
+        counts = np.arange(n_win, 0, -1, dtype=float)
+        log_h0 = _suffix_sums(np.log1p(np.einsum("bip,bip->bi", w, w) / nu))
+        # d(μ̂₁) is translation invariant: centre on the newest row to keep the expansion accurate.
+        z = w - w[:, -1:, :]
+        zbar = _suffix_sums(z) / counts[None, :, None]
+        # dᵢⱼ/ν = |zᵢ − z̄ⱼ|²/ν = aⱼ·bᵢ with aⱼ = [−2z̄ⱼ, |z̄ⱼ|², 1]/ν, bᵢ = [zᵢ, 1, |zᵢ|²]: one product.
+        ones = np.ones((b, n_win, 1))
+        a = np.concatenate((-2.0 * zbar, np.einsum("bjp,bjp->bj", zbar, zbar)[:, :, None], ones), axis=2)
+        a /= nu
+        bt = np.concatenate((z, ones, np.einsum("bip,bip->bi", z, z)[:, :, None]), axis=2)
+        bt = np.ascontiguousarray(bt.transpose(0, 2, 1))
+        # Only i ≥ j terms are needed. Tiles of rows j ∈ [j0, j1) against columns i ≥ j0 keep every
+        # logarithm contiguous; the few i < j terms of each tile's corner are zeroed after the log.
+        log_h1 = np.empty((b, n_win))
+        for j0 in range(0, n_win, _TILE):
+            j1 = min(j0 + _TILE, n_win)
+            tile = np.matmul(a[:, j0:j1], bt[:, :, j0:])
+            np.log1p(tile, out=tile)
+            tile[:, :, : j1 - j0] *= _keep_i_ge_j(j1 - j0)
+            log_h1[:, j0:j1] = tile.sum(axis=2)
+        return 0.5 * (p + nu) * (log_h0 - log_h1)
+
+    return kernel
+
+
+def _gaussian_kernel(w: np.ndarray) -> np.ndarray:
+    sums = _suffix_sums(w)
+    counts = np.arange(w.shape[1], 0, -1, dtype=float)
+    return np.einsum("bjp,bjp->bj", sums, sums) / (2.0 * counts[None, :])
+
+
+def _univariate_kernel(w: np.ndarray) -> np.ndarray:
+    sums = _suffix_sums(w)
+    counts = np.arange(w.shape[1], 0, -1, dtype=float)
+    return sums * sums / (2.0 * counts[None, :, None])
+
+
+def _maximise(values: np.ndarray, first: np.ndarray, last: int) -> tuple[np.ndarray, np.ndarray]:
+    """Max and argmax over window positions first[b] ≤ m ≤ last; NaN / −1 where that range is empty."""
+    n_win = values.shape[1]
+    m = np.arange(n_win)
+    allowed = (m[None, :] >= first[:, None]) & (m[None, :] <= last)
+    if values.ndim == 3:
+        allowed = allowed[:, :, None]
+    masked = np.where(allowed, values, -np.inf)
+    arg = np.argmax(masked, axis=1)
+    g = np.take_along_axis(masked, np.expand_dims(arg, 1), axis=1).squeeze(1)
+    empty = first > last
+    if values.ndim == 3:
+        empty = np.broadcast_to(empty[:, None], g.shape)
+    g = np.where(empty, np.nan, g)
+    return g, np.where(empty, -1, arg)
+
+
+# ---------------------------------------------------------------------------------------------- batch
+
+
+def _run_batch(
+    y: np.ndarray, valid: np.ndarray, kernel: Kernel, window: int, min_window: int, block: int
+) -> tuple[np.ndarray, np.ndarray]:
+    n, p = y.shape
+    y = np.where(valid[:, None], y, 0.0)
+    padded = np.concatenate((np.zeros((window - 1, p)), y))
+    windows = np.lib.stride_tricks.sliding_window_view(padded, window, axis=0).transpose(0, 2, 1)
+    # First sample of the current valid run at each k; windows may not reach further back.
+    k = np.arange(n)
+    run_start = np.maximum.accumulate(np.where(valid, 0, k + 1))
+    first = np.maximum(run_start - (k - window + 1), 0)
+    first = np.where(valid, first, window)  # invalid sample: empty range
+    last = window - 1 - min_window
+
+    def one_block(a: int) -> tuple[np.ndarray, np.ndarray]:
+        b = min(a + block, n)
+        return _maximise(kernel(np.ascontiguousarray(windows[a:b])), first[a:b], last)
+
+    starts = range(0, n, block)
+    work = n * window * window
+    workers = min(2, os.cpu_count() or 1)
+    if workers > 1 and work >= _PARALLEL_MIN_WORK and n > block:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(one_block, starts))
+    else:
+        parts = [one_block(a) for a in starts]
+    g = np.concatenate([gp for gp, _ in parts])
+    pos = np.concatenate([sp for _, sp in parts])
+    offset = (k - window + 1).reshape((n,) + (1,) * (pos.ndim - 1))
+    start = np.where(pos >= 0, pos + offset, -1)
+    return g, start
+
+
+def _settings(window: int, min_window: int) -> tuple[int, int]:
+    if int(window) != window or window < 1:
+        raise DrilldiagError(f"GLRT window must be a positive integer, got {window}")
+    if int(min_window) != min_window or not 0 <= min_window < window:
+        raise DrilldiagError(f"GLRT min_window must be an integer in [0, window), got {min_window}")
+    return int(window), int(min_window)
+
+
+def _rows(x: np.ndarray, p: int, valid: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 2 or x.shape[1] != p:
+        raise DrilldiagError(f"GLRT: expected samples of shape (n, {p}), got {x.shape}")
+    ok = np.isfinite(x).all(axis=1)
+    if valid is not None:
+        valid = np.asarray(valid, dtype=bool)
+        if valid.shape != (len(x),):
+            raise DrilldiagError(f"GLRT: valid mask has shape {valid.shape}, expected ({len(x)},)")
+        ok &= valid
+    return x, ok
+
+
+def _whitener(mu0: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """μ₀ and Lᵀ with L Lᵀ = S⁻¹, so that (x−μ₀)ᵀS⁻¹(x−μ₀) = |Lᵀ(x−μ₀)|²."""
+    mu0 = np.asarray(mu0, dtype=float).ravel()
+    S = np.asarray(S, dtype=float).reshape(len(mu0), len(mu0))
+    try:
+        inv = linalg.cho_solve(linalg.cho_factor(S, lower=True), np.eye(len(mu0)))
+        return mu0, linalg.cholesky((inv + inv.T) / 2, lower=True).T
+    except linalg.LinAlgError as exc:
+        raise DrilldiagError("GLRT: the scale / covariance matrix is not positive definite") from exc
+
+
+def _t_block(window: int) -> int:
+    return max(1, _BLOCK_ELEMENTS // (window * window))
+
+
+def glrt_t_with_start(
+    x: np.ndarray,
+    mu0: np.ndarray,
+    S: np.ndarray,
+    nu: float,
+    window: int,
+    min_window: int = 0,
+    valid: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 14 t-GLRT g (n,) and the maximising window start j (n,), −1 where g is NaN."""
+    window, min_window = _settings(window, min_window)
+    mu0, lt = _whitener(mu0, S)
+    x, ok = _rows(x, len(mu0), valid)
+    y = np.where(ok[:, None], x - mu0, 0.0) @ lt.T
+    return _run_batch(y, ok, _t_kernel(float(nu)), window, min_window, _t_block(window))
+
+
+def glrt_t(x, mu0, S, nu, window, min_window=0, valid=None) -> np.ndarray:
+    """Eq. 14 t-GLRT (n,); see :func:`glrt_t_with_start`."""
+    return glrt_t_with_start(x, mu0, S, nu, window, min_window, valid)[0]
+
+
+def glrt_gaussian_with_start(
+    x: np.ndarray,
+    mu0: np.ndarray,
+    cov: np.ndarray,
+    window: int,
+    min_window: int = 0,
+    valid: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Gaussian GLRT g (n,) with known covariance, and the maximising window start (n,)."""
+    window, min_window = _settings(window, min_window)
+    mu0, lt = _whitener(mu0, cov)
+    x, ok = _rows(x, len(mu0), valid)
+    y = np.where(ok[:, None], x - mu0, 0.0) @ lt.T
+    return _run_batch(y, ok, _gaussian_kernel, window, min_window, max(1, _BLOCK_ELEMENTS // window))
+
+
+def glrt_gaussian(x, mu0, cov, window, min_window=0, valid=None) -> np.ndarray:
+    """Gaussian GLRT (n,); see :func:`glrt_gaussian_with_start`."""
+    return glrt_gaussian_with_start(x, mu0, cov, window, min_window, valid)[0]
+
+
+def glrt_univariate_with_start(
+    x: np.ndarray,
+    mu0: np.ndarray,
+    var: np.ndarray,
+    window: int,
+    min_window: int = 0,
+    valid: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One Gaussian GLRT per column: g (n, p) and start (n, p)."""
+    window, min_window = _settings(window, min_window)
+    mu0, scale = _univariate_scale(mu0, var)
+    x, ok = _rows(x, len(mu0), valid)
+    y = np.where(ok[:, None], (x - mu0) / scale, 0.0)
+    return _run_batch(y, ok, _univariate_kernel, window, min_window, max(1, _BLOCK_ELEMENTS // window))
+
+
+def glrt_univariate(x, mu0, var, window, min_window=0, valid=None) -> np.ndarray:
+    """One Gaussian GLRT per column (n, p); see :func:`glrt_univariate_with_start`."""
+    return glrt_univariate_with_start(x, mu0, var, window, min_window, valid)[0]
+
+
+def _univariate_scale(mu0: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    mu0 = np.asarray(mu0, dtype=float).ravel()
+    var = np.broadcast_to(np.asarray(var, dtype=float), mu0.shape)
+    if not np.all(var > 0):
+        raise DrilldiagError(f"GLRT: variances must be positive, got {var}")
+    return mu0, np.sqrt(var)
+
+
+# ---------------------------------------------------------------------------------------------- streaming
+
+
+class _GlrtStream:
+    """Ring buffer of the N latest transformed samples; push(row) gives the batch (g, start)."""
+
+    def __init__(
+        self,
+        transform: Callable[[np.ndarray], np.ndarray],
+        p: int,
+        kernel: Kernel,
+        window: int,
+        min_window: int,
+    ) -> None:
+        self._transform, self._p, self._kernel = transform, p, kernel
+        self._window, self._min_window = _settings(window, min_window)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all samples; the next push is sample k = 0."""
+        self._buffer = np.zeros((self._window, self._p))
+        self._run = 0
+        self._k = 0
+
+    def push(self, row: np.ndarray, valid: bool = True) -> tuple[float | np.ndarray, int | np.ndarray]:
+        """Add sample k (p,) and return (g[k], start[k]) exactly as the batch function would."""
+        row = np.asarray(row, dtype=float).ravel()
+        ok = bool(valid) and bool(np.isfinite(row).all())
+        self._buffer[:-1] = self._buffer[1:]
+        self._buffer[-1] = self._transform(row) if ok else 0.0
+        self._run = self._run + 1 if ok else 0
+        first = np.array([max(0, self._window - self._run) if ok else self._window])
+        g, pos = _maximise(self._kernel(self._buffer[None]), first, self._window - 1 - self._min_window)
+        start = np.where(pos >= 0, pos + self._k - self._window + 1, -1)
+        self._k += 1
+        if g.ndim == 1:
+            return float(g[0]), int(start[0])
+        return g[0], start[0]
+
+
+class TGlrtStream(_GlrtStream):
+    """Streaming eq. 14 t-GLRT: ``push(row) -> (g, start)``, memory O(N·p)."""
+
+    def __init__(self, mu0, S, nu: float, window: int, min_window: int = 0) -> None:
+        mu0, lt = _whitener(mu0, S)
+        super().__init__(lambda r: lt @ (r - mu0), len(mu0), _t_kernel(float(nu)), window, min_window)
+
+
+class GaussianGlrtStream(_GlrtStream):
+    """Streaming Gaussian GLRT: ``push(row) -> (g, start)``."""
+
+    def __init__(self, mu0, cov, window: int, min_window: int = 0) -> None:
+        mu0, lt = _whitener(mu0, cov)
+        super().__init__(lambda r: lt @ (r - mu0), len(mu0), _gaussian_kernel, window, min_window)
+
+
+class UnivariateGlrtStream(_GlrtStream):
+    """Streaming per-column Gaussian GLRT: ``push(row) -> (g (p,), start (p,))``."""
+
+    def __init__(self, mu0, var, window: int, min_window: int = 0) -> None:
+        mu0, scale = _univariate_scale(mu0, var)
+        super().__init__(lambda r: (r - mu0) / scale, len(mu0), _univariate_kernel, window, min_window)
