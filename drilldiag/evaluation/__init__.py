@@ -1,0 +1,1 @@
+"""Monte Carlo evaluation of the detectors on simulated scenarios (``drilldiag evaluate``)."""

@@ -1,0 +1,117 @@
+"""Run many evaluation runs on a process pool, resumably, with a progress line.
+
+Each finished run writes ``<folder>/runs/<key>.json`` (key = hash of its description, written atomically
+through a temporary file), so an interrupted evaluation picks up where it stopped: runs whose file exists
+are read back instead of redone.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TextIO
+
+from drilldiag.evaluation.scenarios import run_key
+
+Executor = Callable[[dict], dict]
+
+
+def result_path(folder: Path, run: dict) -> Path:
+    return folder / "runs" / f"{run_key(run)}.json"
+
+
+def _write_atomically(path: Path, payload: dict) -> None:
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(payload, allow_nan=True), encoding="utf-8")
+    tmp.replace(path)
+
+
+def _execute_and_store(execute: Executor, run: dict, path: Path) -> dict:
+    started = time.perf_counter()
+    result = execute(run)
+    payload = {"key": run_key(run), "run": run, "result": result, "seconds": time.perf_counter() - started}
+    _write_atomically(path, payload)
+    return payload
+
+
+@contextmanager
+def _single_threaded_workers() -> Iterator[None]:
+    """Workers spawned inside inherit one BLAS thread each: two busy processes already fill two cores."""
+    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+    saved = {n: os.environ.get(n) for n in names}
+    os.environ.update(dict.fromkeys(names, "1"))
+    try:
+        yield
+    finally:
+        for n, v in saved.items():
+            if v is None:
+                os.environ.pop(n, None)
+            else:
+                os.environ[n] = v
+
+
+class Progress:
+    """One progress line: done/total, percentage, elapsed time and an estimate of the time left."""
+
+    def __init__(self, total: int, already: int, stream: TextIO | None) -> None:
+        self.total, self.done, self.already = total, already, already
+        self.stream = stream
+        self.started = time.monotonic()
+
+    def advance(self) -> None:
+        self.done += 1
+        self.show()
+
+    def show(self) -> None:
+        if self.stream is None:
+            return
+        elapsed = time.monotonic() - self.started
+        fresh = self.done - self.already
+        left = (self.total - self.done) * elapsed / fresh if fresh else float("nan")
+        eta = f"{left / 60:.1f} min left" if fresh else "estimating"
+        pct = 100.0 * self.done / self.total if self.total else 100.0
+        end = "\r" if self.stream.isatty() and self.done < self.total else "\n"
+        self.stream.write(
+            f"evaluate: {self.done}/{self.total} runs ({pct:.0f} %), "
+            f"{self.already} reused, {elapsed / 60:.1f} min elapsed, {eta}{end}"
+        )
+        self.stream.flush()
+
+
+def run_all(
+    runs: Sequence[dict],
+    folder: Path,
+    execute: Executor,
+    workers: int = 2,
+    progress: TextIO | None = sys.stderr,
+) -> list[dict]:
+    """Execute every run not already stored in ``folder``; return all stored payloads in run order.
+
+    ``execute(run) -> dict`` must be a module-level function (it is sent to worker processes). With
+    ``workers=1`` runs execute in this process (for debugging and tests).
+    """
+    folder = Path(folder)
+    (folder / "runs").mkdir(parents=True, exist_ok=True)
+    paths = [result_path(folder, r) for r in runs]
+    todo = [(r, p) for r, p in zip(runs, paths, strict=True) if not p.exists()]
+    bar = Progress(len(runs), len(runs) - len(todo), progress)
+    bar.show()
+    if workers <= 1:
+        for run, path in todo:
+            _execute_and_store(execute, run, path)
+            bar.advance()
+    elif todo:
+        spawn = multiprocessing.get_context("spawn")
+        with _single_threaded_workers(), ProcessPoolExecutor(max_workers=workers, mp_context=spawn) as pool:
+            futures = [pool.submit(_execute_and_store, execute, r, p) for r, p in todo]
+            for future in as_completed(futures):
+                future.result()
+                bar.advance()
+    return [json.loads(p.read_text(encoding="utf-8")) for p in paths]

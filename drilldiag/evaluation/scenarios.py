@@ -1,0 +1,172 @@
+"""The runs of an evaluation: one plain, JSON-able description per simulated log.
+
+A run description holds everything that determines its result (scenario, calibration interval and the
+Diagnoser variants), so its hash keys the result file and a finished run is never redone (runner.py).
+Incident logs: one incident on the grid of the spec. Incident-free (H0) logs: the operational changes
+that cause false alarms on rigs — pump-rate steps, choke set-point moves, a pump stop — at random times
+drawn from the log's seed, spread over the part of the log after calibration.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+
+import numpy as np
+
+from drilldiag.evaluation.spec import EvaluationSpec, OperatingPoint, Variant
+
+#: Settle time after each operational change before the next one may start (s).
+CHANGE_SPACING_S = 240.0
+#: Pump-rate steps go to a level in this band around the operating point's flow.
+PUMP_STEP_BAND = (0.75, 1.25)
+#: Choke set-point moves go to a pressure in this band around the operating point's set-point.
+CHOKE_MOVE_BAND = (0.6, 1.4)
+PUMP_RAMP_S = (20.0, 60.0)
+PUMP_STOP_S = (120.0, 300.0)
+
+
+def run_key(run: dict) -> str:
+    """A stable hash of a run description (the name of its result file)."""
+    blob = json.dumps(run, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _variant_dicts(variants: tuple[Variant, ...]) -> list[dict]:
+    return [{"name": v.name, "role": v.role, "settings": v.settings.to_dict()} for v in variants]
+
+
+def _operating_point(op: OperatingPoint) -> dict:
+    return {"name": op.name, "pump_flow_lpm": op.pump_flow_lpm, "choke_pressure_bar": op.choke_pressure_bar}
+
+
+def incident_runs(spec: EvaluationSpec) -> list[dict]:
+    """One run per seed × type × position × magnitude × noise scale × operating point."""
+    layout = spec.incident_log
+    variants = _variant_dicts(spec.variants)
+    runs = []
+    for grid in spec.incidents:
+        for position, magnitude, noise, op, seed in itertools.product(
+            grid.positions, grid.magnitudes, spec.noise_scales, spec.operating_points, spec.seeds
+        ):
+            runs.append(
+                {
+                    "kind": "incident",
+                    "seed": seed,
+                    "noise_scale": noise,
+                    "operating_point": _operating_point(op),
+                    "duration_s": layout.length_s,
+                    "calibration": [0.0, layout.calibration_s],
+                    "incident": {
+                        "type": grid.type,
+                        "position": position,
+                        "magnitude": magnitude,
+                        "start_s": layout.onset_s,
+                        "end_s": layout.onset_s + layout.duration_s,
+                        "ramp_s": layout.ramp_s,
+                    },
+                    "pump_changes": [],
+                    "choke_changes": [],
+                    "variants": variants,
+                }
+            )
+    return runs
+
+
+def _uniform(rng: np.random.Generator, band: tuple[float, float]) -> float:
+    return float(rng.uniform(*band))
+
+
+def operational_changes(
+    op: OperatingPoint,
+    seed: int,
+    start_s: float,
+    end_s: float,
+    pump_steps: int,
+    choke_moves: int,
+    pump_stops: int,
+) -> tuple[list[dict], list[dict]]:
+    """Pump and choke schedules of an H0 log (changes in time order, each after the previous settled).
+
+    Pump changes: {"time_s", "flow_lpm", "ramp_s"}; a stop is a ramp to 0, a wait, and a ramp back to the
+    flow before it. Choke changes: {"time_s", "set_point_bar"} (the MPD controller moves the choke).
+    The changes are spread over equal slots of [start_s, end_s], one per slot, in a seeded random order
+    and at a seeded random time inside the slot's first half.
+    """
+    kinds = ["pump"] * pump_steps + ["choke"] * choke_moves + ["stop"] * pump_stops
+    rng = np.random.default_rng([seed, 20261213])
+    rng.shuffle(kinds)
+    pump, choke = [], []
+    flow = op.pump_flow_lpm
+    slot = (end_s - start_s) / max(len(kinds), 1)
+    for i, kind in enumerate(kinds):
+        t = start_s + i * slot + rng.uniform(0.0, 0.5) * max(slot - CHANGE_SPACING_S, 0.0)
+        ramp = _uniform(rng, PUMP_RAMP_S)
+        if kind == "pump":
+            flow = op.pump_flow_lpm * _uniform(rng, PUMP_STEP_BAND)
+            pump.append({"time_s": t, "flow_lpm": flow, "ramp_s": ramp})
+        elif kind == "choke":
+            choke.append(
+                {"time_s": t, "set_point_bar": op.choke_pressure_bar * _uniform(rng, CHOKE_MOVE_BAND)}
+            )
+        else:
+            off = _uniform(rng, PUMP_STOP_S)
+            pump.append({"time_s": t, "flow_lpm": 0.0, "ramp_s": ramp})
+            pump.append({"time_s": t + ramp + off, "flow_lpm": flow, "ramp_s": ramp})
+    return pump, choke
+
+
+def h0_runs(spec: EvaluationSpec) -> list[dict]:
+    """Incident-free logs totalling at least ``[h0] hours``, spread round-robin over noise × op points.
+
+    They are diagnosed with the main variants only that differ in detector or threshold method: the
+    isolation rule names an event's type and never changes when it starts, so false alarms do not
+    depend on it (the aggregation gives each isolation variant its detector's H0 counts).
+    """
+    plan = spec.h0
+    if plan.hours <= 0:
+        return []
+    n_logs = math.ceil(plan.hours / plan.log_hours - 1e-9)
+    length_s = plan.log_hours * 3600.0
+    seen, variants = set(), []
+    for v in spec.main_variants:
+        key = (v.settings.detector, v.settings.threshold_method)
+        if key not in seen:
+            seen.add(key)
+            variants.append(v)
+    combos = list(itertools.product(spec.noise_scales, spec.operating_points))
+    runs = []
+    for i in range(n_logs):
+        noise, op = combos[i % len(combos)]
+        seed = 100000 + i
+        pump, choke = operational_changes(
+            op,
+            seed,
+            plan.calibration_s + CHANGE_SPACING_S,
+            length_s - CHANGE_SPACING_S,
+            plan.pump_steps,
+            plan.choke_moves,
+            plan.pump_stops,
+        )
+        runs.append(
+            {
+                "kind": "h0",
+                "seed": seed,
+                "noise_scale": noise,
+                "operating_point": _operating_point(op),
+                "duration_s": length_s,
+                "calibration": [0.0, plan.calibration_s],
+                "incident": None,
+                "pump_changes": pump,
+                "choke_changes": choke,
+                "variants": _variant_dicts(tuple(variants)),
+            }
+        )
+    return runs
+
+
+def all_runs(spec: EvaluationSpec) -> list[dict]:
+    """H0 logs first (they take longest, so the pool's tail is short), then incident logs."""
+    return h0_runs(spec) + incident_runs(spec)

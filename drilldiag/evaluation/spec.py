@@ -1,0 +1,255 @@
+"""The evaluation specification: which scenarios to simulate and which Diagnoser variants to run on them.
+
+A spec is a TOML file (bundled ones in ``drilldiag/evaluation/specs/``: ``small`` for the tests, ``full``
+for ``make evaluate``). Incident logs form the grid seeds × incident types × positions × magnitudes ×
+noise scales × operating points; incident-free (H0) logs with pump-rate steps, choke set-point moves and
+a pump stop add up to ``[h0] hours``. Every log is diagnosed with every variant (detector × isolation
+rule × threshold method); incident logs also with the detectability grid (N_D × P_FA).
+"""
+
+from __future__ import annotations
+
+import itertools
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from drilldiag.errors import ConfigError, DrilldiagError
+from drilldiag.pipeline.results import INCIDENT_TYPES
+from drilldiag.pipeline.settings import DiagnoserSettings
+
+BUNDLED = ("small", "full")
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """Steady drilling conditions: pump flow q_p and the MPD choke pressure set-point p_c."""
+
+    name: str
+    pump_flow_lpm: float
+    choke_pressure_bar: float
+
+
+@dataclass(frozen=True)
+class IncidentGrid:
+    """Positions and magnitudes simulated for one incident type (magnitude in the simulator's unit)."""
+
+    type: str
+    positions: tuple[int | None, ...]
+    magnitudes: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class IncidentLogLayout:
+    """Time line of an incident log: H0 calibration, then one incident with a ramp, then a quiet tail."""
+
+    calibration_s: float
+    onset_s: float
+    duration_s: float
+    ramp_s: float
+    tail_s: float
+
+    @property
+    def length_s(self) -> float:
+        return self.onset_s + self.duration_s + self.tail_s
+
+
+@dataclass(frozen=True)
+class H0Plan:
+    """Incident-free logs: total hours, hours per log, and the operational changes in each log."""
+
+    hours: float
+    log_hours: float
+    calibration_s: float
+    pump_steps: int
+    choke_moves: int
+    pump_stops: int
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One Diagnoser configuration, with a short name for tables and plots."""
+
+    name: str
+    settings: DiagnoserSettings
+    role: str  # "main" (every log) or "detectability" (incident logs only)
+
+
+@dataclass(frozen=True)
+class EvaluationSpec:
+    """Everything ``drilldiag evaluate`` needs; see the module docstring and specs/*.toml."""
+
+    name: str
+    seeds: tuple[int, ...]
+    noise_scales: tuple[float, ...]
+    operating_points: tuple[OperatingPoint, ...]
+    incidents: tuple[IncidentGrid, ...]
+    incident_log: IncidentLogLayout
+    h0: H0Plan
+    variants: tuple[Variant, ...]
+    settle_s: float
+    detection_target: float
+
+    def grace_s(self, settings: DiagnoserSettings, sample_rate_hz: float) -> float:
+        """Grace period after an incident's end (metrics rule 1): window N_D plus the settle time."""
+        return settings.window_detection / sample_rate_hz + self.settle_s
+
+    @property
+    def main_variants(self) -> tuple[Variant, ...]:
+        return tuple(v for v in self.variants if v.role == "main")
+
+    @property
+    def detectability_variants(self) -> tuple[Variant, ...]:
+        return tuple(v for v in self.variants if v.role == "detectability")
+
+
+def _require(table: dict, key: str, where: str) -> Any:
+    if key not in table:
+        raise ConfigError(f"{where}: missing key '{key}'")
+    return table[key]
+
+
+def _number(value: Any, key: str, where: str, positive: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{where}: key '{key}' must be a number, got {value!r}")
+    if positive and not value > 0:
+        raise ConfigError(f"{where}: key '{key}' must be positive, got {value!r}")
+    return float(value)
+
+
+def _numbers(value: Any, key: str, where: str) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{where}: key '{key}' must be a non-empty list of numbers, got {value!r}")
+    return tuple(_number(v, key, where) for v in value)
+
+
+def _settings(overrides: dict, where: str) -> DiagnoserSettings:
+    known = {f.name for f in fields(DiagnoserSettings)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ConfigError(f"{where}: unknown Diagnoser setting(s) {', '.join(unknown)}")
+    try:
+        return DiagnoserSettings(**overrides)
+    except DrilldiagError as exc:
+        raise ConfigError(f"{where}: {exc}") from exc
+
+
+def _variants(doc: dict, source: str) -> tuple[Variant, ...]:
+    base = _settings(doc.get("settings", {}), f"{source} [settings]")
+    table = _require(doc, "variants", source)
+    where = f"{source} [variants]"
+    detectors = tuple(_require(table, "detectors", where))
+    isolations = tuple(_require(table, "isolations", where))
+    methods = tuple(_require(table, "threshold_methods", where))
+    out = []
+    for detector, isolation, method in itertools.product(detectors, isolations, methods):
+        settings = _settings(
+            {**base.to_dict(), "detector": detector, "isolation": isolation, "threshold_method": method},
+            where,
+        )
+        out.append(Variant(f"{detector}/{isolation}/{method}", settings, "main"))
+    grid = doc.get("detectability")
+    if grid is not None:
+        where = f"{source} [detectability]"
+        detector = grid.get("detector", "t")
+        windows = _require(grid, "windows", where)
+        p_fas = _numbers(_require(grid, "p_fa", where), "p_fa", where)
+        for window, p_fa in itertools.product(windows, p_fas):
+            settings = _settings(
+                {
+                    **base.to_dict(),
+                    "detector": detector,
+                    "isolation": isolations[0],
+                    "threshold_method": "weibull",
+                    "window_detection": window,
+                    "p_fa_detection": p_fa,
+                },
+                where,
+            )
+            out.append(Variant(f"{detector}/N{window}/{p_fa:.0e}", settings, "detectability"))
+    return tuple(out)
+
+
+def parse_spec(doc: dict, source: str) -> EvaluationSpec:
+    """Build and validate a spec from a parsed TOML document; errors name ``source`` and the key."""
+    seeds = _require(doc, "seeds", source)
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
+        raise ConfigError(f"{source}: key 'seeds' must be a non-empty list of integers, got {seeds!r}")
+    points = []
+    for i, p in enumerate(_require(doc, "operating_points", source)):
+        where = f"{source} [[operating_points]] #{i + 1}"
+        points.append(
+            OperatingPoint(
+                name=str(p.get("name", f"op{i + 1}")),
+                pump_flow_lpm=_number(_require(p, "pump_flow_lpm", where), "pump_flow_lpm", where),
+                choke_pressure_bar=_number(
+                    _require(p, "choke_pressure_bar", where), "choke_pressure_bar", where
+                ),
+            )
+        )
+    grids = []
+    for i, g in enumerate(_require(doc, "incidents", source)):
+        where = f"{source} [[incidents]] #{i + 1}"
+        kind = _require(g, "type", where)
+        if kind not in INCIDENT_TYPES:
+            raise ConfigError(f"{where}: key 'type' must be one of {', '.join(INCIDENT_TYPES)}, got {kind!r}")
+        positions = tuple(None if p == 0 else int(p) for p in g.get("positions", [0]))
+        grids.append(
+            IncidentGrid(kind, positions, _numbers(_require(g, "magnitudes", where), "magnitudes", where))
+        )
+    where = f"{source} [incident_log]"
+    log = _require(doc, "incident_log", source)
+    layout = IncidentLogLayout(
+        **{k: _number(_require(log, k, where), k, where) for k in ("calibration_s", "onset_s", "duration_s")},
+        ramp_s=_number(log.get("ramp_s", 0.0), "ramp_s", where, positive=False),
+        tail_s=_number(_require(log, "tail_s", where), "tail_s", where),
+    )
+    if not layout.calibration_s < layout.onset_s:
+        raise ConfigError(f"{where}: 'calibration_s' must end before 'onset_s'")
+    where = f"{source} [h0]"
+    h0 = _require(doc, "h0", source)
+    plan = H0Plan(
+        hours=_number(_require(h0, "hours", where), "hours", where, positive=False),
+        log_hours=_number(_require(h0, "log_hours", where), "log_hours", where),
+        calibration_s=_number(_require(h0, "calibration_s", where), "calibration_s", where),
+        pump_steps=int(h0.get("pump_steps", 0)),
+        choke_moves=int(h0.get("choke_moves", 0)),
+        pump_stops=int(h0.get("pump_stops", 0)),
+    )
+    if plan.hours > 0 and plan.calibration_s >= plan.log_hours * 3600:
+        raise ConfigError(f"{where}: 'calibration_s' must be shorter than 'log_hours'")
+    metrics = doc.get("metrics", {})
+    return EvaluationSpec(
+        name=str(doc.get("name", Path(source).stem)),
+        seeds=tuple(seeds),
+        noise_scales=_numbers(_require(doc, "noise_scales", source), "noise_scales", source),
+        operating_points=tuple(points),
+        incidents=tuple(grids),
+        incident_log=layout,
+        h0=plan,
+        variants=_variants(doc, source),
+        settle_s=_number(metrics.get("settle_s", 30.0), "settle_s", f"{source} [metrics]", positive=False),
+        detection_target=_number(
+            metrics.get("detection_target", 0.9), "detection_target", f"{source} [metrics]"
+        ),
+    )
+
+
+def load_spec(name_or_path: str | Path | None = None) -> EvaluationSpec:
+    """Load a bundled spec by name ("small", "full"; default "full") or a TOML file by path."""
+    name_or_path = name_or_path or "full"
+    if str(name_or_path) in BUNDLED:
+        ref = resources.files("drilldiag.evaluation") / "specs" / f"{name_or_path}.toml"
+        text, source = ref.read_text(encoding="utf-8"), f"bundled spec '{name_or_path}'"
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ConfigError(f"evaluation spec {path}: no such file (bundled specs: {', '.join(BUNDLED)})")
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML ({exc})") from exc
+    return parse_spec(doc, source)

@@ -1,0 +1,88 @@
+"""Evaluation specs: bundled files parse, errors name the key, runs are stable and resumable."""
+
+import io
+import json
+from importlib import resources
+
+import pytest
+
+from drilldiag.errors import ConfigError
+from drilldiag.evaluation import runner
+from drilldiag.evaluation.scenarios import h0_runs, incident_runs, operational_changes, run_key
+from drilldiag.evaluation.spec import OperatingPoint, load_spec
+
+
+def test_bundled_specs_load_and_the_full_one_has_100_h0_hours():
+    small, full = load_spec("small"), load_spec("full")
+    assert small.name == "small" and full.name == "full"
+    runs = h0_runs(full)
+    hours = sum(r["duration_s"] - r["calibration"][1] for r in runs) / 3600.0
+    assert sum(r["duration_s"] for r in runs) / 3600.0 >= 100.0
+    assert hours > 80.0  # test time after calibration; pump stops and settling take some of the rest
+    names = {v.name for v in full.main_variants}
+    assert {"t/likelihood/weibull", "gaussian/paper/rate", "univariate/likelihood/weibull"} <= names
+    assert len(full.detectability_variants) == 9
+
+
+def test_incident_grid_is_the_full_product():
+    spec = load_spec("full")
+    runs = incident_runs(spec)
+    per_config = len(spec.seeds) * len(spec.noise_scales) * len(spec.operating_points)
+    assert len(runs) == per_config * sum(len(g.positions) * len(g.magnitudes) for g in spec.incidents)
+    assert len({run_key(r) for r in runs}) == len(runs)
+
+
+def test_h0_runs_use_one_variant_per_detector_and_threshold_method():
+    spec = load_spec("full")
+    names = [v["name"] for v in h0_runs(spec)[0]["variants"]]
+    assert len(names) == 6 and all("/likelihood/" in n for n in names)
+
+
+def test_operational_changes_are_seeded_ordered_and_inside_the_log():
+    op = OperatingPoint("x", 1000.0, 20.0)
+    a = operational_changes(op, 7, 900.0, 7000.0, 3, 3, 1)
+    assert a == operational_changes(op, 7, 900.0, 7000.0, 3, 3, 1)
+    assert a != operational_changes(op, 8, 900.0, 7000.0, 3, 3, 1)
+    pump, choke = a
+    times = [c["time_s"] for c in pump]
+    assert times == sorted(times) and times[0] >= 900.0 and times[-1] < 7000.0
+    assert sum(c["flow_lpm"] == 0.0 for c in pump) == 1 and len(pump) == 5 and len(choke) == 3
+    assert all(12.0 <= c["set_point_bar"] <= 28.0 for c in choke)
+
+
+def test_spec_errors_name_the_key(tmp_path):
+    bad = tmp_path / "bad.toml"
+    small = resources.files("drilldiag.evaluation") / "specs" / "small.toml"
+    text = small.read_text().replace('type = "bit_plugging"', 'type = "stuck_pipe"')
+    bad.write_text(text)
+    with pytest.raises(ConfigError, match=r"\[\[incidents\]\] #2.*'type'.*stuck_pipe"):
+        load_spec(bad)
+    bad.write_text(
+        text.replace('type = "stuck_pipe"', 'type = "bit_plugging"').replace(
+            "window_detection = 150", "window_detection = 1"
+        )
+    )
+    with pytest.raises(ConfigError, match="window_detection"):
+        load_spec(bad)
+    with pytest.raises(ConfigError, match="no such file"):
+        load_spec(tmp_path / "missing.toml")
+
+
+def square(run):
+    return {"value": run["x"] ** 2}
+
+
+def test_runner_resumes_without_redoing_finished_runs(tmp_path):
+    runs = [{"x": i} for i in range(5)]
+    first = runner.run_all(runs[:3], tmp_path, square, workers=2, progress=io.StringIO())
+    assert [p["result"]["value"] for p in first] == [0, 1, 4]
+    stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "runs").iterdir()}
+    line = io.StringIO()
+    second = runner.run_all(runs, tmp_path, square, workers=1, progress=line)
+    assert [p["result"]["value"] for p in second] == [0, 1, 4, 9, 16]
+    assert "3 reused" in line.getvalue() and "5/5 runs" in line.getvalue()
+    for path in (tmp_path / "runs").iterdir():
+        if path.name in stamps:
+            assert path.stat().st_mtime_ns == stamps[path.name]
+    assert json.loads(runner.result_path(tmp_path, runs[4]).read_text())["run"] == {"x": 4}
+    assert not list((tmp_path / "runs").glob("*.tmp*"))
