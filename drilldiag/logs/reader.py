@@ -1,0 +1,199 @@
+"""read_log(): any supported log file -> a validated :class:`~drilldiag.logs.log.Log`.
+
+Steps, in order (each rule is in :mod:`drilldiag.logs.validation`, its thresholds in docs/log_formats.md):
+
+1. parse the file by extension (.csv, .parquet, .las) into a raw table;
+2. rename channels with the mapping file, if any (canonical names are also matched case-insensitively);
+3. required columns present, and as many annulus pressures as the well has sensors;
+4. numbers in every measured column (time may be ISO-8601 text), units converted to bar, L/min, %, s;
+5. time strictly increasing (duplicates and backward steps are errors, never dropped);
+6. physically impossible values are errors; values that cannot be in bar/L/min/% suggest a mapping file;
+7. q_bpp_lpm absent -> 0 (said so);
+8. irregular sampling is resampled onto the median step (said so);
+9. short NaN gaps are bridged and flagged, long ones split the log into segments (said so).
+
+Columns starting with ``ref_`` and any unknown columns ride along untouched, after the canonical ones.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
+import pandas as pd
+
+from drilldiag.errors import LogError
+from drilldiag.logs import columns, units, validation
+from drilldiag.logs.log import Log
+from drilldiag.logs.mapping import Mapping, check_unit, load_mapping
+from drilldiag.logs.tables import RawTable, format_of, read_table
+from drilldiag.well import WellConfig, load_well
+
+Source = str | Path | bytes | BinaryIO
+
+
+def read_log(
+    source: Source,
+    mapping: Mapping | str | Path | None = None,
+    well: WellConfig | str | Path | None = None,
+    *,
+    name: str | None = None,
+) -> Log:
+    """Read, map, convert and validate a log; see the module docstring for every step.
+
+    ``source`` is a path, or bytes / a binary file object whose display name (with its extension, which
+    decides the format) is ``name``. ``mapping`` is a :class:`Mapping` or a mapping TOML path. ``well``
+    (default: the bundled flow loop) fixes the number of annulus pressure columns.
+    """
+    data, name = _load(source, name)
+    if mapping is not None and not isinstance(mapping, Mapping):
+        mapping = load_mapping(mapping)
+    mapping = mapping or Mapping()
+    if not isinstance(well, WellConfig):
+        well = load_well(well)
+    table = read_table(data, name, delimiter=mapping.delimiter, decimal=mapping.decimal)
+    frame, declared, notices = _rename(table, mapping)
+    validation.check_columns(list(frame.columns), well.n_annulus, name, well.source)
+
+    measured = [c for c in columns.canonical(well.n_annulus) if c in frame]
+    notices += _to_internal_units(frame, measured, declared, table)
+    time = frame[columns.TIME].to_numpy(dtype=float)
+    validation.check_time(time, name, table.row)
+    validation.check_physical(frame, well.n_annulus, name, table.row)
+    validation.check_units_plausible(frame, well.n_annulus, set(declared), name)
+
+    if columns.BACKPRESSURE_PUMP_FLOW not in frame:
+        frame[columns.BACKPRESSURE_PUMP_FLOW] = 0.0
+        notices.append(
+            f"{name}: no {columns.BACKPRESSURE_PUMP_FLOW} column; back-pressure pump flow taken as 0"
+        )
+    measured = list(columns.canonical(well.n_annulus))
+    frame = frame[measured + [c for c in frame.columns if c not in measured]]
+
+    period, regular = validation.regular_period(time)
+    if not regular:
+        frame, notice = validation.resample(frame, measured, period, name)
+        notices.append(notice)
+    frame, bridged, segments, gap_notices = validation.bridge_and_split(frame, measured[1:], period, name)
+    return Log(
+        frame=frame.reset_index(drop=True),
+        source=name,
+        n_annulus=well.n_annulus,
+        sample_period_s=period,
+        segments=segments,
+        bridged=bridged,
+        notices=tuple(notices + gap_notices),
+    )
+
+
+def write_log(log: Log | pd.DataFrame, path: str | Path) -> Path:
+    """Write a log's frame (every column, canonical first) as .csv or .parquet, by the path's extension."""
+    path = Path(path)
+    frame = log.frame if isinstance(log, Log) else log
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        frame.to_csv(path, index=False, float_format="%.10g")
+    elif suffix == ".parquet":
+        frame.to_parquet(path, index=False)
+    else:
+        raise LogError(f"{path}: cannot write '{suffix}'; drilldiag writes .csv and .parquet")
+    return path
+
+
+def _load(source: Source, name: str | None) -> tuple[bytes, str]:
+    if isinstance(source, str | Path):
+        shown = name or str(source)
+        format_of(shown)
+        try:
+            return Path(source).read_bytes(), shown
+        except OSError as exc:
+            raise LogError(f"{shown}: cannot read the file ({exc.strerror or exc})") from None
+    if isinstance(source, bytes | bytearray | memoryview):
+        data = bytes(source)
+    elif isinstance(source, io.IOBase) or hasattr(source, "read"):
+        data = source.read()
+        if isinstance(data, str):
+            data = data.encode("utf-8")
+    else:
+        raise TypeError(
+            f"read_log: source must be a path, bytes or a binary file, got {type(source).__name__}"
+        )
+    shown = name or getattr(source, "name", None)
+    if not isinstance(shown, str):
+        raise TypeError(
+            "read_log: bytes or a file object need name='file.csv' (its extension gives the format)"
+        )
+    return data, shown
+
+
+def _rename(table: RawTable, mapping: Mapping) -> tuple[pd.DataFrame, dict[str, str], list[str]]:
+    """Apply the mapping; returns (frame, {canonical column: unit to convert from}, notices)."""
+    frame, name, notices = table.frame, table.name, []
+    present = list(frame.columns)
+    folded = {c.lower(): c for c in present}
+    renames: dict[str, str] = {}
+    declared: dict[str, str] = {}
+    for channel in mapping.channels:
+        found = channel.source if channel.source in present else folded.get(channel.source.lower())
+        if found is None:
+            raise LogError(
+                f"{name}: mapping {mapping.source} maps '{channel.source}' to '{channel.target}', "
+                f"but the file has no such channel (it has {', '.join(present)})"
+            )
+        if channel.target in present and channel.target != found:
+            raise LogError(
+                f"{name}: mapping {mapping.source} maps '{channel.source}' to '{channel.target}', "
+                f"but the file already has a column '{channel.target}'"
+            )
+        renames[found] = channel.target
+        unit = channel.unit or table.file_units.get(found)
+        if unit:
+            declared[channel.target] = unit
+    for target in (*columns.canonical(9), *columns.annulus_pressures(99)):
+        original = folded.get(target.lower())
+        if original and original != target and target not in renames.values() and original not in renames:
+            renames[original] = target
+            notices.append(f"{name}: column '{original}' read as '{target}'")
+            if original in table.file_units:
+                declared[target] = table.file_units[original]
+    for target, unit in declared.items():
+        check_unit(target, unit, f"{name}: unit of '{target}'", LogError)
+    return frame.rename(columns=renames), declared, notices
+
+
+def _to_internal_units(
+    frame: pd.DataFrame, measured: list[str], declared: dict[str, str], table: RawTable
+) -> list[str]:
+    """Measured columns become floats in bar, L/min, %, s (in place); returns notices of conversions."""
+    notices = []
+    for column in measured:
+        unit = declared.get(column)
+        series = frame[column]
+        if column == columns.TIME and (
+            (unit is not None and units.is_timestamp(unit))
+            or (unit is None and _looks_like_timestamps(series))
+        ):
+            frame[column], notice = validation.timestamps_to_seconds(series, column, table.name, table.row)
+            notices.append(notice)
+            continue
+        values = validation.to_numbers(series, column, table.name, table.row)
+        conversion = units.conversion(column, unit) if unit else None
+        if conversion is not None and conversion != units.Linear(1.0):
+            values = conversion.apply(values)
+            notices.append(f"{table.name}: {column} converted from {unit}")
+        frame[column] = values
+    return notices
+
+
+def _looks_like_timestamps(series: pd.Series) -> bool:
+    if pd.api.types.is_datetime64_any_dtype(series):
+        return True
+    if pd.api.types.is_numeric_dtype(series):
+        return False
+    first = series.dropna()
+    if first.empty:
+        return False
+    sample = pd.to_datetime(first.iloc[:1].astype("string"), format="ISO8601", errors="coerce")
+    return bool(sample.notna().all()) and np.isnan(pd.to_numeric(first.iloc[:1], errors="coerce")).all()

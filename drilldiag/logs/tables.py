@@ -1,0 +1,155 @@
+"""Raw tables from CSV, Parquet and LAS 2.0 files, before any renaming or validation.
+
+Each reader returns a :class:`RawTable`: the file's columns as found (numbers where a column is all
+numbers), the units the file itself states (LAS curve headers), and how a user counts rows in that format.
+Every failure to parse is raised as :class:`~drilldiag.errors.LogError` naming the file and the line.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from drilldiag.errors import LogError
+
+FORMATS = (".csv", ".parquet", ".las")
+_OTHER_DELIMITERS = {";": "semicolon", "\t": "tab", "|": "vertical bar"}
+
+
+@dataclass(frozen=True)
+class RawTable:
+    """A file's table as read, with the convention for naming its rows in messages."""
+
+    frame: pd.DataFrame
+    name: str
+    row_style: str  # "csv": data row k is line k+1; "plain": row k; "las": row k of the ~A section
+    file_units: dict[str, str] = field(default_factory=dict)
+
+    def row(self, i: int) -> str:
+        """Plain words for 0-based data row i (rows are numbered from 1 as in a spreadsheet)."""
+        if self.row_style == "csv":
+            return f"row {i + 1} (line {i + 2} of the file)"
+        if self.row_style == "las":
+            return f"row {i + 1} of the ~A data section"
+        return f"row {i + 1}"
+
+
+def format_of(name: str) -> str:
+    suffix = Path(name).suffix.lower()
+    if suffix not in FORMATS:
+        raise LogError(
+            f"{name}: unknown log format '{suffix or '(no extension)'}'; drilldiag reads {', '.join(FORMATS)}"
+        )
+    return suffix
+
+
+def read_table(data: bytes, name: str, *, delimiter: str = ",", decimal: str = ".") -> RawTable:
+    """Parse ``data`` according to the extension of ``name``."""
+    suffix = format_of(name)
+    if not data.strip():
+        raise LogError(f"{name}: the file is empty")
+    if suffix == ".parquet":
+        return _read_parquet(data, name)
+    text = _decode(data, name)
+    if suffix == ".las":
+        from drilldiag.logs.las import read_las
+
+        frame, file_units = read_las(text, name)
+        return RawTable(frame, name, "las", file_units)
+    return RawTable(_read_csv(text, name, delimiter, decimal), name, "csv")
+
+
+def _decode(data: bytes, name: str) -> str:
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise LogError(
+            f"{name}: not a UTF-8 text file (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            "is it binary, or a Parquet file with the wrong extension?"
+        ) from None
+    if "\x00" in text:
+        raise LogError(f"{name}: holds NUL bytes, so it is binary, not a text log")
+    return text
+
+
+def _read_parquet(data: bytes, name: str) -> RawTable:
+    try:
+        frame = pd.read_parquet(io.BytesIO(data))
+    except Exception as exc:  # pyarrow raises many types for a damaged file; all mean "cannot read"
+        raise LogError(f"{name}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    _check_header(list(frame.columns), name)
+    if frame.empty:
+        raise LogError(f"{name}: the file has columns but no data rows")
+    return RawTable(frame.reset_index(drop=True), name, "plain")
+
+
+def _check_header(names: list[str], name: str) -> None:
+    for k, column in enumerate(names, start=1):
+        if not column:
+            raise LogError(f"{name}: column {k} of the header has no name")
+    seen: set[str] = set()
+    for column in names:
+        if column in seen:
+            raise LogError(f"{name}: column '{column}' appears twice in the header")
+        seen.add(column)
+
+
+def _read_csv(text: str, name: str, delimiter: str, decimal: str) -> pd.DataFrame:
+    ends_with_newline = text.endswith(("\n", "\r"))
+    lines = text.rstrip().splitlines()
+    header = next(csv.reader([lines[0]], delimiter=delimiter))
+    names = [h.strip() for h in header]
+    if len(names) < 2:
+        hint = next(
+            (
+                f" it seems to use the {w} ({d!r}) as delimiter;"
+                for d, w in _OTHER_DELIMITERS.items()
+                if d in lines[0]
+            ),
+            "",
+        )
+        raise LogError(
+            f"{name}: the header (line 1) has a single column;{hint} drilldiag expects columns separated by "
+            f"{delimiter!r} (a mapping file's [csv] delimiter can say otherwise)"
+        )
+    _check_header(names, name)
+    if len(lines) < 2:
+        raise LogError(f"{name}: the file has a header but no data rows")
+    _check_field_counts(lines, len(names), name, delimiter, ends_with_newline)
+    try:
+        frame = pd.read_csv(
+            io.StringIO("\n".join(lines)),
+            sep=delimiter,
+            decimal=decimal,
+            skip_blank_lines=False,
+            skipinitialspace=True,
+            low_memory=False,
+        )
+    except Exception as exc:  # the C parser's errors (quoting, overflow) all mean "cannot parse"
+        raise LogError(f"{name}: cannot parse as CSV ({type(exc).__name__}: {exc})") from None
+    frame.columns = names
+    return frame
+
+
+def _check_field_counts(lines: list[str], width: int, name: str, delimiter: str, ends_clean: bool) -> None:
+    """Every data line must have the header's number of fields; a short last line means a cut-off file."""
+    if '"' in "".join(lines):
+        counts = [len(r) for r in csv.reader(lines, delimiter=delimiter)]
+    else:
+        counts = [line.count(delimiter) + 1 for line in lines]
+    for k, count in enumerate(counts[1:], start=2):
+        if count == width:
+            continue
+        if k == len(lines) and count < width and not ends_clean:
+            raise LogError(
+                f"{name}: the last line (line {k}, data row {k - 1}) is cut off: {count} of {width} fields; "
+                "was the file truncated while copying?"
+            )
+        if not lines[k - 1].strip():
+            raise LogError(f"{name}: line {k} (data row {k - 1}) is empty")
+        raise LogError(f"{name}: line {k} (data row {k - 1}) has {count} fields, the header has {width}")

@@ -1,0 +1,314 @@
+"""Validation rules of a log, each an error or a documented handling (docs/log_formats.md).
+
+Errors are :class:`~drilldiag.errors.LogError` naming file, column and row (data rows count from 1, as in a
+spreadsheet below its header; for CSV the file line is given too). Handlings return plain-words notices.
+
+Thresholds (module constants, documented in docs/log_formats.md):
+
+* pressure below ``MIN_PRESSURE_BAR`` (−1 bar gauge: full vacuum) is impossible;
+* choke opening outside 0–100 % by more than ``CHOKE_TOLERANCE_PCT`` is impossible;
+* flow below ``−FLOW_TOLERANCE_LPM`` is impossible (smaller negative readings are meter noise at rest and
+  are kept as measured);
+* sampling is regular when every step is within ``JITTER_FRACTION`` of the median step, otherwise the log
+  is resampled onto the median step;
+* NaN gaps of at most ``MAX_BRIDGE_S`` are bridged linearly, longer ones split the log into segments.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from drilldiag.errors import LogError
+from drilldiag.logs import columns
+
+MIN_PRESSURE_BAR = -1.0
+CHOKE_TOLERANCE_PCT = 0.5
+FLOW_TOLERANCE_LPM = 10.0
+JITTER_FRACTION = 0.01
+MAX_BRIDGE_S = 2.0
+#: Values beyond these cannot be bar or L/min on any rig: the unit is wrong (psi, kPa, Pa, mL/min ...).
+MAX_SURFACE_PRESSURE_BAR = 1035.0  # 15 000 psi, the highest-rated surface MPD equipment
+MAX_DOWNHOLE_PRESSURE_BAR = 2070.0  # 30 000 psi
+MAX_FLOW_LPM = 20_000.0  # ~5 300 gpm, beyond any mud pump
+#: A pump flow that never reaches this while not all zero reads like m³/s or m³/min.
+MIN_PUMPING_FLOW_LPM = 2.0
+_SHOWN = 5  # occurrences listed in one message
+
+RowName = Callable[[int], str]
+_ANNULUS = re.compile(r"^p_a(\d+)_bar$")
+
+
+def _listing(rows: Sequence[int], row: RowName, values: Sequence[object] | None = None) -> str:
+    shown = [
+        row(int(i)) + (f" ({values[k]!r})" if values is not None else "") for k, i in enumerate(rows[:_SHOWN])
+    ]
+    more = f" and {len(rows) - _SHOWN} more" if len(rows) > _SHOWN else ""
+    return ", ".join(shown) + more
+
+
+def annulus_columns(names: Sequence[str]) -> list[str]:
+    return [c for c in names if _ANNULUS.match(c)]
+
+
+def check_columns(names: Sequence[str], n_annulus: int, file: str, well_source: str) -> None:
+    """Required columns present; the annulus columns are exactly p_a1_bar..p_aN_bar of the well."""
+    missing = [c for c in columns.REQUIRED if c not in names]
+    if missing:
+        raise LogError(
+            f"{file}: missing required column(s) {', '.join(missing)}; the file has {', '.join(names)}. "
+            "A mapping file (--mapping) renames channels such as SPPA, CHKP, MFIA, MFOA"
+        )
+    found = annulus_columns(names)
+    if len(found) != n_annulus:
+        raise LogError(
+            f"{file}: the log has {len(found)} annulus pressure column(s) ({', '.join(found) or 'none'}) "
+            f"but the well configuration {well_source} has {n_annulus} annulus sensors"
+        )
+    expected = columns.annulus_pressures(n_annulus)
+    if set(found) != set(expected):
+        raise LogError(
+            f"{file}: annulus pressure columns must be {', '.join(expected)} (1 nearest the bit); found "
+            f"{', '.join(found)}"
+        )
+
+
+def to_numbers(series: pd.Series, column: str, file: str, row: RowName) -> np.ndarray:
+    """Column as floats; a cell that is neither a number nor empty is an error naming its rows."""
+    if pd.api.types.is_bool_dtype(series) or not pd.api.types.is_numeric_dtype(series):
+        numbers = pd.to_numeric(series, errors="coerce")
+        text = series.astype("string").str.strip()
+        bad = np.flatnonzero(numbers.isna().to_numpy() & series.notna().to_numpy() & (text != "").to_numpy())
+        if len(bad):
+            raise LogError(
+                f"{file}: column {column} holds cells that are not numbers: "
+                f"{_listing(bad, row, [series.iloc[i] for i in bad[:_SHOWN]])}"
+            )
+        series = numbers
+    values = series.to_numpy(dtype=float, na_value=np.nan)
+    infinite = np.flatnonzero(np.isinf(values))
+    if len(infinite):
+        raise LogError(f"{file}: column {column} holds infinite values at {_listing(infinite, row)}")
+    return values
+
+
+def timestamps_to_seconds(series: pd.Series, column: str, file: str, row: RowName) -> tuple[np.ndarray, str]:
+    """ISO-8601 timestamps (or datetimes) as seconds since the first; unreadable cells name their rows."""
+    if pd.api.types.is_datetime64_any_dtype(series):
+        stamps = pd.to_datetime(series, utc=True)
+    else:
+        stamps = pd.to_datetime(
+            series.astype("string").str.strip(), format="ISO8601", utc=True, errors="coerce"
+        )
+        bad = np.flatnonzero(stamps.isna().to_numpy() & series.notna().to_numpy())
+        if len(bad):
+            raise LogError(
+                f"{file}: column {column} holds cells that are not ISO-8601 timestamps: "
+                f"{_listing(bad, row, [series.iloc[i] for i in bad[:_SHOWN]])}"
+            )
+    if stamps.isna().all():
+        raise LogError(f"{file}: column {column} has no timestamps")
+    start = stamps.dropna().iloc[0]
+    seconds = ((stamps - start) / pd.Timedelta(seconds=1)).to_numpy(dtype=float, na_value=np.nan)
+    return seconds, f"{file}: time from ISO-8601 timestamps in {column}, as seconds since {start.isoformat()}"
+
+
+def check_time(t: np.ndarray, file: str, row: RowName) -> None:
+    """Time present in every row and strictly increasing; duplicates and backward steps are errors."""
+    if len(t) < 2:
+        raise LogError(f"{file}: needs at least 2 samples, has {len(t)}")
+    empty = np.flatnonzero(~np.isfinite(t))
+    if len(empty):
+        raise LogError(f"{file}: column {columns.TIME} is empty at {_listing(empty, row)}")
+    dt = np.diff(t)
+    same = np.flatnonzero(dt == 0) + 1
+    if len(same):
+        raise LogError(
+            f"{file}: duplicated time in column {columns.TIME}: {_listing(same, row)} repeat the time of the "
+            "row before (rows are never dropped silently; remove or fix them)"
+        )
+    back = np.flatnonzero(dt < 0) + 1
+    if len(back):
+        raise LogError(
+            f"{file}: time goes backwards in column {columns.TIME} at {_listing(back, row)} "
+            "(each earlier than the row before); sort the file or fix the clock"
+        )
+
+
+def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName) -> None:
+    """Values no sensor can read: pressure below full vacuum, choke outside 0-100 %, negative flow."""
+    rules = [
+        (c, lambda v: v < MIN_PRESSURE_BAR, f"below {MIN_PRESSURE_BAR} bar gauge (full vacuum)")
+        for c in columns.pressures(n_annulus)
+    ]
+    rules.append(
+        (
+            columns.CHOKE_OPENING,
+            lambda v: (v < -CHOKE_TOLERANCE_PCT) | (v > 100 + CHOKE_TOLERANCE_PCT),
+            "outside 0-100 %",
+        )
+    )
+    rules += [
+        (c, lambda v: v < -FLOW_TOLERANCE_LPM, f"a negative flow (below -{FLOW_TOLERANCE_LPM} L/min)")
+        for c in columns.flows()
+    ]
+    for column, impossible, what in rules:
+        if column not in frame:
+            continue
+        values = frame[column].to_numpy(dtype=float)
+        with np.errstate(invalid="ignore"):
+            bad = np.flatnonzero(impossible(values))
+        if len(bad):
+            raise LogError(
+                f"{file}: column {column} is {what}, which is physically impossible, at "
+                f"{_listing(bad, row, [float(values[i]) for i in bad[:_SHOWN]])}"
+            )
+
+
+def check_units_plausible(frame: pd.DataFrame, n_annulus: int, declared: set[str], file: str) -> None:
+    """For columns whose unit nobody stated: values that cannot be bar, L/min or % mean a wrong unit."""
+    hint = "; if the file is in other units, state them in a mapping file (--mapping, docs/log_formats.md)"
+
+    def peak(column: str) -> float:
+        values = frame[column].to_numpy(dtype=float)
+        return float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 0.0
+
+    for column in columns.pressures(n_annulus):
+        limit = (
+            MAX_SURFACE_PRESSURE_BAR
+            if column in (columns.PUMP_PRESSURE, columns.CHOKE_PRESSURE)
+            else MAX_DOWNHOLE_PRESSURE_BAR
+        )
+        if column not in declared and peak(column) > limit:
+            raise LogError(
+                f"{file}: column {column} reaches {peak(column):.6g}, above {limit:.0f} bar, which no well "
+                f"sees: it looks like psi, kPa or Pa, not bar{hint}"
+            )
+    for column in columns.flows():
+        if column in frame and column not in declared and peak(column) > MAX_FLOW_LPM:
+            raise LogError(
+                f"{file}: column {column} reaches {peak(column):.6g}, above {MAX_FLOW_LPM:.0f} L/min, beyond "
+                f"any pump: the unit is not L/min{hint}"
+            )
+    pump = columns.PUMP_FLOW
+    if pump not in declared and 0 < peak(pump) < MIN_PUMPING_FLOW_LPM:
+        raise LogError(
+            f"{file}: column {pump} never exceeds {peak(pump):.3g}; as L/min that is no pumping at all, "
+            f"so the values look like m³/s or m³/min{hint}"
+        )
+    choke = columns.CHOKE_OPENING
+    opening = frame[choke].to_numpy(dtype=float)
+    if choke not in declared and 0 < peak(choke) <= 1.0 and np.nanmin(opening) >= 0:
+        raise LogError(
+            f"{file}: column {choke} stays within 0-1; choke opening is in % (0-100), so the values "
+            f"look like a fraction (mapping unit 'fraction'){hint}"
+        )
+
+
+def regular_period(t: np.ndarray) -> tuple[float, bool]:
+    """(median sampling step to 4 significant digits, whether every step is within JITTER_FRACTION of it)."""
+    dt = np.diff(t)
+    # 4 significant digits: clock jitter must not leave a grid step of 0.10002 s for a 10 Hz logger.
+    period = float(f"{np.median(dt):.4g}")
+    return period, bool(np.all(np.abs(dt - period) <= JITTER_FRACTION * period))
+
+
+def resample(
+    frame: pd.DataFrame, measured: Sequence[str], period: float, file: str
+) -> tuple[pd.DataFrame, str]:
+    """Resample onto t0 + k·period: measured columns linearly, every other column nearest-sample.
+
+    Grid points inside a step longer than 1.5 periods (missing rows) become NaN in the measured columns,
+    so that the gap rules below bridge or split them like any other gap.
+    """
+    t = frame[columns.TIME].to_numpy(dtype=float)
+    n_grid = int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1
+    if n_grid > max(20 * len(t), 1_000_000):
+        raise LogError(
+            f"{file}: sampling is too irregular to put on one grid: median step {period:g} s over "
+            f"{t[-1] - t[0]:g} s would give {n_grid} samples from {len(t)} rows"
+        )
+    grid = t[0] + period * np.arange(n_grid)
+    right = np.clip(np.searchsorted(t, grid, side="left"), 1, len(t) - 1)
+    nearest = np.where(np.abs(t[right - 1] - grid) <= np.abs(t[right] - grid), right - 1, right)
+    in_hole = (t[right] - t[right - 1] > 1.5 * period) & ~np.isclose(
+        t[nearest], grid, rtol=0, atol=1e-9 * period
+    )
+    out = frame.iloc[nearest].reset_index(drop=True)
+    out[columns.TIME] = grid
+    for column in measured:
+        if column == columns.TIME:
+            continue
+        values = np.interp(grid, t, frame[column].to_numpy(dtype=float))
+        values[in_hole] = np.nan
+        out[column] = values
+    notice = (
+        f"{file}: irregular sampling (steps {np.min(np.diff(t)):g}-{np.max(np.diff(t)):g} s) resampled to a "
+        f"uniform {period:g} s grid, {len(t)} rows -> {n_grid}: measured channels linearly, ref_ and other "
+        "columns from the nearest sample"
+    )
+    return out, notice
+
+
+def bridge_and_split(
+    frame: pd.DataFrame, measured: Sequence[str], period: float, file: str
+) -> tuple[pd.DataFrame, np.ndarray, tuple[tuple[int, int], ...], list[str]]:
+    """Bridge NaN gaps of at most MAX_BRIDGE_S linearly; longer gaps (and gaps at either end) split.
+
+    Returns (frame, bridged rows, segments as [start, stop) row ranges, notices). A row is missing when any
+    measured column is NaN there; its length is the number of missing rows times the period.
+    """
+    values = frame[list(measured)].to_numpy(dtype=float)
+    missing = ~np.isfinite(values).all(axis=1)
+    n = len(frame)
+    t = frame[columns.TIME].to_numpy(dtype=float)
+    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    short = [
+        (a, b)
+        for a, b in zip(starts, stops, strict=True)
+        if a > 0 and b < n and (b - a) * period <= MAX_BRIDGE_S + 1e-9 * period
+    ]
+    long = [(a, b) for a, b in zip(starts, stops, strict=True) if (a, b) not in set(short)]
+
+    def describe(gaps: list[tuple[int, int]]) -> str:
+        parts = []
+        for a, b in gaps[:_SHOWN]:
+            cols = [measured[j] for j in np.flatnonzero(~np.isfinite(values[a:b]).all(axis=0))]
+            parts.append(f"rows {a + 1}-{b} (t = {t[a]:g}-{t[b - 1]:g} s; {', '.join(cols)})")
+        return "; ".join(parts) + (f"; and {len(gaps) - _SHOWN} more" if len(gaps) > _SHOWN else "")
+
+    notices = []
+    bridged = np.zeros(n, dtype=bool)
+    if short:
+        for a, b in short:
+            bridged[a:b] = True
+        good = ~missing
+        out = frame.copy()
+        for j, column in enumerate(measured):
+            fill = bridged & ~np.isfinite(values[:, j])
+            if fill.any():
+                column_values = values[:, j].copy()
+                column_values[fill] = np.interp(t[fill], t[good], values[good, j])
+                out[column] = column_values
+        frame = out
+        notices.append(
+            f"{file}: {len(short)} short gap(s) of at most {MAX_BRIDGE_S:g} s bridged by linear "
+            f"interpolation and flagged as bridged: {describe(short)}"
+        )
+    kept = ~missing | bridged
+    edges = np.diff(np.concatenate([[0], kept.astype(np.int8), [0]]))
+    segments = tuple(
+        zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(), strict=True)
+    )
+    if not segments:
+        raise LogError(f"{file}: no row has all of {', '.join(measured)}; nothing usable")
+    if long:
+        notices.append(
+            f"{file}: {len(long)} gap(s) longer than {MAX_BRIDGE_S:g} s (or at the log's ends) left as NaN; "
+            f"the log is used as {len(segments)} separate segment(s): {describe(long)}"
+        )
+    return frame, bridged, segments, notices

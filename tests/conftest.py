@@ -1,0 +1,48 @@
+"""Shared fixtures for every test folder (kept minimal; browser fixtures live in tests/app/conftest.py)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from drilldiag.logs import columns
+
+
+def canonical_frame(n: int = 200, period_s: float = 0.1, n_annulus: int = 4, seed: int = 0) -> pd.DataFrame:
+    """A small, valid, incident-free canonical log: pumps at ~1200 L/min, choke ~30 %, plausible bar."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * period_s
+    noise = lambda scale: scale * rng.standard_normal(n)  # noqa: E731
+    frame = {
+        columns.TIME: t,
+        columns.PUMP_FLOW: 1200 + noise(2.0),
+        columns.BACKPRESSURE_PUMP_FLOW: np.zeros(n),
+        columns.CHOKE_OPENING: 30 + noise(0.1),
+        columns.PUMP_PRESSURE: 40 + noise(0.05),
+        columns.CHOKE_PRESSURE: 10 + noise(0.05),
+        columns.CHOKE_FLOW: 1200 + noise(2.0),
+        columns.BIT_PRESSURE: 35 + noise(0.05),
+    }
+    for i in range(1, n_annulus + 1):
+        frame[columns.annulus_pressure(i)] = 20 - 2 * i + noise(0.05)
+    return pd.DataFrame(frame)
+
+
+@pytest.fixture
+def tmp_log(tmp_path: Path) -> Callable[..., Path]:
+    """Factory: ``tmp_log(frame=None, name="log.csv", **canonical_frame_kwargs)`` writes a log file."""
+
+    def make(frame: pd.DataFrame | None = None, name: str = "log.csv", **kwargs) -> Path:
+        frame = canonical_frame(**kwargs) if frame is None else frame
+        path = tmp_path / name
+        if path.suffix == ".parquet":
+            frame.to_parquet(path, index=False)
+        else:
+            frame.to_csv(path, index=False)
+        return path
+
+    return make
