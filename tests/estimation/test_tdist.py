@@ -35,10 +35,7 @@ def test_recovers_known_parameters(p, nu, nu_rel_tol):
 
 
 def _bfgs_oracle(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """ML directly on scipy's logpdf over (μ, Cholesky of S with log diagonal, ln ν).
-
-    BFGS with numerical gradients stalls around 1e-5; a Nelder-Mead polish brings it below 1e-6.
-    """
+    """ML by BFGS directly on scipy's logpdf over (μ, Cholesky of S with log diagonal, ln ν)."""
     p = x.shape[1]
     tril = np.tril_indices(p)
     diag = tril[0] == tril[1]
@@ -60,9 +57,6 @@ def _bfgs_oracle(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     start[diag] = np.log(start[diag])
     theta0 = np.concatenate((x.mean(axis=0), start, [np.log(5.0)]))
     res = optimize.minimize(nll, theta0, method="BFGS", options={"gtol": 1e-9, "maxiter": 5000})
-    res = optimize.minimize(
-        nll, res.x, method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 20000}
-    )
     return unpack(res.x)
 
 
