@@ -1,34 +1,50 @@
 # Two commands on a fresh machine: `make run` and `make test`. Everything else builds on them.
+# A fresh Debian machine needs only make: python3 (>= 3.11) with venv, and chromium for the browser
+# tests, come from apt when missing (as root, or through sudo).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+APT := $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get
+HOST ?= 127.0.0.1
+PORT ?= 8050
 
-.PHONY: run test lint bench evaluate browser clean
+.PHONY: run test lint format bench evaluate browser python clean
+
+# python3 >= 3.11 from Debian when missing (python3-venv too: Debian's python3 lacks ensurepip without it).
+python:
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null || { \
+	  echo "make: installing python3 and python3-venv from Debian"; \
+	  $(APT) update -qq && $(APT) install -y -qq python3 python3-venv; }
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
+	  { echo "make: drilldiag needs Python >= 3.11; set PYTHON=python3.11 (or newer)"; exit 1; }
 
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
+	$(MAKE) --no-print-directory python
+	[ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); $(APT) update -qq && \
+	  $(APT) install -y -qq python3-venv && $(PYTHON) -m venv $(VENV); }
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
 # Debian's chromium + chromium-driver serve the browser tests (a test tool's own browser download
-# cannot work offline). Installed only when missing; needs root or sudo.
+# cannot work offline). Installed only when missing.
 browser:
 	@if command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; then :; else \
-	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
-	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq chromium chromium-driver; fi
+	  echo "make: installing chromium and chromium-driver from Debian"; \
+	  $(APT) update -qq && $(APT) install -y -qq chromium chromium-driver; fi
 
 run: $(STAMP)
-	$(BIN)/drilldiag app --host 127.0.0.1 --port 8050
+	$(BIN)/drilldiag app --host $(HOST) --port $(PORT)
 
 test: $(STAMP) browser
-	$(BIN)/ruff check drilldiag app tests benchmarks
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -n 2 -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check drilldiag app tests benchmarks
-	$(BIN)/ruff format --check drilldiag app tests benchmarks
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 
 bench: $(STAMP) browser
 	$(BIN)/python -m benchmarks

@@ -1,0 +1,89 @@
+"""The ``drilldiag`` command: one subcommand per module in :mod:`drilldiag.commands`.
+
+Each module ``drilldiag/commands/<name>.py`` exposes ``add_arguments(parser)`` and ``run(args) -> int``.
+Only the chosen subcommand's module is imported (the dashboard's imports are heavy), so ``--help`` lists
+every subcommand from the table below. A subcommand whose module does not exist yet says so and exits 2.
+A :class:`~drilldiag.errors.DrilldiagError` is printed as ``error: <message>`` (exit 2), never as a
+traceback; Ctrl-C exits 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from importlib.metadata import PackageNotFoundError, version
+from types import ModuleType
+
+from drilldiag.errors import DrilldiagError
+
+SUBCOMMANDS = {
+    "simulate": "simulate the flow loop with incidents and write a log (+ ground truth)",
+    "diagnose": "diagnose incidents in a log (adaptive observer + t-GLRT), write events as JSON",
+    "evaluate": "Monte Carlo evaluation: detection delay, false alarms, isolation accuracy",
+    "app": "serve the dashboard (default http://127.0.0.1:8050)",
+    "validate": "read and check a log file: notices, rows, duration, segments, channels",
+}
+NOT_BUILT = 2
+
+
+def _command_module(name: str) -> ModuleType | None:
+    """The subcommand's module, or None when it does not exist yet (a broken module still raises)."""
+    module_name = f"drilldiag.commands.{name}"
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name == module_name:
+            return None
+        raise
+
+
+def _package_version() -> str:
+    try:
+        return version("drilldiag")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def build_parser(chosen: str | None = None) -> tuple[argparse.ArgumentParser, ModuleType | None]:
+    """The parser; only ``chosen``'s module is imported to add its arguments."""
+    parser = argparse.ArgumentParser(
+        prog="drilldiag",
+        description="Diagnosis of downhole drilling incidents from managed-pressure-drilling logs.",
+    )
+    parser.add_argument("--version", action="version", version=f"drilldiag {_package_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    module = None
+    for name, summary in SUBCOMMANDS.items():
+        subparser = sub.add_parser(name, help=summary, description=summary)
+        if name == chosen:
+            module = _command_module(name)
+            if module is not None:
+                module.add_arguments(subparser)
+            else:
+                subparser.description = f"{summary} (not built yet)"
+                subparser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+    return parser, module
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    chosen = next((a for a in argv if not a.startswith("-")), None)
+    try:
+        parser, module = build_parser(chosen if chosen in SUBCOMMANDS else None)
+        args = parser.parse_args(argv)
+        if module is None:
+            print(f"drilldiag {args.command}: not built yet", file=sys.stderr)
+            return NOT_BUILT
+        return int(module.run(args) or 0)
+    except DrilldiagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
