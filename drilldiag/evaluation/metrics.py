@@ -216,33 +216,46 @@ def predicted_rate_clustered(p_fa: float, sample_rate_hz: float, extremal_index:
     return extremal_index * p_fa * sample_rate_hz * 3600.0
 
 
-def upcrossings(g: np.ndarray, levels: np.ndarray) -> np.ndarray:
-    """Number of upward crossings of each level by g: the events a threshold at that level would raise.
+def alarm_starts(time_s: np.ndarray, g: np.ndarray, level: float, merge_gap_s: float) -> np.ndarray:
+    """Indices where an event would start with threshold ``level``: the first sample of each maximal
+    stretch with g > level, stretches separated by at most ``merge_gap_s`` merged into one.
 
-    A stretch of NaN (monitoring off) ends an excursion, as the Diagnoser ends an event there; a trace
-    that starts above a level counts as one crossing.
+    It is a vectorised form of drilldiag.detection.events.alarm_stretches (the ROC curves call it for
+    dozens of levels on hours of samples); NaN in g (monitoring off) counts as below the level.
     """
-    g = np.asarray(g, dtype=float)
-    levels = np.asarray(levels, dtype=float)
-    above = np.nan_to_num(g, nan=-np.inf)[:, None] > levels[None, :]
-    previous = np.vstack([np.zeros((1, levels.size), dtype=bool), above[:-1]])
-    return (above & ~previous).sum(axis=0)
+    t = np.asarray(time_s, dtype=float)
+    above = np.nan_to_num(np.asarray(g, dtype=float), nan=-np.inf) > level
+    idx = np.flatnonzero(above)
+    if idx.size == 0:
+        return idx
+    new = np.ones(idx.size, dtype=bool)
+    new[1:] = (t[idx[1:]] - t[idx[:-1]]) > merge_gap_s
+    return idx[new]
+
+
+def upcrossings(time_s: np.ndarray, g: np.ndarray, levels: np.ndarray, merge_gap_s: float) -> np.ndarray:
+    """Events a threshold at each level would raise (counted with :func:`alarm_starts`)."""
+    return np.array([alarm_starts(time_s, g, h, merge_gap_s).size for h in np.asarray(levels, dtype=float)])
 
 
 def detected_at_levels(
-    time_s: np.ndarray, g: np.ndarray, window: tuple[float, float], levels: np.ndarray
+    time_s: np.ndarray, g: np.ndarray, window: tuple[float, float], levels: np.ndarray, merge_gap_s: float
 ) -> np.ndarray:
-    """For each level: would a threshold there detect the incident with window ``window`` (rule 2)?
-
-    True when g crosses the level upward at a sample inside the window (or is above it at the window's
-    first sample having been below just before): an event would then start inside the window.
-    """
+    """For each level: would a threshold there start an event inside ``window`` (rule 2)?"""
     t = np.asarray(time_s, dtype=float)
-    g = np.nan_to_num(np.asarray(g, dtype=float), nan=-np.inf)
-    levels = np.asarray(levels, dtype=float)
-    inside = (t >= window[0]) & (t <= window[1])
-    if not inside.any():
-        return np.zeros(levels.size, dtype=bool)
-    above = g[:, None] > levels[None, :]
-    previous = np.vstack([np.zeros((1, levels.size), dtype=bool), above[:-1]])
-    return (above & ~previous & inside[:, None]).any(axis=0)
+    out = []
+    for h in np.asarray(levels, dtype=float):
+        starts = t[alarm_starts(t, g, h, merge_gap_s)]
+        out.append(bool(((starts >= window[0]) & (starts <= window[1])).any()))
+    return np.array(out, dtype=bool)
+
+
+def extremal_index(time_s: np.ndarray, g: np.ndarray, level: float, merge_gap_s: float) -> float:
+    """Runs estimate of the extremal index θ at ``level``: clusters (events) per exceedance sample.
+
+    1/θ is the mean number of samples above the level per alarm; NaN when nothing exceeds it.
+    """
+    above = int((np.nan_to_num(np.asarray(g, dtype=float), nan=-np.inf) > level).sum())
+    if above == 0:
+        return float("nan")
+    return alarm_starts(time_s, g, level, merge_gap_s).size / above

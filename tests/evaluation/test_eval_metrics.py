@@ -4,11 +4,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from drilldiag.detection.events import alarm_stretches
 from drilldiag.evaluation.metrics import (
     MISSED,
     Incident,
+    alarm_starts,
     count_false_alarms,
     detected_at_levels,
+    extremal_index,
     monitored_seconds,
     predicted_rate_clustered,
     predicted_rate_paper,
@@ -107,16 +110,45 @@ def test_predicted_rates_reproduce_the_papers_figures():
     assert predicted_rate_clustered(1e-6, 10.0, 0.25) == pytest.approx(0.009)
 
 
-def test_upcrossings_count_excursions_with_nan_ending_one():
+def test_alarm_starts_match_the_event_builders_stretches_brute_force():
+    rng = np.random.default_rng(11)
+    t = np.arange(4000) * 0.1
+    g = np.convolve(rng.standard_normal(4000), np.ones(15) / 4, mode="same")
+    g[1000:1100] = np.nan  # monitoring off
+    for level in (0.5, 1.5, 2.5):
+        above = np.nan_to_num(g, nan=-np.inf) > level
+        reference = [first for first, _ in alarm_stretches(above, t, 5.0)]
+        assert alarm_starts(t, g, level, 5.0).tolist() == reference
+    levels = np.array([0.5, 1.5, 2.5])
+    assert upcrossings(t, g, levels, 5.0).tolist() == [
+        len(alarm_stretches(np.nan_to_num(g, nan=-np.inf) > h, t, 5.0)) for h in levels
+    ]
+
+
+def test_upcrossings_merge_short_gaps_and_nan_ends_an_excursion():
+    t = np.arange(9.0)
     g = np.array([5.0, 0.0, 2.0, 3.0, 1.0, np.nan, 3.0, 0.0, 4.0])
     levels = np.array([0.5, 2.5, 3.5, 10.0])
-    # level 0.5: [5], [2,3,1], [3], [4] -> 4; level 2.5: [5], [3], [3], [4] -> 4; 3.5: [5], [4] -> 2
-    assert upcrossings(g, levels).tolist() == [4, 4, 2, 0]
+    # merge gap = one sample period, so nothing merges: level 0.5: [5], [2,3,1], [3], [4] -> 4;
+    # 2.5: [5], [3], [3], [4] -> 4; 3.5: [5], [4] -> 2
+    assert upcrossings(t, g, levels, 1.0).tolist() == [4, 4, 2, 0]
+    # alarm samples up to 3 s apart merge: level 2.5 alarms at 0, 3, 6, 8 s are one event; 3.5: 0 and 8 s
+    assert upcrossings(t, g, levels, 3.0).tolist() == [1, 1, 2, 0]
 
 
-def test_detected_at_levels_needs_an_upcrossing_inside_the_window():
+def test_detected_at_levels_needs_an_event_start_inside_the_window():
     t = np.arange(10.0)
     g = np.array([0.0, 6.0, 6.0, 1.0, 1.0, 3.0, 1.0, 8.0, 0.0, 0.0])
     window = (2.0, 6.0)  # the 6.0 excursion started at t=1, before the window
-    assert detected_at_levels(t, g, window, np.array([2.0, 5.0])).tolist() == [True, False]
-    assert not detected_at_levels(t, g, (20.0, 30.0), np.array([2.0])).any()
+    assert detected_at_levels(t, g, window, np.array([2.0, 5.0]), 1.0).tolist() == [True, False]
+    # merged with the excursion at t=1-2 when gaps up to 3 s merge: no new start inside the window
+    assert detected_at_levels(t, g, window, np.array([2.0]), 3.0).tolist() == [False]
+    assert not detected_at_levels(t, g, (20.0, 30.0), np.array([2.0]), 1.0).any()
+
+
+def test_extremal_index_is_clusters_per_exceedance():
+    t = np.arange(20.0)
+    g = np.zeros(20)
+    g[[2, 3, 4, 10, 15, 16]] = 5.0  # three clusters, six exceedances
+    assert extremal_index(t, g, 1.0, 1.0) == pytest.approx(0.5)
+    assert np.isnan(extremal_index(t, g, 9.0, 1.0))
