@@ -1,0 +1,393 @@
+"""Adaptive observer of eq. 5-7 for model (2), in scaled units (bar, L/min, s).
+
+States x = [p_p, p_c, q_bit], inputs u = [q_p, q_bpp, u_c], algebraic outputs z (eq. 6b) and
+parameters θ = [θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] (eq. 2j). Per sample the observer
+
+1. **Pressure and flow states** (eq. 7a, rows of 2a-2b). q_bit is NOT taken equal to q_p: it is a state
+   estimated from the drillstring mass balance (2a), C_d ṗ_p = q_p − q_bit, driven by the p_p error;
+   the annulus likewise carries the estimated total outflow q̂_x (choke plus any loss) from (2b),
+   C_a ṗ_c = q_bit + q_bpp − q_x. With C = V/β (drilldiag.hydraulics.model)::
+
+       dp̂_p/dt  = (q_p − q̂_bit)/C_d − k₁ (p̂_p − p_p)      dq̂_bit/dt = k₂ C_d (p̂_p − p_p)
+       dp̂_c/dt  = (q̂_bit + q_bpp − q̂_x)/C_a − k₁ (p̂_c − p_c)   dq̂_x/dt = k₂ C_a (p̂_c − p_c)
+
+   with k₁ = 2/τ_x, k₂ = 1/τ_x². The error dynamics are linear with the double pole −1/τ_x whatever the
+   operating point, and are discretised exactly (matrix exponential, inputs held over the sample), so
+   the update is stable for every sample period and every flow and pressure. The filtered pressure
+   rates are ṗ̂_p = (q_p − q̂_bit)/C_d and ṗ̂_c = (q̂_bit + q_bpp − q̂_x)/C_a.
+
+2. **Parameters** (eq. 7b, Λ-term). λ of eq. 6g is diagonal, so each θ_j has one algebraic equation
+   z_j = η_j + λ_j θ_j (eq. 2e-2i) and its error obeys de/dt = −Λ_j λ_j² e. drilldiag sets
+   Λ_j = 1/(τ_θ (λ_j² + ε_j)), ε_j = λ_j(q_floor)², so every parameter converges with time constant
+   τ_θ at any flow well above the floor and more slowly near it; the update
+   θ̂ ← θ̂ + (1 − exp(−dt/τ_θ · λ²/(λ² + ε))) (r/λ − θ̂), with r = z − η, is the exact solution over
+   one sample (a gain between 0 and 1: unconditionally stable). The Γ-term of eq. 7b is not used
+   (Γ = 0): for θ_c it would pull θ̂_c toward the annulus mass balance and so absorb part of a loss into
+   the choke parameter, hiding it from Δq̂; the rows for θ_d, θ_b, θ_a need a measured q_bit.
+   Friction is evaluated at the compression-corrected local flows: drillstring at its mean flow
+   (q_p + q̂_bit)/2, the bit at q̂_bit, the annulus (and segment i) at q̂_bit − C_a ṗ̂_c·s with s the
+   fraction of the annulus length from the bit to the middle of the stretch; the inertial pressure
+   M_part·dq̂_bit/dt of each part is removed from its pressure difference.
+
+3. **Flow change** (eq. 3, compression-corrected). Δq̂ := q̂_c − q̂_x = q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c,
+   with q̂_c = θ̂_c q_c(p̂_c, u_c): the choke flow minus the flow the well's volume balance says should
+   leave it. It is 0 for incident-free operation (ramps included), −q_loss during a loss, +q_influx
+   during an influx.
+
+Condition (8) with Γ = 0 reads Λ λᵀλ > k I: every λ_j must stay away from zero, i.e. flow through the
+bit, the annulus and the choke, and bounded pressures. It is checked every sample as q_p, q̂_bit and
+q_c(p̂_c, u_c) ≥ q_floor and finite p_p ≤ p_max; where it fails, θ̂ is frozen (``adapting`` False) and
+after it holds again adaptation stays frozen for ``settling_time_s`` so that the pressure transient of
+a pump restart is not read as friction.
+
+Initial guess: unless given, θ̂ is the running mean of the algebraic solutions r_j/λ_j of eq. 2e-2i
+over the first ``initial_solve_s`` of informative data in each segment (causal), then the gradient
+update takes over. Before any flow is seen θ̂ is the well file's physics (nominal_theta).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy.linalg import expm
+
+from drilldiag.errors import ConfigError
+from drilldiag.estimation.friction import FrictionModel
+from drilldiag.hydraulics.model import ScalarChoke, ScaledWell, nominal_theta, scaled_well
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.well import WellConfig
+
+
+@dataclass(frozen=True)
+class ObserverSettings:
+    """Tuning of the adaptive observer, each gain chosen from a time constant (seconds).
+
+    state_time_s: τ_x, double pole of the pressure/flow-state error dynamics (K_x of eq. 7a:
+        k₁ = 2/τ_x, k₂ = 1/τ_x²). 1 s: an order faster than the friction adaptation, slow enough that a
+        0.05 bar pressure noise gives about 1 L/min of noise on q̂_bit (C_d k₂ σ τ_x-filtered).
+    parameter_time_s: τ_θ, time constant of every parameter's convergence (Λ of eq. 7b). 3 s: the
+        paper's detection window is 15 s (150 samples), so an incident's step in θ is followed within a
+        fraction of it, while the noise on θ̂ averages over 2τ_θ/dt = 60 samples.
+    flow_floor_lpm: q_floor of condition (8). Below it the regressors f(q) ≈ (q/1000)² < 0.04 amplify
+        pressure noise by > 25 into θ̂ and the flow loop's own operating range (270-1500 L/min) is left;
+        200 L/min also keeps flow turbulent (Re > 3e4) where the friction shapes hold.
+    max_pressure_bar: bound on p_p for condition (8) (a transmitter at full scale or a spike).
+    settling_time_s: adaptation stays frozen this long after condition (8) holds again (pump restart):
+        10 τ_x covers the q̂_bit filter and the choke controller's pressure transient.
+    initial_solve_s: span of the algebraic initial solve of eq. 2e-2i (the first second of data).
+    theta_floor_bar: lower bound of every friction parameter (keeps θ̂ physical, > 0).
+    choke_band: bounds of θ_c (dimensionless; 1 when the choke table is right).
+    """
+
+    state_time_s: float = 1.0
+    parameter_time_s: float = 3.0
+    flow_floor_lpm: float = 200.0
+    max_pressure_bar: float = 1000.0
+    settling_time_s: float = 10.0
+    initial_solve_s: float = 1.0
+    theta_floor_bar: float = 1e-4
+    choke_band: tuple[float, float] = (0.5, 2.0)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "state_time_s",
+            "parameter_time_s",
+            "flow_floor_lpm",
+            "max_pressure_bar",
+            "initial_solve_s",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"observer setting '{name}' must be a positive number, got {value!r}")
+        if not (math.isfinite(self.settling_time_s) and self.settling_time_s >= 0):
+            raise ConfigError(
+                f"observer setting 'settling_time_s' must be >= 0, got {self.settling_time_s!r}"
+            )
+        if not self.theta_floor_bar > 0:
+            raise ConfigError(
+                f"observer setting 'theta_floor_bar' must be positive, got {self.theta_floor_bar!r}"
+            )
+        lo, hi = self.choke_band
+        if not 0 < lo < 1 < hi:
+            raise ConfigError(
+                f"observer setting 'choke_band' must satisfy 0 < low < 1 < high, got {self.choke_band!r}"
+            )
+
+
+def theta_names(n_annulus: int) -> tuple[str, ...]:
+    """Column names of θ in the order of eq. 2j."""
+    return ("theta_c", "theta_d", "theta_b", "theta_a", *(f"theta_a{i}" for i in range(1, n_annulus + 1)))
+
+
+def estimate_columns(n_annulus: int) -> tuple[str, ...]:
+    """The columns of Estimates.frame, in order."""
+    return (
+        "time_s",
+        "p_p_hat",
+        "p_c_hat",
+        "q_bit_hat",
+        "q_c_hat",
+        *theta_names(n_annulus),
+        "dq_hat",
+        "adapting",
+    )
+
+
+@dataclass(frozen=True)
+class Estimates:
+    """Observer output, one row per log row (rows outside the log's segments are NaN, not adapting)."""
+
+    frame: pd.DataFrame
+    n_annulus: int
+    settings: ObserverSettings = field(default_factory=ObserverSettings)
+
+    def theta_D(self) -> np.ndarray:
+        """(n, 4) Θ_D of eq. 4: [θ̂_d, θ̂_b, θ̂_a, Δq̂]."""
+        return self.frame[["theta_d", "theta_b", "theta_a", "dq_hat"]].to_numpy(dtype=float)
+
+    def theta_I(self) -> np.ndarray:
+        """(n, N) Θ_I of eq. 4: [θ̂_a,1 … θ̂_a,N]."""
+        return self.frame[[f"theta_a{i}" for i in range(1, self.n_annulus + 1)]].to_numpy(dtype=float)
+
+
+def _state_transition(sw: ScaledWell, settings: ObserverSettings, dt: float) -> tuple[list, list]:
+    """Exact discretisation (Φ, Γ) of the linear state filter, inputs [q_p, p_p, q_bpp, p_c] held."""
+    k1, k2 = 2.0 / settings.state_time_s, 1.0 / settings.state_time_s**2
+    cd, ca = sw.compliance_d, sw.compliance_a
+    # state [p̂_p, q̂_bit, p̂_c, q̂_x]
+    A = np.array(
+        [
+            [-k1, -1 / cd, 0.0, 0.0],
+            [k2 * cd, 0.0, 0.0, 0.0],
+            [0.0, 1 / ca, -k1, -1 / ca],
+            [0.0, 0.0, k2 * ca, 0.0],
+        ]
+    )
+    B = np.array(
+        [
+            [1 / cd, k1, 0.0, 0.0],
+            [0.0, -k2 * cd, 0.0, 0.0],
+            [0.0, 0.0, 1 / ca, k1],
+            [0.0, 0.0, 0.0, -k2 * ca],
+        ]
+    )
+    big = np.zeros((8, 8))
+    big[:4, :4], big[:4, 4:] = A, B
+    E = expm(big * dt)
+    return E[:4, :4].tolist(), E[:4, 4:].tolist()
+
+
+class AdaptiveObserver:
+    """Eq. 7 with the extensions of the module docstring; ``run`` (batch) and ``step`` (streaming).
+
+    ``initial_theta`` ([θ_c, θ_d, θ_b, θ_a, θ_a,1..N]) replaces the algebraic initial solve when given.
+    Streaming callers call :meth:`reset` where the data are not contiguous (as ``run`` does at every
+    segment start).
+    """
+
+    def __init__(
+        self,
+        well: WellConfig,
+        settings: ObserverSettings | None = None,
+        friction: FrictionModel | None = None,
+        initial_theta: np.ndarray | None = None,
+    ) -> None:
+        from drilldiag.estimation.friction import physics_friction_model
+
+        self.well = well
+        self.settings = settings or ObserverSettings()
+        self.friction = friction or physics_friction_model(well)
+        if self.friction.n_annulus != well.n_annulus:
+            raise ConfigError(
+                f"friction model has {self.friction.n_annulus} annulus segments but well '{well.name}' "
+                f"has {well.n_annulus} annulus sensors"
+            )
+        n = well.n_annulus
+        self._sw = scaled_well(well)
+        self._n = n
+        self._names = estimate_columns(n)
+        self._pa_columns = columns.annulus_pressures(n)
+        if initial_theta is not None:
+            initial_theta = [float(v) for v in np.asarray(initial_theta, dtype=float)]
+            if len(initial_theta) != 4 + n or not all(math.isfinite(v) for v in initial_theta):
+                raise ConfigError(f"initial_theta must hold {4 + n} finite values, got {initial_theta!r}")
+        self._initial_theta = initial_theta
+        self._nominal = [float(v) for v in nominal_theta(well).vector()]
+        sw = self._sw
+        chars = self.friction.all()
+        q_floor = self.settings.flow_floor_lpm
+        self._eps = [q_floor**2] + [c.value(q_floor) ** 2 for c in chars]
+        self._offsets = [c.offset_bar for c in chars]
+        a_mid = 0.5 * (well.annulus_sensor_positions_m[0] + well.annulus.length_m) / well.annulus.length_m
+        self._flow_fractions = [a_mid, *sw.segment_mid_fractions]
+        self._inertia = [sw.inertia_d, 0.0, sw.inertia_a, *sw.inertia_a_segments]
+        self._statics = [sw.G_d, 0.0, -sw.G_a, *(-g for g in sw.G_ai)]
+        self._transitions: dict[float, tuple[list, list]] = {}
+        self._choke = ScalarChoke(well.choke)
+        self.reset()
+
+    # -- streaming ---------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the states (next sample starts a new contiguous stretch); θ̂ restarts as configured."""
+        self._x: list[float] | None = None
+        self._t = math.nan
+        self._theta = list(self._initial_theta or self._nominal)
+        self._initialised = self._initial_theta is not None
+        self._init_sums = [0.0] * (4 + self._n)
+        self._init_count = 0
+        self._informative_since = math.nan
+        self._seen_stop = False
+        self._init_start = math.nan
+
+    def step(self, row: Mapping[str, float]) -> dict[str, float | bool]:
+        """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict."""
+        values = self._row_values(
+            float(row[columns.TIME]),
+            float(row[columns.PUMP_FLOW]),
+            float(row.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)),
+            float(row[columns.CHOKE_OPENING]),
+            float(row[columns.PUMP_PRESSURE]),
+            float(row[columns.CHOKE_PRESSURE]),
+            float(row[columns.CHOKE_FLOW]),
+            float(row[columns.BIT_PRESSURE]),
+            [float(row[c]) for c in self._pa_columns],
+        )
+        return dict(zip(self._names, values, strict=True))
+
+    # -- batch -------------------------------------------------------------------------------------
+    def run(self, log: Log) -> Estimates:
+        """Every row of ``log`` in time order, restarting at each segment start (same numbers as step)."""
+        if log.n_annulus != self._n:
+            raise ConfigError(
+                f"{log.source}: log has {log.n_annulus} annulus pressures but well "
+                f"'{self.well.name}' has {self._n}"
+            )
+        cols = [
+            log.column(c) if c in log.frame.columns else np.zeros(len(log))
+            for c in (
+                columns.TIME,
+                columns.PUMP_FLOW,
+                columns.BACKPRESSURE_PUMP_FLOW,
+                columns.CHOKE_OPENING,
+                columns.PUMP_PRESSURE,
+                columns.CHOKE_PRESSURE,
+                columns.CHOKE_FLOW,
+                columns.BIT_PRESSURE,
+            )
+        ]
+        data = [c.tolist() for c in cols]
+        annulus = np.column_stack([log.column(c) for c in self._pa_columns]).tolist()
+        out = np.full((len(log), len(self._names)), np.nan)
+        out[:, 0] = log.time_s
+        out[:, -1] = 0.0
+        for start, stop in log.segments:
+            self.reset()
+            for k in range(start, stop):
+                out[k] = self._row_values(*(d[k] for d in data), annulus[k])
+        frame = pd.DataFrame(out, columns=list(self._names))
+        frame["adapting"] = frame["adapting"].astype(bool)
+        return Estimates(frame=frame, n_annulus=self._n, settings=self.settings)
+
+    # -- the update --------------------------------------------------------------------------------
+    def _transition(self, dt: float) -> tuple[list, list]:
+        key = round(dt, 9)
+        if key not in self._transitions:
+            self._transitions[key] = _state_transition(self._sw, self.settings, key)
+        return self._transitions[key]
+
+    def _row_values(
+        self,
+        t: float,
+        q_p: float,
+        q_bpp: float,
+        u_c: float,
+        p_p: float,
+        p_c: float,
+        q_c: float,
+        p_d: float,
+        p_a: list[float],
+    ) -> list[float]:
+        s, sw = self.settings, self._sw
+        q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
+        inputs = (q_p, p_p, q_bpp, p_c)
+        finite = all(math.isfinite(v) for v in (t, *inputs, u_c, q_c, p_d, *p_a))
+        dq_bit_dt, dt = 0.0, math.nan
+        if self._x is None:
+            if not finite:
+                return self._output(t, [math.nan] * 4, math.nan, math.nan, False)
+            self._x = [p_p, q_p, p_c, q_p + q_bpp]  # steady start: no compression flow, no loss
+        elif finite:
+            dt = t - self._t
+            Phi, Gam = self._transition(dt)
+            x = self._x
+            q_bit_before = x[1]
+            self._x = [
+                sum(Phi[i][j] * x[j] for j in range(4)) + sum(Gam[i][j] * inputs[j] for j in range(4))
+                for i in range(4)
+            ]
+            dq_bit_dt = (self._x[1] - q_bit_before) / dt
+        else:
+            # A missing value: hold the states and parameters (the log reader bridges short gaps).
+            return self._output(t, self._x, q_p, u_c, False)
+        self._t = t
+        _, q_bit, p_c_hat, q_x = self._x
+        dp_c = (q_bit + q_bpp - q_x) / sw.compliance_a
+        q_d = 0.5 * (q_p + q_bit)
+        q_choke_model = self._choke.flow_lpm(p_c_hat, u_c)
+
+        floor = s.flow_floor_lpm
+        informative = min(q_p, q_bit, q_choke_model) >= floor and p_p <= s.max_pressure_bar
+        if not informative:
+            self._informative_since = math.nan
+            self._seen_stop = True
+        elif math.isnan(self._informative_since):
+            # A segment starting in steady flow needs no settling; flow returning after a stop does.
+            self._informative_since = t if self._seen_stop else t - s.settling_time_s
+        adapting = informative and t - self._informative_since >= s.settling_time_s - 1e-9
+        if adapting:
+            chars = self.friction.all()
+            flows = [q_d, q_bit] + [q_bit - sw.compliance_a * dp_c * f for f in self._flow_fractions]
+            pressure_diffs = [p_p - p_d, p_d - p_a[0], p_a[0] - p_c] + [
+                p_a[i] - (p_a[i + 1] if i + 1 < self._n else p_c) for i in range(self._n)
+            ]
+            regressors = [q_choke_model] + [c.value(q) for c, q in zip(chars, flows, strict=True)]
+            measured = [q_c] + [
+                dp + g - c - m * dq_bit_dt
+                for dp, g, c, m in zip(
+                    pressure_diffs, self._statics, self._offsets, self._inertia, strict=True
+                )
+            ]
+            self._adapt(regressors, measured, t, dt)
+        return self._output(t, self._x, q_p, u_c, adapting)
+
+    def _adapt(self, regressors: list[float], measured: list[float], t: float, dt: float) -> None:
+        """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step."""
+        s = self.settings
+        solutions = [r / lam for r, lam in zip(measured, regressors, strict=True)]
+        if not self._initialised:
+            if self._init_count == 0:
+                self._init_start = t
+            self._init_count += 1
+            self._init_sums = [a + b for a, b in zip(self._init_sums, solutions, strict=True)]
+            self._theta = [v / self._init_count for v in self._init_sums]
+            self._initialised = t - self._init_start >= s.initial_solve_s - 1e-9
+        elif math.isfinite(dt):
+            rate = dt / s.parameter_time_s
+            self._theta = [
+                th + (1.0 - math.exp(-rate * lam * lam / (lam * lam + eps))) * (sol - th)
+                for th, lam, eps, sol in zip(self._theta, regressors, self._eps, solutions, strict=True)
+            ]
+        lo, hi = s.choke_band
+        self._theta[0] = min(max(self._theta[0], lo), hi)
+        self._theta[1:] = [max(v, s.theta_floor_bar) for v in self._theta[1:]]
+
+    def _output(self, t: float, x: list[float], q_p: float, u_c: float, adapting: bool) -> list[float]:
+        p_p_hat, q_bit, p_c_hat, q_x = x
+        th = self._theta
+        q_c_hat = th[0] * self._choke.flow_lpm(p_c_hat, u_c) if math.isfinite(p_c_hat + u_c) else math.nan
+        return [t, p_p_hat, p_c_hat, q_bit, q_c_hat, *th, q_c_hat - q_x, float(adapting)]

@@ -1,0 +1,1 @@
+"""Hydraulics of eq. 2 in scaled units (bar, L/min, s)."""

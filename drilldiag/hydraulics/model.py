@@ -1,0 +1,317 @@
+"""Eq. 2 in drilldiag's scaled units (bar, L/min, s) and an integrator of it with known θ.
+
+Conversion from the SI well file (``WellConfig``) to scaled units, used by the observer and the
+integrator alike:
+
+- Compliance C = V/β of eq. 2a-2b: a pressure rate of 1 bar/s stores C·1 bar/s of flow.
+  C [(L/min)/(bar/s)] = V [m³] · 1000 L/m³ · 60 s/min / β [bar].
+  Flow loop: C_d = 16.9·6e4/19000 ≈ 53 (L/min)/(bar/s), C_a = 26.4·6e4/18500 ≈ 86 (L/min)/(bar/s).
+- Inertia M of eq. 2c: M dq/dt = Δp. With Δp in bar (1e5 Pa) and q in L/min (1/60000 m³/s),
+  M [bar·s/(L/min)] = M [kg/m⁴] / (1e5 · 6e4). Flow loop: M ≈ 1.9e8 kg/m⁴ → 0.032 bar per L/min/s.
+  M is split into the drillstring part M_d = ρ L_d/A_d and annulus segments ρ L_i/A_a, scaled so their
+  sum is the file's M.
+- Friction: θ·f(q) in bar with f(1000 L/min) = 1 (drilldiag.estimation.friction).
+- Hydrostatics: WellConfig.G_d_bar, G_a_bar, G_ai_bar (eq. 2f-2i).
+- Choke: WellConfig.choke.flow_lpm (eq. 2e, L/min).
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from drilldiag.estimation.friction import FrictionModel
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.well import PA_PER_BAR, Choke, WellConfig
+
+LPM_PER_M3S = 60000.0
+LITRES_PER_M3 = 1000.0
+SECONDS_PER_MINUTE = 60.0
+
+
+@dataclass(frozen=True)
+class ScaledWell:
+    """The constants of eq. 2 in bar, L/min and s (see the module docstring for each conversion)."""
+
+    compliance_d: float  # C_d = V_d/β_d, (L/min)/(bar/s)
+    compliance_a: float  # C_a = V_a/β_a, (L/min)/(bar/s)
+    inertia_d: float  # M_d, bar·s/(L/min)
+    inertia_a_segments: tuple[float, ...]  # M_a,i, bar·s/(L/min); M_a = sum (bit to choke)
+    G_d: float
+    G_a: float
+    G_ai: tuple[float, ...]
+    #: Fraction of the annulus length (from the bit) at the middle of the whole annulus and of segment i:
+    #: the annulus flow there is q_bit − C_a ṗ_c·fraction (compression stored upstream of that point).
+    segment_mid_fractions: tuple[float, ...]
+
+    @property
+    def inertia_a(self) -> float:
+        return sum(self.inertia_a_segments)
+
+    @property
+    def inertia(self) -> float:
+        """M of eq. 2c."""
+        return self.inertia_d + self.inertia_a
+
+
+def scaled_well(well: WellConfig) -> ScaledWell:
+    """Convert a WellConfig to the scaled constants of eq. 2."""
+    rho = well.fluid_density_kg_m3
+    m_d = rho * well.drillstring.length_m / well.drillstring.area_m2
+    bounds = ((0.0, well.annulus_sensor_positions_m[0]), *well.segment_bounds_m)
+    m_a = [rho * (b - a) / well.annulus.area_m2 for a, b in bounds]
+    # The part before the first sensor belongs to no segment; keep it in the annulus total via segment 1.
+    m_a = [m_a[0] + m_a[1], *m_a[2:]]
+    scale = well.inertia_kg_m4 / (m_d + sum(m_a)) / (PA_PER_BAR * LPM_PER_M3S)
+    length = well.annulus.length_m
+    return ScaledWell(
+        compliance_d=well.drillstring.volume_m3
+        * LITRES_PER_M3
+        * SECONDS_PER_MINUTE
+        / well.drillstring.bulk_modulus_bar,
+        compliance_a=well.annulus.volume_m3
+        * LITRES_PER_M3
+        * SECONDS_PER_MINUTE
+        / well.annulus.bulk_modulus_bar,
+        inertia_d=m_d * scale,
+        inertia_a_segments=tuple(m * scale for m in m_a),
+        G_d=well.G_d_bar,
+        G_a=well.G_a_bar,
+        G_ai=well.G_ai_bar,
+        segment_mid_fractions=tuple(0.5 * (a + b) / length for a, b in well.segment_bounds_m),
+    )
+
+
+class ScalarChoke:
+    """Choke.flow_lpm (eq. 2e, θ_c = 1) for one float pair: the observer calls it twice per sample, and
+    numpy's per-call overhead would dominate its budget. Same table, same linear interpolation."""
+
+    def __init__(self, choke: Choke) -> None:
+        self._u = list(choke.opening_pct)
+        self._g = list(choke.coefficient_lpm_per_sqrt_bar)
+        self._p0 = choke.downstream_pressure_bar
+
+    def coefficient(self, u: float) -> float:
+        us, gs = self._u, self._g
+        if u <= us[0]:
+            return gs[0]
+        if u >= us[-1]:
+            return gs[-1]
+        i = bisect.bisect_right(us, u) - 1
+        return gs[i] + (gs[i + 1] - gs[i]) * (u - us[i]) / (us[i + 1] - us[i])
+
+    def flow_lpm(self, p_c: float, u: float) -> float:
+        dp = p_c - self._p0
+        return math.copysign(self.coefficient(u) * math.sqrt(abs(dp)), dp) if dp else 0.0
+
+
+@dataclass(frozen=True)
+class Theta:
+    """Known parameters θ of eq. 2j for the integrator: θ_c and θ_d, θ_b, θ_a,1..θ_a,N (bar at 1000 L/min).
+
+    θ_a = Σ θ_a,i (eq. 2i) is implied.
+    """
+
+    c: float
+    d: float
+    b: float
+    a_segments: tuple[float, ...]
+
+    @property
+    def a(self) -> float:
+        return sum(self.a_segments)
+
+    def vector(self) -> np.ndarray:
+        """[θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] in the order of eq. 2j."""
+        return np.array([self.c, self.d, self.b, self.a, *self.a_segments])
+
+
+@dataclass(frozen=True)
+class Operation:
+    """What the crew does, as functions of time (s): pump flow, back-pressure pump, choke, losses.
+
+    choke_setpoint_bar: p_c set-point followed by a PI choke controller (the MPD system's job).
+    loss_lpm: flow leaving the annulus just above the bit (negative = influx), for tests of Δq̂.
+    """
+
+    pump_lpm: Callable[[float], float]
+    choke_setpoint_bar: Callable[[float], float]
+    backpressure_pump_lpm: Callable[[float], float] = lambda t: 0.0
+    loss_lpm: Callable[[float], float] = lambda t: 0.0
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Standard deviations of white measurement noise (bar, L/min)."""
+
+    pressure_bar: float = 0.0
+    flow_lpm: float = 0.0
+
+
+def _pressures(
+    sw: ScaledWell,
+    fm: FrictionModel,
+    th: Theta,
+    q_p: float,
+    q_bit: float,
+    dq_dt: float,
+    dp_p: float,
+    dp_c: float,
+    loss: float,
+    distributed: bool,
+) -> tuple[float, float, list[float]]:
+    """Friction + inertia pressure drops (drillstring, bit, annulus segments) at the current flows.
+
+    Model 2 proper (``distributed=False``): every conduit carries q_bit, no inertia split — eq. 2f-2i.
+    ``distributed=True`` is richer: drillstring friction at its mean flow (q_p + q_bit)/2, annulus
+    segments at the flow left after compression upstream of their middle, plus each part's inertia.
+    """
+    q_a = q_bit - loss
+    if not distributed:
+        segs = [t * fm.annulus_segments[i].value(q_a) for i, t in enumerate(th.a_segments)]
+        return th.d * fm.drillstring.value(q_bit), th.b * fm.bit.value(q_bit), segs
+    q_d = q_bit + 0.5 * sw.compliance_d * dp_p
+    drop_d = th.d * fm.drillstring.value(q_d) + sw.inertia_d * dq_dt
+    segs = [
+        t * fm.annulus_segments[i].value(q_a - sw.compliance_a * dp_c * sw.segment_mid_fractions[i])
+        + sw.inertia_a_segments[i] * dq_dt
+        for i, t in enumerate(th.a_segments)
+    ]
+    return drop_d, th.b * fm.bit.value(q_bit), segs
+
+
+def simulate_model2(
+    well: WellConfig,
+    friction: FrictionModel,
+    theta: Theta,
+    operation: Operation,
+    duration_s: float,
+    *,
+    sample_period_s: float = 0.1,
+    substeps: int = 5,
+    noise: Noise | None = None,
+    seed: int = 0,
+    distributed: bool = False,
+    choke_gain_pct_per_bar: float = 4.0,
+    choke_reset_time_s: float = 5.0,
+) -> Log:
+    """Integrate eq. 2a-2c (RK4, ``substeps`` per sample) with known θ and return the canonical log.
+
+    Starts at steady state for the operation at t = 0. The choke follows the set-point through a PI
+    controller on opening (gain in % per bar, reset time in s) with the choke table's inverse as
+    feedforward. Columns ``ref_q_bit_lpm`` and ``ref_q_loss_lpm`` hold the truth.
+    """
+    sw = scaled_well(well)
+    choke = well.choke
+    n = round(duration_s / sample_period_s) + 1
+    h = sample_period_s / substeps
+    static = sw.G_a - sw.G_d  # p_p − p_c at rest
+
+    def choke_flow(p_c: float, u: float) -> float:
+        return theta.c * float(choke.flow_lpm(p_c, u))
+
+    def rhs(t: float, s: list[float], u: float) -> list[float]:
+        p_p, p_c, q = s
+        q_p, loss, bpp = operation.pump_lpm(t), operation.loss_lpm(t), operation.backpressure_pump_lpm(t)
+        dp_p = (q_p - q) / sw.compliance_d
+        dp_c = (q - loss + bpp - choke_flow(p_c, u)) / sw.compliance_a
+        # Inertia terms depend on dq/dt: solve M dq/dt = p_p − p_c − static − friction(dq/dt) (linear).
+        d0, b0, a0 = _pressures(sw, friction, theta, q_p, q, 0.0, dp_p, dp_c, loss, distributed)
+        dq = (p_p - p_c - static - d0 - b0 - sum(a0)) / sw.inertia
+        return [dp_p, dp_c, dq]
+
+    # Steady state at t = 0: q_bit = q_p, p_c at its set-point, choke opened to pass the flow.
+    q0 = operation.pump_lpm(0.0)
+    pc0 = operation.choke_setpoint_bar(0.0)
+    loss0, bpp0 = operation.loss_lpm(0.0), operation.backpressure_pump_lpm(0.0)
+    d0, b0, a0 = _pressures(sw, friction, theta, q0, q0, 0.0, 0.0, 0.0, loss0, distributed)
+    state = [pc0 + static + d0 + b0 + sum(a0), pc0, q0]
+    g_needed = (q0 - loss0 + bpp0) / (theta.c * math.sqrt(max(pc0 - choke.downstream_pressure_bar, 1e-6)))
+    u = float(choke.opening_for(g_needed))
+    integral = 0.0
+
+    rows = np.empty((n, 8 + well.n_annulus))
+    truth = np.empty((n, 2))
+    t = 0.0
+    for k in range(n):
+        t = k * sample_period_s
+        derivative = rhs(t, state, u)
+        q_p, loss, bpp = operation.pump_lpm(t), operation.loss_lpm(t), operation.backpressure_pump_lpm(t)
+        p_p, p_c, q = state
+        drop_d, drop_b, segs = _pressures(
+            sw, friction, theta, q_p, q, derivative[2], derivative[0], derivative[1], loss, distributed
+        )
+        if not distributed:
+            # Eq. 2f-2i are algebraic; the lumped inertia sits between p_p and the bit in model 2.
+            drop_d += sw.inertia * derivative[2]
+        p_d = p_p + sw.G_d - drop_d
+        p_a = [p_d - drop_b]
+        for i in range(well.n_annulus - 1):
+            p_a.append(p_a[-1] - segs[i] - sw.G_ai[i])
+        rows[k] = [t, q_p, bpp, u, p_p, p_c, choke_flow(p_c, u), p_d, *p_a]
+        truth[k] = (q, loss)
+        # Choke PI controller, then integrate one sample.
+        error = p_c - operation.choke_setpoint_bar(t)
+        integral += error * sample_period_s / choke_reset_time_s
+        g_ff = (q - loss + bpp) / (theta.c * math.sqrt(max(operation.choke_setpoint_bar(t), 1e-6)))
+        u = float(np.clip(choke.opening_for(g_ff) + choke_gain_pct_per_bar * (error + integral), 0.0, 100.0))
+        for j in range(substeps):
+            tj = t + j * h
+            k1 = rhs(tj, state, u)
+            k2 = rhs(tj + h / 2, [s + h / 2 * d for s, d in zip(state, k1, strict=True)], u)
+            k3 = rhs(tj + h / 2, [s + h / 2 * d for s, d in zip(state, k2, strict=True)], u)
+            k4 = rhs(tj + h, [s + h * d for s, d in zip(state, k3, strict=True)], u)
+            state = [
+                s + h / 6 * (a + 2 * b + 2 * c + d)
+                for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)
+            ]
+
+    names = list(columns.canonical(well.n_annulus))
+    frame = pd.DataFrame(rows, columns=names)
+    if noise is not None:
+        rng = np.random.default_rng(seed)
+        for c in columns.pressures(well.n_annulus):
+            frame[c] += rng.normal(0.0, noise.pressure_bar, n)
+        for c in (columns.PUMP_FLOW, columns.CHOKE_FLOW):
+            frame[c] += rng.normal(0.0, noise.flow_lpm, n)
+    frame["ref_q_bit_lpm"] = truth[:, 0]
+    frame["ref_q_loss_lpm"] = truth[:, 1]
+    return Log(
+        frame=frame,
+        source="<simulate_model2>",
+        n_annulus=well.n_annulus,
+        sample_period_s=sample_period_s,
+        segments=((0, n),),
+        bridged=np.zeros(n, dtype=bool),
+    )
+
+
+def nominal_theta(well: WellConfig) -> Theta:
+    """θ from the well file's physics (bar at 1000 L/min): Darcy–Weisbach pipe and annulus, orifice bit.
+
+    The observer's fallback before any flow has been seen; θ_c = 1 (the choke table taken as right).
+    """
+    from drilldiag.estimation.friction import REFERENCE_FLOW_LPM, _darcy_factor
+
+    rho, mu = well.fluid_density_kg_m3, well.fluid_viscosity_pa_s
+    q = REFERENCE_FLOW_LPM / LPM_PER_M3S
+
+    def pipe_bar(conduit, length_m: float) -> float:
+        v = q / conduit.area_m2
+        reynolds = rho * v * conduit.hydraulic_diameter_m / mu
+        factor = _darcy_factor(reynolds, conduit.roughness_m / conduit.hydraulic_diameter_m)
+        return factor * length_m / conduit.hydraulic_diameter_m * rho * v * v / 2 / PA_PER_BAR
+
+    bit = rho * q * q / (2 * (well.bit.discharge_coefficient * well.bit.nozzle_area_m2) ** 2) / PA_PER_BAR
+    return Theta(
+        c=1.0,
+        d=pipe_bar(well.drillstring, well.drillstring.length_m),
+        b=bit,
+        a_segments=tuple(pipe_bar(well.annulus, b - a) for a, b in well.segment_bounds_m),
+    )
