@@ -46,3 +46,9 @@ def tmp_log(tmp_path: Path) -> Callable[..., Path]:
         return path
 
     return make
+
+
+@pytest.fixture
+def log_frame() -> Callable[..., pd.DataFrame]:
+    """Factory of valid canonical frames: ``log_frame(n=200, period_s=0.1, n_annulus=4, seed=0)``."""
+    return canonical_frame

@@ -47,9 +47,7 @@ class Log:
         """Rows with start_s <= t < end_s, segments clipped to them."""
         t = self.time_s
         lo, hi = int(np.searchsorted(t, start_s, "left")), int(np.searchsorted(t, end_s, "left"))
-        segs = tuple(
-            (max(a, lo) - lo, min(b, hi) - lo) for a, b in self.segments if min(b, hi) > max(a, lo)
-        )
+        segs = tuple((max(a, lo) - lo, min(b, hi) - lo) for a, b in self.segments if min(b, hi) > max(a, lo))
         return Log(
             frame=self.frame.iloc[lo:hi].reset_index(drop=True),
             source=self.source,

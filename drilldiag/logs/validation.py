@@ -9,8 +9,8 @@ Thresholds (module constants, documented in docs/log_formats.md):
 * choke opening outside 0–100 % by more than ``CHOKE_TOLERANCE_PCT`` is impossible;
 * flow below ``−FLOW_TOLERANCE_LPM`` is impossible (smaller negative readings are meter noise at rest and
   are kept as measured);
-* sampling is regular when every step is within ``JITTER_FRACTION`` of the median step, otherwise the log
-  is resampled onto the median step;
+* sampling is regular when every step is within ``JITTER_FRACTION`` of the period (the median step,
+  snapped to a round logger period within ``SNAP_FRACTION``), otherwise the log is resampled onto it;
 * NaN gaps of at most ``MAX_BRIDGE_S`` are bridged linearly, longer ones split the log into segments.
 """
 
@@ -29,6 +29,7 @@ MIN_PRESSURE_BAR = -1.0
 CHOKE_TOLERANCE_PCT = 0.5
 FLOW_TOLERANCE_LPM = 10.0
 JITTER_FRACTION = 0.01
+SNAP_FRACTION = 0.02
 MAX_BRIDGE_S = 2.0
 #: Values beyond these cannot be bar or L/min on any rig: the unit is wrong (psi, kPa, Pa, mL/min ...).
 MAX_SURFACE_PRESSURE_BAR = 1035.0  # 15 000 psi, the highest-rated surface MPD equipment
@@ -209,10 +210,16 @@ def check_units_plausible(frame: pd.DataFrame, n_annulus: int, declared: set[str
 
 
 def regular_period(t: np.ndarray) -> tuple[float, bool]:
-    """(median sampling step to 4 significant digits, whether every step is within JITTER_FRACTION of it)."""
+    """(sampling period, whether every step is within JITTER_FRACTION of it).
+
+    The period is the median step, snapped to a round logger period (1, 2, 2.5 or 5 × 10^k s) when
+    within ``SNAP_FRACTION`` of one: clock jitter must not leave a 0.1006 s grid for a 10 Hz logger.
+    """
     dt = np.diff(t)
-    # 4 significant digits: clock jitter must not leave a grid step of 0.10002 s for a 10 Hz logger.
-    period = float(f"{np.median(dt):.4g}")
+    median = float(np.median(dt))
+    decade = 10.0 ** np.floor(np.log10(median))
+    nearest = min((m * decade for m in (1.0, 2.0, 2.5, 5.0, 10.0)), key=lambda p: abs(p - median))
+    period = float(nearest) if abs(nearest - median) <= SNAP_FRACTION * median else median
     return period, bool(np.all(np.abs(dt - period) <= JITTER_FRACTION * period))
 
 
