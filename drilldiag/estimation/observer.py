@@ -156,10 +156,13 @@ class Estimates:
 
 
 def _state_transition(sw: ScaledWell, settings: ObserverSettings, dt: float) -> tuple[list, list]:
-    """Exact discretisation (Φ, Γ) of the linear state filter, inputs [q_p, p_p, q_bpp, p_c] held."""
+    """Exact discretisation (Φ, Γ) of the linear state filter.
+
+    Inputs held over the sample: [q_p, p_p, q_bpp − q̂_c, p_c, a], a the momentum acceleration of eq. 2c.
+    """
     k1, k2 = 2.0 / settings.state_time_s, 1.0 / settings.state_time_s**2
     cd, ca = sw.compliance_d, sw.compliance_a
-    # state [p̂_p, q̂_bit, p̂_c, q̂_x]
+    # state [p̂_p, q̂_bit, p̂_c, q̂_loss]; inputs [q_p, p_p, q_bpp − q̂_c, p_c, a]
     A = np.array(
         [
             [-k1, -1 / cd, 0.0, 0.0],
@@ -170,13 +173,13 @@ def _state_transition(sw: ScaledWell, settings: ObserverSettings, dt: float) -> 
     )
     B = np.array(
         [
-            [1 / cd, k1, 0.0, 0.0],
-            [0.0, -k2 * cd, 0.0, 0.0],
-            [0.0, 0.0, 1 / ca, k1],
-            [0.0, 0.0, 0.0, -k2 * ca],
+            [1 / cd, k1, 0.0, 0.0, 0.0],
+            [0.0, -k2 * cd, 0.0, 0.0, 1.0],
+            [0.0, 0.0, 1 / ca, k1, 0.0],
+            [0.0, 0.0, 0.0, -k2 * ca, 0.0],
         ]
     )
-    big = np.zeros((8, 8))
+    big = np.zeros((9, 9))
     big[:4, :4], big[:4, 4:] = A, B
     E = expm(big * dt)
     return E[:4, :4].tolist(), E[:4, 4:].tolist()
@@ -227,6 +230,9 @@ class AdaptiveObserver:
         self._flow_fractions = [a_mid, *sw.segment_mid_fractions]
         self._inertia = [sw.inertia_d, 0.0, sw.inertia_a, *sw.inertia_a_segments]
         self._statics = [sw.G_d, 0.0, -sw.G_a, *(-g for g in sw.G_ai)]
+        self._chars = chars
+        self._static_drop = sw.G_a - sw.G_d  # p_p − p_c at rest
+        self._total_offset = sum(self._offsets[:3])
         self._transitions: dict[float, tuple[list, list]] = {}
         self._choke = ScalarChoke(well.choke)
         self.reset()
@@ -314,34 +320,31 @@ class AdaptiveObserver:
     ) -> list[float]:
         s, sw = self.settings, self._sw
         q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
-        inputs = (q_p, p_p, q_bpp, p_c)
-        finite = all(math.isfinite(v) for v in (t, *inputs, u_c, q_c, p_d, *p_a))
+        finite = all(math.isfinite(v) for v in (t, q_p, p_p, q_bpp, p_c, u_c, q_c, p_d, *p_a))
+        if not finite:
+            # A missing value: hold states and parameters (the log reader bridges short gaps).
+            x = self._x or [math.nan] * 4
+            return self._output(t, x, math.nan, False)
+        q_choke_model = self._choke.flow_lpm(p_c, u_c)  # q_c(p_c, u_c) of eq. 2e, θ_c = 1
+        net_choke_side = q_bpp - self._theta[0] * q_choke_model
         dq_bit_dt, dt = 0.0, math.nan
         if self._x is None:
-            if not finite:
-                return self._output(t, [math.nan] * 4, math.nan, math.nan, False)
-            self._x = [p_p, q_p, p_c, q_p + q_bpp]  # steady start: no compression flow, no loss
-        elif finite:
+            self._x = [p_p, q_p, p_c, 0.0]  # steady start: no compression flow, no loss
+        else:
             dt = t - self._t
             Phi, Gam = self._transition(dt)
             x = self._x
-            q_bit_before = x[1]
+            u = (q_p, p_p, net_choke_side, p_c, self._momentum(x, q_p, net_choke_side, p_p, p_c, dt))
             self._x = [
-                sum(Phi[i][j] * x[j] for j in range(4)) + sum(Gam[i][j] * inputs[j] for j in range(4))
+                sum(Phi[i][j] * x[j] for j in range(4)) + sum(Gam[i][j] * u[j] for j in range(5))
                 for i in range(4)
             ]
-            dq_bit_dt = (self._x[1] - q_bit_before) / dt
-        else:
-            # A missing value: hold the states and parameters (the log reader bridges short gaps).
-            return self._output(t, self._x, q_p, u_c, False)
+            dq_bit_dt = (self._x[1] - x[1]) / dt
         self._t = t
-        _, q_bit, p_c_hat, q_x = self._x
-        dp_c = (q_bit + q_bpp - q_x) / sw.compliance_a
-        q_d = 0.5 * (q_p + q_bit)
-        q_choke_model = self._choke.flow_lpm(p_c_hat, u_c)
+        _, q_bit, _, q_loss = self._x
+        dp_c = (q_bit + net_choke_side - q_loss) / sw.compliance_a
 
-        floor = s.flow_floor_lpm
-        informative = min(q_p, q_bit, q_choke_model) >= floor and p_p <= s.max_pressure_bar
+        informative = min(q_p, q_bit, q_choke_model) >= s.flow_floor_lpm and p_p <= s.max_pressure_bar
         if not informative:
             self._informative_since = math.nan
             self._seen_stop = True
@@ -350,12 +353,13 @@ class AdaptiveObserver:
             self._informative_since = t if self._seen_stop else t - s.settling_time_s
         adapting = informative and t - self._informative_since >= s.settling_time_s - 1e-9
         if adapting:
-            chars = self.friction.all()
-            flows = [q_d, q_bit] + [q_bit - sw.compliance_a * dp_c * f for f in self._flow_fractions]
+            flows = [0.5 * (q_p + q_bit), q_bit] + [
+                q_bit - sw.compliance_a * dp_c * f for f in self._flow_fractions
+            ]
             pressure_diffs = [p_p - p_d, p_d - p_a[0], p_a[0] - p_c] + [
                 p_a[i] - (p_a[i + 1] if i + 1 < self._n else p_c) for i in range(self._n)
             ]
-            regressors = [q_choke_model] + [c.value(q) for c, q in zip(chars, flows, strict=True)]
+            regressors = [q_choke_model] + [c.value(q) for c, q in zip(self._chars, flows, strict=True)]
             measured = [q_c] + [
                 dp + g - c - m * dq_bit_dt
                 for dp, g, c, m in zip(
@@ -363,7 +367,28 @@ class AdaptiveObserver:
                 )
             ]
             self._adapt(regressors, measured, t, dt)
-        return self._output(t, self._x, q_p, u_c, adapting)
+        return self._output(t, self._x, q_choke_model, adapting)
+
+    def _momentum(
+        self, x: list[float], q_p: float, net_choke_side: float, p_p: float, p_c: float, dt: float
+    ) -> float:
+        """dq_bit/dt of eq. 2c, M⁻¹(p_p − p_c − ΔG − F(θ̂, q̂)), linearly implicit over the sample.
+
+        F'(q) ≈ 2 F_friction/q (exact for q², an upper bound for flatter shapes) in the denominator
+        makes the step stable for any dt, as the continuous term is (dF/dq ≥ 0 only adds damping).
+        """
+        sw, th = self._sw, self._theta
+        q_bit = x[1]
+        dp_c = (q_bit + net_choke_side - x[3]) / sw.compliance_a
+        fd, fb, fa = self._chars[:3]
+        friction = (
+            th[1] * fd.value(0.5 * (q_p + q_bit))
+            + th[2] * fb.value(q_bit)
+            + th[3] * fa.value(q_bit - sw.compliance_a * dp_c * self._flow_fractions[0])
+        )
+        drive = p_p - p_c - self._static_drop - friction - self._total_offset
+        slope = 2.0 * abs(friction) / max(abs(q_bit), self.settings.flow_floor_lpm)
+        return drive / (sw.inertia + dt * slope)
 
     def _adapt(self, regressors: list[float], measured: list[float], t: float, dt: float) -> None:
         """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step."""
@@ -386,8 +411,8 @@ class AdaptiveObserver:
         self._theta[0] = min(max(self._theta[0], lo), hi)
         self._theta[1:] = [max(v, s.theta_floor_bar) for v in self._theta[1:]]
 
-    def _output(self, t: float, x: list[float], q_p: float, u_c: float, adapting: bool) -> list[float]:
-        p_p_hat, q_bit, p_c_hat, q_x = x
+    def _output(self, t: float, x: list[float], q_choke_model: float, adapting: bool) -> list[float]:
+        p_p_hat, q_bit, p_c_hat, q_loss = x
         th = self._theta
-        q_c_hat = th[0] * self._choke.flow_lpm(p_c_hat, u_c) if math.isfinite(p_c_hat + u_c) else math.nan
-        return [t, p_p_hat, p_c_hat, q_bit, q_c_hat, *th, q_c_hat - q_x, float(adapting)]
+        # Δq̂ = q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c, which the state equations make equal to −q̂_loss.
+        return [t, p_p_hat, p_c_hat, q_bit, th[0] * q_choke_model, *th, -q_loss, float(adapting)]
