@@ -23,6 +23,7 @@ up as a friction change when the pump rate moves.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -58,6 +59,30 @@ def _darcy_factor(reynolds: float, relative_roughness: float) -> float:
     return (1.0 - w) * 64.0 / LAMINAR_REYNOLDS + w * turbulent
 
 
+def _scalar_shape(c: FrictionCharacteristic) -> Callable[[float], float]:
+    """f(q) as a closure over the characteristic's constants (a hot path: no attribute lookups)."""
+    inv_ref = 1.0 / REFERENCE_FLOW_LPM
+    if c.shape == "orifice":
+        return lambda q: q * inv_ref * abs(q * inv_ref)
+    if c.shape == "power":
+        e = c.exponent
+        return lambda q: math.copysign(abs(q * inv_ref) ** e, q)
+    re_per_lpm, eps = c.reynolds_per_lpm, c.relative_roughness
+    inv_factor_ref = 1.0 / _darcy_factor(re_per_lpm * REFERENCE_FLOW_LPM, eps)
+    rough, log10 = eps / 3.7, math.log10
+
+    def darcy(q: float) -> float:
+        r = q * inv_ref
+        re = re_per_lpm * abs(q)
+        if re >= TURBULENT_REYNOLDS:
+            factor = 0.25 / log10(rough + 5.74 * re**-0.9) ** 2
+        else:
+            factor = _darcy_factor(re, eps)
+        return factor * inv_factor_ref * r * abs(r)
+
+    return darcy
+
+
 @dataclass(frozen=True)
 class FrictionCharacteristic:
     """One f(q) of eq. 2d/2f-2i, scaled so that f(1000 L/min) = 1 (θ in bar at 1000 L/min).
@@ -75,19 +100,15 @@ class FrictionCharacteristic:
     offset_bar: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.shape == "darcy":
-            reference = _darcy_factor(self.reynolds_per_lpm * REFERENCE_FLOW_LPM, self.relative_roughness)
-            object.__setattr__(self, "_reference_factor", reference)
+        object.__setattr__(self, "_scalar", _scalar_shape(self))
 
     def value(self, q_lpm: float) -> float:
         """f(q) for one flow in L/min (plain float arithmetic: the observer calls it every sample)."""
-        r = q_lpm / REFERENCE_FLOW_LPM
-        if self.shape == "orifice":
-            return r * abs(r)
-        if self.shape == "power":
-            return math.copysign(abs(r) ** self.exponent, r)
-        factor = _darcy_factor(self.reynolds_per_lpm * abs(q_lpm), self.relative_roughness)
-        return factor / self._reference_factor * r * abs(r)
+        return self._scalar(q_lpm)
+
+    def scalar(self) -> Callable[[float], float]:
+        """The float function behind :meth:`value`, for loops that call it many times per sample."""
+        return self._scalar
 
     def __call__(self, q_lpm: np.ndarray | float) -> np.ndarray:
         """f(q) element-wise for an array of flows in L/min."""

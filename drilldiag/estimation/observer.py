@@ -229,11 +229,14 @@ class AdaptiveObserver:
         a_mid = 0.5 * (well.annulus_sensor_positions_m[0] + well.annulus.length_m) / well.annulus.length_m
         self._flow_fractions = [a_mid, *sw.segment_mid_fractions]
         self._inertia = [sw.inertia_d, 0.0, sw.inertia_a, *sw.inertia_a_segments]
-        self._statics = [sw.G_d, 0.0, -sw.G_a, *(-g for g in sw.G_ai)]
-        self._chars = chars
+        # Constant part of each measured friction loss: hydrostatics of eq. 2f-2i minus the offset.
+        statics = [sw.G_d, 0.0, -sw.G_a, *(-g for g in sw.G_ai)]
+        self._constants = [g - c for g, c in zip(statics, self._offsets, strict=True)]
+        self._shapes = [c.scalar() for c in chars]
         self._static_drop = sw.G_a - sw.G_d  # p_p − p_c at rest
+        self._total_inertia = sw.inertia
         self._total_offset = sum(self._offsets[:3])
-        self._transitions: dict[float, tuple[list, list]] = {}
+        self._transitions: dict[float, list[list[float]]] = {}
         self._choke = ScalarChoke(well.choke)
         self.reset()
 
@@ -249,6 +252,7 @@ class AdaptiveObserver:
         self._informative_since = math.nan
         self._seen_stop = False
         self._init_start = math.nan
+        self._regressors = [0.0] * (4 + self._n)  # λ of eq. 6g at the previous sample
 
     def step(self, row: Mapping[str, float]) -> dict[str, float | bool]:
         """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict."""
@@ -291,19 +295,23 @@ class AdaptiveObserver:
         out = np.full((len(log), len(self._names)), np.nan)
         out[:, 0] = log.time_s
         out[:, -1] = 0.0
+        row_values = self._row_values
         for start, stop in log.segments:
             self.reset()
-            for k in range(start, stop):
-                out[k] = self._row_values(*(d[k] for d in data), annulus[k])
+            rows = [row_values(*(d[k] for d in data), annulus[k]) for k in range(start, stop)]
+            if rows:
+                out[start:stop] = rows
         frame = pd.DataFrame(out, columns=list(self._names))
         frame["adapting"] = frame["adapting"].astype(bool)
         return Estimates(frame=frame, n_annulus=self._n, settings=self.settings)
 
     # -- the update --------------------------------------------------------------------------------
-    def _transition(self, dt: float) -> tuple[list, list]:
+    def _transition(self, dt: float) -> list[list[float]]:
+        """Rows [Φ_i | Γ_i] of the exact discretisation for this sample period (cached)."""
         key = round(dt, 9)
         if key not in self._transitions:
-            self._transitions[key] = _state_transition(self._sw, self.settings, key)
+            Phi, Gam = _state_transition(self._sw, self.settings, key)
+            self._transitions[key] = [p + g for p, g in zip(Phi, Gam, strict=True)]
         return self._transitions[key]
 
     def _row_values(
@@ -318,31 +326,33 @@ class AdaptiveObserver:
         p_d: float,
         p_a: list[float],
     ) -> list[float]:
-        s, sw = self.settings, self._sw
+        s, th = self.settings, self._theta
         q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
-        finite = all(math.isfinite(v) for v in (t, q_p, p_p, q_bpp, p_c, u_c, q_c, p_d, *p_a))
-        if not finite:
+        if not math.isfinite(t + q_p + p_p + q_bpp + p_c + u_c + q_c + p_d + sum(p_a)):
             # A missing value: hold states and parameters (the log reader bridges short gaps).
-            x = self._x or [math.nan] * 4
-            return self._output(t, x, math.nan, False)
+            return self._output(t, self._x or [math.nan] * 4, math.nan, False)
         q_choke_model = self._choke.flow_lpm(p_c, u_c)  # q_c(p_c, u_c) of eq. 2e, θ_c = 1
-        net_choke_side = q_bpp - self._theta[0] * q_choke_model
+        net_choke_side = q_bpp - th[0] * q_choke_model
         dq_bit_dt, dt = 0.0, math.nan
         if self._x is None:
             self._x = [p_p, q_p, p_c, 0.0]  # steady start: no compression flow, no loss
         else:
             dt = t - self._t
-            Phi, Gam = self._transition(dt)
-            x = self._x
-            u = (q_p, p_p, net_choke_side, p_c, self._momentum(x, q_p, net_choke_side, p_p, p_c, dt))
+            x0, x1, x2, x3 = self._x
+            rows = self._transition(dt)
+            u4 = self._momentum(x1, p_p - p_c, dt)
             self._x = [
-                sum(Phi[i][j] * x[j] for j in range(4)) + sum(Gam[i][j] * u[j] for j in range(5))
-                for i in range(4)
+                r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3
+                + r[4] * q_p + r[5] * p_p + r[6] * net_choke_side + r[7] * p_c + r[8] * u4
+                for r in rows
             ]
-            dq_bit_dt = (self._x[1] - x[1]) / dt
+            dq_bit_dt = (self._x[1] - x1) / dt
         self._t = t
-        _, q_bit, _, q_loss = self._x
-        dp_c = (q_bit + net_choke_side - q_loss) / sw.compliance_a
+        q_bit, q_loss = self._x[1], self._x[3]
+        compression_a = q_bit + net_choke_side - q_loss  # C_a ṗ̂_c
+        flows = [0.5 * (q_p + q_bit), q_bit] + [q_bit - compression_a * f for f in self._flow_fractions]
+        regressors = [q_choke_model] + [f(q) for f, q in zip(self._shapes, flows, strict=True)]
+        self._regressors = regressors
 
         informative = min(q_p, q_bit, q_choke_model) >= s.flow_floor_lpm and p_p <= s.max_pressure_bar
         if not informative:
@@ -353,42 +363,28 @@ class AdaptiveObserver:
             self._informative_since = t if self._seen_stop else t - s.settling_time_s
         adapting = informative and t - self._informative_since >= s.settling_time_s - 1e-9
         if adapting:
-            flows = [0.5 * (q_p + q_bit), q_bit] + [
-                q_bit - sw.compliance_a * dp_c * f for f in self._flow_fractions
-            ]
-            pressure_diffs = [p_p - p_d, p_d - p_a[0], p_a[0] - p_c] + [
-                p_a[i] - (p_a[i + 1] if i + 1 < self._n else p_c) for i in range(self._n)
-            ]
-            regressors = [q_choke_model] + [c.value(q) for c, q in zip(self._chars, flows, strict=True)]
+            upstream = [p_p, p_d, *p_a]
+            downstream = [p_d, p_a[0], p_c, *p_a[1:], p_c]
+            upstream.insert(3, p_a[0])  # θ_a's difference p_a1 − p_c sits between bit and segments
             measured = [q_c] + [
-                dp + g - c - m * dq_bit_dt
-                for dp, g, c, m in zip(
-                    pressure_diffs, self._statics, self._offsets, self._inertia, strict=True
-                )
+                up - down + k - m * dq_bit_dt
+                for up, down, k, m in zip(upstream, downstream, self._constants, self._inertia, strict=True)
             ]
             self._adapt(regressors, measured, t, dt)
         return self._output(t, self._x, q_choke_model, adapting)
 
-    def _momentum(
-        self, x: list[float], q_p: float, net_choke_side: float, p_p: float, p_c: float, dt: float
-    ) -> float:
+    def _momentum(self, q_bit: float, p_p_minus_p_c: float, dt: float) -> float:
         """dq_bit/dt of eq. 2c, M⁻¹(p_p − p_c − ΔG − F(θ̂, q̂)), linearly implicit over the sample.
 
-        F'(q) ≈ 2 F_friction/q (exact for q², an upper bound for flatter shapes) in the denominator
-        makes the step stable for any dt, as the continuous term is (dF/dq ≥ 0 only adds damping).
+        F is taken at the previous sample's flows (its regressors). F'(q) ≈ 2 F/q (exact for q², an
+        upper bound for flatter shapes) in the denominator makes the step stable for any dt, as the
+        continuous term is (dF/dq ≥ 0 only adds damping).
         """
-        sw, th = self._sw, self._theta
-        q_bit = x[1]
-        dp_c = (q_bit + net_choke_side - x[3]) / sw.compliance_a
-        fd, fb, fa = self._chars[:3]
-        friction = (
-            th[1] * fd.value(0.5 * (q_p + q_bit))
-            + th[2] * fb.value(q_bit)
-            + th[3] * fa.value(q_bit - sw.compliance_a * dp_c * self._flow_fractions[0])
-        )
-        drive = p_p - p_c - self._static_drop - friction - self._total_offset
+        th, lam = self._theta, self._regressors
+        friction = th[1] * lam[1] + th[2] * lam[2] + th[3] * lam[3]
+        drive = p_p_minus_p_c - self._static_drop - friction - self._total_offset
         slope = 2.0 * abs(friction) / max(abs(q_bit), self.settings.flow_floor_lpm)
-        return drive / (sw.inertia + dt * slope)
+        return drive / (self._total_inertia + dt * slope)
 
     def _adapt(self, regressors: list[float], measured: list[float], t: float, dt: float) -> None:
         """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step."""
@@ -399,17 +395,20 @@ class AdaptiveObserver:
                 self._init_start = t
             self._init_count += 1
             self._init_sums = [a + b for a, b in zip(self._init_sums, solutions, strict=True)]
-            self._theta = [v / self._init_count for v in self._init_sums]
+            theta = [v / self._init_count for v in self._init_sums]
             self._initialised = t - self._init_start >= s.initial_solve_s - 1e-9
         elif math.isfinite(dt):
-            rate = dt / s.parameter_time_s
-            self._theta = [
-                th + (1.0 - math.exp(-rate * lam * lam / (lam * lam + eps))) * (sol - th)
+            rate, exp = -dt / s.parameter_time_s, math.exp
+            theta = [
+                th + (1.0 - exp(rate * lam * lam / (lam * lam + eps))) * (sol - th)
                 for th, lam, eps, sol in zip(self._theta, regressors, self._eps, solutions, strict=True)
             ]
+        else:
+            return
         lo, hi = s.choke_band
-        self._theta[0] = min(max(self._theta[0], lo), hi)
-        self._theta[1:] = [max(v, s.theta_floor_bar) for v in self._theta[1:]]
+        floor = s.theta_floor_bar
+        theta[0] = min(max(theta[0], lo), hi)
+        self._theta = [theta[0]] + [v if v > floor else floor for v in theta[1:]]
 
     def _output(self, t: float, x: list[float], q_choke_model: float, adapting: bool) -> list[float]:
         p_p_hat, q_bit, p_c_hat, q_loss = x
