@@ -1,0 +1,321 @@
+"""The one seam between the dashboard and the drilldiag core: read logs, run diagnoses, cache results.
+
+Only ids and settings travel to the browser; the logs and diagnoses stay here, in a ``diskcache`` under
+``cache_dir`` keyed by a hash of the log's bytes, the calibration interval and the settings, so every
+worker process (and the background-callback processes) shares them and two sessions never mix: a session
+only ever holds the keys of what it asked for.
+
+``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same five methods.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import diskcache
+import numpy as np
+
+from drilldiag.errors import DrilldiagError, LogError
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.results import Diagnosis
+from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.well import WellConfig, load_well
+
+UPLOAD_PREFIX = "upload:"
+LOG_SUFFIXES = (".csv", ".parquet", ".las")
+#: Default H0 interval when a log has no truth file: its first quarter, at most 10 minutes.
+DEFAULT_CALIBRATION_FRACTION = 0.25
+DEFAULT_CALIBRATION_MAX_S = 600.0
+MEMORY_ITEMS = 6
+MIN_FIT_SAMPLES = 20
+
+
+class Core(Protocol):
+    """What the dashboard needs from drilldiag."""
+
+    def read_log(self, source: Path | bytes, name: str) -> Log: ...
+
+    def diagnose(
+        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
+    ) -> tuple[Diagnosis, dict[str, tuple[float, float]] | None]: ...
+
+    def fit_weibull(self, g: np.ndarray) -> Any: ...
+
+    def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def false_alarms_per_hour(self, p_fa: float, sample_rate_hz: float, window: int) -> float: ...
+
+    def empirical_exceedance(self, g: np.ndarray, h: float) -> float: ...
+
+
+class DrilldiagCore:
+    """The real core: drilldiag.logs.read_log, Diagnoser, and drilldiag.detection.thresholds."""
+
+    def __init__(self, well: WellConfig) -> None:
+        self.well = well
+
+    def read_log(self, source: Path | bytes, name: str) -> Log:
+        from drilldiag.logs import read_log
+
+        return read_log(source, well=self.well, name=name)
+
+    def diagnose(
+        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
+    ) -> tuple[Diagnosis, dict[str, tuple[float, float]] | None]:
+        from drilldiag.pipeline.diagnoser import Diagnoser
+
+        diagnoser = Diagnoser(self.well, settings)
+        calibration = diagnoser.calibrate(log, interval_s)
+        return diagnoser.run(log, calibration), _calibration_band(calibration)
+
+    def fit_weibull(self, g: np.ndarray) -> Any:
+        from drilldiag.detection.thresholds import fit_weibull
+
+        return fit_weibull(g)
+
+    def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from drilldiag.detection.thresholds import probability_plot
+
+        plot = probability_plot(g)
+        return np.asarray(plot[0], float), np.asarray(plot[1], float)
+
+    def false_alarms_per_hour(self, p_fa: float, sample_rate_hz: float, window: int) -> float:
+        from drilldiag.detection.thresholds import false_alarms_per_hour
+
+        return float(false_alarms_per_hour(p_fa, sample_rate_hz, window))
+
+    def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
+        from drilldiag.detection.thresholds import empirical_exceedance
+
+        return float(empirical_exceedance(g, h))
+
+
+def _calibration_band(calibration: Any) -> dict[str, tuple[float, float]] | None:
+    """H0 band of each estimate from a Calibration (mean ± 3 spread), when it carries them."""
+    mean = getattr(calibration, "h0_mean", None)
+    spread = getattr(calibration, "h0_std", None)
+    if not mean or not spread:
+        return None
+    return {k: (mean[k] - 3 * spread[k], mean[k] + 3 * spread[k]) for k in mean if k in spread}
+
+
+def band_from_interval(
+    diagnosis: Diagnosis, interval_s: tuple[float, float], spread: float = 3.0
+) -> dict[str, tuple[float, float]]:
+    """H0 band mean ± 3σ of each estimate over the calibration interval (used when the core gives none)."""
+    inside = (diagnosis.time_s >= interval_s[0]) & (diagnosis.time_s < interval_s[1])
+    band = {}
+    for col in diagnosis.estimates.columns:
+        values = diagnosis.estimates[col].to_numpy(float)[inside]
+        values = values[np.isfinite(values)]
+        if values.size > 1:
+            mean, sd = float(values.mean()), float(values.std(ddof=1))
+            band[col] = (mean - spread * sd, mean + spread * sd)
+    return band
+
+
+@dataclass(frozen=True)
+class WeibullFits:
+    """Weibull fits of one statistic under H0 (calibration interval) and H1 (a selected interval)."""
+
+    h0: Any
+    h1: Any
+
+
+@dataclass(frozen=True)
+class Case:
+    """A bundled log with its one-line story, for the landing view."""
+
+    name: str
+    file: str
+    title: str
+    story: str
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """A finished diagnosis and what is needed to draw it."""
+
+    key: str
+    log_id: str
+    interval_s: tuple[float, float]
+    settings: DiagnoserSettings
+    diagnosis: Diagnosis
+    band: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+
+def _digest(*parts: bytes | str) -> str:
+    h = hashlib.sha256()
+    for part in parts:
+        h.update(part if isinstance(part, bytes) else part.encode())
+        h.update(b"\0")
+    return h.hexdigest()[:24]
+
+
+class _Memory:
+    """A few recent items per process, in front of the disk cache (values are immutable)."""
+
+    def __init__(self, size: int = MEMORY_ITEMS) -> None:
+        self.items: OrderedDict[str, Any] = OrderedDict()
+        self.size = size
+
+    def get(self, key: str, make: Callable[[], Any]) -> Any:
+        if key in self.items:
+            self.items.move_to_end(key)
+            return self.items[key]
+        value = make()
+        self.items[key] = value
+        while len(self.items) > self.size:
+            self.items.popitem(last=False)
+        return value
+
+
+class Engine:
+    """Bundled cases, uploaded logs and cached diagnoses, shared by all sessions through ``cache_dir``."""
+
+    def __init__(
+        self, sample_dir: Path, cache_dir: Path, core: Core | None = None, well: WellConfig | None = None
+    ):
+        self.sample_dir = Path(sample_dir)
+        self.well = well or load_well()
+        self.core = core or DrilldiagCore(self.well)
+        self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
+        self._memory = _Memory()
+
+    # -- logs ------------------------------------------------------------------------------------------
+    def cases(self) -> list[Case]:
+        """Bundled logs from sample_dir/index.json, or every log file there when it has no index."""
+        index = self.sample_dir / "index.json"
+        if index.is_file():
+            try:
+                return [
+                    Case(c["name"], c["file"], c.get("title", c["name"]), c.get("story", ""))
+                    for c in json.loads(index.read_text(encoding="utf-8"))
+                ]
+            except (ValueError, KeyError, TypeError) as exc:
+                raise DrilldiagError(f"{index}: not a list of cases with name and file ({exc})") from None
+        if not self.sample_dir.is_dir():
+            return []
+        return [
+            Case(p.stem, p.name, p.stem.replace("_", " "), "")
+            for p in sorted(self.sample_dir.iterdir())
+            if p.suffix.lower() in LOG_SUFFIXES
+        ]
+
+    def _case(self, name: str) -> Case:
+        for case in self.cases():
+            if case.name == name:
+                return case
+        raise LogError(f"there is no bundled log named '{name}' in {self.sample_dir}")
+
+    def _source(self, log_id: str) -> tuple[str, Path | bytes, str]:
+        """(content hash, source for read_log, file name) of a log id."""
+        if log_id.startswith(UPLOAD_PREFIX):
+            stored = self.cache.get(log_id)
+            if stored is None:
+                raise LogError("that uploaded log is no longer on the server; upload it again")
+            name, data = stored
+            return log_id[len(UPLOAD_PREFIX) :], data, name
+        path = self.sample_dir / self._case(log_id).file
+        try:
+            stat = path.stat()
+        except OSError:
+            raise LogError(f"bundled log file {path} is missing") from None
+        return _digest(str(path), str(stat.st_mtime_ns), str(stat.st_size)), path, path.name
+
+    def log(self, log_id: str) -> Log:
+        content, source, name = self._source(log_id)
+        return self._memory.get(f"log:{content}", lambda: self.core.read_log(source, name))
+
+    def add_upload(self, name: str, data: bytes) -> tuple[str, Log]:
+        """Validate an uploaded file and keep it server-side; returns its log id and the Log."""
+        content = _digest(data)
+        log_id = f"{UPLOAD_PREFIX}{content}"
+        log = self.core.read_log(data, name)
+        self.cache.set(log_id, (name, data))
+        self._memory.get(f"log:{content}", lambda: log)
+        return log_id, log
+
+    def label(self, log_id: str) -> str:
+        if log_id.startswith(UPLOAD_PREFIX):
+            stored = self.cache.get(log_id)
+            return f"Uploaded: {stored[0]}" if stored else "Uploaded log"
+        return self._case(log_id).title
+
+    def default_interval(self, log_id: str) -> tuple[float, float]:
+        """The truth file's calibration interval, else the log's first quarter (at most 10 min)."""
+        if not log_id.startswith(UPLOAD_PREFIX):
+            truth = (self.sample_dir / self._case(log_id).file).with_suffix(".truth.json")
+            if truth.is_file():
+                try:
+                    start, end = json.loads(truth.read_text(encoding="utf-8"))["calibration"]
+                    return float(start), float(end)
+                except (ValueError, KeyError, TypeError):
+                    pass
+        t = self.log(log_id).time_s
+        span = min((t[-1] - t[0]) * DEFAULT_CALIBRATION_FRACTION, DEFAULT_CALIBRATION_MAX_S)
+        return float(t[0]), float(t[0] + span)
+
+    # -- diagnoses -------------------------------------------------------------------------------------
+    def run_key(self, log_id: str, interval_s: tuple[float, float], settings: DiagnoserSettings) -> str:
+        content, _, _ = self._source(log_id)
+        return _digest(content, json.dumps([*interval_s]), json.dumps(settings.to_dict(), sort_keys=True))
+
+    def run(
+        self,
+        log_id: str,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        progress: Callable[[str], None] = lambda _: None,
+    ) -> str:
+        """Diagnose (or find in the cache) and return the run key."""
+        key = self.run_key(log_id, interval_s, settings)
+        if f"run:{key}" in self.cache:
+            return key
+        progress("Reading the log")
+        log = self.log(log_id)
+        t = log.time_s
+        if not (t[0] <= interval_s[0] < interval_s[1] <= t[-1]):
+            raise DrilldiagError(
+                f"calibration interval {interval_s[0]:g}-{interval_s[1]:g} s must lie inside the log "
+                f"({t[0]:g}-{t[-1]:g} s) with start before end"
+            )
+        progress("Calibrating on the H0 interval and running the diagnosis")
+        diagnosis, band = self.core.diagnose(log, interval_s, settings)
+        if band is None:
+            band = band_from_interval(diagnosis, interval_s)
+        self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, band))
+        return key
+
+    def result(self, key: str) -> RunResult:
+        def load() -> RunResult:
+            result = self.cache.get(f"run:{key}")
+            if result is None:
+                raise DrilldiagError("that diagnosis is no longer on the server; run it again")
+            return result
+
+        return self._memory.get(f"run:{key}", load)
+
+    def weibull_fits(self, key: str, column: str, h1_interval_s: tuple[float, float] | None) -> WeibullFits:
+        """Fits of g under H0 and H1, kept in memory so a slider move does not refit (eq. 23)."""
+
+        def fit() -> WeibullFits:
+            result = self.result(key)
+            d = result.diagnosis
+            g = d.statistics[column].to_numpy(float)
+
+            def fit_in(interval: tuple[float, float] | None) -> Any:
+                if interval is None:
+                    return None
+                inside = (d.time_s >= interval[0]) & (d.time_s < interval[1]) & np.isfinite(g) & (g > 0)
+                return self.core.fit_weibull(g[inside]) if inside.sum() >= MIN_FIT_SAMPLES else None
+
+            return WeibullFits(fit_in(result.interval_s), fit_in(h1_interval_s))
+
+        return self._memory.get(f"weibull:{key}:{column}:{h1_interval_s}", fit)

@@ -1,0 +1,159 @@
+"""Pieces every time-series figure shares: the time axis, event shading, the time cursor, downsampled lines.
+
+Shape 0 of every time-series figure is the time cursor (hidden until a time is picked), so callbacks can
+move it with ``Patch()`` without re-sending the figure.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+import plotly.graph_objects as go
+
+from app import style
+from app.downsample import DEFAULT_POINTS, downsample
+from drilldiag.pipeline.results import Event
+
+SECONDS_PER_MINUTE = 60.0
+TIME_AXIS_TITLE = "Time since log start [min]"
+CURSOR_SHAPE = 0
+
+
+def minutes(seconds: np.ndarray | float) -> np.ndarray | float:
+    return seconds / SECONDS_PER_MINUTE
+
+
+def line(
+    time_s: np.ndarray,
+    y: np.ndarray,
+    name: str,
+    colour: str,
+    x_range_s: tuple[float, float] | None,
+    *,
+    dash: str | None = None,
+    width: float = 1.2,
+    legendgroup: str | None = None,
+    showlegend: bool = True,
+    max_points: int = DEFAULT_POINTS,
+) -> go.Scatter:
+    """An SVG line downsampled to the visible time range (min-max per bucket)."""
+    x, yy = downsample(time_s, np.asarray(y, dtype=float), x_range_s, max_points)
+    return go.Scatter(
+        x=minutes(x),
+        y=yy,
+        name=name,
+        mode="lines",
+        line={"color": colour, "width": width, "dash": dash},
+        legendgroup=legendgroup or name,
+        showlegend=showlegend,
+        hovertemplate=f"{name}<br>%{{x:.2f}} min: %{{y:.4g}}<extra></extra>",
+    )
+
+
+def cursor_shape(time_s: float | None = None) -> dict:
+    """The vertical time cursor (shape 0); hidden when time_s is None."""
+    x = minutes(time_s) if time_s is not None else 0.0
+    return {
+        "type": "line",
+        "xref": "x",
+        "yref": "paper",
+        "x0": x,
+        "x1": x,
+        "y0": 0,
+        "y1": 1,
+        "line": {"color": "#222222", "width": 1.5, "dash": "dot"},
+        "visible": time_s is not None,
+        "name": "cursor",
+    }
+
+
+def event_shapes(events: Iterable[Event]) -> list[dict]:
+    """One shaded band per event across all rows, coloured by its isolated type."""
+    return [
+        {
+            "type": "rect",
+            "xref": "x",
+            "yref": "paper",
+            "x0": minutes(e.start_s),
+            "x1": minutes(e.end_s),
+            "y0": 0,
+            "y1": 1,
+            "fillcolor": style.event_colour(e.type),
+            "opacity": 0.22,
+            "line": {"width": 0},
+            "layer": "below",
+            "name": f"event:{e.type}",
+        }
+        for e in events
+    ]
+
+
+def runs_of(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) index ranges where a boolean mask is True."""
+    padded = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+
+
+def not_monitoring_shapes(time_s: np.ndarray, monitoring: np.ndarray) -> list[dict]:
+    """Grey bands where detection was suppressed (pump stopped, observer condition (8) not met, ...)."""
+    shapes = []
+    for a, b in runs_of(~np.asarray(monitoring, dtype=bool)):
+        shapes.append(
+            {
+                "type": "rect",
+                "xref": "x",
+                "yref": "paper",
+                "x0": minutes(float(time_s[a])),
+                "x1": minutes(float(time_s[b - 1])),
+                "y0": 0,
+                "y1": 1,
+                "fillcolor": style.NOT_MONITORING_COLOUR,
+                "line": {"width": 0},
+                "layer": "below",
+                "name": "not-monitoring",
+            }
+        )
+    return shapes
+
+
+def event_legend(kinds: Sequence[str]) -> list[go.Scatter]:
+    """Legend-only entries naming the colour of each event type present."""
+    return [
+        go.Scatter(
+            x=[None],
+            y=[None],
+            mode="markers",
+            marker={"symbol": "square", "size": 12, "color": style.event_colour(k), "opacity": 0.5},
+            name=f"Event: {style.event_name(k)}",
+            legendgroup=f"event:{k}",
+        )
+        for k in dict.fromkeys(kinds)
+    ]
+
+
+def time_layout(
+    fig: go.Figure, n_rows: int, x_range_s: tuple[float, float] | None, height_per_row: int
+) -> None:
+    """Common layout: shared minute axis, uirevision so zoom survives data patches, legend on top."""
+    fig.update_layout(
+        height=80 + height_per_row * n_rows,
+        margin={"l": 70, "r": 20, "t": 70, "b": 45},
+        template="plotly_white",
+        legend={
+            "orientation": "h",
+            "yref": "container",
+            "y": 1,
+            "yanchor": "top",
+            "x": 0,
+            "font": {"size": 11},
+        },
+        hovermode="x unified",
+        uirevision="time",
+        font={"size": 12},
+    )
+    fig.update_xaxes(showticklabels=True, matches="x")
+    fig.layout[f"xaxis{n_rows if n_rows > 1 else ''}"].title.text = TIME_AXIS_TITLE
+    if x_range_s is not None:
+        fig.update_xaxes(range=[minutes(x_range_s[0]), minutes(x_range_s[1])])

@@ -1,0 +1,301 @@
+"""Review view figures (the paper's Figs. 7-9 and 11-17), pure functions of a Log and its Diagnosis."""
+
+from __future__ import annotations
+
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from app import style
+from app.figures.common import (
+    TIME_AXIS_TITLE,
+    cursor_shape,
+    event_legend,
+    event_shapes,
+    line,
+    minutes,
+    not_monitoring_shapes,
+    time_layout,
+)
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.results import Diagnosis
+
+#: (measured column, estimate column, row title): Fig. 7, measured against the observer's estimate.
+MEASURED_ROWS = (
+    (columns.PUMP_PRESSURE, "p_p_hat", "Pump pressure p_p [bar]"),
+    (columns.CHOKE_PRESSURE, "p_c_hat", "Choke pressure p_c [bar]"),
+    (columns.PUMP_FLOW, "q_bit_hat", "Pump flow q_p, bit flow q̂_bit [L/min]"),
+    (columns.CHOKE_FLOW, "q_c_hat", "Choke flow q_c [L/min]"),
+)
+#: (estimate columns, row title): Fig. 8, parameter estimates θ̂ (friction pressure in bar at 1000 L/min).
+PARAMETER_ROWS = (
+    (("theta_d",), "Drillstring friction θ_d [bar @ 1000 L/min]"),
+    (("theta_b",), "Bit friction θ_b [bar @ 1000 L/min]"),
+    (("theta_a",), "Annulus friction θ_a [bar @ 1000 L/min]"),
+    (("dq_hat",), "Flow imbalance Δq̂ [L/min]"),
+    (("theta_c",), "Choke coefficient θ_c [-]"),
+)
+SEGMENT_COLOURS = ("#332288", "#88CCEE", "#44AA99", "#117733", "#999933", "#DDCC77", "#882255", "#AA4499")
+#: (statistic column, label, dash): g(k) traces of Figs. 11-17.
+STATISTIC_ROWS = (
+    ("Detection g_D(k) [-]", (("g_det_t", "t-GLRT"), ("g_det_gauss", "Gaussian GLRT"))),
+    ("Localization g_I(k) [-]", (("g_loc_t", "t-GLRT"), ("g_loc_gauss", "Gaussian GLRT"))),
+)
+STATISTIC_STYLE = {"t-GLRT": ("#000000", None), "Gaussian GLRT": ("#999999", "dot")}
+ROW_HEIGHT = 150
+
+
+def _finish(
+    fig: go.Figure, diagnosis: Diagnosis, n_rows: int, x_range_s, cursor_s, extra_shapes: tuple = ()
+) -> go.Figure:
+    """Event legend, shapes (cursor first, so it can be patched as shape 0) and the shared time layout."""
+    for trace in event_legend([e.type for e in diagnosis.events]):
+        fig.add_trace(trace, row=1, col=1)
+    # Assigned, not update_layout(shapes=...): update merges into existing shapes by index.
+    fig.layout.shapes = [
+        cursor_shape(cursor_s),
+        *not_monitoring_shapes(diagnosis.time_s, diagnosis.monitoring),
+        *event_shapes(diagnosis.events),
+        *extra_shapes,
+    ]
+    time_layout(fig, n_rows, x_range_s, ROW_HEIGHT)
+    return fig
+
+
+def measured_figure(
+    log: Log,
+    diagnosis: Diagnosis,
+    x_range_s: tuple[float, float] | None = None,
+    cursor_s: float | None = None,
+) -> go.Figure:
+    """Fig. 7: each measured channel against the adaptive observer's estimate, events shaded."""
+    fig = make_subplots(
+        rows=len(MEASURED_ROWS),
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.04,
+        subplot_titles=[title for _, _, title in MEASURED_ROWS],
+    )
+    t = log.time_s
+    for row, (measured, estimate, title) in enumerate(MEASURED_ROWS, start=1):
+        first = row == 1
+        fig.add_trace(
+            line(t, log.column(measured), "Measured", style.MEASURED_COLOUR, x_range_s, showlegend=first),
+            row=row,
+            col=1,
+        )
+        if estimate in diagnosis.estimates:
+            fig.add_trace(
+                line(
+                    t,
+                    diagnosis.estimates[estimate].to_numpy(float),
+                    "Estimated (observer)",
+                    style.ESTIMATED_COLOUR,
+                    x_range_s,
+                    dash="dash",
+                    showlegend=first,
+                ),
+                row=row,
+                col=1,
+            )
+        fig.update_yaxes(title_text=title.rsplit(" ", 1)[-1], row=row, col=1)
+    return _finish(fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s)
+
+
+def _segment_columns(diagnosis: Diagnosis) -> list[str]:
+    return sorted(
+        (c for c in diagnosis.estimates.columns if c.startswith("theta_a") and c[7:].isdigit()),
+        key=lambda c: int(c[7:]),
+    )
+
+
+def parameters_figure(
+    log: Log,
+    diagnosis: Diagnosis,
+    band: dict[str, tuple[float, float]],
+    x_range_s: tuple[float, float] | None = None,
+    cursor_s: float | None = None,
+) -> go.Figure:
+    """Fig. 8: parameter estimates θ̂ with their H0 band; Fig. 9: ``ref_`` channels as "actual incident".
+
+    ``band`` maps an estimate column to its (low, high) range under H0 (the calibration interval).
+    """
+    rows: list[tuple[tuple[str, ...], str]] = [
+        (cols, title) for cols, title in PARAMETER_ROWS if cols[0] in diagnosis.estimates
+    ]
+    segments = _segment_columns(diagnosis)
+    if segments:
+        rows.insert(3, (tuple(segments), "Annulus segment friction θ_a,i [bar @ 1000 L/min]"))
+    references = log.reference_columns()
+    if references:
+        rows.append((references, "Actual incident (reference, not used by the diagnosis)"))
+    fig = make_subplots(
+        rows=len(rows),
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.035,
+        subplot_titles=[title for _, title in rows],
+    )
+    t = diagnosis.time_s
+    for row, (cols, title) in enumerate(rows, start=1):
+        for i, col in enumerate(cols):
+            if col.startswith(columns.REFERENCE_PREFIX):
+                y, name, colour, dash = log.column(col), f"Actual {col[4:]}", style.REFERENCE_COLOUR, "dash"
+            else:
+                y, dash = diagnosis.estimates[col].to_numpy(float), None
+                name = f"θ̂_a,{col[7:]}" if col in segments else "Estimate"
+                colour = (
+                    SEGMENT_COLOURS[i % len(SEGMENT_COLOURS)] if len(cols) > 1 else style.ESTIMATED_COLOUR
+                )
+            fig.add_trace(
+                line(
+                    t,
+                    y,
+                    name,
+                    colour,
+                    x_range_s,
+                    dash=dash,
+                    showlegend=len(cols) > 1 or row == 1,
+                    legendgroup=name,
+                ),
+                row=row,
+                col=1,
+            )
+            if col in band:
+                lo, hi = band[col]
+                fig.add_hrect(
+                    y0=lo,
+                    y1=hi,
+                    fillcolor=style.BAND_COLOUR if len(cols) == 1 else colour,
+                    opacity=1.0 if len(cols) == 1 else 0.12,
+                    line_width=0,
+                    layer="below",
+                    row=row,
+                    col=1,
+                )
+        unit = title[title.rfind("[") :] if "[" in title else ""
+        fig.update_yaxes(title_text=unit, row=row, col=1)
+    # add_hrect wrote row-bound band shapes; _finish keeps them after the cursor, events and pauses.
+    bands = tuple(shape.to_plotly_json() for shape in fig.layout.shapes)
+    return _finish(fig, diagnosis, len(rows), x_range_s, cursor_s, bands)
+
+
+def _threshold_for(thresholds: dict[str, float], column: str) -> float | None:
+    """h for a statistic column: keyed by the column itself or by its stage (detection / localization)."""
+    if column in thresholds:
+        return thresholds[column]
+    stage = "detection" if column.startswith("g_det") else "localization"
+    detector = "gaussian" if column.endswith("gauss") else "t"
+    for key in (f"{stage}_{detector}", stage):
+        if key in thresholds:
+            return thresholds[key]
+    return None
+
+
+def statistics_figure(
+    diagnosis: Diagnosis, x_range_s: tuple[float, float] | None = None, cursor_s: float | None = None
+) -> go.Figure:
+    """Figs. 11-17: g(k) for detection and for localization against their thresholds h, t and Gaussian."""
+    fig = make_subplots(
+        rows=len(STATISTIC_ROWS),
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.08,
+        subplot_titles=[title for title, _ in STATISTIC_ROWS],
+    )
+    t = diagnosis.time_s
+    span = [minutes(float(t[0])), minutes(float(t[-1]))]
+    for row, (title, traces) in enumerate(STATISTIC_ROWS, start=1):
+        for column, label in traces:
+            if column not in diagnosis.statistics:
+                continue
+            colour, dash = STATISTIC_STYLE[label]
+            fig.add_trace(
+                line(
+                    t,
+                    diagnosis.statistics[column].to_numpy(float),
+                    label,
+                    colour,
+                    x_range_s,
+                    dash=dash,
+                    showlegend=row == 1,
+                    legendgroup=label,
+                ),
+                row=row,
+                col=1,
+            )
+            h = _threshold_for(diagnosis.thresholds, column)
+            if h is not None:
+                fig.add_trace(
+                    go.Scatter(
+                        x=span,
+                        y=[h, h],
+                        mode="lines",
+                        name=f"Threshold h ({label})",
+                        line={
+                            "color": "#CC0000" if label == "t-GLRT" else "#E88",
+                            "width": 1.5,
+                            "dash": "dash",
+                        },
+                        legendgroup=f"h-{label}",
+                        showlegend=row == 1,
+                        hovertemplate=f"threshold h = {h:.4g}<extra>{label}</extra>",
+                    ),
+                    row=row,
+                    col=1,
+                )
+        fig.update_yaxes(type="log", title_text=title.split(" [")[0].split()[-1] + " [-]", row=row, col=1)
+    return _finish(fig, diagnosis, len(STATISTIC_ROWS), x_range_s, cursor_s)
+
+
+def overview_figure(log: Log, interval_s: tuple[float, float] | None) -> go.Figure:
+    """The whole log's pump pressure as a strip to drag the H0 interval on; the interval shaded."""
+    fig = go.Figure(
+        line(
+            log.time_s,
+            log.column(columns.PUMP_PRESSURE),
+            "Pump pressure p_p [bar]",
+            style.MEASURED_COLOUR,
+            None,
+            max_points=1000,
+        )
+    )
+    fig.update_traces(mode="lines+markers", marker={"size": 2})
+    if interval_s is not None:
+        fig.add_vrect(
+            x0=minutes(interval_s[0]),
+            x1=minutes(interval_s[1]),
+            fillcolor=style.BAND_COLOUR,
+            line_width=0,
+            layer="below",
+            annotation_text="H0",
+            annotation_position="top left",
+        )
+    fig.update_layout(
+        dragmode="select",
+        selectdirection="h",
+        template="plotly_white",
+        showlegend=False,
+        height=130,
+        margin={"l": 45, "r": 5, "t": 5, "b": 30},
+        font={"size": 10},
+        uirevision="overview",
+    )
+    fig.update_xaxes(title_text=TIME_AXIS_TITLE, title_standoff=2)
+    fig.update_yaxes(title_text="p_p [bar]", fixedrange=True)
+    return fig
+
+
+def overview_figure_empty() -> go.Figure:
+    fig = go.Figure()
+    fig.update_layout(
+        template="plotly_white",
+        height=130,
+        margin={"l": 45, "r": 5, "t": 5, "b": 30},
+        annotations=[
+            {"text": "Choose a log", "showarrow": False, "xref": "paper", "yref": "paper", "x": 0.5, "y": 0.5}
+        ],
+    )
+    fig.update_xaxes(visible=False)
+    fig.update_yaxes(visible=False)
+    return fig

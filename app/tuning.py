@@ -1,0 +1,95 @@
+"""Tuning read-outs: threshold h, P_D, P_M and false-alarm rates for a chosen P_FA or P_D (eq. 23-25).
+
+Under H0 (the calibration interval) and H1 (an interval the engineer selects, usually an event) the
+statistic g is fitted by Weibull laws F = 1 − exp(−(g/α)^β). A per-sample false-alarm probability P_FA
+gives h = α₀(−ln P_FA)^(1/β₀) (eq. 24, scale and shape in the corrected order); the detection
+probability is P_D = exp(−(h/α₁)^β₁) (eq. 25). Choosing P_D instead inverts eq. 25 for h and reads
+P_FA off the H0 law.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from app.figures.tuning import FittedLine, ProbabilityPoints
+
+HOURS_PER_YEAR = 8766.0  # 365.25 days of continuous monitoring
+#: Statistics the tuning view can tune: (column, label, which window sets it).
+STATISTICS = {
+    "g_det_t": ("Detection, t-GLRT", "window_detection"),
+    "g_det_gauss": ("Detection, Gaussian GLRT", "window_detection"),
+    "g_loc_t": ("Localization, t-GLRT", "window_localization"),
+    "g_loc_gauss": ("Localization, Gaussian GLRT", "window_localization"),
+}
+YEAR_ASSUMPTION = "per year: continuous monitoring, 8,766 h"
+
+
+@dataclass(frozen=True)
+class Readouts:
+    h: float
+    p_fa: float
+    p_d: float | None
+    false_alarms_per_hour: float
+    empirical_exceedance: float
+    n_h0: int
+    n_h1: int
+
+    @property
+    def p_m(self) -> float | None:
+        return None if self.p_d is None else 1.0 - self.p_d
+
+    @property
+    def false_alarms_per_year(self) -> float:
+        return self.false_alarms_per_hour * HOURS_PER_YEAR
+
+
+def samples_in(time_s: np.ndarray, g: np.ndarray, interval_s: tuple[float, float] | None) -> np.ndarray:
+    """Finite g(k) with k inside [start, end)."""
+    if interval_s is None:
+        return np.empty(0)
+    inside = (time_s >= interval_s[0]) & (time_s < interval_s[1]) & np.isfinite(g)
+    return g[inside]
+
+
+def fitted_line(fit: Any) -> FittedLine | None:
+    return None if fit is None else FittedLine(float(fit.scale), float(fit.shape))
+
+
+def probability_points(core: Any, g: np.ndarray, label: str) -> ProbabilityPoints:
+    x, F = core.probability_plot(g) if g.size else (np.empty(0), np.empty(0))
+    return ProbabilityPoints(np.asarray(x, float), np.asarray(F, float), label)
+
+
+def readouts(
+    core: Any,
+    fit_h0: Any,
+    fit_h1: Any | None,
+    g_h0: np.ndarray,
+    n_h1: int,
+    sample_rate_hz: float,
+    window: int,
+    *,
+    p_fa: float | None = None,
+    p_d: float | None = None,
+) -> Readouts:
+    """Read-outs for a chosen P_FA (or, with an H1 fit, a chosen P_D); exactly one of them is given."""
+    if (p_fa is None) == (p_d is None):
+        raise ValueError("give exactly one of p_fa and p_d")
+    if p_d is not None:
+        h = float(fit_h1.threshold(p_d))
+        p_fa = float(fit_h0.sf(h))
+    else:
+        h = float(fit_h0.threshold(p_fa))
+        p_d = float(fit_h1.sf(h)) if fit_h1 is not None else None
+    return Readouts(
+        h=h,
+        p_fa=float(p_fa),
+        p_d=p_d,
+        false_alarms_per_hour=core.false_alarms_per_hour(float(p_fa), sample_rate_hz, window),
+        empirical_exceedance=core.empirical_exceedance(g_h0, h),
+        n_h0=int(g_h0.size),
+        n_h1=n_h1,
+    )

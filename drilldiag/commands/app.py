@@ -1,0 +1,34 @@
+"""`drilldiag app`: serve the dashboard (review, tuning and schematic views) on a local port."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8050, help="port to listen on (default 8050)")
+    parser.add_argument("--debug", action="store_true", help="Dash debug mode (reload, error overlay)")
+    parser.add_argument(
+        "--sample-dir",
+        type=Path,
+        default=None,
+        help="folder of bundled logs with index.json (default: the repository's sample_data/)",
+    )
+    parser.add_argument(
+        "--cache-dir",
+        type=Path,
+        default=None,
+        help="folder for cached diagnoses (default: a drilldiag-dashboard folder in /tmp)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    # Dash is imported here, not at module level: the core and the other commands never need it.
+    from app import create_app
+
+    app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir)
+    print(f"drilldiag dashboard on http://{args.host}:{args.port}/", flush=True)
+    app.run(host=args.host, port=args.port, debug=args.debug)
+    return 0

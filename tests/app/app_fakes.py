@@ -1,0 +1,198 @@
+"""Stand-ins for the drilldiag core, so the dashboard is tested on its own: a synthetic canonical log
+with a known lost-circulation incident, a reader, a toy diagnoser and Weibull helpers with the core's
+method names. The toy diagnosis is not the paper's method; it only has the right shape and meaning.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from drilldiag.errors import LogError
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.results import Diagnosis, Event
+from drilldiag.pipeline.settings import DiagnoserSettings
+
+SAMPLE_RATE_HZ = 10.0
+INCIDENT = {
+    "type": "lost_circulation",
+    "position": 2,
+    "start_s": 1200.0,
+    "end_s": 1500.0,
+    "magnitude": 120.0,
+    "magnitude_unit": "lpm",
+}
+
+
+def synthetic_frame(duration_s: float = 2400.0, seed: int = 1, n_annulus: int = 4) -> pd.DataFrame:
+    """A flow-loop-like log at 10 Hz: steady pumping, a 120 L/min loss between 1200 s and 1500 s."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration_s, 1.0 / SAMPLE_RATE_HZ)
+    loss = np.where((t >= INCIDENT["start_s"]) & (t < INCIDENT["end_s"]), INCIDENT["magnitude"], 0.0)
+    q_p = 1500.0 + rng.normal(0, 2.0, t.size)
+    frame = {
+        columns.TIME: t,
+        columns.PUMP_FLOW: q_p,
+        columns.BACKPRESSURE_PUMP_FLOW: np.zeros_like(t),
+        columns.CHOKE_OPENING: 30.0 + rng.normal(0, 0.1, t.size),
+        columns.PUMP_PRESSURE: 60.0 - 0.02 * loss + rng.normal(0, 0.2, t.size),
+        columns.CHOKE_PRESSURE: 20.0 - 0.01 * loss + rng.normal(0, 0.1, t.size),
+        columns.CHOKE_FLOW: q_p - loss + rng.normal(0, 3.0, t.size),
+        columns.BIT_PRESSURE: 50.0 + rng.normal(0, 0.2, t.size),
+    }
+    for i in range(1, n_annulus + 1):
+        frame[columns.annulus_pressure(i)] = 40.0 - 4.0 * i + rng.normal(0, 0.1, t.size)
+    frame["ref_q_loss_lpm"] = loss
+    return pd.DataFrame(frame)
+
+
+def write_sample_dir(folder: Path, duration_s: float = 2400.0) -> Path:
+    """A sample_data/ folder with one case, its truth file and index.json."""
+    folder.mkdir(parents=True, exist_ok=True)
+    synthetic_frame(duration_s).to_csv(folder / "loss_demo.csv", index=False)
+    (folder / "loss_demo.truth.json").write_text(
+        json.dumps({"calibration": [0.0, 600.0], "incidents": [INCIDENT]})
+    )
+    (folder / "index.json").write_text(
+        json.dumps(
+            [
+                {
+                    "name": "loss_demo",
+                    "file": "loss_demo.csv",
+                    "title": "Lost circulation in segment 2",
+                    "story": "A 120 L/min loss opens 20 minutes in and heals five minutes later.",
+                }
+            ]
+        )
+    )
+    return folder
+
+
+@dataclass(frozen=True)
+class FakeWeibull:
+    scale: float
+    shape: float
+
+    def threshold(self, p: float) -> float:
+        return self.scale * (-np.log(p)) ** (1.0 / self.shape)
+
+    def sf(self, h: float) -> float:
+        return float(np.exp(-((h / self.scale) ** self.shape)))
+
+
+def _moving_glrt(z: np.ndarray, window: int) -> np.ndarray:
+    """window/2 · (mean of the last `window` z)², causal; NaN before a full window."""
+    c = np.concatenate([[0.0], np.cumsum(z)])
+    g = np.full(z.size, np.nan)
+    g[window - 1 :] = window / 2.0 * ((c[window:] - c[:-window]) / window) ** 2
+    return g + 1e-9
+
+
+class FakeCore:
+    """The Core protocol of app.engine with toy numerics; counts diagnoses to check the cache."""
+
+    def __init__(self) -> None:
+        self.diagnoses = 0
+
+    def read_log(self, source, name: str) -> Log:
+        raw = source.read_bytes() if isinstance(source, Path) else source
+        try:
+            frame = (
+                pd.read_parquet(io.BytesIO(raw))
+                if name.endswith(".parquet")
+                else pd.read_csv(io.BytesIO(raw))
+            )
+        except Exception as exc:  # the real reader names the problem; the fake just passes it on
+            raise LogError(f"{name}: cannot be read as a table ({exc})") from None
+        missing = [c for c in columns.REQUIRED if c not in frame.columns]
+        if missing:
+            raise LogError(f"{name}: required column '{missing[0]}' is missing")
+        n = sum(1 for c in frame.columns if c.startswith("p_a") and c.endswith("_bar"))
+        return Log(
+            frame=frame,
+            source=name,
+            n_annulus=n,
+            sample_period_s=1.0 / SAMPLE_RATE_HZ,
+            segments=((0, len(frame)),),
+            bridged=np.zeros(len(frame), bool),
+        )
+
+    def diagnose(self, log: Log, interval_s, settings: DiagnoserSettings):
+        self.diagnoses += 1
+        t = log.time_s
+        smooth = lambda y: pd.Series(y).ewm(alpha=0.2).mean().to_numpy()  # noqa: E731
+        dq = smooth(log.column(columns.PUMP_FLOW) - log.column(columns.CHOKE_FLOW))
+        h0 = (t >= interval_s[0]) & (t < interval_s[1])
+        z = (dq - dq[h0].mean()) / dq[h0].std()
+        estimates = pd.DataFrame(
+            {
+                "p_p_hat": smooth(log.column(columns.PUMP_PRESSURE)),
+                "p_c_hat": smooth(log.column(columns.CHOKE_PRESSURE)),
+                "q_bit_hat": smooth(log.column(columns.PUMP_FLOW)),
+                "q_c_hat": smooth(log.column(columns.CHOKE_FLOW)),
+                "theta_c": 1.0 + 0.001 * z,
+                "theta_d": 12.0 + 0.01 * z,
+                "theta_b": 10.0 + 0.01 * z,
+                "theta_a": 8.0 - 0.2 * z,
+                "dq_hat": dq,
+                **{
+                    f"theta_a{i}": 2.0 - (0.3 * z if i == 2 else 0.01 * z)
+                    for i in range(1, log.n_annulus + 1)
+                },
+            }
+        )
+        g = {}
+        for stage, window in (("det", settings.window_detection), ("loc", settings.window_localization)):
+            g[f"g_{stage}_t"] = _moving_glrt(z, window)
+            g[f"g_{stage}_gauss"] = 1.3 * g[f"g_{stage}_t"]
+        statistics = pd.DataFrame(g)
+        thresholds = {}
+        for col in statistics:
+            p_fa = settings.p_fa_detection if "_det_" in col else settings.p_fa_localization
+            thresholds[col] = self.fit_weibull(statistics[col].to_numpy()[h0]).threshold(p_fa)
+        key = "g_det_t" if settings.detector == "t" else "g_det_gauss"
+        alarm = np.nan_to_num(statistics[key].to_numpy()) > thresholds[key]
+        events, kinds, positions = [], np.full(t.size, "", dtype=object), np.zeros(t.size, int)
+        padded = np.concatenate([[False], alarm, [False]]).astype(int)
+        edges = np.flatnonzero(np.diff(padded))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            events.append(
+                Event("lost_circulation", 2, float(t[a]), float(t[b - 1]), float(dq[a:b].mean()), "lpm")
+            )
+            kinds[a:b], positions[a:b] = "lost_circulation", 2
+        return Diagnosis(
+            time_s=t,
+            estimates=estimates,
+            statistics=statistics,
+            thresholds=thresholds,
+            alarm=alarm,
+            isolated_type=kinds,
+            position=positions,
+            monitoring=np.ones(t.size, bool),
+            rig_state=np.full(t.size, "drilling", dtype=object),
+            events=tuple(events),
+            settings=settings.to_dict(),
+        ), None
+
+    def fit_weibull(self, g: np.ndarray) -> FakeWeibull:
+        g = g[np.isfinite(g) & (g > 0)]
+        shape, _, scale = stats.weibull_min.fit(g, floc=0)
+        return FakeWeibull(float(scale), float(shape))
+
+    def probability_plot(self, g: np.ndarray):
+        g = np.sort(g[np.isfinite(g) & (g > 0)])
+        return g, (np.arange(1, g.size + 1) - 0.3) / (g.size + 0.4)
+
+    def false_alarms_per_hour(self, p_fa: float, sample_rate_hz: float, window: int) -> float:
+        return p_fa * sample_rate_hz * 3600.0
+
+    def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
+        g = g[np.isfinite(g)]
+        return float(np.mean(g > h)) if g.size else float("nan")
