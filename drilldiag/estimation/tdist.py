@@ -143,8 +143,10 @@ def _cholesky(S: np.ndarray) -> np.ndarray:
 
 
 def _mahalanobis(x: np.ndarray, mu: np.ndarray, chol: np.ndarray) -> np.ndarray:
-    z = linalg.solve_triangular(chol, (x - mu).T, lower=True)
-    return np.einsum("ij,ij->j", z, z)
+    # np.linalg.inv of the small factor: scipy's solve_triangular costs milliseconds here (BLAS threads).
+    chol_inv = np.linalg.inv(chol)
+    z = (x - mu) @ chol_inv.T
+    return np.einsum("ni,ni->n", z, z)
 
 
 def _log_det(chol: np.ndarray) -> float:

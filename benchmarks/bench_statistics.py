@@ -1,0 +1,71 @@
+"""Speed of the statistics core: exact t-GLRT, its streaming form, the ECME t-fit and whitening.
+
+Run: ``.venv/bin/python -m benchmarks bench_statistics``. The "vectorised-log bound" is the time of the
+N(N+1)/2 logarithms per sample that the exact eq. 14 needs, done by np.log1p on a preallocated array
+in the same run: no exact implementation in numpy can beat it by much on one core.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from drilldiag.detection.glrt import TGlrtStream, glrt_t
+from drilldiag.estimation.tdist import fit_multivariate_t
+from drilldiag.estimation.whitening import WhiteningFilter
+
+
+def _seconds(fn, repeat: int = 1) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _log_bound_seconds(window: int, n_samples: int) -> float:
+    terms = np.full(window * (window + 1) // 2, 0.5)
+    reps = 300
+    per_sample = _seconds(lambda: [np.log1p(terms, out=terms) for _ in range(reps)], repeat=3) / reps
+    return per_sample * n_samples
+
+
+def main() -> None:
+    rng = np.random.default_rng(0)
+    p, n = 4, 36_000  # one hour at 10 Hz
+    x = rng.standard_t(4, size=(n, p))
+    mu0, S = np.zeros(p), np.eye(p) + 0.2
+    for window in (150, 400):
+        t = _seconds(lambda w=window: glrt_t(x, mu0, S, 4.0, w, 10))
+        bound = _log_bound_seconds(window, n)
+        print(
+            f"t-GLRT exact, p={p}, n={n}, N={window}: {t:.2f} s ({t / n * 1e3:.3f} ms/sample); "
+            f"vectorised-log bound (1 core): {bound:.2f} s"
+        )
+    stream = TGlrtStream(mu0, S, 4.0, 400, 10)
+    for row in x[:400]:
+        stream.push(row)
+    m = 2000
+    t = _seconds(lambda: [stream.push(row) for row in x[400 : 400 + m]])
+    print(f"t-GLRT streaming push, p={p}, N=400: {t / m * 1e3:.3f} ms/sample")
+
+    xt = rng.standard_t(5, size=(6000, 8)) @ rng.normal(size=(8, 8)) + rng.normal(size=8)
+    fit = None
+
+    def run_fit() -> None:
+        nonlocal fit
+        fit = fit_multivariate_t(xt)
+
+    t = _seconds(run_fit, repeat=3)
+    print(f"ECME t-fit 6000 x 8: {t:.3f} s ({fit.n_iter} iterations, nu = {fit.nu:.2f}; target < 1 s)")
+
+    xw = np.cumsum(rng.normal(size=(36_000, 8)), axis=0) * 0.1 + rng.normal(size=(36_000, 8))
+    whitening = WhiteningFilter.fit(xw[:6000])
+    t = _seconds(lambda: whitening.apply(xw), repeat=3)
+    print(f"whitening apply 36000 x 8: {t * 1e3:.1f} ms")
+
+
+if __name__ == "__main__":
+    main()
