@@ -204,7 +204,15 @@ def glrt_t_with_start(
     return _run_batch(y, ok, _t_kernel(float(nu)), window, min_window, _t_block(window))
 
 
-def glrt_t(x, mu0, S, nu, window, min_window=0, valid=None) -> np.ndarray:
+def glrt_t(
+    x: np.ndarray,
+    mu0: np.ndarray,
+    S: np.ndarray,
+    nu: float,
+    window: int,
+    min_window: int = 0,
+    valid: np.ndarray | None = None,
+) -> np.ndarray:
     """Eq. 14 t-GLRT (n,); see :func:`glrt_t_with_start`."""
     return glrt_t_with_start(x, mu0, S, nu, window, min_window, valid)[0]
 
@@ -225,7 +233,14 @@ def glrt_gaussian_with_start(
     return _run_batch(y, ok, _gaussian_kernel, window, min_window, max(1, _BLOCK_ELEMENTS // window))
 
 
-def glrt_gaussian(x, mu0, cov, window, min_window=0, valid=None) -> np.ndarray:
+def glrt_gaussian(
+    x: np.ndarray,
+    mu0: np.ndarray,
+    cov: np.ndarray,
+    window: int,
+    min_window: int = 0,
+    valid: np.ndarray | None = None,
+) -> np.ndarray:
     """Gaussian GLRT (n,); see :func:`glrt_gaussian_with_start`."""
     return glrt_gaussian_with_start(x, mu0, cov, window, min_window, valid)[0]
 
@@ -246,7 +261,14 @@ def glrt_univariate_with_start(
     return _run_batch(y, ok, _univariate_kernel, window, min_window, max(1, _BLOCK_ELEMENTS // window))
 
 
-def glrt_univariate(x, mu0, var, window, min_window=0, valid=None) -> np.ndarray:
+def glrt_univariate(
+    x: np.ndarray,
+    mu0: np.ndarray,
+    var: np.ndarray,
+    window: int,
+    min_window: int = 0,
+    valid: np.ndarray | None = None,
+) -> np.ndarray:
     """One Gaussian GLRT per column (n, p); see :func:`glrt_univariate_with_start`."""
     return glrt_univariate_with_start(x, mu0, var, window, min_window, valid)[0]
 
@@ -302,7 +324,7 @@ class _GlrtStream:
 class TGlrtStream(_GlrtStream):
     """Streaming eq. 14 t-GLRT: ``push(row) -> (g, start)``, memory O(N·p)."""
 
-    def __init__(self, mu0, S, nu: float, window: int, min_window: int = 0) -> None:
+    def __init__(self, mu0: np.ndarray, S: np.ndarray, nu: float, window: int, min_window: int = 0) -> None:
         mu0, lt = _whitener(mu0, S)
         super().__init__(lambda r: lt @ (r - mu0), len(mu0), _t_kernel(float(nu)), window, min_window)
 
@@ -310,7 +332,7 @@ class TGlrtStream(_GlrtStream):
 class GaussianGlrtStream(_GlrtStream):
     """Streaming Gaussian GLRT: ``push(row) -> (g, start)``."""
 
-    def __init__(self, mu0, cov, window: int, min_window: int = 0) -> None:
+    def __init__(self, mu0: np.ndarray, cov: np.ndarray, window: int, min_window: int = 0) -> None:
         mu0, lt = _whitener(mu0, cov)
         super().__init__(lambda r: lt @ (r - mu0), len(mu0), _gaussian_kernel, window, min_window)
 
@@ -318,6 +340,6 @@ class GaussianGlrtStream(_GlrtStream):
 class UnivariateGlrtStream(_GlrtStream):
     """Streaming per-column Gaussian GLRT: ``push(row) -> (g (p,), start (p,))``."""
 
-    def __init__(self, mu0, var, window: int, min_window: int = 0) -> None:
+    def __init__(self, mu0: np.ndarray, var: np.ndarray, window: int, min_window: int = 0) -> None:
         mu0, scale = _univariate_scale(mu0, var)
         super().__init__(lambda r: (r - mu0) / scale, len(mu0), _univariate_kernel, window, min_window)
