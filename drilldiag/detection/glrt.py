@@ -59,6 +59,10 @@ def _keep_i_ge_j(size: int) -> np.ndarray:
 
 
 def _t_kernel(nu: float) -> Kernel:
+    nu = float(nu)
+    if not (np.isfinite(nu) and nu > 0):
+        raise DrilldiagError(f"t-GLRT: degrees of freedom nu must be positive and finite, got {nu}")
+
     def kernel(w: np.ndarray) -> np.ndarray:
         b, n_win, p = w.shape
         counts = np.arange(n_win, 0, -1, dtype=float)
@@ -201,7 +205,7 @@ def glrt_t_with_start(
     mu0, lt = _whitener(mu0, S)
     x, ok = _rows(x, len(mu0), valid)
     y = np.where(ok[:, None], x - mu0, 0.0) @ lt.T
-    return _run_batch(y, ok, _t_kernel(float(nu)), window, min_window, _t_block(window))
+    return _run_batch(y, ok, _t_kernel(nu), window, min_window, _t_block(window))
 
 
 def glrt_t(
@@ -326,7 +330,7 @@ class TGlrtStream(_GlrtStream):
 
     def __init__(self, mu0: np.ndarray, S: np.ndarray, nu: float, window: int, min_window: int = 0) -> None:
         mu0, lt = _whitener(mu0, S)
-        super().__init__(lambda r: lt @ (r - mu0), len(mu0), _t_kernel(float(nu)), window, min_window)
+        super().__init__(lambda r: lt @ (r - mu0), len(mu0), _t_kernel(nu), window, min_window)
 
 
 class GaussianGlrtStream(_GlrtStream):

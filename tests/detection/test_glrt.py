@@ -222,3 +222,12 @@ def test_bad_scale_matrix_is_refused():
     x, mu0, _ = _case(2)
     with pytest.raises(DrilldiagError, match="positive definite"):
         glrt.glrt_t(x, mu0, np.array([[1.0, 2.0], [2.0, 1.0]]), 4.0, 10)
+
+
+@pytest.mark.parametrize("nu", [0.0, -1.0, np.inf, np.nan])
+def test_bad_degrees_of_freedom_are_refused(nu):
+    x, mu0, S = _case(2)
+    with pytest.raises(DrilldiagError, match="nu"):
+        glrt.glrt_t(x, mu0, S, nu, 10)
+    with pytest.raises(DrilldiagError, match="nu"):
+        glrt.TGlrtStream(mu0, S, nu, 10)
