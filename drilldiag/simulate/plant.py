@@ -26,6 +26,7 @@ from drilldiag.simulate.friction import orifice_loss_bar, pipe_friction_bar
 from drilldiag.simulate.grid import Grid, build_grid
 from drilldiag.simulate.incidents import PlacedIncident
 from drilldiag.simulate.scenario import PlantSettings
+from drilldiag.simulate.sensors import quantise
 from drilldiag.well import PA_PER_BAR, WellConfig
 
 GAS_CONSTANT_N2_J_KG_K = 296.8
@@ -50,6 +51,7 @@ class Inputs:
 
     pump_lpm: np.ndarray            # (n_steps,) true flow, pulsation included
     initial_pump_lpm: float         # mean pump flow at t = 0, for the steady start
+    measured_pump_lpm: np.ndarray   # (n_samples,) the flow meter reading the choke controller uses
     setpoint_bar: np.ndarray        # (n_samples,)
     viscosity_pa_s: np.ndarray      # (n_samples,)
     levels: np.ndarray              # (n_samples, n_incidents), 0..1
@@ -162,7 +164,8 @@ class Plant:
         p0c = well.choke.downstream_pressure_bar
 
         p, q, opening = self.steady_state(inputs.initial_pump_lpm, inputs.setpoint_bar[0], inputs.viscosity_pa_s[0])
-        integral = opening
+        integral = opening - (self._feedforward(inputs.measured_pump_lpm[0], inputs.setpoint_bar[0])
+                              if s.controller_feedforward else 0.0)
         gas_mass = np.zeros(g.cells + 1)
         # Incident constants, fixed from the state when each incident starts.
         washout_k = [None] * len(self.incidents)
@@ -229,12 +232,14 @@ class Plant:
             if progress is not None and k % 600 == 0:
                 progress(k)
 
-            measured = np.round((p[cn] + inputs.choke_pressure_error_bar[k]) / resolution_bar) * resolution_bar
+            measured = quantise(p[cn] + inputs.choke_pressure_error_bar[k], resolution_bar)
             error = measured - inputs.setpoint_bar[k]
-            command = integral + kp * error
+            base = self._feedforward(inputs.measured_pump_lpm[k], inputs.setpoint_bar[k]) if s.controller_feedforward \
+                else 0.0
+            command = base + integral + kp * error
             if 0.0 < command < 100.0 or (command >= 100.0 and error < 0) or (command <= 0.0 and error > 0):
-                integral = float(np.clip(integral + ki * error * ts, 0.0, 100.0))
-            command = float(np.clip(integral + kp * error, 0.0, 100.0))
+                integral = float(np.clip(integral + ki * error * ts, -100.0, 100.0))
+            command = float(np.clip(base + integral + kp * error, 0.0, 100.0))
 
             for _ in range(sub):
                 rate = np.clip((command - opening) / s.choke_time_constant_s, -s.choke_rate_limit_pct_per_s,
@@ -251,6 +256,14 @@ class Plant:
             gas_in_lpm=rec["gas_in"], gas_volume_l=rec["gas_vol"], bit_plugged_fraction=rec["plug"],
             packoff_dp_bar=rec["po_dp"], packoff_coefficient=rec["po_k"],
         )
+
+    def _feedforward(self, pump_lpm: float, setpoint_bar: float) -> float:
+        """Opening that passes the measured pump flow at the set-point by the choke table (eq. 2e), the
+        model-based part of an MPD choke controller; the PI term trims what the model misses."""
+        if pump_lpm <= 0:
+            return 0.0
+        head = max(setpoint_bar - self.well.choke.downstream_pressure_bar, 0.1)
+        return float(self.well.choke.opening_for(pump_lpm / np.sqrt(head)))
 
     def _washout_coefficient(self, placed: PlacedIncident, q: np.ndarray, viscosity: float,
                              leak_lpm: float) -> float:

@@ -53,8 +53,15 @@ def simulate(scenario: Scenario, well: WellConfig | None = None, progress: bool 
                              noise.pressure_offset_bar, noise, s.sample_period_s)
         for name in columns.pressures(well.n_annulus)
     }
-    inputs = Inputs(pump_true, float(pump_mean[0]), _interp(t, scenario.choke_setpoint_bar), viscosity, levels,
-                    pressure_errors[columns.CHOKE_PRESSURE])
+    # Pump flow from the stroke counter: the mean displacement rate (no ripple) with a fixed volumetric
+    # efficiency error and a little jitter.
+    pump_rng = next(streams)
+    efficiency = 1.0 + noise.scale * noise.pump_efficiency_error * pump_rng.standard_normal()
+    pump_reading = pump_mean[::sub] * efficiency * (
+        1.0 + noise.scale * noise.pump_white_fraction * student_t(pump_rng, n, noise.tail_dof))
+    setpoint = _interp(t, scenario.choke_setpoint_bar)
+    inputs = Inputs(pump_true, float(pump_mean[0]), quantise(pump_reading, noise.flow_resolution_lpm), setpoint,
+                    viscosity, levels, pressure_errors[columns.CHOKE_PRESSURE])
 
     bar = _progress_bar(n, scenario.name) if progress else None
     record = plant.run(inputs, noise.pressure_resolution_bar,
@@ -63,9 +70,8 @@ def simulate(scenario: Scenario, well: WellConfig | None = None, progress: bool 
         bar.close()
 
     true_pressure = sensor_pressures(plant, record, viscosity)
-    data: dict[str, np.ndarray] = {}
-    for name, value in true_pressure.items():
-        data[name] = value + pressure_errors[name]
+    data = {name: value + pressure_errors[name] for name, value in true_pressure.items()}
+    # Coriolis meter, volumetric output (mass flow / measured density = mixture volume flow).
     flow_rng = next(streams)
     q_c = record.choke_flow_lpm
     flow_sigma = noise.scale * (noise.flow_white_fraction * np.abs(q_c) + noise.flow_floor_lpm)
@@ -75,10 +81,7 @@ def simulate(scenario: Scenario, well: WellConfig | None = None, progress: bool 
         + flow_sigma * student_t(flow_rng, n, noise.tail_dof)
         + flow_colour * coloured(flow_rng, n, noise.correlation_time_s / s.sample_period_s)
     )
-    pump_rng = next(streams)
-    pump_reading = pump_mean[::sub] * (1.0 + noise.scale * noise.pump_efficiency_error * pump_rng.standard_normal())
-    data[columns.PUMP_FLOW] = pump_reading * (
-        1.0 + noise.scale * noise.pump_white_fraction * student_t(pump_rng, n, noise.tail_dof))
+    data[columns.PUMP_FLOW] = pump_reading
     data[columns.CHOKE_OPENING] = record.choke_opening_pct + noise.scale * noise.choke_opening_white_pct * \
         student_t(next(streams), n, noise.tail_dof)
     sigma = {name: noise.pressure_white_bar for name in true_pressure}

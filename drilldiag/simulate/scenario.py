@@ -127,8 +127,9 @@ class PlantSettings:
     temperature_c: float = 20.0
     temperature_swing_c: float = 2.0
     temperature_period_s: float = 3600.0
-    controller_gain_pct_per_bar: float = 1.5
-    controller_integral_time_s: float = 6.0
+    controller_gain_pct_per_bar: float = 2.0
+    controller_integral_time_s: float = 4.0
+    controller_feedforward: bool = True
     choke_time_constant_s: float = 1.0
     choke_rate_limit_pct_per_s: float = 10.0
     gas_distribution_coefficient: float = 1.2
@@ -287,6 +288,10 @@ def _table(cls: type, raw: Any, where: str) -> Any:
         if kind == "str":
             if not isinstance(value, str):
                 raise ConfigError(f"{where}: key '{key}' must be text, got {value!r}")
+            values[key] = value
+        elif kind == "bool":
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where}: key '{key}' must be true or false, got {value!r}")
             values[key] = value
         elif kind.startswith("int"):
             if isinstance(value, bool) or not isinstance(value, int):
