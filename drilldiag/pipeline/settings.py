@@ -10,6 +10,7 @@ from drilldiag.errors import ConfigError
 Detector = Literal["t", "gaussian", "univariate"]
 IsolationRule = Literal["likelihood", "paper"]
 ThresholdMethod = Literal["weibull", "rate"]
+SignatureSet = Literal["physics", "paper"]
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,8 @@ class DiagnoserSettings:
     threshold_method: "weibull" (eq. 23-25 at P_FA) or "rate" (calibrated to a target number of false
         alarms per hour).
     target_false_alarms_per_hour: used by threshold_method="rate".
+    signature_set: "physics" (directions from a flow split, drilldiag.detection.signatures) or "paper"
+        (Table 1 / eq. 17 and 22 as printed).
     """
 
     window_detection: int = 150
@@ -36,6 +39,7 @@ class DiagnoserSettings:
     isolation: IsolationRule = "likelihood"
     threshold_method: ThresholdMethod = "weibull"
     target_false_alarms_per_hour: float = 0.1
+    signature_set: SignatureSet = "physics"
 
     def __post_init__(self) -> None:
         for name in ("window_detection", "window_localization"):
@@ -63,6 +67,9 @@ class DiagnoserSettings:
                 "setting 'target_false_alarms_per_hour' must be positive, "
                 f"got {self.target_false_alarms_per_hour!r}"
             )
+
+        if self.signature_set not in ("physics", "paper"):
+            raise ConfigError(f"setting 'signature_set' must be physics or paper, got {self.signature_set!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -1,0 +1,82 @@
+"""`drilldiag diagnose LOG --calibration START:END [--well WELL.toml] [--json OUT]` (DESIGN §3.3)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from drilldiag.errors import ConfigError
+from drilldiag.logs import read_log
+from drilldiag.pipeline.diagnoser import Diagnoser
+from drilldiag.pipeline.report import diagnosis_json, events_table
+from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.well import load_well
+
+
+def parse_interval(text: str) -> tuple[float, float]:
+    """'START:END' in seconds → (start, end)."""
+    start, sep, end = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        a, b = float(start), float(end)
+    except ValueError:
+        raise ConfigError(f"--calibration must be START:END in seconds (e.g. 0:600), got {text!r}") from None
+    if not b > a:
+        raise ConfigError(f"--calibration END must be after START, got {text!r}")
+    return a, b
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    d = DiagnoserSettings()
+    parser.add_argument("log", help="log file (.csv, .parquet, .las)")
+    parser.add_argument("--calibration", required=True, metavar="START:END",
+                        help="incident-free (H0) interval in seconds, e.g. 0:600")
+    parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
+    parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
+    parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
+    parser.add_argument("--window-detection", type=int, default=d.window_detection, metavar="N_D")
+    parser.add_argument("--window-localization", type=int, default=d.window_localization, metavar="N_I")
+    parser.add_argument("--min-window", type=int, default=d.min_window, metavar="N_TILDE")
+    parser.add_argument("--p-fa-detection", type=float, default=d.p_fa_detection)
+    parser.add_argument("--p-fa-localization", type=float, default=d.p_fa_localization)
+    parser.add_argument("--detector", choices=("t", "gaussian", "univariate"), default=d.detector)
+    parser.add_argument("--isolation", choices=("likelihood", "paper"), default=d.isolation)
+    parser.add_argument("--signatures", choices=("physics", "paper"), default=d.signature_set)
+    parser.add_argument("--threshold-method", choices=("weibull", "rate"), default=d.threshold_method)
+    parser.add_argument("--target-false-alarms-per-hour", type=float, default=d.target_false_alarms_per_hour)
+
+
+def settings_from_args(args: argparse.Namespace) -> DiagnoserSettings:
+    return DiagnoserSettings(
+        window_detection=args.window_detection,
+        window_localization=args.window_localization,
+        min_window=args.min_window,
+        p_fa_detection=args.p_fa_detection,
+        p_fa_localization=args.p_fa_localization,
+        detector=args.detector,
+        isolation=args.isolation,
+        threshold_method=args.threshold_method,
+        target_false_alarms_per_hour=args.target_false_alarms_per_hour,
+        signature_set=args.signatures,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    interval = parse_interval(args.calibration)
+    settings = settings_from_args(args)
+    well = load_well(args.well)
+    log = read_log(args.log, mapping=args.mapping, well=well)
+    for notice in log.notices:
+        print(f"note: {notice}", file=sys.stderr)
+    diagnoser = Diagnoser(well, settings)
+    calibration = diagnoser.calibrate(log, interval)
+    diagnosis = diagnoser.run(log, calibration)
+    print(events_table(diagnosis.events))
+    if args.json:
+        payload = diagnosis_json(diagnosis, calibration, log)
+        Path(args.json).write_text(json.dumps(payload, indent=2), encoding="utf-8")
+        print(f"wrote {args.json}", file=sys.stderr)
+    return 0

@@ -1,0 +1,104 @@
+"""Which incident (eq. 16-19) and where (eq. 20-21): choosing among signature directions.
+
+Both rules compare the change seen over the detector's best window [j*, k] with candidate directions
+(a type, or a type at a position). Directions are given in the residual coordinates the detectors read
+(see :mod:`drilldiag.pipeline.reference`).
+
+* ``paper`` — eq. 19 / 21: the least-squares magnitude of the window's mean change along each unit
+  direction, v_i = D_iᵀ(μ̂₁ − μ₀) / D_iᵀD_i; the largest wins. It ignores how noisy each coordinate is.
+* ``likelihood`` — for each direction d, the multivariate-t log-likelihood of the *whitened* window,
+  maximised over a non-negative magnitude v, with the mean the whitening filter turns a step v·d at j*
+  into (the onset passes whole, later samples are scaled by the filter's step response); the best gain
+  over v = 0 wins. It weighs coordinates by their noise (S) and down-weights outliers (ν), which matters
+  because Δq̂ and the friction parameters have very different spreads.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+IRLS_ITERATIONS = 30
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One hypothesis: an incident type (and position, 1-based, or None) with its direction."""
+
+    incident: str
+    position: int | None
+    direction: np.ndarray
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The winning candidate, its score (rule-dependent) and its magnitude along the direction."""
+
+    incident: str
+    position: int | None
+    score: float
+    magnitude: float
+
+
+def isolate_paper(mean_change: np.ndarray, candidates: list[Candidate]) -> Choice:
+    """Eq. 19 (and 21): argmax over unit directions D_i of D_iᵀ(μ̂₁ − μ₀) / D_iᵀD_i."""
+    best: Choice | None = None
+    for c in candidates:
+        d = c.direction / np.linalg.norm(c.direction)
+        v = float(d @ mean_change / (d @ d))
+        if best is None or v > best.score:
+            best = Choice(c.incident, c.position, v, v)
+    assert best is not None
+    return best
+
+
+def step_profile(step_response: np.ndarray, length: int) -> np.ndarray:
+    """(length, p): what the whitening filter makes of a unit step starting at the window's first sample.
+
+    ``step_response`` is (m, p): row r is the filter's output r samples after a unit step onset; rows past
+    the end repeat the last (the steady gain 1 − Σaᵢ).
+    """
+    rows = np.minimum(np.arange(length), len(step_response) - 1)
+    return step_response[rows]
+
+
+def isolate_likelihood(
+    whitened: np.ndarray,
+    mu0: np.ndarray,
+    scale_inv_chol: np.ndarray,
+    nu: float,
+    profile: np.ndarray,
+    candidates: list[Candidate],
+) -> Choice:
+    """Best t log-likelihood gain along each direction, magnitude v ≥ 0 (see the module docstring).
+
+    whitened: (m, p) whitened residuals of the window; profile: (m, p) step profile (:func:`step_profile`);
+    scale_inv_chol: L with S⁻¹ = L Lᵀ. The 1-D maximisation in v is iteratively reweighted least squares,
+    the EM update for a t location along a line (monotone in the likelihood), run for all candidates at
+    once: with yᵢ and sᵢ the S-whitened sample and step, |yᵢ − v sᵢ|² = yᵢ·yᵢ − 2v sᵢ·yᵢ + v² sᵢ·sᵢ.
+    """
+    p = whitened.shape[1]
+    y = (whitened - mu0) @ scale_inv_chol  # (m, p)
+    directions = np.array([c.direction for c in candidates])  # (C, p)
+    s = (profile[None, :, :] * directions[:, None, :]) @ scale_inv_chol  # (C, m, p)
+    yy = (y * y).sum(axis=1)
+    sy = (s * y[None]).sum(axis=2)
+    ss = (s * s).sum(axis=2)
+    v = np.zeros(len(candidates))
+    for _ in range(IRLS_ITERATIONS):
+        r2 = yy - 2 * v[:, None] * sy + v[:, None] ** 2 * ss
+        w = (nu + p) / (nu + np.maximum(r2, 0.0))
+        denom = np.einsum("cm,cm->c", w, ss)
+        v_new = np.where(
+            denom > 0, np.maximum(0.0, np.einsum("cm,cm->c", w, sy) / np.where(denom > 0, denom, 1)), 0
+        )
+        done = np.all(np.abs(v_new - v) <= 1e-10 * np.maximum(1.0, np.abs(v)))
+        v = v_new
+        if done:
+            break
+    r2 = np.maximum(yy - 2 * v[:, None] * sy + v[:, None] ** 2 * ss, 0.0)
+    gain = (nu + p) / 2 * np.sum(np.log1p(yy / nu) - np.log1p(r2 / nu), axis=1)
+    best = int(np.argmax(gain))
+    c = candidates[best]
+    return Choice(c.incident, c.position, float(gain[best]), float(v[best]))

@@ -1,0 +1,141 @@
+"""Incident signatures: the direction each incident moves Θ_D and Θ_I (Table 1, eq. 17 and 22).
+
+Two sets are offered.
+
+* ``paper``: the ±1/0 tables of eq. 17 (Υ_D) and eq. 22 (Υ_I) as printed.
+* ``physics`` (default): derived from a flow split in the quadratic-like friction model, in the common
+  scale drilldiag isolates in — *relative* changes of the friction parameters (Δθ/θ₀) and the flow change as
+  a fraction of the pump flow (Δq/q_p). An incident of size ε (fraction of the circulating flow that is
+  lost, leaked, or — for plugging and pack-off — a unit relative rise) moves those coordinates by ε times
+  the signature below. With friction ∝ q^e (e ≈ 2; the observer's fitted exponent), a conduit section that
+  carries (1 − ε)q instead of q loses a fraction e·ε of its friction, weighted by the share w of the
+  parameter's friction that lies in that section:
+
+  ========================  ==========  ======  ==============  ======
+  incident at position j    Δθ_d/θ_d    Δθ_b/θ_b  Δθ_a/θ_a      Δq/q_p
+  ========================  ==========  ======  ==============  ======
+  lost circulation          0           0       −e·w_above(j)   −1
+  drillstring washout       −e·s_j/L_d  −e      −e·w_below(j)   0
+  gas influx                0           0       +1              +1
+  bit plugging              0           +1      0               0
+  pack-off                  0           0       +1              0
+  ========================  ==========  ======  ==============  ======
+
+  w_above(j) is the share of annulus friction downstream of the loss (segments above j plus the part of
+  j above the loss point), w_below(j) the share upstream of a washout's re-entry point, s_j the leak's
+  distance from the bit. Per segment (Θ_I, eq. 22): a loss lowers θ_a,i for every segment above it (and
+  part of its own), which agrees with Υ_I(1); a washout lowers θ_a,i for segments *below* it and the
+  lower part of its own segment, and leaves segments above unchanged. The paper's Υ_I(2) puts +1 on the
+  washout's own segment (and −1 on the segments below, as here); a flow split says that segment's friction
+  falls too (the flow is reduced between the bit and the leak, which lies inside it), so the physics set
+  differs from eq. 22a there, and from eq. 17 in the
+  size of the θ_b change (a washout lowers the bit's flow by the whole leak, so θ_b falls most). Gas
+  influx assumes friction-dominated flow in a near-horizontal loop, as the paper does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drilldiag.pipeline.results import INCIDENT_TYPES, LOCALIZED_TYPES
+from drilldiag.well import WellConfig
+
+SIGNATURE_SETS = ("physics", "paper")
+
+#: eq. 17, columns lost circulation, washout, gas influx, bit plugging, pack-off; rows θ_d, θ_b, θ_a, Δq.
+PAPER_UPSILON_D = np.array(
+    [
+        [0, -1, 0, 0, 0],
+        [0, -1, 0, 1, 0],
+        [-1, -1, 1, 0, 1],
+        [-1, 0, 1, 0, 0],
+    ],
+    dtype=float,
+)
+#: eq. 18 with the print's slip mended (θ_a, not θ_d, in the text): relative changes of θ_d, θ_b, θ_a
+#: taken as equal and the flow change 1000 times larger in the paper's units. In drilldiag's common scale
+#: (relative friction change, Δq / q_p) the four coordinates are already comparable, so K_D = I here.
+PAPER_K_D = np.diag([1.0, 1.0, 1.0, 1.0])
+
+
+def paper_upsilon_i(incident: str, n_annulus: int) -> np.ndarray:
+    """Υ_I of eq. 22 for loss (22a left), washout (22a right) and pack-off (22b); columns are positions."""
+    n = n_annulus
+    if incident == "lost_circulation":
+        return -np.tril(np.ones((n, n)))
+    if incident == "washout":
+        return np.eye(n) - np.triu(np.ones((n, n)), 1)
+    if incident == "pack_off":
+        return np.eye(n)
+    raise ValueError(f"no localization signature for {incident!r}")
+
+
+@dataclass(frozen=True)
+class FrictionShares:
+    """H0 friction split along the annulus, needed to weight a flow split (from the calibration)."""
+
+    theta_a_segments: tuple[float, ...]
+    friction_exponent: float = 2.0
+
+    @property
+    def shares(self) -> np.ndarray:
+        seg = np.clip(np.asarray(self.theta_a_segments, dtype=float), 1e-12, None)
+        return seg / seg.sum()
+
+
+@dataclass(frozen=True)
+class Signatures:
+    """Signature directions in the common scale (relative friction changes, Δq / q_p).
+
+    ``detection[type]`` is a (n_pos, 4) array: one Θ_D direction per candidate position (one row for
+    types without a position). ``localization[type]`` is (N, N): column j is the Θ_I direction for an
+    incident at position j+1 (rows θ_a,1..θ_a,N), for the localized types only.
+    """
+
+    name: str
+    detection: dict[str, np.ndarray]
+    localization: dict[str, np.ndarray]
+
+    def positions(self, incident: str) -> int:
+        return self.detection[incident].shape[0]
+
+
+def physics_signatures(well: WellConfig, shares: FrictionShares) -> Signatures:
+    """Signatures from a flow split (see the module docstring), for incidents mid-segment."""
+    n = well.n_annulus
+    e = shares.friction_exponent
+    w = shares.shares
+    mid = np.array([(a + b) / 2 for a, b in well.segment_bounds_m])
+    fraction_above_mid = 0.5  # the loss or leak point sits mid-segment: half the segment on each side
+    # Loss at j: flow reduced from the loss point to the choke.
+    w_above = np.array([w[j + 1 :].sum() + fraction_above_mid * w[j] for j in range(n)])
+    # Washout at j: flow reduced between the bit and the re-entry point.
+    w_below = np.array([w[:j].sum() + (1 - fraction_above_mid) * w[j] for j in range(n)])
+    s_over_l = np.clip(mid / well.drillstring.length_m, 0.0, 1.0)
+
+    detection = {
+        "lost_circulation": np.column_stack([np.zeros(n), np.zeros(n), -e * w_above, -np.ones(n)]),
+        "washout": np.column_stack([-e * s_over_l, -e * np.ones(n), -e * w_below, np.zeros(n)]),
+        "gas_influx": np.array([[0.0, 0.0, 1.0, 1.0]]),
+        "bit_plugging": np.array([[0.0, 1.0, 0.0, 0.0]]),
+        "pack_off": np.array([[0.0, 0.0, 1.0, 0.0]]),
+    }
+    # Per-segment relative changes for Θ_I (each θ_a,i relative to its own H0 value).
+    loss = np.zeros((n, n))
+    washout = np.zeros((n, n))
+    for j in range(n):
+        loss[j + 1 :, j] = -e
+        loss[j, j] = -e * fraction_above_mid
+        washout[:j, j] = -e
+        washout[j, j] = -e * (1 - fraction_above_mid)
+    localization = {"lost_circulation": loss, "washout": washout, "pack_off": np.eye(n)}
+    return Signatures("physics", detection, localization)
+
+
+def paper_signatures(n_annulus: int) -> Signatures:
+    """Eq. 16-18 and 22 as printed (K_D as in :data:`PAPER_K_D`, K_I = I)."""
+    detection = {t: (PAPER_K_D @ PAPER_UPSILON_D[:, i])[None, :] for i, t in enumerate(INCIDENT_TYPES)}
+    localization = {t: paper_upsilon_i(t, n_annulus) for t in LOCALIZED_TYPES}
+    return Signatures("paper", detection, localization)

@@ -1,0 +1,546 @@
+"""The Diagnoser: calibrate on an incident-free interval, then diagnose a log, in batch or streaming.
+
+Stages (each causal, in this order, for every sample k):
+
+1. adaptive observer (eq. 5-7) → Θ_D = [θ̂_d, θ̂_b, θ̂_a, Δq̂] and Θ_I = [θ̂_a,1..θ̂_a,N] (eq. 4);
+2. rig state from pump flow and observer condition (8) (:mod:`drilldiag.pipeline.rigstate`);
+3. residuals against an H0 reference that follows the operating point (:mod:`.reference`);
+4. white-filtering fitted on H0 (third order per channel);
+5. GLRTs: multivariate t on whitened Θ_D (detection, window N_D) and Θ_I (localization, N_I), with the
+   Gaussian baselines on the non-whitened residuals;
+6. thresholds from the H0 statistics (Weibull at P_FA, eq. 23-25 corrected, or a target rate per hour);
+7. isolation of type (eq. 16-19, or the likelihood rule) and position (eq. 20-22) at alarm samples;
+8. events (:mod:`drilldiag.detection.events`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+from scipy import linalg
+
+from drilldiag.detection import glrt, isolation, signatures, thresholds
+from drilldiag.detection.events import EventRules, build_events
+from drilldiag.errors import CalibrationError
+from drilldiag.estimation.friction import FrictionModel, fit_friction_model
+from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
+from drilldiag.estimation.tdist import MultivariateT, fit_multivariate_t
+from drilldiag.estimation.whitening import WhiteningFilter
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.reference import (
+    Q_REF_LPM,
+    ReferenceModel,
+    ReferenceSettings,
+    ReferenceTracker,
+    fit_reference,
+)
+from drilldiag.pipeline.results import LOCALIZED_TYPES, Diagnosis
+from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.well import WellConfig
+
+DETECTION_CHANNELS = ("theta_d", "theta_b", "theta_a", "dq_hat")
+FLOW_CHANNEL = 3
+#: Fewest monitored H0 samples a calibration accepts, besides two localization windows.
+MIN_CALIBRATION_SAMPLES = 1200
+STEP_RESPONSE_LENGTH = 8
+ISOLATION_PERIOD_S = 0.5
+#: Settings a run may change without recalibrating (they do not enter thresholds).
+RUN_TIME_SETTINGS = ("detector", "isolation", "signature_set")
+
+
+@dataclass(frozen=True)
+class GaussianFit:
+    """Mean and covariance of the non-whitened residuals under H0 (the Gaussian baselines)."""
+
+    mean: np.ndarray
+    cov: np.ndarray
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Everything learned from the H0 interval; serialises to JSON (:func:`save_calibration`)."""
+
+    settings: DiagnoserSettings
+    interval: tuple[float, float]
+    well_name: str
+    sample_period_s: float
+    friction: FrictionModel
+    reference: ReferenceModel
+    whitening_detection: WhiteningFilter
+    whitening_localization: WhiteningFilter
+    t_detection: MultivariateT
+    t_localization: MultivariateT
+    gauss_detection: GaussianFit
+    gauss_localization: GaussianFit
+    weibull: dict[str, thresholds.WeibullFit]
+    thresholds: dict[str, float]
+    h0_band: dict[str, tuple[float, float]]
+    n_h0_samples: int
+    notices: tuple[str, ...] = ()
+    rig: rigstate.RigStateSettings = field(default_factory=rigstate.RigStateSettings)
+    reference_settings: ReferenceSettings = field(default_factory=ReferenceSettings)
+    observer_settings: ObserverSettings = field(default_factory=ObserverSettings)
+
+
+@dataclass(frozen=True)
+class _FrontEnd:
+    """Per-sample results of stages 1-4."""
+
+    estimates: pd.DataFrame
+    raw: np.ndarray
+    q_p: np.ndarray
+    state: np.ndarray
+    residual: np.ndarray
+    whitened: np.ndarray
+
+
+class Diagnoser:
+    """``calibrate(log, (start_s, end_s))`` then ``run(log, calibration)`` or ``stream(calibration)``."""
+
+    def __init__(
+        self,
+        well: WellConfig,
+        settings: DiagnoserSettings | None = None,
+        observer_settings: ObserverSettings | None = None,
+        rig_settings: rigstate.RigStateSettings | None = None,
+        reference_settings: ReferenceSettings | None = None,
+        event_rules: EventRules | None = None,
+    ) -> None:
+        self.well = well
+        self.settings = settings or DiagnoserSettings()
+        self.observer_settings = observer_settings or ObserverSettings()
+        self.rig_settings = rig_settings or rigstate.RigStateSettings()
+        self.reference_settings = reference_settings or ReferenceSettings()
+        self.event_rules = event_rules or EventRules()
+
+    # ------------------------------------------------------------------------------------ calibration
+    def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
+        """Fit friction model, reference, whitening, t-laws and thresholds on the H0 interval."""
+        start_s, end_s = (float(v) for v in interval)
+        t = log.time_s
+        if not end_s > start_s:
+            raise CalibrationError(f"{log.source}: calibration interval {start_s}:{end_s} s is empty")
+        if start_s < t[0] - 1e-9 or end_s > t[-1] + log.sample_period_s + 1e-9:
+            raise CalibrationError(
+                f"{log.source}: calibration interval {start_s}:{end_s} s lies outside the log "
+                f"({t[0]:.1f}-{t[-1]:.1f} s)"
+            )
+        head = log.slice_time(t[0], end_s)
+        friction = fit_friction_model(log, self.well, start_s, end_s)
+        observer = AdaptiveObserver(self.well, self.observer_settings, friction)
+        estimates = observer.run(head).frame
+        raw = _raw_channels(estimates, self.well.n_annulus)
+        q_p = head.column(columns.PUMP_FLOW)
+        state = rigstate.classify(q_p, _observer_ok(estimates, raw), self.rig_settings, head.sample_period_s)
+        in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
+        n_h0 = int(in_h0.sum())
+        needed = max(MIN_CALIBRATION_SAMPLES, 2 * self.settings.window_localization)
+        if n_h0 < needed:
+            raise CalibrationError(
+                f"{log.source}: calibration interval {start_s:g}:{end_s:g} s holds {n_h0} samples of steady "
+                f"circulation, fewer than the {needed} needed (pump ramps, stops and the first "
+                f"{self.rig_settings.settle_s + self.rig_settings.reference_s:g} s after each do not count)"
+            )
+        reference = fit_reference(
+            raw[in_h0], q_p[in_h0], FLOW_CHANNEL, _friction_exponent(friction), head.sample_period_s
+        )
+        residual = _track(raw, q_p, state, reference, self.reference_settings, head.sample_period_s)
+        h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
+        n_d = len(DETECTION_CHANNELS)
+        x_d, x_i = residual[:, :n_d], residual[:, n_d:]
+        white_d = WhiteningFilter.fit(_longest_run(x_d, h0))
+        white_i = WhiteningFilter.fit(_longest_run(x_i, h0))
+        segments = _runs(np.all(np.isfinite(residual), axis=1))
+        w_d, w_i = white_d.apply(x_d, segments), white_i.apply(x_i, segments)
+        ok = h0 & np.all(np.isfinite(w_d), axis=1) & np.all(np.isfinite(w_i), axis=1)
+        t_d, t_i = fit_multivariate_t(w_d[ok]), fit_multivariate_t(w_i[ok])
+        g_d = GaussianFit(x_d[ok].mean(axis=0), np.cov(x_d[ok], rowvar=False))
+        g_i = GaussianFit(x_i[ok].mean(axis=0), np.cov(x_i[ok], rowvar=False))
+
+        s = self.settings
+        valid = np.all(np.isfinite(residual), axis=1)
+        stats, _ = _statistics(s, w_d, w_i, x_d, x_i, valid, t_d, t_i, g_d, g_i)
+        fits: dict[str, thresholds.WeibullFit] = {}
+        hs: dict[str, float] = {}
+        fs = 1.0 / head.sample_period_s
+        for name, g in stats.items():
+            values = g[h0]
+            p_fa = s.p_fa_localization if name.startswith("loc") else s.p_fa_detection
+            cols = [values] if values.ndim == 1 else [values[:, c] for c in range(values.shape[1])]
+            for c, v in enumerate(cols):
+                key = name if values.ndim == 1 else f"{name}_{DETECTION_CHANNELS[c]}"
+                fits[key] = thresholds.fit_weibull(v)
+                if s.threshold_method == "rate" and not name.startswith("loc"):
+                    hs[key] = thresholds.fit_rate_threshold(v, fs, s.target_false_alarms_per_hour).h
+                else:
+                    hs[key] = fits[key].threshold(p_fa)
+        band = {}
+        for c in estimates.columns:
+            if c not in ("time_s", "adapting"):
+                h0_values = estimates[c].to_numpy(dtype=float)[in_h0]
+                band[c] = (float(np.nanmean(h0_values)), float(np.nanstd(h0_values)))
+        return Calibration(
+            settings=s,
+            interval=(start_s, end_s),
+            well_name=self.well.name,
+            sample_period_s=head.sample_period_s,
+            friction=friction,
+            reference=reference,
+            whitening_detection=white_d,
+            whitening_localization=white_i,
+            t_detection=t_d,
+            t_localization=t_i,
+            gauss_detection=g_d,
+            gauss_localization=g_i,
+            weibull=fits,
+            thresholds=hs,
+            h0_band=band,
+            n_h0_samples=n_h0,
+            rig=self.rig_settings,
+            reference_settings=self.reference_settings,
+            observer_settings=self.observer_settings,
+        )
+
+    # ---------------------------------------------------------------------------------------- batch
+    def run(self, log: Log, calibration: Calibration) -> Diagnosis:
+        """Diagnose a whole log (vectorised where the stages allow; same numbers as :meth:`stream`)."""
+        cal = _with_settings(calibration, self.settings)
+        fe = self._front_end(log, cal)
+        s = cal.settings
+        n_d = len(DETECTION_CHANNELS)
+        x_d, x_i = fe.residual[:, :n_d], fe.residual[:, n_d:]
+        w_d, w_i = fe.whitened[:, :n_d], fe.whitened[:, n_d:]
+        valid = np.all(np.isfinite(fe.residual), axis=1)
+        parts = (cal.t_detection, cal.t_localization, cal.gauss_detection, cal.gauss_localization)
+        judge = _Judge(self.well, cal)
+        stats, starts = _statistics(s, w_d, w_i, x_d, x_i, valid, *parts, localize_at=judge.detector_alarm)
+        n = len(log)
+        alarm = np.zeros(n, dtype=bool)
+        kinds = np.full(n, "", dtype=object)
+        where = np.zeros(n, dtype=int)
+        magnitude = np.full(n, np.nan)
+        tail = judge.tail_length
+        for k in range(n):
+            at_k = {name: g[k] for name, g in stats.items()}
+            lengths = {name: np.where(st[k] >= 0, k - st[k] + 1, 0) for name, st in starts.items()}
+            lo = max(0, k - tail + 1)
+            alarm[k], kinds[k], where[k], magnitude[k] = judge.decide(
+                at_k, lengths, fe.residual[lo : k + 1], fe.whitened[lo : k + 1], fe.q_p[k], valid[k]
+            )
+        return _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, self.event_rules)
+
+    def stream(self, calibration: Calibration):
+        """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
+        from drilldiag.pipeline.stream import DiagnosisStream
+
+        return DiagnosisStream(self.well, _with_settings(calibration, self.settings), self.event_rules)
+
+    def _front_end(self, log: Log, cal: Calibration) -> _FrontEnd:
+        observer = AdaptiveObserver(self.well, cal.observer_settings, cal.friction)
+        estimates = observer.run(log).frame
+        raw = _raw_channels(estimates, self.well.n_annulus)
+        q_p = log.column(columns.PUMP_FLOW)
+        state = rigstate.classify(q_p, _observer_ok(estimates, raw), cal.rig, log.sample_period_s)
+        residual = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
+        segments = _runs(np.all(np.isfinite(residual), axis=1))
+        n_d = len(DETECTION_CHANNELS)
+        whitened = np.hstack(
+            [
+                cal.whitening_detection.apply(residual[:, :n_d], segments),
+                cal.whitening_localization.apply(residual[:, n_d:], segments),
+            ]
+        )
+        return _FrontEnd(estimates, raw, q_p, state, residual, whitened)
+
+
+# ------------------------------------------------------------------------------------------- helpers
+
+
+def _with_settings(cal: Calibration, settings: DiagnoserSettings) -> Calibration:
+    """Thresholds belong to window lengths and P_FA: a run with other settings needs recalibration."""
+    same = {k: v for k, v in settings.to_dict().items() if k not in RUN_TIME_SETTINGS} == {
+        k: v for k, v in cal.settings.to_dict().items() if k not in RUN_TIME_SETTINGS
+    }
+    if not same:
+        raise CalibrationError(
+            "the calibration was made with other window lengths, false-alarm probabilities or threshold "
+            "method than this run asks for: calibrate again with these settings"
+        )
+    return replace(cal, settings=settings)
+
+
+def _channel_names(n_annulus: int) -> list[str]:
+    """Θ_D then Θ_I (eq. 4), the order of every residual and whitened array."""
+    return [*DETECTION_CHANNELS, *(f"theta_a{i}" for i in range(1, n_annulus + 1))]
+
+
+def _raw_channels(estimates: pd.DataFrame, n_annulus: int) -> np.ndarray:
+    return estimates[_channel_names(n_annulus)].to_numpy(dtype=float)
+
+
+def _raw_row(estimate: Mapping[str, float], n_annulus: int) -> np.ndarray:
+    return np.array([float(estimate[c]) for c in _channel_names(n_annulus)])
+
+
+def _observer_ok(estimates: pd.DataFrame, raw: np.ndarray) -> np.ndarray:
+    return estimates["adapting"].to_numpy(dtype=bool) & np.all(np.isfinite(raw), axis=1)
+
+
+def _friction_exponent(friction: FrictionModel) -> float:
+    """Exponent e with which friction-parameter noise scales (q/q̄)^e; 2 for the quadratic-like shapes."""
+    return float(getattr(friction, "noise_exponent", 2.0))
+
+
+def _track(
+    raw: np.ndarray,
+    q_p: np.ndarray,
+    state: np.ndarray,
+    model: ReferenceModel,
+    settings: ReferenceSettings,
+    dt: float,
+) -> np.ndarray:
+    tracker = ReferenceTracker(model, settings, dt)
+    return np.array([tracker.push(r, float(q), str(s)) for r, q, s in zip(raw, q_p, state, strict=True)])
+
+
+def _runs(ok: np.ndarray) -> tuple[tuple[int, int], ...]:
+    """[start, stop) ranges where ok is True."""
+    edges = np.diff(np.concatenate([[0], ok.astype(int), [0]]))
+    return tuple(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(), strict=True))
+
+
+def _longest_run(x: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    runs = _runs(ok)
+    a, b = max(runs, key=lambda r: r[1] - r[0])
+    return x[a:b]
+
+
+def _statistics(
+    s: DiagnoserSettings,
+    w_d: np.ndarray,
+    w_i: np.ndarray,
+    x_d: np.ndarray,
+    x_i: np.ndarray,
+    valid: np.ndarray,
+    t_d: MultivariateT,
+    t_i: MultivariateT,
+    g_d: GaussianFit,
+    g_i: GaussianFit,
+    localize_at: Callable[[dict[str, np.ndarray]], np.ndarray] | None = None,
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Every GLRT trace and its best window start: detection and localization, t (whitened) and
+    Gaussian (raw), univariate.
+
+    Localization is subject to prior detection (paper, Sec. 8): with ``localize_at`` (detection traces →
+    bool mask) its statistics are computed only there, exactly (each stretch with N_I − 1 samples of
+    history), and are NaN elsewhere — the N_I = 400 t-GLRT is the costliest stage and is needed only
+    while alarmed.
+    """
+    nd, ni, m = s.window_detection, s.window_localization, s.min_window
+    out = {
+        "det_t": glrt.glrt_t_with_start(w_d, t_d.mu, t_d.S, t_d.nu, nd, m, valid),
+        "det_gauss": glrt.glrt_gaussian_with_start(x_d, g_d.mean, g_d.cov, nd, m, valid),
+        "det_uni": glrt.glrt_univariate_with_start(x_d, g_d.mean, np.diag(g_d.cov), nd, m, valid),
+    }
+    mask = None if localize_at is None else valid & localize_at({k: v[0] for k, v in out.items()})
+    out["loc_t"] = _where(
+        lambda a, b, ok: glrt.glrt_t_with_start(w_i[a:b], t_i.mu, t_i.S, t_i.nu, ni, m, ok), valid, ni, mask
+    )
+    out["loc_gauss"] = _where(
+        lambda a, b, ok: glrt.glrt_gaussian_with_start(x_i[a:b], g_i.mean, g_i.cov, ni, m, ok),
+        valid,
+        ni,
+        mask,
+    )
+    return {k: v[0] for k, v in out.items()}, {k: v[1] for k, v in out.items()}
+
+
+def _where(kernel, valid: np.ndarray, window: int, mask: np.ndarray | None):
+    """Run ``kernel(a, b, valid[a:b])`` over the stretches of ``mask`` (all samples when None)."""
+    n = len(valid)
+    if mask is None:
+        return kernel(0, n, valid)
+    g, start = np.full(n, np.nan), np.full(n, -1, dtype=int)
+    for a, b in _runs(mask):
+        lo = max(0, a - window + 1)
+        gs, ss = kernel(lo, b, valid[lo:b])
+        g[a:b] = gs[a - lo :]
+        start[a:b] = np.where(ss[a - lo :] >= 0, ss[a - lo :] + lo, -1)
+    return g, start
+
+
+class _Judge:
+    """Per-sample decision: alarm, isolated type, located position, magnitude (shared by batch and stream)."""
+
+    def __init__(self, well: WellConfig, cal: Calibration) -> None:
+        self.cal = cal
+        self.s = cal.settings
+        ref = cal.reference
+        n_d = len(DETECTION_CHANNELS)
+        shares = signatures.FrictionShares(ref.theta_bar[n_d:], ref.friction_exponent)
+        self.physics = signatures.physics_signatures(well, shares)
+        self.paper = signatures.paper_signatures(well.n_annulus)
+        self.n_d = n_d
+        self.l_d = linalg.cholesky(linalg.inv(cal.t_detection.S), lower=True)
+        self.l_i = linalg.cholesky(linalg.inv(cal.t_localization.S), lower=True)
+        self.step_d = _step_response(cal.whitening_detection, n_d)
+        self.step_i = _step_response(cal.whitening_localization, well.n_annulus)
+        # Type and position are re-decided every ISOLATION_PERIOD_S of an alarm and held between
+        # (a decision costs a likelihood fit per candidate; an operator needs it at most twice a second).
+        self._every = max(1, round(ISOLATION_PERIOD_S / cal.sample_period_s))
+        self._age = -1
+        self._last = ("", 0)
+
+    @property
+    def tail_length(self) -> int:
+        """Rows of history a decision reads: the longest window."""
+        return max(self.s.window_detection, self.s.window_localization)
+
+    def detector_alarm(self, stats: dict[str, np.ndarray]) -> np.ndarray:
+        """Samples where the chosen detector exceeds its threshold (NaN counts as not)."""
+        h = self.cal.thresholds
+        if self.s.detector in ("t", "gaussian"):
+            name = "det_t" if self.s.detector == "t" else "det_gauss"
+            return np.nan_to_num(stats[name], nan=-np.inf) > h[name]
+        limits = np.array([h[f"det_uni_{c}"] for c in DETECTION_CHANNELS])
+        return np.any(np.nan_to_num(stats["det_uni"], nan=-np.inf) > limits, axis=1)
+
+    def _detector(self, at_k: dict, lengths: dict) -> tuple[bool, int]:
+        """Is the chosen detector above its threshold, and over how many samples is its best window?"""
+        s, h = self.s, self.cal.thresholds
+        if s.detector in ("t", "gaussian"):
+            name = "det_t" if s.detector == "t" else "det_gauss"
+            return bool(at_k[name] > h[name]), int(lengths[name])
+        limits = np.array([h[f"det_uni_{c}"] for c in DETECTION_CHANNELS])
+        ratio = at_k["det_uni"] / limits
+        if not np.any(ratio > 1):
+            return False, 0
+        c = int(np.nanargmax(ratio))
+        return True, int(lengths["det_uni"][c])
+
+    def decide(
+        self, at_k: dict, lengths: dict, residual: np.ndarray, whitened: np.ndarray, q_p: float, valid: bool
+    ) -> tuple[bool, str, int, float]:
+        """Alarm, type, position (0 = none) and magnitude at sample k.
+
+        at_k: each statistic's value at k; lengths: each statistic's best window length at k;
+        residual, whitened: the latest rows up to and including k (at least the longest window).
+        """
+        on, m = self._detector(at_k, lengths)
+        if not (on and valid and m > 0):
+            self._age = -1
+            return False, "", 0, np.nan
+        n_d = self.n_d
+        mean_change = residual[-m:, :n_d].mean(axis=0)
+        if self._age < 0 or self._age >= self._every:
+            candidates = self._candidates(q_p)
+            if self.s.isolation == "paper":
+                choice = isolation.isolate_paper(mean_change, candidates)
+            else:
+                w_win = whitened[-m:, :n_d]
+                profile = isolation.step_profile(self.step_d, m)
+                t = self.cal.t_detection
+                choice = isolation.isolate_likelihood(w_win, t.mu, self.l_d, t.nu, profile, candidates)
+            self._last = (choice.incident, self._locate(choice.incident, at_k, lengths, residual, whitened))
+            self._age = 0
+        self._age += 1
+        kind, position = self._last
+        return True, kind, position, self._magnitude(kind, mean_change, q_p)
+
+    def _candidates(self, q_p: float) -> list[isolation.Candidate]:
+        ref = self.cal.reference
+        phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
+        to_residual = np.array([phi, phi, phi, q_p / ref.q_bar])
+        out = []
+        for kind, rows in self._signatures().detection.items():
+            for r, d in enumerate(rows):
+                pos = r + 1 if rows.shape[0] > 1 else None
+                out.append(isolation.Candidate(kind, pos, d * to_residual))
+        return out
+
+    def _locate(
+        self, kind: str, at_k: dict, lengths: dict, residual: np.ndarray, whitened: np.ndarray
+    ) -> int:
+        """Position 1..N when the localization GLRT exceeds its threshold (eq. 20-22), else 0."""
+        if kind not in LOCALIZED_TYPES:
+            return 0
+        name = "loc_t" if self.s.detector == "t" else "loc_gauss"
+        m = int(lengths[name])
+        if not (at_k[name] > self.cal.thresholds[name] and m > 0):
+            return 0
+        n_d = self.n_d
+        directions = self._signatures().localization[kind]
+        candidates = [isolation.Candidate(kind, p + 1, directions[:, p]) for p in range(directions.shape[1])]
+        if self.s.isolation == "paper":
+            choice = isolation.isolate_paper(residual[-m:, n_d:].mean(axis=0), candidates)
+        else:
+            t = self.cal.t_localization
+            profile = isolation.step_profile(self.step_i, m)
+            choice = isolation.isolate_likelihood(
+                whitened[-m:, n_d:], t.mu, self.l_i, t.nu, profile, candidates
+            )
+        return int(choice.position or 0)
+
+    def _signatures(self) -> signatures.Signatures:
+        return self.physics if self.s.signature_set == "physics" else self.paper
+
+    def _magnitude(self, kind: str, mean_change: np.ndarray, q_p: float) -> float:
+        """Per-sample size in the event's unit (L/min, plugged area fraction, bar)."""
+        ref = self.cal.reference
+        phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
+        if kind == "lost_circulation":
+            return float(-mean_change[FLOW_CHANNEL] * ref.q_bar)
+        if kind == "gas_influx":
+            return float(mean_change[FLOW_CHANNEL] * ref.q_bar)
+        relative_b = mean_change[1] / phi
+        if kind == "washout":
+            # The bit passes q_p minus the leak, and θ_b ∝ q_bit² reads the bit flow: q_bit = q_p·sqrt(1+ρ_b).
+            return float(q_p * (1.0 - np.sqrt(max(1.0 + relative_b, 0.0))))
+        if kind == "bit_plugging":
+            # θ_b ∝ 1/A²: the open area fell to A·(1+ρ_b)^(-1/2); report the plugged fraction.
+            return float(1.0 - 1.0 / np.sqrt(max(1.0 + relative_b, 1e-9)))
+        # pack-off: the extra annulus pressure loss at the current flow, in bar.
+        theta_a = ref.theta_bar[2]
+        return float(mean_change[2] / phi * theta_a * (q_p / Q_REF_LPM) ** ref.friction_exponent)
+
+
+def _step_response(white: WhiteningFilter, p: int) -> np.ndarray:
+    """(STEP_RESPONSE_LENGTH, p): the filter's output after a unit step in every channel."""
+    lead = 8
+    x = np.zeros((lead + STEP_RESPONSE_LENGTH, p))
+    x[lead:] = 1.0
+    out = white.apply(x) - white.apply(np.zeros_like(x))
+    return out[lead:]
+
+
+def _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, rules) -> Diagnosis:
+    s = cal.settings
+    events = build_events(alarm, log.time_s, kinds, where, magnitude, rules)
+    statistics = pd.DataFrame(
+        {
+            "g_det_t": stats["det_t"],
+            "g_det_gauss": stats["det_gauss"],
+            "g_loc_t": stats["loc_t"],
+            "g_loc_gauss": stats["loc_gauss"],
+            **{f"g_det_uni_{c}": stats["det_uni"][:, i] for i, c in enumerate(DETECTION_CHANNELS)},
+        }
+    )
+    monitoring = fe.state == rigstate.CIRCULATING
+    return Diagnosis(
+        time_s=log.time_s,
+        estimates=fe.estimates,
+        statistics=statistics,
+        thresholds=dict(cal.thresholds),
+        alarm=alarm,
+        isolated_type=kinds.astype(str),
+        position=where,
+        monitoring=monitoring,
+        rig_state=fe.state.astype(str),
+        events=events,
+        settings=s.to_dict(),
+    )

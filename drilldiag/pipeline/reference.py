@@ -1,0 +1,181 @@
+"""The H0 reference μ₀ that follows the operating point, and the residuals the detectors read.
+
+The paper compares the estimates with one fixed H0 mean. On a rig that raises false alarms on every
+long plateau at a pump rate far from the calibration point (transmitter zero offsets do not scale with
+flow, meter errors do) and tilts isolation under slow temperature drift of friction. drilldiag instead:
+
+1. **Scales** each estimate so that its H0 noise does not depend on the pump rate. The friction estimates
+   θ̂ carry transmitter noise divided by the friction characteristic, so the residual of a friction
+   parameter is taken in pressure terms at the current flow, relative to its H0 friction at the
+   calibration flow: x = (θ̂ − μ)/θ̄ · (q_p/q̄)^e. The flow change is taken as a fraction of the
+   calibration flow: x = (Δq̂ − μ_Δq)/q̄. Friction coordinates are then relative changes (the common scale
+   of the isolation), and the H0 spread is the same at every pump rate.
+2. **Predicts** μ at a new pump rate: friction parameters are flow-invariant by construction of the
+   observer's friction model; the flow change has a part proportional to the flow (pump volumetric
+   efficiency, meter span error), μ_Δq = c·q_p, with c from the calibration.
+3. **Re-references** after each pump-rate change, once the rig state machine has let the transients
+   settle: the mean residual over ``reference_s`` becomes part of μ — but only when it is no larger than
+   an operating change can explain (a transmitter zero error ``guard_pressure_bar`` on a friction
+   parameter; ``guard_flow_lpm`` plus ``guard_flow_fraction`` of the rate change on Δq). A larger shift is
+   an incident that began during the ramp: the old reference is kept, so that it is detected.
+4. **Tracks drift** with an exponential average of time constant ``drift_time_s`` that halts while a
+   change is pending (a 30 s average of the residual beyond ``pending_sigmas`` of its H0 spread), so a
+   slow temperature-like drift is followed and an incident is not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drilldiag.pipeline import rigstate
+
+Q_REF_LPM = 1000.0
+
+
+@dataclass(frozen=True)
+class ReferenceSettings:
+    """Re-referencing guards and drift tracking (times in s)."""
+
+    guard_pressure_bar: float = 0.1
+    guard_flow_lpm: float = 5.0
+    guard_flow_fraction: float = 0.02
+    drift_time_s: float = 1200.0
+    short_time_s: float = 30.0
+    pending_sigmas: float = 3.0
+
+
+@dataclass(frozen=True)
+class ReferenceModel:
+    """What the calibration learned about the H0 estimates.
+
+    ``theta_bar``: H0 mean of every friction channel (bar at 1000 L/min), in channel order.
+    ``flow_channel``: index of Δq̂ among the channels. ``q_bar``: calibration pump flow (L/min).
+    ``dq_per_q``: c in μ_Δq = c·q_p. ``friction_exponent``: e. ``short_sigma``: H0 spread of the 30 s
+    average of each residual channel (for the change-pending test).
+    """
+
+    theta_bar: tuple[float, ...]
+    flow_channel: int
+    q_bar: float
+    dq_per_q: float
+    friction_exponent: float
+    short_sigma: tuple[float, ...]
+
+    @property
+    def n_channels(self) -> int:
+        return len(self.theta_bar)
+
+    def friction_mask(self) -> np.ndarray:
+        mask = np.ones(self.n_channels, dtype=bool)
+        mask[self.flow_channel] = False
+        return mask
+
+    def scale(self, q_p: float) -> np.ndarray:
+        """Divisor turning raw deviations into residual units at pump flow q_p."""
+        q = max(q_p, 1e-9)
+        s = np.asarray(self.theta_bar, dtype=float) / (q / self.q_bar) ** self.friction_exponent
+        s[self.flow_channel] = self.q_bar
+        return s
+
+    def prediction(self, q_p: float) -> np.ndarray:
+        mu = np.asarray(self.theta_bar, dtype=float).copy()
+        mu[self.flow_channel] = self.dq_per_q * q_p
+        return mu
+
+
+def fit_reference(
+    raw: np.ndarray, q_p: np.ndarray, flow_channel: int, friction_exponent: float, dt: float
+) -> ReferenceModel:
+    """Fit the reference on H0 rows (raw: (n, c) estimates of monitored samples, q_p: (n,))."""
+    theta_bar = raw.mean(axis=0)
+    q_bar = float(q_p.mean())
+    dq_per_q = float(raw[:, flow_channel].sum() / q_p.sum())
+    theta_bar[flow_channel] = dq_per_q * q_bar
+    model = ReferenceModel(
+        tuple(float(v) for v in theta_bar),
+        flow_channel,
+        q_bar,
+        dq_per_q,
+        friction_exponent,
+        tuple(np.ones(raw.shape[1])),
+    )
+    scales = np.array([model.scale(q) for q in q_p])
+    x = (raw - np.array([model.prediction(q) for q in q_p])) / scales
+    alpha = min(1.0, dt / ReferenceSettings().short_time_s)
+    short = _ewma(x, alpha)
+    settle = min(len(x) // 2, round(3 * ReferenceSettings().short_time_s / dt))
+    sigma = short[settle:].std(axis=0) if len(x) - settle > 10 else x.std(axis=0)
+    return ReferenceModel(
+        model.theta_bar,
+        flow_channel,
+        q_bar,
+        dq_per_q,
+        friction_exponent,
+        tuple(float(max(s, 1e-12)) for s in sigma),
+    )
+
+
+def _ewma(x: np.ndarray, alpha: float) -> np.ndarray:
+    out = np.empty_like(x)
+    acc = x[0].copy()
+    for i, row in enumerate(x):
+        acc += alpha * (row - acc)
+        out[i] = acc
+    return out
+
+
+class ReferenceTracker:
+    """Causal residuals: ``push(raw, q_p, state) -> x`` (NaN where the rig state stops monitoring)."""
+
+    def __init__(self, model: ReferenceModel, settings: ReferenceSettings, dt: float) -> None:
+        self.model, self.settings, self.dt = model, settings, dt
+        self._friction = model.friction_mask()
+        self._sigma = np.asarray(model.short_sigma)
+        self.reset()
+
+    def reset(self) -> None:
+        n = self.model.n_channels
+        self.offset = np.zeros(n)
+        self._short = np.zeros(n)
+        self._ref_sum = np.zeros(n)
+        self._ref_count = 0
+        self._ref_q = 0.0
+        self._last_ref_q = self.model.q_bar
+        self.rejected_references = 0
+
+    def push(self, raw: np.ndarray, q_p: float, state: str) -> np.ndarray:
+        s = self.settings
+        nan = np.full(self.model.n_channels, np.nan)
+        if state == rigstate.RE_REFERENCING and np.all(np.isfinite(raw)):
+            self._ref_sum += raw - (self.model.prediction(q_p) + self.offset)
+            self._ref_count += 1
+            self._ref_q += q_p
+            return nan
+        if self._ref_count:
+            self._accept_reference()
+        if state != rigstate.CIRCULATING or not np.all(np.isfinite(raw)):
+            self._short[:] = 0.0
+            return nan
+        deviation = raw - (self.model.prediction(q_p) + self.offset)
+        x = deviation / self.model.scale(q_p)
+        self._short += min(1.0, self.dt / s.short_time_s) * (x - self._short)
+        if not np.any(np.abs(self._short) > s.pending_sigmas * self._sigma):
+            self.offset += min(1.0, self.dt / s.drift_time_s) * deviation
+        return x
+
+    def _accept_reference(self) -> None:
+        s = self.settings
+        mean = self._ref_sum / self._ref_count
+        q = self._ref_q / self._ref_count
+        self._ref_sum[:] = 0.0
+        self._ref_count, self._ref_q = 0, 0.0
+        pressure = np.abs(mean[self._friction]) * (q / Q_REF_LPM) ** self.model.friction_exponent
+        flow_limit = s.guard_flow_lpm + s.guard_flow_fraction * abs(q - self._last_ref_q)
+        flow_ok = abs(mean[self.model.flow_channel]) <= flow_limit
+        if np.all(pressure <= s.guard_pressure_bar) and flow_ok:
+            self.offset += mean
+            self._last_ref_q = q
+        else:
+            self.rejected_references += 1

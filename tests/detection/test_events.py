@@ -1,0 +1,44 @@
+"""From alarms to events: maximal stretches, merge gap, majority type, position, magnitude."""
+
+import numpy as np
+
+from drilldiag.detection.events import EventRules, alarm_stretches, build_events
+
+
+def test_stretches_merge_short_gaps_only():
+    t = np.arange(100) * 0.1
+    alarm = np.zeros(100, dtype=bool)
+    alarm[10:20] = True
+    alarm[25:30] = True  # 0.6 s after the first: merged at 5 s gap
+    alarm[90:95] = True  # 6.1 s later: a new event
+    assert alarm_stretches(alarm, t, 5.0) == [(10, 29), (90, 94)]
+    assert alarm_stretches(alarm, t, 0.0) == [(10, 19), (25, 29), (90, 94)]
+
+
+def test_event_takes_majority_type_modal_position_and_median_magnitude():
+    n = 50
+    t = np.arange(n) * 0.1
+    alarm = np.zeros(n, dtype=bool)
+    alarm[5:25] = True
+    kinds = np.full(n, "", dtype=object)
+    kinds[5:25] = "lost_circulation"
+    kinds[5:8] = "washout"
+    pos = np.zeros(n, dtype=int)
+    pos[15:25] = 1
+    pos[12:15] = 2
+    mag = np.full(n, np.nan)
+    mag[5:25] = np.linspace(100, 300, 20)
+    (event,) = build_events(alarm, t, kinds, pos, mag, EventRules())
+    assert event.type == "lost_circulation"
+    assert event.position == 1
+    assert event.start_s == t[5] and event.end_s == t[24]
+    assert event.magnitude == np.median(mag[8:25])
+    assert event.magnitude_unit == "lpm"
+
+
+def test_event_without_located_samples_has_null_position():
+    t = np.arange(10.0)
+    alarm = np.ones(10, dtype=bool)
+    kinds = np.full(10, "bit_plugging", dtype=object)
+    (event,) = build_events(alarm, t, kinds, np.zeros(10, dtype=int), np.full(10, 0.2), EventRules())
+    assert event.position is None and event.magnitude_unit == "fraction"
