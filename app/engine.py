@@ -45,11 +45,15 @@ class Core(Protocol):
         self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
     ) -> tuple[Diagnosis, dict[str, tuple[float, float]] | None]: ...
 
-    def fit_weibull(self, g: np.ndarray) -> Any: ...
+    def fit_weibull(self, g: np.ndarray) -> Any:
+        """An object with scale α, shape β, threshold(p) and sf(h) (eq. 23-25)."""
+        ...
 
     def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
 
-    def false_alarms_per_hour(self, p_fa: float, sample_rate_hz: float, window: int) -> float: ...
+    def false_alarm_rates(
+        self, p_fa: float, sample_rate_hz: float, window: int, g_h0: np.ndarray, h: float
+    ) -> tuple[float, float | None]: ...
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float: ...
 
@@ -80,15 +84,21 @@ class DrilldiagCore:
         return fit_weibull(g)
 
     def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sorted g and plotting positions F (the core gives ln g and ln(−ln(1−F)))."""
         from drilldiag.detection.thresholds import probability_plot
 
         plot = probability_plot(g)
-        return np.asarray(plot[0], float), np.asarray(plot[1], float)
+        return np.exp(plot.x), -np.expm1(-np.exp(plot.y))
 
-    def false_alarms_per_hour(self, p_fa: float, sample_rate_hz: float, window: int) -> float:
-        from drilldiag.detection.thresholds import false_alarms_per_hour
+    def false_alarm_rates(
+        self, p_fa: float, sample_rate_hz: float, window: int, g_h0: np.ndarray, h: float
+    ) -> tuple[float, float | None]:
+        """(paper's per-window rate, cluster-corrected rate with the extremal index of g under H0)."""
+        from drilldiag.detection.thresholds import extremal_index, false_alarms_per_hour
 
-        return float(false_alarms_per_hour(p_fa, sample_rate_hz, window))
+        theta = extremal_index(g_h0, h, run_length=window)
+        rate = false_alarms_per_hour(p_fa, sample_rate_hz, window, None if np.isnan(theta) else theta)
+        return float(rate.per_window), None if rate.clustered is None else float(rate.clustered)
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
         from drilldiag.detection.thresholds import empirical_exceedance
@@ -96,13 +106,12 @@ class DrilldiagCore:
         return float(empirical_exceedance(g, h))
 
 
-def _calibration_band(calibration: Any) -> dict[str, tuple[float, float]] | None:
-    """H0 band of each estimate from a Calibration (mean ± 3 spread), when it carries them."""
-    mean = getattr(calibration, "h0_mean", None)
-    spread = getattr(calibration, "h0_std", None)
-    if not mean or not spread:
+def _calibration_band(calibration: Any, spread: float = 3.0) -> dict[str, tuple[float, float]] | None:
+    """H0 band mean ± 3σ of each estimate from the Calibration's ``h0_band`` {column: (mean, σ)}."""
+    band = getattr(calibration, "h0_band", None)
+    if not band:
         return None
-    return {k: (mean[k] - 3 * spread[k], mean[k] + 3 * spread[k]) for k in mean if k in spread}
+    return {k: (mean - spread * sd, mean + spread * sd) for k, (mean, sd) in band.items()}
 
 
 def band_from_interval(

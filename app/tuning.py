@@ -24,7 +24,9 @@ STATISTICS = {
     "g_loc_t": ("Localization, t-GLRT", "window_localization"),
     "g_loc_gauss": ("Localization, Gaussian GLRT", "window_localization"),
 }
-YEAR_ASSUMPTION = "per year: continuous monitoring, 8,766 h"
+YEAR_ASSUMPTION = "continuous monitoring, 8,766 h a year"
+PER_WINDOW_ASSUMPTION = "paper's assumption: one independent trial per window of N samples"
+CLUSTERED_ASSUMPTION = "exceedances come in clusters; extremal index from g under H0"
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,7 @@ class Readouts:
     p_fa: float
     p_d: float | None
     false_alarms_per_hour: float
+    false_alarms_per_hour_clustered: float | None
     empirical_exceedance: float
     n_h0: int
     n_h1: int
@@ -44,6 +47,11 @@ class Readouts:
     @property
     def false_alarms_per_year(self) -> float:
         return self.false_alarms_per_hour * HOURS_PER_YEAR
+
+    @property
+    def false_alarms_per_year_clustered(self) -> float | None:
+        c = self.false_alarms_per_hour_clustered
+        return None if c is None else c * HOURS_PER_YEAR
 
 
 def samples_in(time_s: np.ndarray, g: np.ndarray, interval_s: tuple[float, float] | None) -> np.ndarray:
@@ -84,11 +92,13 @@ def readouts(
     else:
         h = float(fit_h0.threshold(p_fa))
         p_d = float(fit_h1.sf(h)) if fit_h1 is not None else None
+    per_window, clustered = core.false_alarm_rates(float(p_fa), sample_rate_hz, window, g_h0, h)
     return Readouts(
         h=h,
         p_fa=float(p_fa),
         p_d=p_d,
-        false_alarms_per_hour=core.false_alarms_per_hour(float(p_fa), sample_rate_hz, window),
+        false_alarms_per_hour=per_window,
+        false_alarms_per_hour_clustered=clustered,
         empirical_exceedance=core.empirical_exceedance(g_h0, h),
         n_h0=int(g_h0.size),
         n_h1=n_h1,

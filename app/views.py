@@ -12,7 +12,7 @@ from dash import html
 from app import style
 from app.figures.common import SECONDS_PER_MINUTE
 from app.figures.schematic import SchematicState
-from app.tuning import YEAR_ASSUMPTION, Readouts
+from app.tuning import CLUSTERED_ASSUMPTION, PER_WINDOW_ASSUMPTION, YEAR_ASSUMPTION, Readouts
 from drilldiag.errors import ConfigError
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -126,8 +126,14 @@ def readout_table(r: Readouts) -> html.Table:
         ("P_FA per sample", fmt(r.p_fa), "ro-pfa"),
         ("P_D (H1 Weibull law, eq. 25)", fmt(r.p_d), "ro-pd"),
         ("P_M = 1 − P_D", fmt(r.p_m), "ro-pm"),
-        ("Expected false alarms per hour", fmt(r.false_alarms_per_hour), "ro-fah"),
-        (f"Expected false alarms per year ({YEAR_ASSUMPTION})", fmt(r.false_alarms_per_year), "ro-fay"),
+        (f"Expected false alarms per hour ({PER_WINDOW_ASSUMPTION})", fmt(r.false_alarms_per_hour), "ro-fah"),
+        (f"… per year ({YEAR_ASSUMPTION})", fmt(r.false_alarms_per_year), "ro-fay"),
+        (
+            f"Expected false alarms per hour ({CLUSTERED_ASSUMPTION})",
+            fmt(r.false_alarms_per_hour_clustered),
+            "ro-fahc",
+        ),
+        ("… per year, clustered", fmt(r.false_alarms_per_year_clustered), "ro-fayc"),
         (
             f"Empirical exceedance rate of h under H0 (fraction of {r.n_h0} samples)",
             fmt(r.empirical_exceedance),

@@ -181,12 +181,8 @@ def parameters_figure(
 
 
 def _threshold_for(thresholds: dict[str, float], column: str) -> float | None:
-    """h for a statistic column: keyed by the column itself or by its stage (detection / localization)."""
-    if column in thresholds:
-        return thresholds[column]
-    stage = "detection" if column.startswith("g_det") else "localization"
-    detector = "gaussian" if column.endswith("gauss") else "t"
-    for key in (f"{stage}_{detector}", stage):
+    """h for a statistic column g_det_t etc., keyed by the column or without its g_ (det_t)."""
+    for key in (column, column.removeprefix("g_")):
         if key in thresholds:
             return thresholds[key]
     return None

@@ -190,8 +190,8 @@ class FakeCore:
         g = np.sort(g[np.isfinite(g) & (g > 0)])
         return g, (np.arange(1, g.size + 1) - 0.3) / (g.size + 0.4)
 
-    def false_alarms_per_hour(self, p_fa: float, sample_rate_hz: float, window: int) -> float:
-        return p_fa * sample_rate_hz * 3600.0
+    def false_alarm_rates(self, p_fa: float, sample_rate_hz: float, window: int, g_h0, h: float):
+        return p_fa * sample_rate_hz * 3600.0 / window, None
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
         g = g[np.isfinite(g)]

@@ -1,0 +1,118 @@
+"""The engine seam: bundled cases, uploads, the disk cache per (log, interval, settings), session isolation,
+and the tuning read-outs (eq. 24-25)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from app_fakes import FakeCore, FakeWeibull, synthetic_frame
+
+from app.engine import Engine
+from app.tuning import readouts
+from app.urlstate import ViewState, parse_query
+from app.views import NO_ZOOM, event_window, parse_settings, range_from_relayout, schematic_state
+from drilldiag.errors import ConfigError, DrilldiagError, LogError
+from drilldiag.pipeline.results import Event
+from drilldiag.pipeline.settings import DiagnoserSettings
+
+
+@pytest.fixture
+def engine(sample_dir, tmp_path, fake_core):
+    return Engine(sample_dir, tmp_path / "cache", core=fake_core)
+
+
+def test_cases_come_from_the_index_with_their_story(engine):
+    (case,) = engine.cases()
+    assert case.name == "loss_demo" and "120 L/min" in case.story
+    assert engine.default_interval("loss_demo") == (0.0, 600.0)
+    with pytest.raises(LogError, match="no bundled log named 'nope'"):
+        engine.log("nope")
+
+
+def test_a_diagnosis_is_computed_once_per_log_interval_and_settings(engine, fake_core, tmp_path, sample_dir):
+    s = DiagnoserSettings()
+    key = engine.run("loss_demo", (0.0, 600.0), s)
+    assert engine.run("loss_demo", (0.0, 600.0), s) == key and fake_core.diagnoses == 1
+    # A second server process (another worker) finds it in the shared disk cache.
+    other = Engine(sample_dir, tmp_path / "cache", core=FakeCore())
+    assert other.result(key).diagnosis.events == engine.result(key).diagnosis.events
+    changed = engine.run("loss_demo", (0.0, 600.0), dataclasses.replace(s, window_detection=100))
+    assert changed != key and fake_core.diagnoses == 2
+    assert engine.run("loss_demo", (0.0, 500.0), s) not in (key, changed)
+
+
+def test_two_sessions_on_different_logs_get_their_own_results(engine):
+    data = synthetic_frame(1800.0, seed=7).to_csv(index=False).encode()
+    upload_id, _ = engine.add_upload("mine.csv", data)
+    a = engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
+    b = engine.run(upload_id, (0.0, 600.0), DiagnoserSettings())
+    assert a != b
+    assert len(engine.result(a).diagnosis.time_s) == 24000 and len(engine.result(b).diagnosis.time_s) == 18000
+    assert engine.result(b).log_id == upload_id and engine.label(upload_id) == "Uploaded: mine.csv"
+
+
+def test_bad_uploads_and_intervals_raise_plain_errors(engine):
+    with pytest.raises(LogError, match=r"bad\.csv: required column 'time_s' is missing"):
+        engine.add_upload("bad.csv", b"a,b\n1,2\n")
+    with pytest.raises(DrilldiagError, match="must lie inside the log"):
+        engine.run("loss_demo", (600.0, 100.0), DiagnoserSettings())
+    with pytest.raises(DrilldiagError, match="run it again"):
+        engine.result("no-such-key")
+
+
+def test_settings_from_the_page_name_the_wrong_field():
+    s = parse_settings(150, "400", "1e-6", "0.0001", "gaussian", "paper")
+    assert (s.window_localization, s.p_fa_detection, s.detector) == (400, 1e-6, "gaussian")
+    with pytest.raises(ConfigError, match="P_FA,D must be a number, got 'abc'"):
+        parse_settings(150, 400, "abc", "1e-4", "t", "likelihood")
+    with pytest.raises(ConfigError, match="Window N_D must be a whole number"):
+        parse_settings(150.5, 400, "1e-6", "1e-4", "t", "likelihood")
+    with pytest.raises(ConfigError, match="p_fa_localization"):
+        parse_settings(150, 400, "1e-6", "2", "t", "likelihood")
+
+
+def test_the_query_string_round_trips_and_ignores_garbage():
+    view = ViewState("loss_demo", (0.0, 600.0), {**DiagnoserSettings().to_dict(), "window_detection": 99})
+    back = parse_query(view.to_query())
+    assert back.log == "loss_demo" and back.calibration_s == (0.0, 600.0)
+    assert back.settings["window_detection"] == 99 and back.settings["p_fa_detection"] == 1e-6
+    assert parse_query("?log=x&cal=oops&nd=many").settings is None
+    assert parse_query("") == ViewState()
+
+
+def test_zoom_events_are_told_from_autosize():
+    assert range_from_relayout({"autosize": True}) is NO_ZOOM
+    assert range_from_relayout(None) is NO_ZOOM
+    assert range_from_relayout({"xaxis2.range[0]": 1.0, "xaxis2.range[1]": 2.0}) == (60.0, 120.0)
+    assert range_from_relayout({"xaxis.autorange": True}) is None
+    assert range_from_relayout({"yaxis.range[0]": 1.0, "yaxis.range[1]": 2.0}) is NO_ZOOM
+
+
+def test_an_event_is_shown_with_context_inside_the_log():
+    e = Event("washout", 3, 1000.0, 1030.0, 50.0, "lpm")
+    assert event_window(e, (0.0, 2400.0)) == (940.0, 1090.0)
+    assert event_window(e, (990.0, 1050.0)) == (990.0, 1050.0)
+
+
+def test_schematic_state_follows_events_and_is_normal_outside(engine):
+    d = engine.result(engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())).diagnosis
+    e = d.events[0]
+    inside = schematic_state(d, (e.start_s + e.end_s) / 2)
+    assert (inside.kind, inside.position, inside.magnitude) == (e.type, e.position, e.magnitude)
+    assert schematic_state(d, 100.0).kind is None
+
+
+def test_readouts_follow_eq_24_and_25():
+    h0, h1 = FakeWeibull(2.0, 1.2), FakeWeibull(40.0, 3.0)
+    g_h0 = np.linspace(0.01, 20, 1000)
+    r = readouts(FakeCore(), h0, h1, g_h0, 300, 10.0, 150, p_fa=1e-6)
+    assert r.h == pytest.approx(2.0 * np.log(1e6) ** (1 / 1.2))
+    assert r.p_d == pytest.approx(np.exp(-((r.h / 40.0) ** 3.0)))
+    assert r.p_m == pytest.approx(1 - r.p_d)
+    assert r.false_alarms_per_hour == pytest.approx(1e-6 * 10 * 3600 / 150)
+    assert r.false_alarms_per_year == pytest.approx(r.false_alarms_per_hour * 8766)
+    assert r.empirical_exceedance == pytest.approx(np.mean(g_h0 > r.h))
+    by_pd = readouts(FakeCore(), h0, h1, g_h0, 300, 10.0, 150, p_d=r.p_d)
+    assert by_pd.h == pytest.approx(r.h) and by_pd.p_fa == pytest.approx(1e-6)
