@@ -126,6 +126,9 @@ def _run_batch(
     y: np.ndarray, valid: np.ndarray, kernel: Kernel, window: int, min_window: int, block: int
 ) -> tuple[np.ndarray, np.ndarray]:
     n, p = y.shape
+    if n == 0:
+        shape = (0, *kernel(np.zeros((1, 1, p))).shape[2:])  # (0,) or (0, p), as the kernel gives
+        return np.empty(shape), np.empty(shape, dtype=int)
     y = np.where(valid[:, None], y, 0.0)
     padded = np.concatenate((np.zeros((window - 1, p)), y))
     windows = np.lib.stride_tricks.sliding_window_view(padded, window, axis=0).transpose(0, 2, 1)

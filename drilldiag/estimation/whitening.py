@@ -15,7 +15,8 @@ signature direction is recovered exactly by dividing by g. A VAR mixes channels,
 step direction rotates by a matrix estimated from noisy H0 data, and an output channel no longer means
 one parameter. The contemporaneous correlation that the VAR would also capture is not lost: the GLRT's
 scale matrix S (fitted on the whitened residuals) carries it. What is given up is lagged
-cross-correlation, which the observer's channels show much less than autocorrelation.
+cross-correlation between channels; check it on real H0 residuals (cross-correlograms) before relying
+on the independence assumption of eq. 14.
 
 Note what whitening does to a persistent step: after the onset it shrinks to δ(1 − Σaᵢ), five times
 smaller when Σaᵢ = 0.8, so detection leans on the onset transient (the first three samples see more).

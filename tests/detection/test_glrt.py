@@ -231,3 +231,8 @@ def test_bad_degrees_of_freedom_are_refused(nu):
         glrt.glrt_t(x, mu0, S, nu, 10)
     with pytest.raises(DrilldiagError, match="nu"):
         glrt.TGlrtStream(mu0, S, nu, 10)
+
+
+def test_empty_input_gives_empty_output():
+    assert glrt.glrt_t(np.empty((0, 2)), np.zeros(2), np.eye(2), 4.0, 10).shape == (0,)
+    assert glrt.glrt_univariate(np.empty((0, 2)), np.zeros(2), np.ones(2), 10).shape == (0, 2)
