@@ -72,7 +72,8 @@ def test_likelihood_rule_recovers_type_and_magnitude_under_noise():
         hits += choice.incident == c.incident
         if choice.incident == c.incident and choice.position == c.position:
             # v̂ has standard error ~ 0.01 / sqrt(m) / |d| per coordinate: within 5 of those.
-            assert choice.magnitude == pytest.approx(v_true, abs=5 * 0.01 / np.sqrt(m) / np.linalg.norm(c.direction))
+            se = 0.01 / np.sqrt(m) / np.linalg.norm(c.direction)
+            assert choice.magnitude == pytest.approx(v_true, abs=5 * se)
     assert hits == len(cands)
 
 
