@@ -3,18 +3,27 @@
 States x = [p_p, p_c, q_bit], inputs u = [q_p, q_bpp, u_c], algebraic outputs z (eq. 6b) and
 parameters θ = [θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] (eq. 2j). Per sample the observer
 
-1. **Pressure and flow states** (eq. 7a, rows of 2a-2b). q_bit is NOT taken equal to q_p: it is a state
-   estimated from the drillstring mass balance (2a), C_d ṗ_p = q_p − q_bit, driven by the p_p error;
-   the annulus likewise carries the estimated total outflow q̂_x (choke plus any loss) from (2b),
-   C_a ṗ_c = q_bit + q_bpp − q_x. With C = V/β (drilldiag.hydraulics.model)::
+1. **Pressure and flow states** (eq. 7a). q_bit is NOT taken equal to q_p: it is a state of the
+   drillstring mass balance (2a) and momentum balance (2c); the annulus mass balance (2b) carries an
+   unknown outflow q_loss (losses > 0, influx < 0) besides the choke flow θ̂_c q_c(p_c, u_c) of (2e).
+   With C = V/β and M in scaled units (drilldiag.hydraulics.model) and e_p = p̂_p − p_p,
+   e_c = p̂_c − p_c::
 
-       dp̂_p/dt  = (q_p − q̂_bit)/C_d − k₁ (p̂_p − p_p)      dq̂_bit/dt = k₂ C_d (p̂_p − p_p)
-       dp̂_c/dt  = (q̂_bit + q_bpp − q̂_x)/C_a − k₁ (p̂_c − p_c)   dq̂_x/dt = k₂ C_a (p̂_c − p_c)
+       dp̂_p/dt   = (q_p − q̂_bit)/C_d − k₁ e_p
+       dq̂_bit/dt = a − b̂ + k₂ C_d e_p,   a = M⁻¹ (p_p − p_c − ΔG − F(θ̂, q̂))      (2c)
+       db̂/dt     = −k₃ C_d e_p                                             (bias of a)
+       dp̂_c/dt   = (q̂_bit + q_bpp − θ̂_c q_c(p_c, u_c) − q̂_loss)/C_a − c₁ e_c
+       dq̂_loss/dt = c₂ C_a e_c
 
-   with k₁ = 2/τ_x, k₂ = 1/τ_x². The error dynamics are linear with the double pole −1/τ_x whatever the
-   operating point, and are discretised exactly (matrix exponential, inputs held over the sample), so
-   the update is stable for every sample period and every flow and pressure. The filtered pressure
-   rates are ṗ̂_p = (q_p − q̂_bit)/C_d and ṗ̂_c = (q̂_bit + q_bpp − q̂_x)/C_a.
+   The momentum term a lets q̂_bit follow the loop's pressure-flow oscillation after a pump-rate
+   change without lag; the bias state b̂ absorbs any steady mismatch of a (θ̂ still converging, an
+   incident changing friction), so in steady state q̂_bit = q_p exactly whatever θ̂ is. Gains:
+   (s + 1/τ_x)³ for the drillstring (k₁ = 3/τ_x, k₂ = 3/τ_x², k₃ = 1/τ_x³), (s + 1/τ_x)² for the
+   annulus (c₁ = 2/τ_x, c₂ = 1/τ_x²). The error dynamics are linear with these poles at every
+   operating point (a only adds the damping dF/dq ≥ 0) and the linear part is discretised exactly
+   (matrix exponential, inputs held over the sample; a linearly implicit), so the update is stable
+   for every sample period, flow and pressure. The filtered pressure rates are
+   ṗ̂_p = (q_p − q̂_bit)/C_d and ṗ̂_c = (q̂_bit + q_bpp − q̂_c − q̂_loss)/C_a.
 
 2. **Parameters** (eq. 7b, Λ-term). λ of eq. 6g is diagonal, so each θ_j has one algebraic equation
    z_j = η_j + λ_j θ_j (eq. 2e-2i) and its error obeys de/dt = −Λ_j λ_j² e. drilldiag sets
@@ -23,22 +32,26 @@ parameters θ = [θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] (eq. 2j). Per sample th
    θ̂ ← θ̂ + (1 − exp(−dt/τ_θ · λ²/(λ² + ε))) (r/λ − θ̂), with r = z − η, is the exact solution over
    one sample (a gain between 0 and 1: unconditionally stable). The Γ-term of eq. 7b is not used
    (Γ = 0): for θ_c it would pull θ̂_c toward the annulus mass balance and so absorb part of a loss into
-   the choke parameter, hiding it from Δq̂; the rows for θ_d, θ_b, θ_a need a measured q_bit.
+   the choke parameter, hiding it from Δq̂; the rows for θ_d, θ_b, θ_a need a measured q_bit, which
+   (2) does not have.
    Friction is evaluated at the compression-corrected local flows: drillstring at its mean flow
    (q_p + q̂_bit)/2, the bit at q̂_bit, the annulus (and segment i) at q̂_bit − C_a ṗ̂_c·s with s the
    fraction of the annulus length from the bit to the middle of the stretch; the inertial pressure
    M_part·dq̂_bit/dt of each part is removed from its pressure difference.
 
-3. **Flow change** (eq. 3, compression-corrected). Δq̂ := q̂_c − q̂_x = q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c,
-   with q̂_c = θ̂_c q_c(p̂_c, u_c): the choke flow minus the flow the well's volume balance says should
-   leave it. It is 0 for incident-free operation (ramps included), −q_loss during a loss, +q_influx
-   during an influx.
+3. **Flow change** (eq. 3, compression-corrected). Δq̂ := q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c with
+   q̂_c = θ̂_c q_c(p_c, u_c): the choke flow minus the flow the well's volume balance says should leave
+   it, which the state equations make equal to −q̂_loss. It is 0 for incident-free operation, pump
+   and choke ramps included (their compression flows are in ṗ̂), −q_loss during a loss and +q_influx
+   during an influx (Table 1 signs).
 
 Condition (8) with Γ = 0 reads Λ λᵀλ > k I: every λ_j must stay away from zero, i.e. flow through the
 bit, the annulus and the choke, and bounded pressures. It is checked every sample as q_p, q̂_bit and
-q_c(p̂_c, u_c) ≥ q_floor and finite p_p ≤ p_max; where it fails, θ̂ is frozen (``adapting`` False) and
-after it holds again adaptation stays frozen for ``settling_time_s`` so that the pressure transient of
-a pump restart is not read as friction.
+q_c(p_c, u_c) ≥ q_floor and finite p_p ≤ p_max. The steady-flow equations 2f-2i must also hold, so a
+compression flow |q_p − q̂_bit| above ``transient_flow_fraction``·q̂_bit (a pump-rate change) counts as
+a failure too. Where either fails, θ̂ is frozen (``adapting`` False) and after both hold again
+adaptation stays frozen for ``settling_time_s`` so that the transient of a pump restart is not read as
+friction; Δq̂ and the states keep running.
 
 Initial guess: unless given, θ̂ is the running mean of the algebraic solutions r_j/λ_j of eq. 2e-2i
 over the first ``initial_solve_s`` of informative data in each segment (causal), then the gradient
@@ -79,6 +92,10 @@ class ObserverSettings:
     max_pressure_bar: bound on p_p for condition (8) (a transmitter at full scale or a spike).
     settling_time_s: adaptation stays frozen this long after condition (8) holds again (pump restart):
         10 τ_x covers the q̂_bit filter and the choke controller's pressure transient.
+    transient_flow_fraction: adaptation also holds while the drillstring compression flow
+        |q_p − q̂_bit| = C_d |ṗ̂_p| exceeds this fraction of q̂_bit (then settles as after a stop). 5 %:
+        a pump-rate change then holds adaptation (friction read at a flow that is 5 % off would be 10 %
+        off), while a 0.2 bar/s choke ramp (C_d·0.2 ≈ 11 L/min, 4 % at 270 L/min) does not.
     initial_solve_s: span of the algebraic initial solve of eq. 2e-2i (the first second of data).
     theta_floor_bar: lower bound of every friction parameter (keeps θ̂ physical, > 0).
     choke_band: bounds of θ_c (dimensionless; 1 when the choke table is right).
@@ -89,6 +106,7 @@ class ObserverSettings:
     flow_floor_lpm: float = 200.0
     max_pressure_bar: float = 1000.0
     settling_time_s: float = 10.0
+    transient_flow_fraction: float = 0.05
     initial_solve_s: float = 1.0
     theta_floor_bar: float = 1e-4
     choke_band: tuple[float, float] = (0.5, 2.0)
@@ -100,6 +118,7 @@ class ObserverSettings:
             "flow_floor_lpm",
             "max_pressure_bar",
             "initial_solve_s",
+            "transient_flow_fraction",
         ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
@@ -156,33 +175,38 @@ class Estimates:
 
 
 def _state_transition(sw: ScaledWell, settings: ObserverSettings, dt: float) -> tuple[list, list]:
-    """Exact discretisation (Φ, Γ) of the linear state filter.
+    """Exact discretisation (Φ, Γ) of the linear state filter (see the module docstring).
 
-    Inputs held over the sample: [q_p, p_p, q_bpp − q̂_c, p_c, a], a the momentum acceleration of eq. 2c.
+    State [p̂_p, q̂_bit, b̂, p̂_c, q̂_loss]; inputs held over the sample: [q_p, p_p, q_bpp − q̂_c, p_c, a],
+    a the momentum acceleration of eq. 2c. The drillstring error dynamics have the triple pole −1/τ_x,
+    the annulus ones the double pole −1/τ_x.
     """
-    k1, k2 = 2.0 / settings.state_time_s, 1.0 / settings.state_time_s**2
+    w = 1.0 / settings.state_time_s
+    k1, k2, k3 = 3 * w, 3 * w**2, w**3  # (s + w)^3
+    c1, c2 = 2 * w, w**2  # (s + w)^2
     cd, ca = sw.compliance_d, sw.compliance_a
-    # state [p̂_p, q̂_bit, p̂_c, q̂_loss]; inputs [q_p, p_p, q_bpp − q̂_c, p_c, a]
     A = np.array(
         [
-            [-k1, -1 / cd, 0.0, 0.0],
-            [k2 * cd, 0.0, 0.0, 0.0],
-            [0.0, 1 / ca, -k1, -1 / ca],
-            [0.0, 0.0, k2 * ca, 0.0],
+            [-k1, -1 / cd, 0.0, 0.0, 0.0],
+            [k2 * cd, 0.0, -1.0, 0.0, 0.0],
+            [-k3 * cd, 0.0, 0.0, 0.0, 0.0],
+            [0.0, 1 / ca, 0.0, -c1, -1 / ca],
+            [0.0, 0.0, 0.0, c2 * ca, 0.0],
         ]
     )
     B = np.array(
         [
             [1 / cd, k1, 0.0, 0.0, 0.0],
             [0.0, -k2 * cd, 0.0, 0.0, 1.0],
-            [0.0, 0.0, 1 / ca, k1, 0.0],
-            [0.0, 0.0, 0.0, -k2 * ca, 0.0],
+            [0.0, k3 * cd, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 1 / ca, c1, 0.0],
+            [0.0, 0.0, 0.0, -c2 * ca, 0.0],
         ]
     )
-    big = np.zeros((9, 9))
-    big[:4, :4], big[:4, 4:] = A, B
+    big = np.zeros((10, 10))
+    big[:5, :5], big[:5, 5:] = A, B
     E = expm(big * dt)
-    return E[:4, :4].tolist(), E[:4, 4:].tolist()
+    return E[:5, :5].tolist(), E[:5, 5:].tolist()
 
 
 class AdaptiveObserver:
@@ -252,7 +276,7 @@ class AdaptiveObserver:
         self._informative_since = math.nan
         self._seen_stop = False
         self._init_start = math.nan
-        self._regressors = [0.0] * (4 + self._n)  # λ of eq. 6g at the previous sample
+        self._regressors = [math.nan] + [0.0] * (3 + self._n)  # λ of eq. 6g at the previous sample
 
     def step(self, row: Mapping[str, float]) -> dict[str, float | bool]:
         """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict."""
@@ -330,31 +354,43 @@ class AdaptiveObserver:
         q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
         if not math.isfinite(t + q_p + p_p + q_bpp + p_c + u_c + q_c + p_d + sum(p_a)):
             # A missing value: hold states and parameters (the log reader bridges short gaps).
-            return self._output(t, self._x or [math.nan] * 4, math.nan, False)
+            return self._output(t, self._x or [math.nan] * 5, self._regressors[0], False)
         q_choke_model = self._choke.flow_lpm(p_c, u_c)  # q_c(p_c, u_c) of eq. 2e, θ_c = 1
         net_choke_side = q_bpp - th[0] * q_choke_model
         dq_bit_dt, dt = 0.0, math.nan
         if self._x is None:
-            self._x = [p_p, q_p, p_c, 0.0]  # steady start: no compression flow, no loss
+            self._x = [p_p, q_p, 0.0, p_c, 0.0]  # steady start: no compression flow, no loss
         else:
             dt = t - self._t
-            x0, x1, x2, x3 = self._x
+            x0, x1, x2, x3, x4 = self._x
             rows = self._transition(dt)
             u4 = self._momentum(x1, p_p - p_c, dt)
             self._x = [
-                r[0] * x0 + r[1] * x1 + r[2] * x2 + r[3] * x3
-                + r[4] * q_p + r[5] * p_p + r[6] * net_choke_side + r[7] * p_c + r[8] * u4
+                r[0] * x0
+                + r[1] * x1
+                + r[2] * x2
+                + r[3] * x3
+                + r[4] * x4
+                + r[5] * q_p
+                + r[6] * p_p
+                + r[7] * net_choke_side
+                + r[8] * p_c
+                + r[9] * u4
                 for r in rows
             ]
             dq_bit_dt = (self._x[1] - x1) / dt
         self._t = t
-        q_bit, q_loss = self._x[1], self._x[3]
+        q_bit, q_loss = self._x[1], self._x[4]
         compression_a = q_bit + net_choke_side - q_loss  # C_a ṗ̂_c
         flows = [0.5 * (q_p + q_bit), q_bit] + [q_bit - compression_a * f for f in self._flow_fractions]
         regressors = [q_choke_model] + [f(q) for f, q in zip(self._shapes, flows, strict=True)]
         self._regressors = regressors
 
-        informative = min(q_p, q_bit, q_choke_model) >= s.flow_floor_lpm and p_p <= s.max_pressure_bar
+        informative = (
+            min(q_p, q_bit, q_choke_model) >= s.flow_floor_lpm
+            and p_p <= s.max_pressure_bar
+            and abs(q_p - q_bit) <= s.transient_flow_fraction * q_bit
+        )
         if not informative:
             self._informative_since = math.nan
             self._seen_stop = True
@@ -411,7 +447,7 @@ class AdaptiveObserver:
         self._theta = [theta[0]] + [v if v > floor else floor for v in theta[1:]]
 
     def _output(self, t: float, x: list[float], q_choke_model: float, adapting: bool) -> list[float]:
-        p_p_hat, q_bit, p_c_hat, q_loss = x
+        p_p_hat, q_bit, _, p_c_hat, q_loss = x
         th = self._theta
         # Δq̂ = q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c, which the state equations make equal to −q̂_loss.
         return [t, p_p_hat, p_c_hat, q_bit, th[0] * q_choke_model, *th, -q_loss, float(adapting)]

@@ -168,19 +168,20 @@ def _pressures(
 ) -> tuple[float, float, list[float]]:
     """Friction + inertia pressure drops (drillstring, bit, annulus segments) at the current flows.
 
-    Model 2 proper (``distributed=False``): every conduit carries q_bit, no inertia split — eq. 2f-2i.
-    ``distributed=True`` is richer: drillstring friction at its mean flow (q_p + q_bit)/2, annulus
-    segments at the flow left after compression upstream of their middle, plus each part's inertia.
+    Model 2 proper (``distributed=False``): every conduit carries q_bit (eq. 2f-2i). ``distributed=True``
+    is richer: drillstring friction at its mean flow (q_p + q_bit)/2, annulus segments at the flow left
+    after compression upstream of their middle. Both put each part's share of the inertia M of eq. 2c
+    (M_d, M_a,i) in its pressure drop, which eq. 2f-2i leave out (they are written for steady flow).
     """
     q_a = q_bit - loss
-    if not distributed:
-        segs = [t * fm.annulus_segments[i].value(q_a) for i, t in enumerate(th.a_segments)]
-        return th.d * fm.drillstring.value(q_bit), th.b * fm.bit.value(q_bit), segs
-    q_d = q_bit + 0.5 * sw.compliance_d * dp_p
+    if distributed:
+        q_d = q_bit + 0.5 * sw.compliance_d * dp_p
+        q_segs = [q_a - sw.compliance_a * dp_c * f for f in sw.segment_mid_fractions]
+    else:
+        q_d, q_segs = q_bit, [q_a] * len(th.a_segments)
     drop_d = th.d * fm.drillstring.value(q_d) + sw.inertia_d * dq_dt
     segs = [
-        t * fm.annulus_segments[i].value(q_a - sw.compliance_a * dp_c * sw.segment_mid_fractions[i])
-        + sw.inertia_a_segments[i] * dq_dt
+        t * fm.annulus_segments[i].value(q_segs[i]) + sw.inertia_a_segments[i] * dq_dt
         for i, t in enumerate(th.a_segments)
     ]
     return drop_d, th.b * fm.bit.value(q_bit), segs
@@ -247,9 +248,6 @@ def simulate_model2(
         drop_d, drop_b, segs = _pressures(
             sw, friction, theta, q_p, q, derivative[2], derivative[0], derivative[1], loss, distributed
         )
-        if not distributed:
-            # Eq. 2f-2i are algebraic; the lumped inertia sits between p_p and the bit in model 2.
-            drop_d += sw.inertia * derivative[2]
         p_d = p_p + sw.G_d - drop_d
         p_a = [p_d - drop_b]
         for i in range(well.n_annulus - 1):

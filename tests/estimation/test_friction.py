@@ -26,7 +26,7 @@ def well():
 
 def colebrook(reynolds: float, relative_roughness: float) -> float:
     """Brute-force reference: Colebrook-White solved by fixed-point iteration."""
-    x = 0.02 ** -0.5
+    x = 0.02**-0.5
     for _ in range(200):
         x = -2.0 * math.log10(relative_roughness / 3.7 + 2.51 * x / reynolds)
     return x**-2
@@ -86,7 +86,11 @@ def _sweep_log(well, friction: FrictionModel, rates: list[float], hold_s: float 
         return rates[min(int(t // hold_s), len(rates) - 1)]
 
     log = simulate_model2(
-        well, friction, theta, Operation(pump_lpm=pump, choke_setpoint_bar=lambda t: 10.0), hold_s * len(rates)
+        well,
+        friction,
+        theta,
+        Operation(pump_lpm=pump, choke_setpoint_bar=lambda t: 10.0),
+        hold_s * len(rates),
     )
     return log, theta
 

@@ -38,7 +38,9 @@ def test_scalar_choke_equals_the_table(well):
     fast = ScalarChoke(well.choke)
     for p in (0.0, 2.0, 17.3, 40.0, -1.0):
         for u in (-5.0, 0.0, 3.0, 27.5, 60.0, 100.0, 120.0):
-            assert fast.flow_lpm(p, u) == pytest.approx(float(well.choke.flow_lpm(p, u)), rel=1e-12, abs=1e-12)
+            assert fast.flow_lpm(p, u) == pytest.approx(
+                float(well.choke.flow_lpm(p, u)), rel=1e-12, abs=1e-12
+            )
 
 
 def _steady(well, q=800.0, pc=10.0, **kw):
@@ -59,7 +61,9 @@ def test_steady_state_satisfies_eq_2e_to_2i(well):
     q = 800.0
     assert last.q_c_lpm == pytest.approx(q, rel=1e-9)
     assert last.p_c_bar == pytest.approx(10.0, abs=1e-6)
-    assert last.p_p_bar - last.p_d_bar + well.G_d_bar == pytest.approx(th.d * fm.drillstring.value(q), rel=1e-9)
+    assert last.p_p_bar - last.p_d_bar + well.G_d_bar == pytest.approx(
+        th.d * fm.drillstring.value(q), rel=1e-9
+    )
     assert last.p_d_bar - last.p_a1_bar == pytest.approx(th.b * fm.bit.value(q), rel=1e-9)
     assert last.p_a1_bar - last.p_c_bar - well.G_a_bar == pytest.approx(th.a * fm.annulus.value(q), rel=1e-9)
     assert last.p_a4_bar - last.p_c_bar - well.G_ai_bar[3] == pytest.approx(
@@ -84,7 +88,9 @@ def test_pump_step_conserves_drillstring_volume(well):
         f = log.frame
         stored = np.trapezoid(f.q_p_lpm - f.ref_q_bit_lpm, f.time_s)
         # The pump input is a step inside one sample: the trapezoid misses at most half a sample of it.
-        assert stored == pytest.approx(sw.compliance_d * (f.p_p_bar.iloc[-1] - f.p_p_bar.iloc[0]), abs=700 * 0.01)
+        assert stored == pytest.approx(
+            sw.compliance_d * (f.p_p_bar.iloc[-1] - f.p_p_bar.iloc[0]), abs=700 * 0.01
+        )
         assert f.ref_q_bit_lpm.iloc[-1] == pytest.approx(1200.0, abs=0.5)
 
 
@@ -93,7 +99,9 @@ def test_loss_leaves_the_choke_flow_short(well):
         well,
         physics_friction_model(well),
         nominal_theta(well),
-        Operation(pump_lpm=lambda t: 800.0, choke_setpoint_bar=lambda t: 10.0, loss_lpm=lambda t: 60.0 * (t > 5)),
+        Operation(
+            pump_lpm=lambda t: 800.0, choke_setpoint_bar=lambda t: 10.0, loss_lpm=lambda t: 60.0 * (t > 5)
+        ),
         80.0,
     )
     last = log.frame.iloc[-1]
