@@ -122,3 +122,12 @@ def test_fit_skips_nan_rows_and_refuses_too_little_data():
         WhiteningFilter.fit(np.ones((100, 2)))
     with pytest.raises(CalibrationError, match="3 channels"):
         f.apply(np.zeros((10, 2)))
+
+
+def test_fit_never_regresses_across_a_segment_boundary():
+    x = _coloured(4000, seed=9)
+    by_segments = WhiteningFilter.fit(x, segments=((0, 1500), (1500, 4000)))
+    with_gap = WhiteningFilter.fit(np.vstack((x[:1500], np.full((1, 3), np.nan), x[1500:])))
+    np.testing.assert_allclose(by_segments.coefficients, with_gap.coefficients, rtol=1e-12)
+    np.testing.assert_allclose(by_segments.intercept, with_gap.intercept, rtol=1e-12)
+    assert not np.allclose(by_segments.coefficients, WhiteningFilter.fit(x).coefficients, rtol=1e-9)
