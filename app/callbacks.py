@@ -17,7 +17,7 @@ from app.figures import review
 from app.figures import tuning as tuning_figures
 from app.figures.common import SECONDS_PER_MINUTE, cursor_shape
 from app.figures.schematic import SchematicState, schematic_figure
-from app.layout import UPLOAD_LIMIT_BYTES, UPLOAD_LIMIT_MB
+from app.layout import PFA_SLIDER_MIN, UPLOAD_LIMIT_BYTES, UPLOAD_LIMIT_MB
 from app.tuning import STATISTICS, fitted_line, probability_points, readouts, samples_in
 from app.urlstate import ViewState, parse_query
 from app.views import (
@@ -429,7 +429,8 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         except DrilldiagError as exc:
             return no_update, no_update, str(exc), no_update, no_update
         table = readout_table(r)
-        pfa_out = round(math.log10(r.p_fa), 2) if by_pd and r.p_fa > 0 else no_update
+        # The P_FA slider stops at its minimum when H0 and H1 separate so well that P_FA underflows.
+        pfa_out = round(math.log10(max(r.p_fa, 10.0**PFA_SLIDER_MIN)), 2) if by_pd else no_update
         pd_out = round(min(max(r.p_d, 0.01), 0.99), 2) if (r.p_d is not None and not by_pd) else no_update
         if ctx.triggered_id in ("pfa-slider", "pd-slider"):
             weibull, trace = Patch(), Patch()

@@ -15,6 +15,7 @@ from drilldiag.pipeline.settings import DiagnoserSettings
 
 UPLOAD_LIMIT_MB = 10
 UPLOAD_LIMIT_BYTES = UPLOAD_LIMIT_MB * 1024 * 1024
+PFA_SLIDER_MIN = -10
 GRAPH_CONFIG = {"displaylogo": False, "modeBarButtonsToRemove": ["lasso2d"], "responsive": True}
 
 
@@ -223,12 +224,12 @@ def tuning_view() -> html.Div:
                         "False-alarm probability per sample, log10 P_FA",
                         dcc.Slider(
                             id="pfa-slider",
-                            min=-10,
+                            min=PFA_SLIDER_MIN,
                             max=-1,
                             step=0.1,
                             value=-6,
                             updatemode="drag",
-                            marks={i: f"1e{i}" for i in range(-10, 0)},
+                            marks={i: f"1e{i}" for i in range(PFA_SLIDER_MIN, 0)},
                             allow_direct_input=False,
                         ),
                     ),

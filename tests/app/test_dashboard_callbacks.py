@@ -1,0 +1,137 @@
+"""Callbacks through Dash's own endpoint, without a browser (see conftest.CallbackCaller)."""
+
+from __future__ import annotations
+
+import base64
+
+import pytest
+
+from app import callbacks
+from drilldiag.errors import LogError
+from drilldiag.pipeline.settings import DiagnoserSettings
+
+SELECT_LOG = "..log.value...log.options"
+
+
+def _data_url(data: bytes) -> str:
+    return "data:text/csv;base64," + base64.b64encode(data).decode()
+
+
+@pytest.fixture
+def run_data(dash_app):
+    key = dash_app.engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
+    return {"key": key, "log": "loss_demo"}
+
+
+def test_a_link_reproduces_log_interval_and_settings(call):
+    out = call(
+        SELECT_LOG, {"url.search": "?log=loss_demo&cal=30:500&nd=120&pfad=1e-05&det=gaussian"}, ["url.search"]
+    )
+    assert out["log"]["value"] == "loss_demo"
+    assert (out["cal-start"]["value"], out["cal-end"]["value"]) == (30.0, 500.0)
+    assert out["n-d"]["value"] == 120 and out["pfa-d"]["value"] == "1e-05"
+    assert out["detector"]["value"] == "gaussian" and out["tabs"]["value"] == "review"
+
+
+def test_opening_a_case_takes_its_truth_calibration(call):
+    out = call(
+        SELECT_LOG,
+        {
+            '{"name":["ALL"],"type":"open-case"}.n_clicks': [
+                {"id": {"type": "open-case", "name": "loss_demo"}, "property": "n_clicks", "value": 1}
+            ]
+        },
+        ['{"name":"loss_demo","type":"open-case"}.n_clicks'],
+    )
+    assert out["log"]["value"] == "loss_demo" and out["cal-end"]["value"] == 600.0
+
+
+def test_a_broken_upload_shows_the_readers_words_not_a_traceback(call):
+    out = call(
+        SELECT_LOG,
+        {"upload.contents": _data_url(b"depth,rop\n1,2\n"), "upload.filename": "broken.csv"},
+        ["upload.contents"],
+    )
+    message = out["data-message"]["children"]
+    assert "broken.csv" in message and "required column" in message and "Traceback" not in message
+    assert out["data-message"]["className"] == "message error"
+    assert out["upload"]["contents"] is None, "contents are cleared so they are not re-sent"
+
+
+def test_the_upload_limit_is_enforced_on_the_server(monkeypatch):
+    monkeypatch.setattr(callbacks, "UPLOAD_LIMIT_BYTES", 100)
+    with pytest.raises(LogError, match="upload limit is 10 MB"):
+        callbacks.decode_upload(_data_url(b"x" * 200), "big.csv")
+    with pytest.raises(LogError, match="damaged"):
+        callbacks.decode_upload("no comma here", "odd.csv")
+
+
+def test_a_good_upload_becomes_a_log_choice(call, sample_dir):
+    data = (sample_dir / "loss_demo.csv").read_bytes()
+    out = call(
+        SELECT_LOG, {"upload.contents": _data_url(data), "upload.filename": "mine.csv"}, ["upload.contents"]
+    )
+    assert out["log"]["value"].startswith("upload:")
+    assert {"label": "Uploaded: mine.csv", "value": out["log"]["value"]} in out["log"]["options"]
+
+
+def test_review_figures_build_then_patch_on_zoom(call, run_data):
+    values = {"run.data": run_data, "x-range.data": None}
+    out = call("fig-measured.figure...fig-params", values, ["run.data"])
+    stats = out["fig-stats"]["figure"]
+    assert any(t["name"] == "t-GLRT" for t in stats["data"])
+    assert stats["layout"]["shapes"][0]["name"] == "cursor"
+    zoomed = call(
+        "fig-measured.figure...fig-params", {**values, "x-range.data": [1100.0, 1600.0]}, ["x-range.data"]
+    )
+    patch = zoomed["fig-stats"]["figure"]
+    assert patch["__dash_patch_update"] == "__dash_patch_update"
+    ranges = [op for op in patch["operations"] if op["location"] == ["layout", "xaxis", "range"]]
+    assert ranges[0]["params"]["value"] == [1100.0 / 60, 1600.0 / 60]
+    assert "00:18:20 to 00:26:40" in zoomed["review-range"]["children"]
+
+
+def test_navigation_ignores_autosize_and_follows_zoom(call, run_data):
+    base = {"run.data": run_data}
+    assert (
+        call(
+            "x-range.data", {**base, "fig-stats.relayoutData": {"autosize": True}}, ["fig-stats.relayoutData"]
+        )
+        == {}
+    )
+    out = call(
+        "x-range.data",
+        {**base, "fig-stats.relayoutData": {"xaxis.range[0]": 10, "xaxis.range[1]": 20}},
+        ["fig-stats.relayoutData"],
+    )
+    assert out["x-range"]["data"] == [600.0, 1200.0]
+
+
+def test_a_slider_move_patches_the_threshold_and_changes_the_readouts(call, run_data):
+    values = {
+        "run.data": run_data,
+        "tune-stat.value": "g_det_t",
+        "h1-start.value": 1200.0,
+        "h1-end.value": 1500.0,
+        "pfa-slider.value": -6,
+        "pd-slider.value": 0.5,
+    }
+    full = call("fig-weibull.figure", values, ["run.data"])
+    assert len(full["fig-weibull"]["figure"]["data"]) == 4  # H0 and H1 samples, each with its fitted line
+    moved = call("fig-weibull.figure", {**values, "pfa-slider.value": -3}, ["pfa-slider.value"])
+    assert moved["fig-weibull"]["figure"]["__dash_patch_update"] == "__dash_patch_update"
+
+    def cell(out, id_):
+        rows = out["readouts"]["children"]["props"]["children"][0]["props"]["children"]
+        for row in rows:
+            td = row["props"]["children"][1]["props"]
+            if td["id"] == id_:
+                return float(td["children"])
+        raise KeyError(id_)
+
+    assert cell(moved, "ro-h") < cell(full, "ro-h"), "a larger P_FA lowers the threshold"
+    assert cell(moved, "ro-pd") >= cell(full, "ro-pd")
+    by_pd = call("fig-weibull.figure", {**values, "pd-slider.value": 0.9}, ["pd-slider.value"])
+    assert cell(by_pd, "ro-pd") == pytest.approx(0.9, abs=1e-3)
+    # The toy H1 statistic is far above H0, so P_FA underflows: the P_FA slider parks at its minimum.
+    assert by_pd["pfa-slider"]["value"] == -10
