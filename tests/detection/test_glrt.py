@@ -236,3 +236,14 @@ def test_bad_degrees_of_freedom_are_refused(nu):
 def test_empty_input_gives_empty_output():
     assert glrt.glrt_t(np.empty((0, 2)), np.zeros(2), np.eye(2), 4.0, 10).shape == (0,)
     assert glrt.glrt_univariate(np.empty((0, 2)), np.zeros(2), np.ones(2), 10).shape == (0, 2)
+
+
+def test_t_glrt_stays_exact_across_a_large_step():
+    # The kernel expands |zᵢ − z̄ⱼ|²; centring on the newest row keeps that accurate when a step of
+    # hundreds of scale units sits inside the window.
+    x, mu0, S = _case(3, n=60, seed=14)
+    x[30:] += 300.0
+    g, start = glrt.glrt_t_with_start(x, mu0, S, 4.0, 20, 1)
+    g_ref, start_ref = reference_t(x, mu0, S, 4.0, 20, 1)
+    _close(g, g_ref)
+    assert np.array_equal(start, start_ref)
