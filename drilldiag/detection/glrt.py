@@ -17,9 +17,10 @@ caller can form μ̂₁ = mean(x[start..k]) for isolation.
 
 How it is computed. Samples are transformed once, yᵢ = Lᵀ(Θᵢ−μ₀) with L the Cholesky factor of S⁻¹, so
 every quadratic form is a squared norm. Each sample k sees the N most recent rows (zero-padded before
-the start); inside that window suffix sums give every window mean, one batched matrix product gives all
-yᵢ·ȳⱼ, and only the N(N+1)/2 terms with i ≥ j go through a logarithm. Consecutive samples are processed
-in blocks, and blocks are shared over a small thread pool (numpy releases the GIL in these kernels).
+the start); inside that window suffix sums give every window mean ȳⱼ, and one matrix product of
+augmented vectors gives every dᵢ(μ̂₁ⱼ)/ν at once. The product is formed in tiles of window starts so
+that only about the N(N+1)/2 needed terms (i ≥ j) go through a logarithm. Consecutive samples are
+processed in blocks, shared over a small thread pool (numpy releases the GIL in these kernels).
 Nothing is approximated: the streaming classes run the same kernel on their ring buffer.
 """
 
@@ -38,7 +39,7 @@ from drilldiag.errors import DrilldiagError
 Kernel = Callable[[np.ndarray], np.ndarray]
 """Maps windows (B, N, p) of transformed samples to g for every window start, (B, N) or (B, N, p)."""
 
-_BLOCK_ELEMENTS = 1_000_000  # B·N² elements per block of the t kernel: about 8 MB, cache friendly
+_BLOCK_ELEMENTS = 1_000_000  # samples per block B = this / N² (t) or / N (Gaussian): a few MB of work
 _PARALLEL_MIN_WORK = 5_000_000  # n·N² below which threads cost more than they save
 
 
