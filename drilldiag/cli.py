@@ -63,7 +63,6 @@ def build_parser(chosen: str | None = None) -> tuple[argparse.ArgumentParser, Mo
                 module.add_arguments(subparser)
             else:
                 subparser.description = f"{summary} (not built yet)"
-                subparser.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     return parser, module
 
 
@@ -72,7 +71,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     chosen = next((a for a in argv if not a.startswith("-")), None)
     try:
         parser, module = build_parser(chosen if chosen in SUBCOMMANDS else None)
-        args = parser.parse_args(argv)
+        # A subcommand not built yet accepts any arguments, so that it can say so instead of a usage error.
+        args = parser.parse_args(argv) if module is not None else parser.parse_known_args(argv)[0]
         if module is None:
             print(f"drilldiag {args.command}: not built yet", file=sys.stderr)
             return NOT_BUILT
