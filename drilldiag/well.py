@@ -9,6 +9,7 @@ Annulus sensor positions are distances from the bit along the annulus, increasin
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from dataclasses import dataclass
@@ -108,7 +109,7 @@ class WellConfig:
     def segment_bounds_m(self) -> tuple[tuple[float, float], ...]:
         """(start, end) distance from the bit of each annulus segment 1..N."""
         edges = (*self.annulus_sensor_positions_m, self.annulus.length_m)
-        return tuple(zip(edges[:-1], edges[1:], strict=True))
+        return tuple(itertools.pairwise(edges))
 
     def hydrostatic_bar(self, height_from_m: float, height_to_m: float) -> float:
         """ρ g (h_from − h_to) in bar: the pressure gained by flowing from height_from down to height_to."""
@@ -176,7 +177,9 @@ class _Reader:
     def numbers(self, key: str) -> tuple[float, ...]:
         value = self._get(key)
         if not isinstance(value, list) or not value:
-            raise ConfigError(f"{self.source}: key '{key}' must be a non-empty list of numbers, got {value!r}")
+            raise ConfigError(
+                f"{self.source}: key '{key}' must be a non-empty list of numbers, got {value!r}"
+            )
         for item in value:
             if isinstance(item, bool) or not isinstance(item, int | float) or not math.isfinite(item):
                 raise ConfigError(f"{self.source}: key '{key}' holds {item!r}, which is not a finite number")
@@ -224,7 +227,7 @@ def _build(raw: dict[str, Any], source: str) -> WellConfig:
             f"{source}: 'annulus_sensors.heights_m' has {len(heights)} values but "
             f"'annulus_sensors.positions_m' has {len(positions)}"
         )
-    if positions[0] < 0 or any(b <= a for a, b in zip(positions, positions[1:], strict=False)):
+    if positions[0] < 0 or any(b <= a for a, b in itertools.pairwise(positions)):
         raise ConfigError(
             f"{source}: 'annulus_sensors.positions_m' must start at or after the bit (>= 0) and strictly "
             f"increase, got {list(positions)}"
@@ -242,11 +245,11 @@ def _build(raw: dict[str, Any], source: str) -> WellConfig:
             f"{source}: 'choke.opening_pct' and 'choke.coefficient_lpm_per_sqrt_bar' need the same length "
             f"(at least 2), got {len(opening)} and {len(coeff)}"
         )
-    if opening[0] < 0 or opening[-1] > 100 or any(b <= a for a, b in zip(opening, opening[1:], strict=False)):
+    if opening[0] < 0 or opening[-1] > 100 or any(b <= a for a, b in itertools.pairwise(opening)):
         raise ConfigError(
             f"{source}: 'choke.opening_pct' must strictly increase within 0-100 %, got {list(opening)}"
         )
-    if coeff[0] < 0 or any(b < a for a, b in zip(coeff, coeff[1:], strict=False)) or coeff[-1] <= 0:
+    if coeff[0] < 0 or any(b < a for a, b in itertools.pairwise(coeff)) or coeff[-1] <= 0:
         raise ConfigError(
             f"{source}: 'choke.coefficient_lpm_per_sqrt_bar' must be non-negative and non-decreasing "
             f"with opening (a monotone choke), got {list(coeff)}"
