@@ -151,13 +151,15 @@ def _rename(table: RawTable, mapping: Mapping) -> tuple[pd.DataFrame, dict[str, 
         unit = channel.unit or table.file_units.get(found)
         if unit:
             declared[channel.target] = unit
-    for target in (*columns.canonical(9), *columns.annulus_pressures(99)):
-        original = folded.get(target.lower())
-        if original and original != target and target not in renames.values() and original not in renames:
-            renames[original] = target
-            notices.append(f"{name}: column '{original}' read as '{target}'")
-            if original in table.file_units:
-                declared[target] = table.file_units[original]
+    for original in present:
+        target = original.lower()
+        canonical = target in (*columns.REQUIRED, *columns.OPTIONAL) or validation.annulus_columns([target])
+        if original in renames or not canonical or target in present or target in renames.values():
+            continue
+        renames[original] = target
+        notices.append(f"{name}: column '{original}' read as '{target}'")
+        if original in table.file_units:
+            declared[target] = table.file_units[original]
     for target, unit in declared.items():
         check_unit(target, unit, f"{name}: unit of '{target}'", LogError)
     return frame.rename(columns=renames), declared, notices

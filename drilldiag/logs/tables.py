@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import pandas as pd
 from drilldiag.errors import LogError
 
 FORMATS = (".csv", ".parquet", ".las")
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _OTHER_DELIMITERS = {";": "semicolon", "\t": "tab", "|": "vertical bar"}
 
 
@@ -101,7 +103,11 @@ def _check_header(names: list[str], name: str) -> None:
 
 def _read_csv(text: str, name: str, delimiter: str, decimal: str) -> pd.DataFrame:
     ends_with_newline = text.endswith(("\n", "\r"))
-    lines = text.rstrip().splitlines()
+    # Only \n and \r end a line, as for the CSV parser (str.splitlines would also split at \x1c, \x85...).
+    stripped = text.rstrip(" \t\r\n")
+    if not stripped:
+        raise LogError(f"{name}: the file holds only blank lines")
+    lines = _LINE_BREAK.split(stripped)
     header = next(csv.reader([lines[0]], delimiter=delimiter))
     names = [h.strip() for h in header]
     if len(names) < 2:

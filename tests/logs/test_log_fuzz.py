@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -23,7 +25,12 @@ TEXT = st.one_of(
     ROWS.map(lambda rows: "\n".join([HEADER, *rows])),
     st.tuples(ROWS, st.integers(0, 2000)).map(lambda a: "\n".join([HEADER, *a[0]])[: a[1]]),
 )
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+#: 150 examples keep `make test` fast; DRILLDIAG_FUZZ_EXAMPLES=5000 for a longer hunt.
+FUZZ = settings(
+    max_examples=int(os.environ.get("DRILLDIAG_FUZZ_EXAMPLES", "150")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 
 
 def _check(data: bytes, name: str) -> None:

@@ -295,3 +295,11 @@ def test_depth_indexed_las_is_refused(tmp_path):
     (tmp_path / "depth.las").write_text(text)
     with pytest.raises(LogError, match="depth"):
         read_log(tmp_path / "depth.las")
+
+
+def test_canonical_names_in_other_case_are_recognised(tmp_log, log_frame):
+    frame = log_frame()
+    frame.columns = [c.upper() for c in frame.columns]
+    log = read_log(tmp_log(frame))
+    assert list(log.frame.columns) == list(columns.canonical(4))
+    assert any("'P_P_BAR' read as 'p_p_bar'" in n for n in log.notices)
