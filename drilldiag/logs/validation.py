@@ -198,7 +198,7 @@ def check_units_plausible(frame: pd.DataFrame, n_annulus: int, declared: set[str
     if pump not in declared and 0 < peak(pump) < MIN_PUMPING_FLOW_LPM:
         raise LogError(
             f"{file}: column {pump} never exceeds {peak(pump):.3g}; as L/min that is no pumping at all, "
-            f"so the values look like m³/s or m³/min{hint}"
+            f"so the values look like m³/s or m³/min (unless the pumps never ran){hint}"
         )
     choke = columns.CHOKE_OPENING
     opening = frame[choke].to_numpy(dtype=float)
