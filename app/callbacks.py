@@ -12,6 +12,7 @@ import math
 import numpy as np
 from dash import ALL, Dash, Input, Output, Patch, State, ctx, no_update
 
+from app import style
 from app.engine import UPLOAD_PREFIX, Engine
 from app.figures import review
 from app.figures import tuning as tuning_figures
@@ -63,19 +64,23 @@ def decode_upload(contents: str, filename: str) -> bytes:
     return data
 
 
+def only_triggered_by(*props: str) -> bool:
+    """True when every changed input is one of props: a Patch is safe only when the figure already
+    exists, i.e. not when a new run (which rebuilds the figure) fired at the same time."""
+    changed = set(ctx.triggered_prop_ids)
+    return bool(changed) and changed <= set(props)
+
+
 def _data_patch(fig, x_range_s) -> Patch:
     """Only the re-downsampled trace data and the x range: shapes and styling stay in the browser."""
     patch = Patch()
     for i, trace in enumerate(fig.data):
         patch["data"][i]["x"] = trace.x
         patch["data"][i]["y"] = trace.y
-    if x_range_s is None:
-        patch["layout"]["xaxis"]["autorange"] = True
-    else:
-        patch["layout"]["xaxis"]["range"] = [
-            x_range_s[0] / SECONDS_PER_MINUTE,
-            x_range_s[1] / SECONDS_PER_MINUTE,
-        ]
+    # Plotly writes autorange=True back into the layout after the first draw; a range alone is ignored.
+    patch["layout"]["xaxis"]["autorange"] = x_range_s is None
+    if x_range_s is not None:
+        patch["layout"]["xaxis"]["range"] = [x / SECONDS_PER_MINUTE for x in x_range_s]
     return patch
 
 
@@ -259,8 +264,7 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         d = result.diagnosis
         t0, t1 = float(d.time_s[0]), float(d.time_s[-1])
         marks = {
-            round(e.start_s): {"label": "▲", "style": {"color": review.style.event_colour(e.type)}}
-            for e in d.events
+            round(e.start_s): {"label": "▲", "style": {"color": style.event_colour(e.type)}} for e in d.events
         }
         first = d.events[0] if d.events else None
         return (
@@ -317,13 +321,14 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     @app.callback(
         *(Output(g, "figure") for g in REVIEW_GRAPHS),
         Output("review-range", "children"),
+        Output("drawn", "data"),
         Input("run", "data"),
         Input("x-range", "data"),
-        State("time-slider", "value"),
     )
-    def review_figures(run_data, x_range, cursor):
+    def review_figures(run_data, x_range):
+        """Full figures for a new run (with the run key as "drawn"); re-downsampled data on zoom."""
         if not run_data:
-            return no_update, no_update, no_update, "Run a diagnosis to see its review."
+            return no_update, no_update, no_update, "Run a diagnosis to see its review.", None
         result = engine.result(run_data["key"])
         log = engine.log(result.log_id)
         rng = tuple(x_range) if x_range else None
@@ -333,12 +338,12 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
             review.statistics_figure(result.diagnosis, rng),
         ]
         shown = rng or (float(log.time_s[0]), float(log.time_s[-1]))
-        text = f"Showing {review.style.clock(shown[0])} to {review.style.clock(shown[1])} (hh:mm:ss)."
-        if ctx.triggered_id == "x-range":
-            return (*(_data_patch(f, rng) for f in figs), text)
+        text = f"Showing {style.clock(shown[0])} to {style.clock(shown[1])} (hh:mm:ss)."
+        if only_triggered_by("x-range.data"):
+            return (*(_data_patch(f, rng) for f in figs), text, no_update)
         for f in figs:
             f.update_layout(uirevision=run_data["key"])
-        return (*figs, text)
+        return (*figs, text, run_data["key"])
 
     @app.callback(
         Output("time-slider", "value", allow_duplicate=True),
@@ -357,9 +362,10 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         *(Output(g, "figure", allow_duplicate=True) for g in REVIEW_GRAPHS),
         Input("time-slider", "value"),
         Input("run", "data"),
+        State("drawn", "data"),
         prevent_initial_call="initial_duplicate",
     )
-    def schematic(time_s, run_data):
+    def schematic(time_s, run_data, drawn):
         """The schematic at the slider's time; the same time is the cursor line in the review plots."""
         if not run_data:
             return (
@@ -373,10 +379,11 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         state = schematic_state(d, float(time_s))
         cursor = Patch()
         cursor["layout"]["shapes"][0] = cursor_shape(float(time_s))
-        cursors = (cursor,) * 3 if ctx.triggered_id == "time-slider" else (no_update,) * 3
+        drawn_now = drawn == run_data["key"] and only_triggered_by("time-slider.value")
+        cursors = (cursor,) * 3 if drawn_now else (no_update,) * 3
         return (
             schematic_figure(engine.well, state),
-            f"Time {review.style.clock(float(time_s))} "
+            f"Time {style.clock(float(time_s))} "
             f"({float(time_s) / SECONDS_PER_MINUTE:.2f} min): {state.headline()}",
             *cursors,
         )
@@ -415,7 +422,7 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
                 no_update,
             )
         try:
-            by_pd = ctx.triggered_id == "pd-slider" and fits.h1 is not None
+            by_pd = only_triggered_by("pd-slider.value") and fits.h1 is not None
             r = readouts(
                 engine.core,
                 fits.h0,
@@ -432,7 +439,7 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         # The P_FA slider stops at its minimum when H0 and H1 separate so well that P_FA underflows.
         pfa_out = round(math.log10(max(r.p_fa, 10.0**PFA_SLIDER_MIN)), 2) if by_pd else no_update
         pd_out = round(min(max(r.p_d, 0.01), 0.99), 2) if (r.p_d is not None and not by_pd) else no_update
-        if ctx.triggered_id in ("pfa-slider", "pd-slider"):
+        if only_triggered_by("pfa-slider.value", "pd-slider.value"):
             weibull, trace = Patch(), Patch()
             weibull["layout"]["shapes"][0] = tuning_figures.threshold_line_vertical(r.h)
             trace["layout"]["shapes"][0] = tuning_figures.threshold_line_horizontal(r.h)

@@ -284,6 +284,7 @@ def build_layout(engine: Engine) -> html.Div:
             dcc.Location(id="url", refresh=False),
             dcc.Store(id="run"),
             dcc.Store(id="x-range"),
+            dcc.Store(id="drawn"),
             dcc.Store(id="query"),
             html.Header(
                 className="header",

@@ -43,6 +43,11 @@ STATISTIC_ROWS = (
 )
 STATISTIC_STYLE = {"t-GLRT": ("#000000", None), "Gaussian GLRT": ("#999999", "dot")}
 ROW_HEIGHT = 150
+ROW_GAP_PX = 60  # room for a row's time tick labels and the next row's title
+
+
+def _spacing(n_rows: int) -> float:
+    return min(0.3, ROW_GAP_PX / (ROW_HEIGHT * n_rows))
 
 
 def _finish(
@@ -73,7 +78,7 @@ def measured_figure(
         rows=len(MEASURED_ROWS),
         cols=1,
         shared_xaxes=True,
-        vertical_spacing=0.04,
+        vertical_spacing=_spacing(len(MEASURED_ROWS)),
         subplot_titles=[title for _, _, title in MEASURED_ROWS],
     )
     t = log.time_s
@@ -133,7 +138,7 @@ def parameters_figure(
         rows=len(rows),
         cols=1,
         shared_xaxes=True,
-        vertical_spacing=0.035,
+        vertical_spacing=_spacing(len(rows)),
         subplot_titles=[title for _, title in rows],
     )
     t = diagnosis.time_s
@@ -196,7 +201,7 @@ def statistics_figure(
         rows=len(STATISTIC_ROWS),
         cols=1,
         shared_xaxes=True,
-        vertical_spacing=0.08,
+        vertical_spacing=_spacing(len(STATISTIC_ROWS)),
         subplot_titles=[title for title, _ in STATISTIC_ROWS],
     )
     t = diagnosis.time_s

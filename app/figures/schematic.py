@@ -126,7 +126,7 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     shapes.append(
         {
             "type": "rect",
-            "x0": length - 20,
+            "x0": length + 8,
             "x1": length + 40,
             "y0": ANNULUS_Y - HALF,
             "y1": PIPE_Y + HALF,

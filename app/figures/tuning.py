@@ -15,7 +15,7 @@ H0_COLOUR = "#0072B2"
 H1_COLOUR = "#D55E00"
 THRESHOLD_COLOUR = "#CC0000"
 #: Probabilities marked on the Weibull axis, y = ln(−ln(1 − F)).
-PROBABILITY_TICKS = (0.01, 0.1, 0.5, 0.9, 0.99, 0.999, 0.9999, 0.99999)
+PROBABILITY_TICKS = (0.0001, 0.001, 0.01, 0.1, 0.5, 0.9, 0.99, 0.9999)
 MAX_MARKERS = 1500
 TAIL_KEPT = 300
 
@@ -91,6 +91,9 @@ def weibull_figure(
     if h is not None and h > 0:
         lo, hi = min(lo, h), max(hi, h)
     grid = np.geomspace(lo / 1.5, hi * 1.5, 60)
+    # The y range follows the samples, so a fitted line extrapolated far below them cannot squash them.
+    y_data = np.concatenate([weibull_y(p.F) for p, _ in samples] + [np.array([-1.0, 1.0])])
+    y_range = [float(np.min(y_data)) - 0.3, float(np.max(y_data)) + 0.3]
     for (points, fit), colour in zip(samples, colours, strict=False):
         shown = thin(points)
         fig.add_trace(
@@ -125,6 +128,7 @@ def weibull_figure(
     fig.update_xaxes(type="log", title_text=f"{statistic_label} g [-] (log scale)")
     fig.update_yaxes(
         title_text="Cumulative probability F (Weibull scale)",
+        range=y_range,
         tickvals=weibull_y(np.array(PROBABILITY_TICKS)).tolist(),
         ticktext=[f"{p:g}" for p in PROBABILITY_TICKS],
     )

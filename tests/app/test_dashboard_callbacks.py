@@ -81,6 +81,7 @@ def test_review_figures_build_then_patch_on_zoom(call, run_data):
     stats = out["fig-stats"]["figure"]
     assert any(t["name"] == "t-GLRT" for t in stats["data"])
     assert stats["layout"]["shapes"][0]["name"] == "cursor"
+    assert out["drawn"]["data"] == run_data["key"], "cursor patches wait for this"
     zoomed = call(
         "fig-measured.figure...fig-params", {**values, "x-range.data": [1100.0, 1600.0]}, ["x-range.data"]
     )

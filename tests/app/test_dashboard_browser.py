@@ -1,0 +1,123 @@
+"""Real headless Chromium: load a bundled log, run the diagnosis, move a slider, click an event row,
+upload a broken file, and keep the console clean. Each test saves screenshots of the views it visits."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
+
+pytestmark = pytest.mark.browser
+TIMEOUT = 40
+
+
+def _wait(predicate, timeout: float = TIMEOUT, what: str = "condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _x_range(dash_duo, graph: str):
+    return dash_duo.driver.execute_script(
+        f"const g = document.querySelector('#{graph} .js-plotly-plot');"
+        " return g && g._fullLayout && g.data && g.data.length ? g._fullLayout.xaxis.range : null;"
+    )
+
+
+def _open_tab(dash_duo, label: str) -> None:
+    dash_duo.driver.find_element(
+        By.XPATH, f"//*[contains(@class, 'tab') and normalize-space()='{label}']"
+    ).click()
+
+
+def _severe(dash_duo) -> list:
+    return [e for e in dash_duo.get_logs() if e.get("level") == "SEVERE"]
+
+
+def _start(dash_duo, dash_app, free_port, path: str = "/") -> None:
+    dash_duo.start_server(dash_app, port=free_port)
+    if path != "/":
+        dash_duo.driver.get(dash_duo.server_url + path)
+
+
+def _ready(dash_duo) -> None:
+    dash_duo.wait_for_contains_text("#run-status", "Diagnosis ready", timeout=TIMEOUT)
+    _wait(lambda: _x_range(dash_duo, "fig-stats"), what="the review plots")
+
+
+def test_open_a_case_review_it_and_jump_to_an_event(dash_duo, dash_app, free_port, screenshot_dir):
+    _start(dash_duo, dash_app, free_port)
+    dash_duo.wait_for_text_to_equal(".case h3", "Lost circulation in segment 2", timeout=TIMEOUT)
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_landing.png"))
+    dash_duo.find_element(".case button").click()
+    _ready(dash_duo)
+    assert "log=loss_demo" in dash_duo.driver.current_url, "the address carries the log"
+    assert "cal=0%3A600" in dash_duo.driver.current_url
+    full = _x_range(dash_duo, "fig-stats")
+    row = dash_duo.find_element(".event-row")
+    assert "Lost circulation" in row.text and "L/min" in row.text
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_review.png"))
+
+    row.click()
+    moved = _wait(lambda: (r := _x_range(dash_duo, "fig-stats")) != full and r, what="the plots to move")
+    assert moved[0] < 20.0 < 25.0 < moved[1], f"range {moved} should frame the 20-25 min event"
+    assert moved[1] - moved[0] < (full[1] - full[0]) / 2, "and zoom in on it"
+    _wait(lambda: _x_range(dash_duo, "fig-measured") == moved, what="all plots to follow")
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_review_event.png"))
+
+    _open_tab(dash_duo, "Schematic")
+    dash_duo.wait_for_contains_text("#schematic-time", "Lost circulation at position 2", timeout=TIMEOUT)
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_schematic.png"))
+    assert _severe(dash_duo) == []
+
+
+def test_tuning_slider_moves_threshold_and_detection_probability(
+    dash_duo, dash_app, free_port, screenshot_dir
+):
+    _start(dash_duo, dash_app, free_port, "/?log=loss_demo&cal=0:600")
+    _ready(dash_duo)
+    _open_tab(dash_duo, "Tuning")
+    dash_duo.wait_for_element("#ro-h", timeout=TIMEOUT)
+    _wait(
+        lambda: dash_duo.driver.execute_script(
+            "const g = document.querySelector('#fig-weibull .js-plotly-plot');"
+            " return g && g.data && g.data.length"
+        ),
+        what="the Weibull plot",
+    )
+    h0, pd0 = dash_duo.find_element("#ro-h").text, dash_duo.find_element("#ro-pd").text
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_tuning.png"))
+
+    handle = dash_duo.find_element("#pfa-slider [role=slider]")
+    handle.click()
+    for _ in range(30):  # 30 steps of 0.1 in log10 P_FA: 1e-6 -> 1e-3
+        handle.send_keys(Keys.ARROW_RIGHT)
+    _wait(lambda: dash_duo.find_element("#ro-h").text != h0, what="h to change")
+    assert float(dash_duo.find_element("#ro-h").text) < float(h0), "a larger P_FA gives a lower threshold"
+    assert dash_duo.find_element("#ro-pd").text != "-" and pd0 != "-"
+    threshold_x = dash_duo.driver.execute_script(
+        "return document.querySelector('#fig-weibull .js-plotly-plot').layout.shapes[0].x0"
+    )
+    assert threshold_x == pytest.approx(float(dash_duo.find_element("#ro-h").text), rel=1e-3)
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_tuning_moved.png"))
+    assert _severe(dash_duo) == []
+
+
+def test_a_broken_upload_is_explained_in_the_page(dash_duo, dash_app, free_port, tmp_path, screenshot_dir):
+    broken = tmp_path / "broken.csv"
+    broken.write_text("depth_m,rop\n1,2\n3,4\n")
+    _start(dash_duo, dash_app, free_port)
+    dash_duo.wait_for_element(".case h3", timeout=TIMEOUT)
+    dash_duo.find_element("#upload input[type=file]").send_keys(str(broken))
+    dash_duo.wait_for_contains_text("#data-message", "broken.csv", timeout=TIMEOUT)
+    message = dash_duo.find_element("#data-message").text
+    assert "required column" in message and "Traceback" not in dash_duo.driver.page_source
+    assert "error" in dash_duo.find_element("#data-message").get_attribute("class")
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_upload_error.png"))
+    assert _severe(dash_duo) == []
