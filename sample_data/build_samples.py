@@ -1,6 +1,6 @@
 """Rebuild sample_data/ (logs, truth, scenario files, README, index.json) and docs/img/simulator_*.png.
 
-    .venv/bin/python sample_data/build_samples.py [CASE ...]
+.venv/bin/python sample_data/build_samples.py [CASE ...]
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from drilldiag.simulate import simulate, to_toml, write_log  # noqa: E402
-from drilldiag.simulate.samples import sample_cases  # noqa: E402
+from drilldiag.simulate import simulate, to_toml, write_log
+from drilldiag.simulate.samples import sample_cases
 
 HERE = Path(__file__).resolve().parent
 IMAGES = HERE.parent / "docs" / "img"
@@ -36,9 +36,14 @@ def plot(frame, truth, title: str, path: Path) -> None:
     axes[2].plot(t, frame["u_c_pct"], lw=0.5, label="u_c (%)")
     axes[2].plot(t, frame["ref_p_c_setpoint_bar"], lw=0.8, label="p_c set-point (bar)")
     axes[2].legend(fontsize=7, loc="lower left")
-    ref = {"ref_q_loss_lpm": "loss (L/min)", "ref_q_washout_lpm": "washout (L/min)",
-           "ref_q_gas_in_lpm": "gas in (L/min)", "ref_gas_volume_l": "gas in annulus (L)",
-           "ref_packoff_dp_bar": "pack-off Δp (bar) ×100", "ref_bit_area_fraction": "plugged area (%)"}
+    ref = {
+        "ref_q_loss_lpm": "loss (L/min)",
+        "ref_q_washout_lpm": "washout (L/min)",
+        "ref_q_gas_in_lpm": "gas in (L/min)",
+        "ref_gas_volume_l": "gas in annulus (L)",
+        "ref_packoff_dp_bar": "pack-off Δp (bar) ×100",
+        "ref_bit_area_fraction": "plugged area (%)",
+    }
     scale = {"ref_packoff_dp_bar": 100.0, "ref_bit_area_fraction": 100.0}
     for name, label in ref.items():
         if frame[name].abs().max() > 0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 from drilldiag.simulate import load_scenario, simulate, write_log
@@ -11,16 +12,21 @@ from drilldiag.well import load_well
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", type=Path, help="scenario TOML file (schedule, incidents, noise, seed)")
-    parser.add_argument("-o", "--output", type=Path, required=True,
-                        help="log to write, .csv or .parquet; NAME.truth.json is written beside it")
-    parser.add_argument("--well", type=Path, default=None, help="well TOML file (default: the bundled flow loop)")
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        help="log to write, .csv or .parquet; NAME.truth.json is written beside it",
+    )
+    parser.add_argument(
+        "--well", type=Path, default=None, help="well TOML file (default: the bundled flow loop)"
+    )
     parser.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
     scenario = load_scenario(args.scenario)
     if args.seed is not None:
         scenario = replace(scenario, seed=args.seed)

@@ -34,11 +34,18 @@ def pipe_friction_bar(
     return f * (length_m / diameter_m) * density_kg_m3 * v * np.abs(v) / 2.0 / PA_PER_BAR
 
 
-def orifice_loss_bar(q_lpm: np.ndarray | float, area_m2: np.ndarray | float, discharge_coefficient: float,
-                     density_kg_m3: float) -> np.ndarray:
+def orifice_loss_bar(
+    q_lpm: np.ndarray | float, area_m2: np.ndarray | float, discharge_coefficient: float, density_kg_m3: float
+) -> np.ndarray:
     """Signed orifice loss Δp = ρ q|q| / (2 C_d² A²) in bar."""
     q = np.asarray(q_lpm, dtype=float) * M3S_PER_LPM
-    return density_kg_m3 * q * np.abs(q) / (2.0 * discharge_coefficient**2 * np.asarray(area_m2) ** 2) / PA_PER_BAR
+    return (
+        density_kg_m3
+        * q
+        * np.abs(q)
+        / (2.0 * discharge_coefficient**2 * np.asarray(area_m2) ** 2)
+        / PA_PER_BAR
+    )
 
 
 def water_viscosity_pa_s(temperature_c: float | np.ndarray) -> np.ndarray:

@@ -100,7 +100,9 @@ def build_grid(well: WellConfig, cells: int, bit_inertia_length_m: float) -> Gri
     height[n] = height[n + 1] = well.height_bit_m
     up = np.concatenate([np.arange(n), [n], n + 1 + np.arange(n)])
     down = np.concatenate([np.arange(1, n + 1), [n + 1], n + 2 + np.arange(n)])
-    length = np.concatenate([np.full(n, ds.length_m / n), [bit_inertia_length_m], np.full(n, an.length_m / n)])
+    length = np.concatenate(
+        [np.full(n, ds.length_m / n), [bit_inertia_length_m], np.full(n, an.length_m / n)]
+    )
     area = np.concatenate([np.full(n + 1, ds.area_m2), np.full(n, an.area_m2)])
     diameter = np.concatenate([np.full(n + 1, ds.hydraulic_diameter_m), np.full(n, an.hydraulic_diameter_m)])
     rough = np.concatenate([np.full(n + 1, ds.roughness_m), np.full(n, an.roughness_m)])

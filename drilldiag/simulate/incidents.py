@@ -36,7 +36,9 @@ def place(incident: Incident, well: WellConfig, grid: Grid, index: int) -> Place
         return PlacedIncident(incident, None, None)
     bounds = well.segment_bounds_m
     if incident.position is not None and incident.position > len(bounds):
-        raise ConfigError(f"<scenario>: key '{key}.position' must be 1..{len(bounds)}, got {incident.position}")
+        raise ConfigError(
+            f"<scenario>: key '{key}.position' must be 1..{len(bounds)}, got {incident.position}"
+        )
     if incident.distance_m is not None:
         target = incident.distance_m
     elif incident.type == "gas_influx" and incident.position is None:
@@ -48,7 +50,9 @@ def place(incident: Incident, well: WellConfig, grid: Grid, index: int) -> Place
     if incident.type == "pack_off":
         mids = (np.arange(grid.cells) + 0.5) * spacing
         k = _nearest_in_segment(well, mids, target, incident, key)
-        return PlacedIncident(incident, float(mids[k]), segment_of(well, mids[k]), annulus_face=grid.annulus_face(k))
+        return PlacedIncident(
+            incident, float(mids[k]), segment_of(well, mids[k]), annulus_face=grid.annulus_face(k)
+        )
     nodes = np.arange(grid.cells + 1) * spacing
     k = _nearest_in_segment(well, nodes, target, incident, key)
     distance = float(nodes[k])
@@ -56,16 +60,20 @@ def place(incident: Incident, well: WellConfig, grid: Grid, index: int) -> Place
     if incident.type == "washout":
         drill_distance = grid.node_distance_m[: grid.cells + 1]
         drill = int(np.argmin(np.abs(drill_distance - distance)))
-    return PlacedIncident(incident, distance, segment_of(well, distance), annulus_node=grid.annulus_node(k),
-                          drill_node=drill)
+    return PlacedIncident(
+        incident, distance, segment_of(well, distance), annulus_node=grid.annulus_node(k), drill_node=drill
+    )
 
 
-def _nearest_in_segment(well: WellConfig, points: np.ndarray, target: float, incident: Incident,
-                        key: str) -> int:
+def _nearest_in_segment(
+    well: WellConfig, points: np.ndarray, target: float, incident: Incident, key: str
+) -> int:
     """Grid point nearest ``target`` that lies strictly inside the wanted segment (not on a sensor)."""
     wanted = incident.position if incident.position is not None else segment_of(well, target)
     if wanted < 1:
-        raise ConfigError(f"<scenario>: key '{key}.distance_m' = {target} m lies below p_a1, outside the segments")
+        raise ConfigError(
+            f"<scenario>: key '{key}.distance_m' = {target} m lies below p_a1, outside the segments"
+        )
     lo, hi = well.segment_bounds_m[wanted - 1]
     inside = np.flatnonzero((points > lo) & (points < hi))
     if inside.size == 0:

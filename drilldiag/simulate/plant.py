@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dgesv
 
 from drilldiag.simulate.friction import orifice_loss_bar, pipe_friction_bar
 from drilldiag.simulate.grid import Grid, build_grid
@@ -49,12 +50,12 @@ def smooth_sqrt(x: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
 class Inputs:
     """Inputs per internal step (pump flow) and per sample (the rest)."""
 
-    pump_lpm: np.ndarray            # (n_steps,) true flow, pulsation included
-    initial_pump_lpm: float         # mean pump flow at t = 0, for the steady start
-    measured_pump_lpm: np.ndarray   # (n_samples,) the flow meter reading the choke controller uses
-    setpoint_bar: np.ndarray        # (n_samples,)
-    viscosity_pa_s: np.ndarray      # (n_samples,)
-    levels: np.ndarray              # (n_samples, n_incidents), 0..1
+    pump_lpm: np.ndarray  # (n_steps,) true flow, pulsation included
+    initial_pump_lpm: float  # mean pump flow at t = 0, for the steady start
+    measured_pump_lpm: np.ndarray  # (n_samples,) the flow meter reading the choke controller uses
+    setpoint_bar: np.ndarray  # (n_samples,)
+    viscosity_pa_s: np.ndarray  # (n_samples,)
+    levels: np.ndarray  # (n_samples, n_incidents), 0..1
     choke_pressure_error_bar: np.ndarray  # (n_samples,) what the controller's transmitter adds
 
 
@@ -62,9 +63,9 @@ class Inputs:
 class Record:
     """Plant state at each sample time."""
 
-    p_bar: np.ndarray               # (n_samples, n_nodes)
-    q_lpm: np.ndarray               # (n_samples, n_faces)
-    gas_fraction: np.ndarray        # (n_samples, annulus nodes)
+    p_bar: np.ndarray  # (n_samples, n_nodes)
+    q_lpm: np.ndarray  # (n_samples, n_faces)
+    gas_fraction: np.ndarray  # (n_samples, annulus nodes)
     choke_opening_pct: np.ndarray
     choke_flow_lpm: np.ndarray
     pump_lpm: np.ndarray
@@ -92,6 +93,10 @@ class Plant:
         self.ann_faces = g.annulus_faces
         self.ann_volume = g.node_volume_m3[self.ann]
         self.gas_rt = GAS_CONSTANT_N2_J_KG_K * settings.gas_temperature_k
+        table_g = np.asarray(well.choke.coefficient_lpm_per_sqrt_bar)
+        rising = np.concatenate([[True], np.diff(table_g) > 0])
+        self._choke_inverse = (table_g[rising], np.asarray(well.choke.opening_pct)[rising])
+        self._choke_table = (np.asarray(well.choke.opening_pct), table_g)
 
     # --- pieces of the right-hand side ------------------------------------------------------------------
 
@@ -101,26 +106,35 @@ class Plant:
         node[self.ann] = self.rho * (1.0 - gas_fraction)
         return node, 0.5 * (node[self.grid.face_up] + node[self.grid.face_down])
 
-    def losses(self, q: np.ndarray, face_density: np.ndarray, viscosity: float, plugged: float,
-               packoff: dict[int, float]) -> np.ndarray:
+    def losses(
+        self,
+        q: np.ndarray,
+        face_density: np.ndarray,
+        viscosity: float,
+        plugged: float,
+        packoff: dict[int, float],
+    ) -> np.ndarray:
         """Friction and local losses F_f(q_f) of every face, bar."""
         g = self.grid
-        loss = pipe_friction_bar(q, g.face_length_m, g.face_diameter_m, g.face_area_m2, g.face_roughness_m,
-                                 face_density, viscosity)
+        loss = pipe_friction_bar(
+            q, g.face_length_m, g.face_diameter_m, g.face_area_m2, g.face_roughness_m, face_density, viscosity
+        )
         bit = self.well.bit
-        loss[g.bit_face] += orifice_loss_bar(q[g.bit_face], bit.nozzle_area_m2 * (1.0 - plugged),
-                                             bit.discharge_coefficient, self.rho)
+        loss[g.bit_face] += orifice_loss_bar(
+            q[g.bit_face], bit.nozzle_area_m2 * (1.0 - plugged), bit.discharge_coefficient, self.rho
+        )
         for face, k in packoff.items():
             loss[face] += k * q[face] * abs(q[face])
         return loss
 
     def choke_coefficient(self, opening_pct: float, density_last: float) -> float:
-        return float(self.well.choke.coefficient(opening_pct)) * np.sqrt(self.rho / density_last)
+        return float(np.interp(opening_pct, *self._choke_table)) * np.sqrt(self.rho / density_last)
 
     # --- steady state ---------------------------------------------------------------------------------
 
-    def steady_state(self, q_lpm: float, setpoint_bar: float, viscosity: float) -> tuple[np.ndarray, np.ndarray,
-                                                                                      float]:
+    def steady_state(
+        self, q_lpm: float, setpoint_bar: float, viscosity: float
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """Pressures, flows and choke opening of the incident-free loop at a constant flow, the choke
         holding ``setpoint_bar`` (closed, pressure trapped, when there is no flow)."""
         g, choke = self.grid, self.well.choke
@@ -163,17 +177,24 @@ class Plant:
         ann0 = g.annulus_node(0)
         p0c = well.choke.downstream_pressure_bar
 
-        p, q, opening = self.steady_state(inputs.initial_pump_lpm, inputs.setpoint_bar[0], inputs.viscosity_pa_s[0])
-        integral = opening - (self._feedforward(inputs.measured_pump_lpm[0], inputs.setpoint_bar[0])
-                              if s.controller_feedforward else 0.0)
+        p, q, opening = self.steady_state(
+            inputs.initial_pump_lpm, inputs.setpoint_bar[0], inputs.viscosity_pa_s[0]
+        )
+        integral = opening - (
+            self._feedforward(inputs.measured_pump_lpm[0], inputs.setpoint_bar[0])
+            if s.controller_feedforward
+            else 0.0
+        )
         gas_mass = np.zeros(g.cells + 1)
         # Incident constants, fixed from the state when each incident starts.
         washout_k = [None] * len(self.incidents)
         packoff_k = [None] * len(self.incidents)
         gas_mdot = [None] * len(self.incidents)
 
-        rec = {k: np.zeros(n_samples) for k in ("u", "qc", "qp", "loss", "wash", "gas_in", "gas_vol", "plug",
-                                               "po_dp", "po_k")}
+        rec = {
+            k: np.zeros(n_samples)
+            for k in ("u", "qc", "qp", "loss", "wash", "gas_in", "gas_vol", "plug", "po_dp", "po_k")
+        }
         rec_p = np.zeros((n_samples, n_nodes))
         rec_q = np.zeros((n_samples, n_faces))
         rec_alpha = np.zeros((n_samples, g.cells + 1))
@@ -222,8 +243,10 @@ class Plant:
             rec["qp"][k] = inputs.pump_lpm[step_index]
             rec["loss"][k] = sum(m * np.tanh(max(p[n], 0.0) / LOSS_FADE_BAR) for n, m in sinks)
             rec["wash"][k] = sum(c * smooth_sqrt(p[a] - p[b])[0] for a, b, c in leaks)
-            rec["gas_in"][k] = sum(m * self.gas_rt / ((p[ann0 + n] + ATMOSPHERE_BAR) * PA_PER_BAR) * LPM_PER_M3S
-                                   for n, m in injections)
+            rec["gas_in"][k] = sum(
+                m * self.gas_rt / ((p[ann0 + n] + ATMOSPHERE_BAR) * PA_PER_BAR) * LPM_PER_M3S
+                for n, m in injections
+            )
             rec["gas_vol"][k] = 1000.0 * float(np.sum(alpha * self.ann_volume))
             rec["plug"][k] = plugged
             po = sum(packoff.values())
@@ -234,27 +257,56 @@ class Plant:
 
             measured = quantise(p[cn] + inputs.choke_pressure_error_bar[k], resolution_bar)
             error = measured - inputs.setpoint_bar[k]
-            base = self._feedforward(inputs.measured_pump_lpm[k], inputs.setpoint_bar[k]) if s.controller_feedforward \
+            base = (
+                self._feedforward(inputs.measured_pump_lpm[k], inputs.setpoint_bar[k])
+                if s.controller_feedforward
                 else 0.0
+            )
             command = base + integral + kp * error
             if 0.0 < command < 100.0 or (command >= 100.0 and error < 0) or (command <= 0.0 and error > 0):
                 integral = float(np.clip(integral + ki * error * ts, -100.0, 100.0))
             command = float(np.clip(base + integral + kp * error, 0.0, 100.0))
 
             for _ in range(sub):
-                rate = np.clip((command - opening) / s.choke_time_constant_s, -s.choke_rate_limit_pct_per_s,
-                               s.choke_rate_limit_pct_per_s)
+                rate = np.clip(
+                    (command - opening) / s.choke_time_constant_s,
+                    -s.choke_rate_limit_pct_per_s,
+                    s.choke_rate_limit_pct_per_s,
+                )
                 opening += dt * float(rate)
-                p, q, gas_mass = self._step(p, q, gas_mass, dt, inputs.pump_lpm[step_index], opening, mu,
-                                            plugged, packoff, sinks, leaks, injections, B, Bt)
+                p, q, gas_mass = self._step(
+                    p,
+                    q,
+                    gas_mass,
+                    dt,
+                    inputs.pump_lpm[step_index],
+                    opening,
+                    mu,
+                    plugged,
+                    packoff,
+                    sinks,
+                    leaks,
+                    injections,
+                    B,
+                    Bt,
+                )
                 step_index += 1
         if progress is not None:
             progress(n_samples)
         return Record(
-            p_bar=rec_p, q_lpm=rec_q, gas_fraction=rec_alpha, choke_opening_pct=rec["u"],
-            choke_flow_lpm=rec["qc"], pump_lpm=rec["qp"], loss_lpm=rec["loss"], washout_lpm=rec["wash"],
-            gas_in_lpm=rec["gas_in"], gas_volume_l=rec["gas_vol"], bit_plugged_fraction=rec["plug"],
-            packoff_dp_bar=rec["po_dp"], packoff_coefficient=rec["po_k"],
+            p_bar=rec_p,
+            q_lpm=rec_q,
+            gas_fraction=rec_alpha,
+            choke_opening_pct=rec["u"],
+            choke_flow_lpm=rec["qc"],
+            pump_lpm=rec["qp"],
+            loss_lpm=rec["loss"],
+            washout_lpm=rec["wash"],
+            gas_in_lpm=rec["gas_in"],
+            gas_volume_l=rec["gas_vol"],
+            bit_plugged_fraction=rec["plug"],
+            packoff_dp_bar=rec["po_dp"],
+            packoff_coefficient=rec["po_k"],
         )
 
     def _feedforward(self, pump_lpm: float, setpoint_bar: float) -> float:
@@ -263,16 +315,19 @@ class Plant:
         if pump_lpm <= 0:
             return 0.0
         head = max(setpoint_bar - self.well.choke.downstream_pressure_bar, 0.1)
-        return float(self.well.choke.opening_for(pump_lpm / np.sqrt(head)))
+        return float(np.interp(pump_lpm / np.sqrt(head), *self._choke_inverse))
 
-    def _washout_coefficient(self, placed: PlacedIncident, q: np.ndarray, viscosity: float,
-                             leak_lpm: float) -> float:
+    def _washout_coefficient(
+        self, placed: PlacedIncident, q: np.ndarray, viscosity: float, leak_lpm: float
+    ) -> float:
         """Orifice coefficient K (L/min/√bar) that leaks ``leak_lpm`` at the present operating point once
         settled: the pressure difference is the loss along the path drillstring node → bit → annulus
         node, which carries the flow less the leak."""
         g = self.grid
-        faces = np.r_[np.arange(placed.drill_node, g.bit_face + 1),
-                      g.annulus_face(0) + np.arange(placed.annulus_node - g.annulus_node(0))]
+        faces = np.r_[
+            np.arange(placed.drill_node, g.bit_face + 1),
+            g.annulus_face(0) + np.arange(placed.annulus_node - g.annulus_node(0)),
+        ]
         reduced = q.copy()
         reduced[faces] = q[faces] - leak_lpm
         _, face_rho = self.densities(np.zeros(g.cells + 1))
@@ -299,7 +354,9 @@ class Plant:
             p_abs = (p[ann] + ATMOSPHERE_BAR) * PA_PER_BAR
             gas_volume = gas_mass * self.gas_rt / p_abs
             alpha = np.minimum(gas_volume / self.ann_volume, MAX_GAS_FRACTION)
-            compliance[ann] = self.liquid_compliance[ann] * (1 - alpha) + gas_volume / p_abs * PA_PER_BAR * LPM_PER_M3S
+            compliance[ann] = (
+                self.liquid_compliance[ann] * (1 - alpha) + gas_volume / p_abs * PA_PER_BAR * LPM_PER_M3S
+            )
         else:
             alpha = np.zeros(g.cells + 1)
         node_rho, face_rho = self.densities(alpha)
@@ -330,13 +387,15 @@ class Plant:
         f_q = -(Bt @ p) + self.hydrostatic(face_rho) - losses
         diag_q = self.inertance + dt * slope
         A = (B / diag_q) @ Bt * (dt * dt)
-        A[np.diag_indices_from(A)] += compliance - dt * jac
+        A.flat[:: g.n_nodes + 1] += compliance - dt * jac
         for d, a, c in off:
             A[d, d] += dt * c
             A[a, a] += dt * c
             A[d, a] -= dt * c
             A[a, d] -= dt * c
-        dp = np.linalg.solve(A, dt * f_p + dt * dt * (B @ (f_q / diag_q)))
+        _, _, dp, info = dgesv(A, dt * f_p + dt * dt * (B @ (f_q / diag_q)), overwrite_a=1, overwrite_b=1)
+        if info != 0:
+            raise FloatingPointError(f"flow-loop step matrix is singular (LAPACK info {info})")
         dq = (dt * f_q - dt * (Bt @ dp)) / diag_q
         p_new, q_new = p + dp, q + dq
         if has_gas:

@@ -35,7 +35,7 @@ def simulate(scenario: Scenario, well: WellConfig | None = None, progress: bool 
     s = scenario.plant
     placed = tuple(_place(inc, well, i, scenario) for i, inc in enumerate(scenario.incidents))
     plant = Plant(well, s, placed)
-    n = int(round(scenario.duration_s / s.sample_period_s)) + 1
+    n = round(scenario.duration_s / s.sample_period_s) + 1
     t = np.arange(n) * s.sample_period_s
     sub = round(s.sample_period_s / s.step_s)
     t_step = np.arange(n * sub) * (s.sample_period_s / sub)
@@ -44,28 +44,50 @@ def simulate(scenario: Scenario, well: WellConfig | None = None, progress: bool 
     pump_mean = _interp(t_step, scenario.pump_lpm)
     pump_true = pump_mean * (1.0 + s.pump_pulsation_fraction * _triplex_pulsation(t_step, pump_mean, s))
     phase = next(streams).uniform(0, 2 * np.pi)
-    temperature = s.temperature_c + s.temperature_swing_c * np.sin(2 * np.pi * t / s.temperature_period_s + phase)
-    viscosity = well.fluid_viscosity_pa_s * water_viscosity_pa_s(temperature) / water_viscosity_pa_s(s.temperature_c)
+    temperature = s.temperature_c + s.temperature_swing_c * np.sin(
+        2 * np.pi * t / s.temperature_period_s + phase
+    )
+    viscosity = (
+        well.fluid_viscosity_pa_s * water_viscosity_pa_s(temperature) / water_viscosity_pa_s(s.temperature_c)
+    )
     levels = np.array([[inc.level(tk) for inc in scenario.incidents] for tk in t]).reshape(n, -1)
     noise = scenario.noise
     pressure_errors = {
-        name: additive_error(next(streams), n, noise.pressure_white_bar, noise.pressure_coloured_bar,
-                             noise.pressure_offset_bar, noise, s.sample_period_s)
+        name: additive_error(
+            next(streams),
+            n,
+            noise.pressure_white_bar,
+            noise.pressure_coloured_bar,
+            noise.pressure_offset_bar,
+            noise,
+            s.sample_period_s,
+        )
         for name in columns.pressures(well.n_annulus)
     }
     # Pump flow from the stroke counter: the mean displacement rate (no ripple) with a fixed volumetric
     # efficiency error and a little jitter.
     pump_rng = next(streams)
     efficiency = 1.0 + noise.scale * noise.pump_efficiency_error * pump_rng.standard_normal()
-    pump_reading = pump_mean[::sub] * efficiency * (
-        1.0 + noise.scale * noise.pump_white_fraction * student_t(pump_rng, n, noise.tail_dof))
+    pump_reading = (
+        pump_mean[::sub]
+        * efficiency
+        * (1.0 + noise.scale * noise.pump_white_fraction * student_t(pump_rng, n, noise.tail_dof))
+    )
     setpoint = _interp(t, scenario.choke_setpoint_bar)
-    inputs = Inputs(pump_true, float(pump_mean[0]), quantise(pump_reading, noise.flow_resolution_lpm), setpoint,
-                    viscosity, levels, pressure_errors[columns.CHOKE_PRESSURE])
+    inputs = Inputs(
+        pump_true,
+        float(pump_mean[0]),
+        quantise(pump_reading, noise.flow_resolution_lpm),
+        setpoint,
+        viscosity,
+        levels,
+        pressure_errors[columns.CHOKE_PRESSURE],
+    )
 
     bar = _progress_bar(n, scenario.name) if progress else None
-    record = plant.run(inputs, noise.pressure_resolution_bar,
-                       progress=(lambda k: bar.update(k - bar.n)) if bar else None)
+    record = plant.run(
+        inputs, noise.pressure_resolution_bar, progress=(lambda k: bar.update(k - bar.n)) if bar else None
+    )
     if bar:
         bar.close()
 
@@ -77,17 +99,24 @@ def simulate(scenario: Scenario, well: WellConfig | None = None, progress: bool 
     flow_sigma = noise.scale * (noise.flow_white_fraction * np.abs(q_c) + noise.flow_floor_lpm)
     flow_colour = noise.scale * noise.flow_coloured_fraction * np.abs(q_c)
     data[columns.CHOKE_FLOW] = (
-        q_c + noise.scale * noise.flow_offset_lpm * flow_rng.standard_normal()
+        q_c
+        + noise.scale * noise.flow_offset_lpm * flow_rng.standard_normal()
         + flow_sigma * student_t(flow_rng, n, noise.tail_dof)
         + flow_colour * coloured(flow_rng, n, noise.correlation_time_s / s.sample_period_s)
     )
     data[columns.PUMP_FLOW] = pump_reading
-    data[columns.CHOKE_OPENING] = record.choke_opening_pct + noise.scale * noise.choke_opening_white_pct * \
-        student_t(next(streams), n, noise.tail_dof)
+    data[columns.CHOKE_OPENING] = (
+        record.choke_opening_pct
+        + noise.scale * noise.choke_opening_white_pct * student_t(next(streams), n, noise.tail_dof)
+    )
     sigma = {name: noise.pressure_white_bar for name in true_pressure}
-    sigma.update({columns.CHOKE_FLOW: float(np.mean(flow_sigma)) or 1.0,
-                  columns.PUMP_FLOW: noise.pump_white_fraction * float(np.mean(pump_reading)) or 1.0,
-                  columns.CHOKE_OPENING: noise.choke_opening_white_pct})
+    sigma.update(
+        {
+            columns.CHOKE_FLOW: float(np.mean(flow_sigma)) or 1.0,
+            columns.PUMP_FLOW: noise.pump_white_fraction * float(np.mean(pump_reading)) or 1.0,
+            columns.CHOKE_OPENING: noise.choke_opening_white_pct,
+        }
+    )
     spikes_and_dropouts(next(streams), data, sigma, noise, s.sample_period_s)
     frame = _frame(t, data, record, inputs, temperature, scenario, well, noise)
     return SimulationResult(frame, truth(scenario, placed), scenario)
@@ -132,8 +161,15 @@ def sensor_pressures(plant: Plant, record: Record, viscosity: np.ndarray) -> dic
         face = g.annulus_face(k)
         alpha = 0.5 * (record.gas_fraction[:, k] + record.gas_fraction[:, k + 1])
         rho = plant.rho * (1.0 - alpha)
-        friction = pipe_friction_bar(q[:, face], spacing * frac, g.face_diameter_m[face], g.face_area_m2[face],
-                                     g.face_roughness_m[face], rho, viscosity)
+        friction = pipe_friction_bar(
+            q[:, face],
+            spacing * frac,
+            g.face_diameter_m[face],
+            g.face_area_m2[face],
+            g.face_roughness_m[face],
+            rho,
+            viscosity,
+        )
         rise = annulus_height_m(well, s) - g.node_height_m[g.annulus_node(k)]
         value = p[:, g.annulus_node(k)] - friction - rho * GRAVITY_M_S2 * rise / PA_PER_BAR
         for placed in plant.incidents:
@@ -143,14 +179,23 @@ def sensor_pressures(plant: Plant, record: Record, viscosity: np.ndarray) -> dic
     return out
 
 
-def _frame(t, data, record: Record, inputs: Inputs, temperature, scenario: Scenario, well: WellConfig,
-           noise: NoiseSettings) -> pd.DataFrame:
+def _frame(
+    t,
+    data,
+    record: Record,
+    inputs: Inputs,
+    temperature,
+    scenario: Scenario,
+    well: WellConfig,
+    noise: NoiseSettings,
+) -> pd.DataFrame:
     pr = noise.pressure_resolution_bar
     frame = {columns.TIME: np.round(t, 3)}
     frame[columns.PUMP_FLOW] = quantise(data[columns.PUMP_FLOW], noise.flow_resolution_lpm)
     frame[columns.BACKPRESSURE_PUMP_FLOW] = np.zeros(len(t))
-    frame[columns.CHOKE_OPENING] = quantise(np.clip(data[columns.CHOKE_OPENING], 0, 100),
-                                            noise.choke_opening_resolution_pct)
+    frame[columns.CHOKE_OPENING] = quantise(
+        np.clip(data[columns.CHOKE_OPENING], 0, 100), noise.choke_opening_resolution_pct
+    )
     for name in columns.pressures(well.n_annulus):
         frame[name] = quantise(data[name], pr)
     frame[columns.CHOKE_FLOW] = quantise(data[columns.CHOKE_FLOW], noise.flow_resolution_lpm)
@@ -159,20 +204,22 @@ def _frame(t, data, record: Record, inputs: Inputs, temperature, scenario: Scena
     for j, inc in enumerate(scenario.incidents):
         for k in np.flatnonzero(inputs.levels[:, j] > 0):
             active[k] = inc.type if not active[k] else f"{active[k]}+{inc.type}"
-    ordered.update({
-        "ref_q_pump_true_lpm": np.round(record.pump_lpm, 2),
-        "ref_q_bit_lpm": np.round(record.q_lpm[:, scenario.plant.cells], 2),
-        "ref_q_c_true_lpm": np.round(record.choke_flow_lpm, 2),
-        "ref_q_loss_lpm": np.round(record.loss_lpm, 2),
-        "ref_q_washout_lpm": np.round(record.washout_lpm, 2),
-        "ref_q_gas_in_lpm": np.round(record.gas_in_lpm, 2),
-        "ref_gas_volume_l": np.round(record.gas_volume_l, 2),
-        "ref_bit_area_fraction": np.round(record.bit_plugged_fraction, 4),
-        "ref_packoff_dp_bar": np.round(record.packoff_dp_bar, 3),
-        "ref_p_c_setpoint_bar": np.round(inputs.setpoint_bar, 3),
-        "ref_temperature_c": np.round(temperature, 3),
-        "ref_incident": np.array(active, dtype=object),
-    })
+    ordered.update(
+        {
+            "ref_q_pump_true_lpm": np.round(record.pump_lpm, 2),
+            "ref_q_bit_lpm": np.round(record.q_lpm[:, scenario.plant.cells], 2),
+            "ref_q_c_true_lpm": np.round(record.choke_flow_lpm, 2),
+            "ref_q_loss_lpm": np.round(record.loss_lpm, 2),
+            "ref_q_washout_lpm": np.round(record.washout_lpm, 2),
+            "ref_q_gas_in_lpm": np.round(record.gas_in_lpm, 2),
+            "ref_gas_volume_l": np.round(record.gas_volume_l, 2),
+            "ref_bit_area_fraction": np.round(record.bit_plugged_fraction, 4),
+            "ref_packoff_dp_bar": np.round(record.packoff_dp_bar, 3),
+            "ref_p_c_setpoint_bar": np.round(inputs.setpoint_bar, 3),
+            "ref_temperature_c": np.round(temperature, 3),
+            "ref_incident": np.array(active, dtype=object),
+        }
+    )
     return pd.DataFrame(ordered)
 
 

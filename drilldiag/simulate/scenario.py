@@ -33,6 +33,7 @@ TOML layout (every table optional except ``[schedule]``)::
 
 from __future__ import annotations
 
+import itertools
 import math
 import tomllib
 from collections.abc import Iterable, Sequence
@@ -166,7 +167,7 @@ def steps(levels: Sequence[float], hold_s: float, ramp_s: float, start_s: float 
     """
     points = [(start_s, float(levels[0]))]
     t = start_s
-    for previous, level in zip(levels, levels[1:], strict=False):
+    for previous, level in itertools.pairwise(levels):
         t += hold_s
         points.append((t, float(previous)))
         t += ramp_s
@@ -182,12 +183,14 @@ def validate(scenario: Scenario, source: str) -> None:
 
     if not (scenario.duration_s > 0 and math.isfinite(scenario.duration_s)):
         raise bad("duration_s", f"must be a positive number, got {scenario.duration_s!r}")
-    for key, points in (("schedule.pump_lpm", scenario.pump_lpm),
-                        ("schedule.choke_setpoint_bar", scenario.choke_setpoint_bar)):
+    for key, points in (
+        ("schedule.pump_lpm", scenario.pump_lpm),
+        ("schedule.choke_setpoint_bar", scenario.choke_setpoint_bar),
+    ):
         if not points:
             raise bad(key, "needs at least one (time_s, value) pair")
         times = [p[0] for p in points]
-        if any(b < a for a, b in zip(times, times[1:], strict=False)):
+        if any(b < a for a, b in itertools.pairwise(times)):
             raise bad(key, f"times must not decrease, got {times}")
         if any(p[1] < 0 for p in points):
             raise bad(key, "values must not be negative")
@@ -207,7 +210,9 @@ def validate(scenario: Scenario, source: str) -> None:
             raise bad(f"{key}.magnitude", "must not be negative")
         if inc.type == "bit_plugging":
             if inc.magnitude > 0.95:
-                raise bad(f"{key}.magnitude", f"plugged area fraction must be at most 0.95, got {inc.magnitude}")
+                raise bad(
+                    f"{key}.magnitude", f"plugged area fraction must be at most 0.95, got {inc.magnitude}"
+                )
         elif inc.type != "gas_influx" and inc.position is None and inc.distance_m is None:
             raise bad(f"{key}.position", f"is needed for a {inc.type}")
         if inc.position is not None and inc.position < 1:
@@ -252,8 +257,10 @@ def scenario_from_dict(raw: dict[str, Any], source: str = "<scenario>") -> Scena
             seed=int(raw.get("seed", 0)),
             calibration_s=_number(raw.get("calibration_s", 600.0), f"{source}: key 'calibration_s'"),
             pump_lpm=_points(schedule["pump_lpm"], f"{source}: key 'schedule.pump_lpm'"),
-            choke_setpoint_bar=_points(schedule.get("choke_setpoint_bar", [[0.0, 15.0]]),
-                                       f"{source}: key 'schedule.choke_setpoint_bar'"),
+            choke_setpoint_bar=_points(
+                schedule.get("choke_setpoint_bar", [[0.0, 15.0]]),
+                f"{source}: key 'schedule.choke_setpoint_bar'",
+            ),
             incidents=tuple(incidents),
             noise=_table(NoiseSettings, raw.get("noise", {}), f"{source}: noise"),
             plant=_table(PlantSettings, raw.get("plant", {}), f"{source}: plant"),
@@ -321,8 +328,10 @@ def to_toml(scenario: Scenario) -> str:
     for inc in scenario.incidents:
         lines += ["", "[[incidents]]"]
         lines += [f"{k} = {_toml_value(v)}" for k, v in asdict(inc).items() if v is not None]
-    for table, obj, default in (("noise", scenario.noise, NoiseSettings()),
-                                ("plant", scenario.plant, PlantSettings())):
+    for table, obj, default in (
+        ("noise", scenario.noise, NoiseSettings()),
+        ("plant", scenario.plant, PlantSettings()),
+    ):
         changed = {k: v for k, v in asdict(obj).items() if v != getattr(default, k)}
         if changed:
             lines += ["", f"[{table}]"] + [f"{k} = {_toml_value(v)}" for k, v in changed.items()]

@@ -22,23 +22,37 @@ def coloured(rng: np.random.Generator, n: int, correlation_samples: float) -> np
     return lfilter([np.sqrt(1.0 - phi * phi)], [1.0, -phi], e)
 
 
-def additive_error(rng: np.random.Generator, n: int, white: float, colour: float, offset: float,
-                   settings: NoiseSettings, sample_period_s: float) -> np.ndarray:
+def additive_error(
+    rng: np.random.Generator,
+    n: int,
+    white: float,
+    colour: float,
+    offset: float,
+    settings: NoiseSettings,
+    sample_period_s: float,
+) -> np.ndarray:
     """offset + white t + coloured, every magnitude multiplied by ``settings.scale``."""
     k = settings.scale
     if k == 0:
         return np.zeros(n)
-    return k * (offset * rng.standard_normal()
-                + white * student_t(rng, n, settings.tail_dof)
-                + colour * coloured(rng, n, settings.correlation_time_s / sample_period_s))
+    return k * (
+        offset * rng.standard_normal()
+        + white * student_t(rng, n, settings.tail_dof)
+        + colour * coloured(rng, n, settings.correlation_time_s / sample_period_s)
+    )
 
 
 def quantise(x: np.ndarray, resolution: float) -> np.ndarray:
     return np.round(x / resolution) * resolution if resolution > 0 else x
 
 
-def spikes_and_dropouts(rng: np.random.Generator, data: dict[str, np.ndarray], sigma: dict[str, float],
-                        settings: NoiseSettings, sample_period_s: float) -> None:
+def spikes_and_dropouts(
+    rng: np.random.Generator,
+    data: dict[str, np.ndarray],
+    sigma: dict[str, float],
+    settings: NoiseSettings,
+    sample_period_s: float,
+) -> None:
     """Add isolated spikes to random channels and blank all channels during dropouts (in place)."""
     n = len(next(iter(data.values())))
     hours = n * sample_period_s / 3600.0
@@ -50,4 +64,4 @@ def spikes_and_dropouts(rng: np.random.Generator, data: dict[str, np.ndarray], s
     for _ in range(rng.poisson(settings.dropouts_per_hour * hours) if settings.scale > 0 else 0):
         start = int(rng.integers(n))
         for name in names:
-            data[name][start:start + width] = np.nan
+            data[name][start : start + width] = np.nan

@@ -28,12 +28,18 @@ from drilldiag.simulate.scenario import Incident, NoiseSettings, PlantSettings, 
 from drilldiag.well import WellConfig, load_well
 
 REFERENCE_FLOW_LPM = 1000.0
-CLEAN_NOISE = NoiseSettings(scale=0.0, pressure_resolution_bar=0.0, flow_resolution_lpm=0.0,
-                            choke_opening_resolution_pct=0.0)
+CLEAN_NOISE = NoiseSettings(
+    scale=0.0, pressure_resolution_bar=0.0, flow_resolution_lpm=0.0, choke_opening_resolution_pct=0.0
+)
 CLEAN_PLANT = PlantSettings(pump_pulsation_fraction=0.0, temperature_swing_c=0.0)
 #: Magnitudes used for the table: mid-sized incidents of each kind at the paper's operating point.
-DEFAULT_MAGNITUDES = {"lost_circulation": 300.0, "washout": 200.0, "gas_influx": 100.0,
-                      "bit_plugging": 0.3, "pack_off": 2.0}
+DEFAULT_MAGNITUDES = {
+    "lost_circulation": 300.0,
+    "washout": 200.0,
+    "gas_influx": 100.0,
+    "bit_plugging": 0.3,
+    "pack_off": 2.0,
+}
 
 
 def estimated_quantities(frame: pd.DataFrame, well: WellConfig) -> pd.DataFrame:
@@ -64,9 +70,15 @@ class Signature:
     relative_change: dict[str, float]  # theta_d, theta_b, theta_a, dq (Δq / q_p), theta_a1..theta_aN
 
 
-def incident_signature(incident_type: str, position: int | None, magnitude: float | None = None,
-                       well: WellConfig | None = None, flow_lpm: float = 1300.0, setpoint_bar: float = 15.0,
-                       settle_s: float = 150.0) -> Signature:
+def incident_signature(
+    incident_type: str,
+    position: int | None,
+    magnitude: float | None = None,
+    well: WellConfig | None = None,
+    flow_lpm: float = 1300.0,
+    setpoint_bar: float = 15.0,
+    settle_s: float = 150.0,
+) -> Signature:
     """Simulate the clean plant before and ``settle_s`` after the incident and compare the estimates.
 
     Gas never reaches a true steady state while it travels to the choke; ``settle_s`` is then how long
@@ -75,11 +87,24 @@ def incident_signature(incident_type: str, position: int | None, magnitude: floa
     well = well or load_well()
     magnitude = DEFAULT_MAGNITUDES[incident_type] if magnitude is None else magnitude
     start, window = 60.0, 30.0
-    incident = Incident(incident_type, start_s=start, end_s=start + settle_s + 100.0, magnitude=magnitude,
-                        position=position, ramp_s=5.0)
-    scenario = Scenario(duration_s=start + settle_s, pump_lpm=((0.0, flow_lpm),),
-                        choke_setpoint_bar=((0.0, setpoint_bar),), incidents=(incident,), noise=CLEAN_NOISE,
-                        plant=CLEAN_PLANT, calibration_s=start, name=f"signature {incident_type}")
+    incident = Incident(
+        incident_type,
+        start_s=start,
+        end_s=start + settle_s + 100.0,
+        magnitude=magnitude,
+        position=position,
+        ramp_s=5.0,
+    )
+    scenario = Scenario(
+        duration_s=start + settle_s,
+        pump_lpm=((0.0, flow_lpm),),
+        choke_setpoint_bar=((0.0, setpoint_bar),),
+        incidents=(incident,),
+        noise=CLEAN_NOISE,
+        plant=CLEAN_PLANT,
+        calibration_s=start,
+        name=f"signature {incident_type}",
+    )
     estimates = estimated_quantities(simulate(scenario, well=well).frame, well)
     t = np.arange(len(estimates)) * scenario.plant.sample_period_s
     before = estimates[(t >= start - window) & (t < start)].mean()
@@ -91,8 +116,9 @@ def incident_signature(incident_type: str, position: int | None, magnitude: floa
     return Signature(incident_type, position, magnitude, change)
 
 
-def signature_table(well: WellConfig | None = None, flow_lpm: float = 1300.0,
-                    gas_settle_s: float = 150.0) -> pd.DataFrame:
+def signature_table(
+    well: WellConfig | None = None, flow_lpm: float = 1300.0, gas_settle_s: float = 150.0
+) -> pd.DataFrame:
     """One row per incident type and position (bit plugging: one row) of relative changes."""
     well = well or load_well()
     rows = []
@@ -109,5 +135,6 @@ def signs(table: pd.DataFrame, tolerance: float = 0.01) -> pd.DataFrame:
     """+, − or 0 for each relative change (0 when smaller than ``tolerance``)."""
     values = table.drop(columns=["type", "position", "magnitude"])
     marks = np.where(values > tolerance, "+", np.where(values < -tolerance, "−", "0"))
-    return pd.concat([table[["type", "position"]],
-                      pd.DataFrame(marks, columns=values.columns, index=table.index)], axis=1)
+    return pd.concat(
+        [table[["type", "position"]], pd.DataFrame(marks, columns=values.columns, index=table.index)], axis=1
+    )

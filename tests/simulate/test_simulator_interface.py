@@ -51,12 +51,20 @@ def test_columns_and_truth():
     assert result.truth["calibration"] == [0.0, 25.0]
     (incident,) = result.truth["incidents"]
     assert incident | {"distance_from_bit_m": None} == {
-        "type": "washout", "position": 3, "start_s": 30.0, "end_s": 55.0, "magnitude": 100.0,
-        "magnitude_unit": "lpm", "distance_from_bit_m": None, "ramp_s": 5.0,
+        "type": "washout",
+        "position": 3,
+        "start_s": 30.0,
+        "end_s": 55.0,
+        "magnitude": 100.0,
+        "magnitude_unit": "lpm",
+        "distance_from_bit_m": None,
+        "ramp_s": 5.0,
     }
     assert 600.0 < incident["distance_from_bit_m"] < 900.0
     active = frame["ref_incident"] == "washout"
-    assert frame.time_s[active].min() == pytest.approx(30.1) and frame.time_s[active].max() == pytest.approx(54.9)
+    assert frame.time_s[active].min() == pytest.approx(30.1) and frame.time_s[active].max() == pytest.approx(
+        54.9
+    )
     assert (frame.loc[~active, "ref_q_washout_lpm"] == 0).all()
 
 
@@ -70,11 +78,17 @@ def test_toml_round_trip(tmp_path):
     ("text", "key"),
     [
         ("duration_s = 10\n", "schedule.pump_lpm"),
-        ("duration_s = 10\n[schedule]\npump_lpm = [[0, 100]]\n[[incidents]]\ntype = 'kick'\nstart_s = 1\n"
-         "end_s = 2\nmagnitude = 1\n", "incidents[0].type"),
+        (
+            "duration_s = 10\n[schedule]\npump_lpm = [[0, 100]]\n[[incidents]]\ntype = 'kick'\nstart_s = 1\n"
+            "end_s = 2\nmagnitude = 1\n",
+            "incidents[0].type",
+        ),
         ("duration_s = 10\n[schedule]\npump_lpm = [[0, 100]]\n[noise]\nscal = 1\n", "scal"),
-        ("duration_s = 10\n[schedule]\npump_lpm = [[0, 100]]\n[[incidents]]\ntype = 'washout'\nstart_s = 1\n"
-         "end_s = 2\nmagnitude = 1\n", "incidents[0].position"),
+        (
+            "duration_s = 10\n[schedule]\npump_lpm = [[0, 100]]\n[[incidents]]\ntype = 'washout'\n"
+            "start_s = 1\nend_s = 2\nmagnitude = 1\n",
+            "incidents[0].position",
+        ),
         ("duration_s = 'long'\n[schedule]\npump_lpm = [[0, 100]]\n", "duration_s"),
     ],
 )
@@ -104,8 +118,13 @@ def test_write_log_and_command(tmp_path, suffix):
 
 def test_noise_is_heavy_tailed_and_coloured():
     """Pressure noise: excess kurtosis (Student-t, ν = 4) and positive lag-10 autocorrelation (AR part)."""
-    scenario = Scenario(duration_s=600.0, pump_lpm=((0.0, 0.0),), noise=NoiseSettings(), seed=5,
-                        plant=replace(SHORT.plant, temperature_swing_c=0.0))
+    scenario = Scenario(
+        duration_s=600.0,
+        pump_lpm=((0.0, 0.0),),
+        noise=NoiseSettings(),
+        seed=5,
+        plant=replace(SHORT.plant, temperature_swing_c=0.0),
+    )
     frame = simulate(scenario).frame
     x = frame["p_a3_bar"].to_numpy()
     x = x - x.mean()

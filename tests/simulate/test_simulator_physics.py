@@ -17,14 +17,21 @@ WELL = load_well()
 #: Clean plant: no noise, no pump ripple, no temperature drift, so steady states are exact.
 CLEAN = PlantSettings(pump_pulsation_fraction=0.0, temperature_swing_c=0.0)
 #: No noise and no quantisation: the log carries the plant's values.
-EXACT = NoiseSettings(scale=0.0, pressure_resolution_bar=0.0, flow_resolution_lpm=0.0,
-                      choke_opening_resolution_pct=0.0)
+EXACT = NoiseSettings(
+    scale=0.0, pressure_resolution_bar=0.0, flow_resolution_lpm=0.0, choke_opening_resolution_pct=0.0
+)
 PRESSURES = ["p_p_bar", "p_d_bar", "p_a1_bar", "p_a2_bar", "p_a3_bar", "p_a4_bar", "p_c_bar"]
 
 
 def clean(duration_s: float, pump: float = 1300.0, incidents=(), setpoint: float = 15.0, **plant) -> Scenario:
-    return Scenario(duration_s=duration_s, pump_lpm=((0.0, pump),), choke_setpoint_bar=((0.0, setpoint),),
-                    incidents=tuple(incidents), noise=EXACT, plant=replace(CLEAN, **plant))
+    return Scenario(
+        duration_s=duration_s,
+        pump_lpm=((0.0, pump),),
+        choke_setpoint_bar=((0.0, setpoint),),
+        incidents=tuple(incidents),
+        noise=EXACT,
+        plant=replace(CLEAN, **plant),
+    )
 
 
 def mean(frame, columns, t0, t1):
@@ -54,15 +61,22 @@ def test_steady_profile_matches_hand_calculation(q):
         friction = hand_friction_bar(q, an.length_m - s, an.hydraulic_diameter_m, an.area_m2, an.roughness_m)
         expected[f"p_a{i}_bar"] = p_c + friction + rho * g * (WELL.height_choke_m - h) / 1e5
     # bit: from annulus at the bit (s = 0), through the orifice, up the drillstring to the pump
-    p_annulus_bit = p_c + hand_friction_bar(q, an.length_m, an.hydraulic_diameter_m, an.area_m2, an.roughness_m) \
+    p_annulus_bit = (
+        p_c
+        + hand_friction_bar(q, an.length_m, an.hydraulic_diameter_m, an.area_m2, an.roughness_m)
         + rho * g * (WELL.height_choke_m - WELL.height_bit_m) / 1e5
+    )
     q_si = q / 60000.0
     bit = rho * q_si**2 / (2 * WELL.bit.discharge_coefficient**2 * WELL.bit.nozzle_area_m2**2) / 1e5
-    bit += hand_friction_bar(q, CLEAN.bit_inertia_length_m, ds.hydraulic_diameter_m, ds.area_m2, ds.roughness_m)
+    bit += hand_friction_bar(
+        q, CLEAN.bit_inertia_length_m, ds.hydraulic_diameter_m, ds.area_m2, ds.roughness_m
+    )
     expected["p_d_bar"] = p_annulus_bit + bit
-    expected["p_p_bar"] = expected["p_d_bar"] + hand_friction_bar(
-        q, ds.length_m, ds.hydraulic_diameter_m, ds.area_m2, ds.roughness_m
-    ) - rho * g * (WELL.height_pump_m - WELL.height_bit_m) / 1e5
+    expected["p_p_bar"] = (
+        expected["p_d_bar"]
+        + hand_friction_bar(q, ds.length_m, ds.hydraulic_diameter_m, ds.area_m2, ds.roughness_m)
+        - rho * g * (WELL.height_pump_m - WELL.height_bit_m) / 1e5
+    )
     for name, value in expected.items():
         # 2 mbar: the choke's √ smoothing near zero (ε = 0.05 bar) shifts p_c by < 1e-4 bar; the rest is
         # the averaged pump-free steady state, so agreement is to rounding.
@@ -79,7 +93,9 @@ def test_friction_is_not_exactly_quadratic():
 @pytest.mark.parametrize("position", [1, 4])
 def test_mass_balance_loss(position):
     """In steady state q_c − q_p = −q_loss (incompressible steady flow, one sink)."""
-    loss = Incident("lost_circulation", start_s=20.0, end_s=200.0, magnitude=400.0, position=position, ramp_s=5.0)
+    loss = Incident(
+        "lost_circulation", start_s=20.0, end_s=200.0, magnitude=400.0, position=position, ramp_s=5.0
+    )
     frame = simulate(clean(140.0, incidents=[loss])).frame
     after = mean(frame, ["q_c_lpm", "q_p_lpm", "ref_q_loss_lpm"], 110.0, 140.0)
     assert after["ref_q_loss_lpm"] == pytest.approx(400.0, rel=1e-3)
@@ -88,11 +104,13 @@ def test_mass_balance_loss(position):
 
 def change(incident, duration=150.0, before=(10.0, 20.0), after=(120.0, 150.0)):
     frame = simulate(clean(duration, incidents=[incident])).frame
-    return mean(frame, PRESSURES + ["q_c_lpm"], *after) - mean(frame, PRESSURES + ["q_c_lpm"], *before), frame
+    return mean(frame, [*PRESSURES, "q_c_lpm"], *after) - mean(frame, [*PRESSURES, "q_c_lpm"], *before), frame
 
 
 def test_washout_lowers_pump_pressure_and_friction_below_the_leak():
-    delta, frame = change(Incident("washout", start_s=25.0, end_s=400.0, magnitude=200.0, position=3, ramp_s=5.0))
+    delta, frame = change(
+        Incident("washout", start_s=25.0, end_s=400.0, magnitude=200.0, position=3, ramp_s=5.0)
+    )
     assert mean(frame, ["ref_q_washout_lpm"], 120, 150).iloc[0] == pytest.approx(200.0, rel=0.01)
     assert delta["p_p_bar"] < -1.0
     # friction of segments 1 and 2 (below the leak at 750 m) falls; segment 4 (above it) does not change
@@ -138,7 +156,9 @@ def test_converges_when_the_internal_step_is_halved():
         duration_s=120.0,
         pump_lpm=((0.0, 1300.0), (30.0, 1300.0), (50.0, 800.0)),
         choke_setpoint_bar=((0.0, 15.0), (60.0, 15.0), (70.0, 18.0)),
-        incidents=(Incident("lost_circulation", start_s=80.0, end_s=200.0, magnitude=300.0, position=2, ramp_s=5.0),),
+        incidents=(
+            Incident("lost_circulation", start_s=80.0, end_s=200.0, magnitude=300.0, position=2, ramp_s=5.0),
+        ),
         noise=EXACT,
         plant=replace(CLEAN, temperature_swing_c=2.0),
     )
