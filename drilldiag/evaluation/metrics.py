@@ -99,6 +99,11 @@ class FalseAlarmCount:
         }
 
 
+def grace_period_s(window_detection: int, sample_rate_hz: float, settle_s: float) -> float:
+    """Rule 1's grace period: the detection window N_D in seconds plus the settle time."""
+    return window_detection / sample_rate_hz + settle_s
+
+
 def incident_window(incident: Incident, grace_s: float) -> tuple[float, float]:
     """[start_s, end_s + grace_s]: where an event start counts as detecting the incident (rule 1)."""
     return incident.start_s, incident.end_s + grace_s
@@ -135,7 +140,7 @@ def score_incident(incident: Incident, events: Sequence[Event], grace_s: float) 
     )
 
 
-def _inside_any(t: np.ndarray, intervals: Iterable[tuple[float, float]]) -> np.ndarray:
+def inside_any(t: np.ndarray, intervals: Iterable[tuple[float, float]]) -> np.ndarray:
     inside = np.zeros(t.shape, dtype=bool)
     for lo, hi in intervals:
         inside |= (t >= lo) & (t <= hi)
@@ -163,7 +168,7 @@ def monitored_seconds(
     if t.size == 0:
         return 0.0
     dt = np.diff(t, append=t[-1] + (np.median(np.diff(t)) if t.size > 1 else 0.0))
-    keep = np.asarray(monitoring, dtype=bool) & ~_inside_any(t, excluded)
+    keep = np.asarray(monitoring, dtype=bool) & ~inside_any(t, excluded)
     return float(dt[keep].sum())
 
 
@@ -178,7 +183,7 @@ def count_false_alarms(
     """Apply rules 7-8 to one log."""
     excluded = excluded_intervals(incidents, grace_s, calibration)
     starts = np.array(sorted(e.start_s for e in events), dtype=float)
-    false = starts[~_inside_any(starts, excluded)]
+    false = starts[~inside_any(starts, excluded)]
     return FalseAlarmCount(
         false_alarms=int(false.size),
         monitored_s=monitored_seconds(time_s, monitoring, excluded),
@@ -248,14 +253,3 @@ def detected_at_levels(
         starts = t[alarm_starts(t, g, h, merge_gap_s)]
         out.append(bool(((starts >= window[0]) & (starts <= window[1])).any()))
     return np.array(out, dtype=bool)
-
-
-def extremal_index(time_s: np.ndarray, g: np.ndarray, level: float, merge_gap_s: float) -> float:
-    """Runs estimate of the extremal index θ at ``level``: clusters (events) per exceedance sample.
-
-    1/θ is the mean number of samples above the level per alarm; NaN when nothing exceeds it.
-    """
-    above = int((np.nan_to_num(np.asarray(g, dtype=float), nan=-np.inf) > level).sum())
-    if above == 0:
-        return float("nan")
-    return alarm_starts(time_s, g, level, merge_gap_s).size / above

@@ -85,6 +85,12 @@ class Progress:
         self.stream.flush()
 
 
+def finished(runs: Sequence[dict], folder: Path) -> list[dict]:
+    """The stored payloads of the runs already finished, in run order (nothing is executed)."""
+    paths = [result_path(Path(folder), r) for r in runs]
+    return [json.loads(p.read_text(encoding="utf-8")) for p in paths if p.exists()]
+
+
 def run_all(
     runs: Sequence[dict],
     folder: Path,

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from drilldiag.evaluation.spec import EvaluationSpec, OperatingPoint, Variant
+from drilldiag.evaluation.spec import EvaluationSpec, OperatingPoint
 
 #: Settle time after each operational change before the next one may start (s).
 CHANGE_SPACING_S = 240.0
@@ -34,8 +34,36 @@ def run_key(run: dict) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def _variant_dicts(variants: tuple[Variant, ...]) -> list[dict]:
-    return [{"name": v.name, "role": v.role, "settings": v.settings.to_dict()} for v in variants]
+#: Bumped whenever a run's result format or scoring changes, so stale result files are not reused.
+RESULT_FORMAT = 2
+
+
+def _plan(spec: EvaluationSpec, kind: str) -> dict:
+    """What to diagnose on a log: full runs, detection variants, detectability grid (see trial.py).
+
+    Incident-free logs get one full run (false alarms do not depend on the isolation rule, which names
+    an event's type but never moves its start), the base window only, and the detection-only N_I if the
+    spec gives one; every P_FA of the grid is still scored, since it only moves the threshold.
+    """
+    settings = spec.settings.to_dict()
+    detection_only = spec.detection_only_window_localization
+    if kind == "h0":
+        if detection_only is not None:
+            settings["window_localization"] = detection_only
+        runs, windows = [list(spec.runs[0])], [spec.settings.window_detection]
+    else:
+        runs, windows = [list(r) for r in spec.runs], list(spec.windows)
+    return {
+        "format": RESULT_FORMAT,
+        "settings": settings,
+        "runs": runs,
+        "detectors": list(spec.detectors),
+        "threshold_methods": list(spec.threshold_methods),
+        "windows": windows,
+        "p_fas": list(spec.p_fas),
+        "detection_only_window_localization": detection_only,
+        "settle_s": spec.settle_s,
+    }
 
 
 def _operating_point(op: OperatingPoint) -> dict:
@@ -45,11 +73,12 @@ def _operating_point(op: OperatingPoint) -> dict:
 def incident_runs(spec: EvaluationSpec) -> list[dict]:
     """One run per seed × type × position × magnitude × noise scale × operating point."""
     layout = spec.incident_log
-    variants = _variant_dicts(spec.variants)
+    plan = _plan(spec, "incident")
     runs = []
     for grid in spec.incidents:
-        for position, magnitude, noise, op, seed in itertools.product(
-            grid.positions, grid.magnitudes, spec.noise_scales, spec.operating_points, spec.seeds
+        # magnitudes vary fastest, so that a partial evaluation covers whole P_D curves
+        for seed, noise, op, position, magnitude in itertools.product(
+            spec.seeds, spec.noise_scales, spec.operating_points, grid.positions, grid.magnitudes
         ):
             runs.append(
                 {
@@ -69,7 +98,7 @@ def incident_runs(spec: EvaluationSpec) -> list[dict]:
                     },
                     "pump_changes": [],
                     "choke_changes": [],
-                    "variants": variants,
+                    **plan,
                 }
             )
     return runs
@@ -119,23 +148,13 @@ def operational_changes(
 
 
 def h0_runs(spec: EvaluationSpec) -> list[dict]:
-    """Incident-free logs totalling at least ``[h0] hours``, spread round-robin over noise × op points.
-
-    They are diagnosed with the main variants only that differ in detector or threshold method: the
-    isolation rule names an event's type and never changes when it starts, so false alarms do not
-    depend on it (the aggregation gives each isolation variant its detector's H0 counts).
-    """
+    """Incident-free logs totalling at least ``[h0] hours``, spread round-robin over noise × op points."""
     plan = spec.h0
     if plan.hours <= 0:
         return []
     n_logs = math.ceil(plan.hours / plan.log_hours - 1e-9)
     length_s = plan.log_hours * 3600.0
-    seen, variants = set(), []
-    for v in spec.main_variants:
-        key = (v.settings.detector, v.settings.threshold_method)
-        if key not in seen:
-            seen.add(key)
-            variants.append(v)
+    diagnose = _plan(spec, "h0")
     combos = list(itertools.product(spec.noise_scales, spec.operating_points))
     runs = []
     for i in range(n_logs):
@@ -161,12 +180,29 @@ def h0_runs(spec: EvaluationSpec) -> list[dict]:
                 "incident": None,
                 "pump_changes": pump,
                 "choke_changes": choke,
-                "variants": _variant_dicts(tuple(variants)),
+                **diagnose,
             }
         )
     return runs
 
 
 def all_runs(spec: EvaluationSpec) -> list[dict]:
-    """H0 logs first (they take longest, so the pool's tail is short), then incident logs."""
-    return h0_runs(spec) + incident_runs(spec)
+    """Incident and H0 logs interleaved, incident logs seed by seed, so that a partial evaluation (see
+    ``drilldiag evaluate --report-only``) already covers every type."""
+    return interleave(h0_runs(spec), incident_runs(spec))
+
+
+def interleave(h0: list[dict], incidents: list[dict]) -> list[dict]:
+    """H0 logs spread evenly among incident logs, which take the incident types in turn, seed by seed."""
+    by_type: dict[str, list[dict]] = {}
+    for run in sorted(incidents, key=lambda r: r["seed"]):  # stable: grid order within a seed
+        by_type.setdefault(run["incident"]["type"], []).append(run)
+    queues = list(by_type.values())
+    incidents = [q[i] for i in range(max(map(len, queues), default=0)) for q in queues if i < len(q)]
+    out, every = [], max(1, round(len(incidents) / max(len(h0), 1)))
+    h0 = list(h0)
+    for i, run in enumerate(incidents):
+        if i % every == 0 and h0:
+            out.append(h0.pop(0))
+        out.append(run)
+    return out + h0

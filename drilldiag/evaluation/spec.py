@@ -3,8 +3,8 @@
 A spec is a TOML file (bundled ones in ``drilldiag/evaluation/specs/``: ``small`` for the tests, ``full``
 for ``make evaluate``). Incident logs form the grid seeds × incident types × positions × magnitudes ×
 noise scales × operating points; incident-free (H0) logs with pump-rate steps, choke set-point moves and
-a pump stop add up to ``[h0] hours``. Every log is diagnosed with every variant (detector × isolation
-rule × threshold method); incident logs also with the detectability grid (N_D × P_FA).
+a pump stop add up to ``[h0] hours``. ``[variants]`` names the full Diagnoser runs (detector/isolation)
+and the detection variants (detector × threshold method); ``[detectability]`` the N_D × P_FA grid.
 """
 
 from __future__ import annotations
@@ -21,6 +21,8 @@ from drilldiag.pipeline.results import INCIDENT_TYPES
 from drilldiag.pipeline.settings import DiagnoserSettings
 
 BUNDLED = ("small", "full")
+DETECTORS = ("t", "gaussian", "univariate")
+ISOLATIONS = ("likelihood", "paper")
 
 
 @dataclass(frozen=True)
@@ -69,17 +71,17 @@ class H0Plan:
 
 
 @dataclass(frozen=True)
-class Variant:
-    """One Diagnoser configuration, with a short name for tables and plots."""
-
-    name: str
-    settings: DiagnoserSettings
-    role: str  # "main" (every log) or "detectability" (incident logs only)
-
-
-@dataclass(frozen=True)
 class EvaluationSpec:
-    """Everything ``drilldiag evaluate`` needs; see the module docstring and specs/*.toml."""
+    """Everything ``drilldiag evaluate`` needs; see the module docstring and specs/*.toml.
+
+    ``runs``: (detector, isolation) pairs diagnosed in full on every incident log (events with type,
+    position and magnitude; Weibull thresholds at the base settings). ``detectors`` × ``threshold_methods``:
+    the detection variants, scored from each detector's statistic g(k) against its calibrated threshold
+    (trial.py). ``windows`` × ``p_fas``: the detectability grid (N_D, P_FA), Weibull thresholds.
+    ``detection_only_window_localization`` (optional) replaces N_I in runs whose localization is not
+    scored (incident-free logs, detectability windows): detection never reads the localization GLRT,
+    whose O(N_I²) cost dominates a diagnosis.
+    """
 
     name: str
     seeds: tuple[int, ...]
@@ -88,21 +90,15 @@ class EvaluationSpec:
     incidents: tuple[IncidentGrid, ...]
     incident_log: IncidentLogLayout
     h0: H0Plan
-    variants: tuple[Variant, ...]
+    settings: DiagnoserSettings
+    runs: tuple[tuple[str, str], ...]
+    detectors: tuple[str, ...]
+    threshold_methods: tuple[str, ...]
+    windows: tuple[int, ...]
+    p_fas: tuple[float, ...]
+    detection_only_window_localization: int | None
     settle_s: float
     detection_target: float
-
-    def grace_s(self, settings: DiagnoserSettings, sample_rate_hz: float) -> float:
-        """Grace period after an incident's end (metrics rule 1): window N_D plus the settle time."""
-        return settings.window_detection / sample_rate_hz + self.settle_s
-
-    @property
-    def main_variants(self) -> tuple[Variant, ...]:
-        return tuple(v for v in self.variants if v.role == "main")
-
-    @property
-    def detectability_variants(self) -> tuple[Variant, ...]:
-        return tuple(v for v in self.variants if v.role == "detectability")
 
 
 def _require(table: dict, key: str, where: str) -> Any:
@@ -136,39 +132,25 @@ def _settings(overrides: dict, where: str) -> DiagnoserSettings:
         raise ConfigError(f"{where}: {exc}") from exc
 
 
-def _variants(doc: dict, source: str) -> tuple[Variant, ...]:
-    base = _settings(doc.get("settings", {}), f"{source} [settings]")
-    table = _require(doc, "variants", source)
-    where = f"{source} [variants]"
-    detectors = tuple(_require(table, "detectors", where))
-    isolations = tuple(_require(table, "isolations", where))
-    methods = tuple(_require(table, "threshold_methods", where))
-    out = []
-    for detector, isolation, method in itertools.product(detectors, isolations, methods):
-        settings = _settings(
-            {**base.to_dict(), "detector": detector, "isolation": isolation, "threshold_method": method},
-            where,
+def _choices(table: dict, key: str, allowed: tuple[str, ...], where: str) -> tuple[str, ...]:
+    values = _require(table, key, where)
+    if not isinstance(values, list) or not values or any(v not in allowed for v in values):
+        raise ConfigError(
+            f"{where}: key '{key}' must be a non-empty list from {', '.join(allowed)}, got {values!r}"
         )
-        out.append(Variant(f"{detector}/{isolation}/{method}", settings, "main"))
-    grid = doc.get("detectability")
-    if grid is not None:
-        where = f"{source} [detectability]"
-        detector = grid.get("detector", "t")
-        windows = _require(grid, "windows", where)
-        p_fas = _numbers(_require(grid, "p_fa", where), "p_fa", where)
-        for window, p_fa in itertools.product(windows, p_fas):
-            settings = _settings(
-                {
-                    **base.to_dict(),
-                    "detector": detector,
-                    "isolation": isolations[0],
-                    "threshold_method": "weibull",
-                    "window_detection": window,
-                    "p_fa_detection": p_fa,
-                },
-                where,
+    return tuple(values)
+
+
+def _runs(table: dict, where: str) -> tuple[tuple[str, str], ...]:
+    out = []
+    for name in _require(table, "runs", where):
+        detector, _, isolation = str(name).partition("/")
+        if detector not in DETECTORS or isolation not in ISOLATIONS:
+            raise ConfigError(
+                f"{where}: key 'runs' entries are detector/isolation, detector one of {', '.join(DETECTORS)} "
+                f"and isolation one of {', '.join(ISOLATIONS)}; got {name!r}"
             )
-            out.append(Variant(f"{detector}/N{window}/{p_fa:.0e}", settings, "detectability"))
+        out.append((detector, isolation))
     return tuple(out)
 
 
@@ -221,6 +203,13 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
     if plan.hours > 0 and plan.calibration_s >= plan.log_hours * 3600:
         raise ConfigError(f"{where}: 'calibration_s' must be shorter than 'log_hours'")
     metrics = doc.get("metrics", {})
+    settings = _settings(doc.get("settings", {}), f"{source} [settings]")
+    variants, where_v = _require(doc, "variants", source), f"{source} [variants]"
+    grid, where_g = doc.get("detectability", {}), f"{source} [detectability]"
+    windows = tuple(int(w) for w in grid.get("windows", [settings.window_detection]))
+    p_fas = _numbers(grid.get("p_fa", [settings.p_fa_detection]), "p_fa", where_g)
+    for window, p_fa in itertools.product(windows, p_fas):
+        _settings({**settings.to_dict(), "window_detection": window, "p_fa_detection": p_fa}, where_g)
     return EvaluationSpec(
         name=str(doc.get("name", Path(source).stem)),
         seeds=tuple(seeds),
@@ -229,7 +218,13 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
         incidents=tuple(grids),
         incident_log=layout,
         h0=plan,
-        variants=_variants(doc, source),
+        settings=settings,
+        runs=_runs(variants, where_v),
+        detectors=_choices(variants, "detectors", DETECTORS, where_v),
+        threshold_methods=_choices(variants, "threshold_methods", ("weibull", "rate"), where_v),
+        windows=windows,
+        p_fas=p_fas,
+        detection_only_window_localization=variants.get("detection_only_window_localization"),
         settle_s=_number(metrics.get("settle_s", 30.0), "settle_s", f"{source} [metrics]", positive=False),
         detection_target=_number(
             metrics.get("detection_target", 0.9), "detection_target", f"{source} [metrics]"

@@ -11,7 +11,6 @@ from drilldiag.evaluation.metrics import (
     alarm_starts,
     count_false_alarms,
     detected_at_levels,
-    extremal_index,
     monitored_seconds,
     predicted_rate_clustered,
     predicted_rate_paper,
@@ -144,11 +143,3 @@ def test_detected_at_levels_needs_an_event_start_inside_the_window():
     # merged with the excursion at t=1-2 when gaps up to 3 s merge: no new start inside the window
     assert detected_at_levels(t, g, window, np.array([2.0]), 3.0).tolist() == [False]
     assert not detected_at_levels(t, g, (20.0, 30.0), np.array([2.0]), 1.0).any()
-
-
-def test_extremal_index_is_clusters_per_exceedance():
-    t = np.arange(20.0)
-    g = np.zeros(20)
-    g[[2, 3, 4, 10, 15, 16]] = 5.0  # three clusters, six exceedances
-    assert extremal_index(t, g, 1.0, 1.0) == pytest.approx(0.5)
-    assert np.isnan(extremal_index(t, g, 9.0, 1.0))

@@ -8,7 +8,7 @@ import pytest
 
 from drilldiag.errors import ConfigError
 from drilldiag.evaluation import runner
-from drilldiag.evaluation.scenarios import h0_runs, incident_runs, operational_changes, run_key
+from drilldiag.evaluation.scenarios import all_runs, h0_runs, incident_runs, operational_changes, run_key
 from drilldiag.evaluation.spec import OperatingPoint, load_spec
 
 
@@ -19,9 +19,8 @@ def test_bundled_specs_load_and_the_full_one_has_100_h0_hours():
     hours = sum(r["duration_s"] - r["calibration"][1] for r in runs) / 3600.0
     assert sum(r["duration_s"] for r in runs) / 3600.0 >= 100.0
     assert hours > 80.0  # test time after calibration; pump stops and settling take some of the rest
-    names = {v.name for v in full.main_variants}
-    assert {"t/likelihood/weibull", "gaussian/paper/rate", "univariate/likelihood/weibull"} <= names
-    assert len(full.detectability_variants) == 9
+    assert ("t", "likelihood") in full.runs and set(full.detectors) == {"t", "gaussian", "univariate"}
+    assert len(full.windows) * len(full.p_fas) == 9
 
 
 def test_incident_grid_is_the_full_product():
@@ -32,10 +31,24 @@ def test_incident_grid_is_the_full_product():
     assert len({run_key(r) for r in runs}) == len(runs)
 
 
-def test_h0_runs_use_one_variant_per_detector_and_threshold_method():
+def test_h0_runs_diagnose_once_at_the_base_window_with_their_own_localization_window():
     spec = load_spec("full")
-    names = [v["name"] for v in h0_runs(spec)[0]["variants"]]
-    assert len(names) == 6 and all("/likelihood/" in n for n in names)
+    run = h0_runs(spec)[0]
+    assert run["runs"] == [list(spec.runs[0])] and run["windows"] == [spec.settings.window_detection]
+    assert run["settings"]["window_localization"] == spec.detection_only_window_localization
+    assert run["p_fas"] == list(spec.p_fas)
+    incident = incident_runs(spec)[0]
+    assert incident["runs"] == [list(r) for r in spec.runs] and incident["windows"] == list(spec.windows)
+
+
+def test_interleaving_spreads_h0_logs_and_takes_types_in_turn():
+    spec = load_spec("full")
+    runs = all_runs(spec)
+    assert sorted(map(run_key, runs)) == sorted(map(run_key, h0_runs(spec) + incident_runs(spec)))
+    first = [r["incident"]["type"] for r in runs[:12] if r["incident"] is not None]
+    assert len(set(first)) == len(spec.incidents)
+    kinds = [r["kind"] for r in runs]
+    assert kinds[:3] == ["h0", "incident", "incident"]
 
 
 def test_operational_changes_are_seeded_ordered_and_inside_the_log():

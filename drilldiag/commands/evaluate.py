@@ -1,0 +1,82 @@
+"""``drilldiag evaluate [SPEC]``: Monte Carlo evaluation of the detectors on simulated scenarios.
+
+SPEC is a bundled spec name (``small``, ``full``; default ``full``) or a TOML file. Results go to
+``results/evaluation/<spec name>/`` (one JSON per finished run, so an interrupted evaluation resumes;
+aggregated tables as CSV and ``summary.json``); the report goes to ``docs/evaluation.md`` with plots in
+``docs/img/`` for the full spec, beside the results otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from drilldiag.errors import DrilldiagError
+from drilldiag.evaluation import aggregate, runner, trial
+from drilldiag.evaluation.report import write_report
+from drilldiag.evaluation.scenarios import h0_runs, incident_runs, interleave
+from drilldiag.evaluation.spec import load_spec
+
+
+class EvaluationError(DrilldiagError):
+    """Nothing to evaluate or report on."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "spec", nargs="?", default="full", help="bundled spec name (small, full) or a TOML file"
+    )
+    parser.add_argument(
+        "--results", type=Path, help="results folder (default results/evaluation/<spec name>)"
+    )
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2: both cores)")
+    parser.add_argument("--report", type=Path, help="markdown report path (default: see above)")
+    parser.add_argument("--only", choices=("h0", "incident"), help="run only incident-free or incident logs")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    parser.add_argument(
+        "--report-only",
+        action="store_true",
+        help="run nothing: tables and report from the runs already finished (a partial evaluation says so)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    spec = load_spec(args.spec)
+    results = args.results or Path("results") / "evaluation" / spec.name
+    h0, incidents = h0_runs(spec), incident_runs(spec)
+    runs = interleave(h0 if args.only != "incident" else [], incidents if args.only != "h0" else [])
+    started = time.monotonic()
+    if args.report_only:
+        payloads = runner.finished(runs, results)
+    else:
+        progress = None if args.quiet else sys.stderr
+        payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
+    if not payloads:
+        raise EvaluationError(f"{results}: no finished runs of spec '{spec.name}' to report on")
+    tables = aggregate.summarize(payloads, spec.detection_target)
+    aggregate.write_tables(tables, results / "tables")
+    if args.report is not None:
+        report = args.report
+    elif spec.name == "full":
+        report = Path("docs") / "evaluation.md"
+    else:
+        report = results / "evaluation.md"
+    meta = {
+        "runs": len(payloads),
+        "planned_runs": len(runs),
+        "incident_runs": sum(p["run"]["kind"] == "incident" for p in payloads),
+        "h0_runs": sum(p["run"]["kind"] == "h0" for p in payloads),
+        "simulated_hours": sum(p["run"]["duration_s"] for p in payloads) / 3600.0,
+        "wall_minutes": (time.monotonic() - started) / 60.0,
+        "compute_minutes": sum(p["seconds"] for p in payloads) / 60.0,
+        "workers": args.workers,
+        "results": str(results),
+    }
+    images = write_report(tables, spec, meta, report, report.parent / "img")
+    print(
+        f"evaluate: {len(payloads)} runs; tables in {results / 'tables'}; "
+        f"report {report} ({len(images)} plots)"
+    )
+    return 0

@@ -1,0 +1,346 @@
+"""From stored run results to the evaluation's tables (pandas DataFrames, written as CSV and JSON).
+
+A run result (trial.execute) holds ``truth`` (incidents), ``runs`` (full Diagnoser runs by
+"detector/isolation": events and every metrics outcome) and ``detection`` (detection variants by
+"detector/method/N<window>[/<P_FA>]": detection and delay per incident, false alarms, predicted rates,
+and ROC counts at ROC_FACTORS × h for the base variants). False alarms per hour come from the
+incident-free (H0) logs only.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from drilldiag.evaluation.detectability import smallest_detectable
+from drilldiag.evaluation.metrics import MISSED, rate_with_interval
+from drilldiag.pipeline.results import INCIDENT_TYPES
+
+#: Threshold levels of the ROC curves, as multiples of each log's calibrated threshold h.
+ROC_FACTORS = tuple(float(f) for f in np.geomspace(1 / 16, 16, 81))
+#: Measured false-alarm rates (per hour) at which detectors are compared on equal terms.
+EQUAL_RATE_POINTS = (0.1, 1.0)
+
+
+def _scenario(p: dict) -> dict:
+    run = p["run"]
+    return {
+        "run": p["key"],
+        "seed": run["seed"],
+        "noise_scale": run["noise_scale"],
+        "operating_point": run["operating_point"]["name"],
+        "magnitude": run["incident"]["magnitude"] if run["incident"] else np.nan,
+    }
+
+
+def detection_outcomes(payloads: list[dict]) -> pd.DataFrame:
+    """One row per incident × detection variant: scenario, truth, detected, delay."""
+    rows = []
+    for p in payloads:
+        if p["run"]["kind"] != "incident":
+            continue
+        scenario = _scenario(p)
+        for name, v in p["result"]["detection"].items():
+            for truth, outcome in zip(p["result"]["truth"], v["outcomes"], strict=True):
+                rows.append(
+                    {
+                        **scenario,
+                        "variant": name,
+                        "detector": v["detector"],
+                        "method": v["method"],
+                        "window": v["window"],
+                        "p_fa": v["p_fa"],
+                        "base": v["base"],
+                        "type": truth["type"],
+                        "position": truth.get("position"),
+                        "magnitude_unit": truth["magnitude_unit"],
+                        **outcome,
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def run_outcomes(payloads: list[dict]) -> pd.DataFrame:
+    """One row per incident × full Diagnoser run: every metrics outcome."""
+    rows = []
+    for p in payloads:
+        if p["run"]["kind"] != "incident":
+            continue
+        scenario = _scenario(p)
+        for name, v in p["result"]["runs"].items():
+            for truth, outcome in zip(p["result"]["truth"], v["outcomes"], strict=True):
+                rows.append(
+                    {
+                        **scenario,
+                        "variant": name,
+                        "type": truth["type"],
+                        "position": truth.get("position"),
+                        "magnitude_unit": truth["magnitude_unit"],
+                        "false_alarms_in_log": v["false_alarms"]["false_alarms"],
+                        **outcome,
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
+    """Per detection variant on the H0 logs: hours, alarms, measured rate (95 %), predicted rates."""
+    pooled: dict[str, list[dict]] = {}
+    for p in payloads:
+        if p["run"]["kind"] == "h0":
+            for name, v in p["result"]["detection"].items():
+                pooled.setdefault(name, []).append(v)
+    rows = []
+    for name, logs in pooled.items():
+        seconds = np.array([v["false_alarms"]["monitored_s"] for v in logs], dtype=float)
+        count = sum(v["false_alarms"]["false_alarms"] for v in logs)
+        rate, lo, hi = rate_with_interval(count, seconds.sum() / 3600.0)
+
+        def weighted(key: str, logs=logs, seconds=seconds) -> float:
+            values = np.array([v[key] for v in logs], dtype=float)
+            ok = np.isfinite(values) & (seconds > 0)
+            return float(np.average(values[ok], weights=seconds[ok])) if ok.any() else float("nan")
+
+        first = logs[0]
+        rows.append(
+            {
+                "variant": name,
+                "detector": first["detector"],
+                "method": first["method"],
+                "window": first["window"],
+                "p_fa": first["p_fa"],
+                "base": first["base"],
+                "h0_logs": len(logs),
+                "monitored_hours": seconds.sum() / 3600.0,
+                "false_alarms": count,
+                "measured_per_hour": rate,
+                "measured_low_95": lo,
+                "measured_high_95": hi,
+                "predicted_paper_per_hour": weighted("predicted_paper"),
+                "predicted_clustered_per_hour": weighted("predicted_clustered"),
+                "extremal_index": weighted("extremal_index"),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def consistency_table(payloads: list[dict]) -> pd.DataFrame:
+    """Full runs' own false alarms on the H0 logs beside those read from their detector's statistic."""
+    rows = []
+    for p in payloads:
+        if p["run"]["kind"] != "h0":
+            continue
+        for name, v in p["result"]["runs"].items():
+            trace = next(
+                (
+                    d
+                    for d in p["result"]["detection"].values()
+                    if d["base"] and d["method"] == "weibull" and d["detector"] == name.split("/")[0]
+                ),
+                None,
+            )
+            rows.append(
+                {
+                    "run": p["key"],
+                    "variant": name,
+                    "diagnoser_false_alarms": v["false_alarms"]["false_alarms"],
+                    "statistic_false_alarms": None
+                    if trace is None
+                    else trace["false_alarms"]["false_alarms"],
+                    "monitored_hours": v["false_alarms"]["monitored_s"] / 3600.0,
+                }
+            )
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    return table.groupby("variant", as_index=False)[
+        ["diagnoser_false_alarms", "statistic_false_alarms", "monitored_hours"]
+    ].sum()
+
+
+def detection_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """P_D per base detection variant × type × magnitude, with the number of incidents behind it."""
+    base = outcomes[outcomes["base"]]
+    g = base.groupby(["variant", "detector", "method", "type", "magnitude"], sort=True)
+    return g.agg(incidents=("detected", "size"), p_d=("detected", "mean")).reset_index()
+
+
+def delay_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """Median and 90th-percentile detection delay (s) per base detection variant × type."""
+    hit = outcomes[outcomes["base"] & outcomes["detected"]]
+    g = hit.groupby(["variant", "type"], sort=True)["delay_s"]
+    return g.agg(
+        detected="size", median_delay_s="median", p90_delay_s=lambda d: float(np.quantile(d, 0.9))
+    ).reset_index()
+
+
+def confusion_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """Counts of true type (rows) against the first event's type (columns, "missed" last), per run."""
+    columns = [*INCIDENT_TYPES, MISSED]
+    frames = []
+    for name, sub in outcomes.groupby("variant", sort=True):
+        table = pd.crosstab(sub["type"], sub["diagnosed_type"]).reindex(columns=columns, fill_value=0)
+        table.insert(0, "variant", name)
+        frames.append(table.reset_index().rename(columns={"type": "true_type"}))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def localization_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """Share of detected incidents placed in the right annulus position, per run × type × position."""
+    scored = outcomes[outcomes["detected"] & outcomes["position_scored"]]
+    g = scored.groupby(["variant", "type", "position"], sort=True)
+    return g.agg(
+        detected=("detected", "size"),
+        correct=("position_correct", lambda s: float(s.fillna(False).astype(bool).mean())),
+        not_located=("located_position", lambda s: float(s.isna().mean())),
+    ).reset_index()
+
+
+def magnitude_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """Magnitude error per run × type: median relative and absolute errors."""
+    est = outcomes[outcomes["magnitude_estimate"].notna()]
+    g = est.groupby(["variant", "type"], sort=True)
+    return g.agg(
+        estimated=("magnitude_estimate", "size"),
+        unit=("magnitude_unit", "first"),
+        median_rel_error=("magnitude_rel_error", "median"),
+        median_abs_rel_error=("magnitude_rel_error", lambda s: float(s.abs().median())),
+        median_abs_error=("magnitude_abs_error", "median"),
+    ).reset_index()
+
+
+def detectability_table(outcomes: pd.DataFrame, target: float) -> pd.DataFrame:
+    """Smallest magnitude with P_D ≥ target per detector × N_D × P_FA × type (Weibull thresholds)."""
+    rows = []
+    weibull = outcomes[outcomes["method"] == "weibull"]
+    for (detector, window, p_fa, kind), sub in weibull.groupby(
+        ["detector", "window", "p_fa", "type"], sort=True
+    ):
+        curve = sub.groupby("magnitude")["detected"].mean()
+        d = smallest_detectable(curve.index.to_numpy(), curve.to_numpy(), target)
+        unit = sub["magnitude_unit"].iloc[0]
+        rows.append(
+            {
+                "detector": detector,
+                "window": int(window),
+                "p_fa": float(p_fa),
+                "type": kind,
+                "unit": unit,
+                "smallest_detectable": d.magnitude,
+                "bound": d.bound,
+                "label": d.label(unit),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def roc_table(payloads: list[dict]) -> pd.DataFrame:
+    """Measured false alarms per hour (H0 logs) and P_D per type at each level of ROC_FACTORS."""
+    upcross: dict[str, np.ndarray] = {}
+    seconds: dict[str, float] = {}
+    detector: dict[str, str] = {}
+    detected: dict[str, dict[str, list[np.ndarray]]] = {}
+    for p in payloads:
+        for name, v in p["result"]["detection"].items():
+            if "roc" not in v:
+                continue
+            detector[name] = v["detector"]
+            if p["run"]["kind"] == "h0":
+                upcross[name] = upcross.get(name, 0) + np.asarray(v["roc"]["h0_upcrossings"], dtype=float)
+                seconds[name] = seconds.get(name, 0.0) + v["false_alarms"]["monitored_s"]
+            else:
+                per_type = detected.setdefault(name, {})
+                for truth, hits in zip(p["result"]["truth"], v["roc"]["detected"], strict=True):
+                    per_type.setdefault(truth["type"], []).append(np.asarray(hits, dtype=float))
+    rows = []
+    for name in upcross:
+        if seconds[name] <= 0:
+            continue
+        per_type = detected.get(name, {})
+        every = np.array([h for hits in per_type.values() for h in hits])
+        for i, factor in enumerate(ROC_FACTORS):
+            row = {
+                "variant": name,
+                "detector": detector[name],
+                "factor": factor,
+                "false_alarms_per_hour": upcross[name][i] / (seconds[name] / 3600.0),
+                "p_d_all": float(every[:, i].mean()) if every.size else float("nan"),
+            }
+            row.update({f"p_d_{t}": float(np.mean([h[i] for h in hs])) for t, hs in per_type.items()})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def equal_rate_table(roc: pd.DataFrame, rates: tuple[float, ...] = EQUAL_RATE_POINTS) -> pd.DataFrame:
+    """P_D (all incidents and per type) of each detector at equal measured false alarms per hour.
+
+    Along a ROC curve both the rate and P_D fall as the threshold rises. The P_D at a rate r is read at
+    the lowest threshold whose measured rate is ≤ r (conservative: no interpolation between levels);
+    NaN when even the highest level exceeds r.
+    """
+    rows = []
+    p_d_columns = [c for c in roc.columns if c.startswith("p_d_")]
+    for name, curve in roc.groupby("variant", sort=False):
+        curve = curve.sort_values("factor")
+        for rate in rates:
+            ok = curve[curve["false_alarms_per_hour"] <= rate]
+            pick = ok.iloc[0] if len(ok) else None
+            rows.append(
+                {
+                    "variant": name,
+                    "detector": curve["detector"].iloc[0],
+                    "rate_at_most": rate,
+                    "factor": float("nan") if pick is None else pick["factor"],
+                    "measured_per_hour": float("nan") if pick is None else pick["false_alarms_per_hour"],
+                    **{c: float("nan") if pick is None else pick[c] for c in p_d_columns},
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def summarize(payloads: list[dict], target: float = 0.9) -> dict[str, pd.DataFrame]:
+    """Every table of the report, keyed by its file name stem."""
+    detections = detection_outcomes(payloads)
+    runs = run_outcomes(payloads)
+    tables = {
+        "detection_outcomes": detections,
+        "run_outcomes": runs,
+        "false_alarms": false_alarm_table(payloads),
+        "consistency": consistency_table(payloads),
+        "notices": pd.DataFrame(
+            [{"run": p["key"], "notice": n} for p in payloads for n in p["result"].get("notices", [])],
+            columns=["run", "notice"],
+        ),
+    }
+    if not detections.empty:
+        tables.update(
+            detection=detection_table(detections),
+            delays=delay_table(detections),
+            detectability=detectability_table(detections, target),
+        )
+    if not runs.empty:
+        tables.update(
+            confusion=confusion_table(runs),
+            localization=localization_table(runs),
+            magnitude_error=magnitude_table(runs),
+        )
+    roc = roc_table(payloads)
+    tables["roc"] = roc
+    tables["equal_rate"] = equal_rate_table(roc) if not roc.empty else pd.DataFrame()
+    return tables
+
+
+def write_tables(tables: dict[str, pd.DataFrame], folder: Path) -> None:
+    """``<stem>.csv`` for each table and ``summary.json`` with the aggregated ones (records)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for stem, table in tables.items():
+        table.to_csv(folder / f"{stem}.csv", index=False)
+    summary = {
+        stem: json.loads(t.to_json(orient="records"))
+        for stem, t in tables.items()
+        if not stem.endswith("_outcomes")
+    }
+    (folder / "summary.json").write_text(json.dumps(summary, indent=1), encoding="utf-8")

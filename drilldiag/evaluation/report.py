@@ -1,0 +1,463 @@
+"""docs/evaluation.md and its PNG plots, from the tables of aggregate.summarize.
+
+The text states what was simulated, the scoring rules, the figures per detector and, in "The paper's
+claims on our data", plain sentences generated from the numbers (so they stay true when re-run).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from drilldiag.evaluation import detectability, metrics
+from drilldiag.evaluation.spec import EvaluationSpec
+from drilldiag.pipeline.results import INCIDENT_TYPES
+
+DETECTOR_NAMES = {
+    "t": "t-GLRT (whitened)",
+    "gaussian": "Gaussian GLRT (raw)",
+    "univariate": "univariate Gaussian",
+}
+COLOURS = {"t": "tab:blue", "gaussian": "tab:orange", "univariate": "tab:green"}
+#: Two detectors' P_D closer than this are called a tie.
+TIE = 0.02
+
+
+def _fmt(x, digits: int = 3) -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, bool | np.bool_):
+        return str(bool(x))
+    if isinstance(x, int | np.integer):
+        return str(int(x))
+    x = float(x)
+    if not math.isfinite(x):
+        return "–"
+    if x != 0 and (abs(x) < 1e-3 or abs(x) >= 1e5):
+        return f"{x:.2e}"
+    return f"{x:.{digits}g}"
+
+
+def _markdown(frame: pd.DataFrame) -> str:
+    if frame.empty:
+        return "_(no data)_\n"
+    head = "| " + " | ".join(str(c) for c in frame.columns) + " |"
+    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
+    body = [
+        "| " + " | ".join(v if isinstance(v, str) else _fmt(v) for v in row) + " |"
+        for row in frame.itertuples(index=False)
+    ]
+    return "\n".join([head, rule, *body]) + "\n"
+
+
+def _save(fig, path: Path, images: list[Path]) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    images.append(path)
+
+
+def _units(tables: dict[str, pd.DataFrame]) -> pd.Series:
+    return tables["detection_outcomes"].groupby("type")["magnitude_unit"].first()
+
+
+def _types(frame: pd.DataFrame) -> list[str]:
+    return [t for t in INCIDENT_TYPES if t in set(frame["type"])]
+
+
+def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Path]) -> None:
+    det = tables["detection"]
+    det = det[det["method"] == "weibull"]
+    types, units = _types(det), _units(tables)
+    fig, axes = plt.subplots(1, len(types), figsize=(3.1 * len(types), 3.1), squeeze=False)
+    for ax, kind in zip(axes[0], types, strict=True):
+        for detector, d in det[det["type"] == kind].groupby("detector", sort=False):
+            ax.plot(
+                d["magnitude"], d["p_d"], "o-", color=COLOURS.get(detector), label=DETECTOR_NAMES[detector]
+            )
+        ax.axhline(0.9, color="grey", lw=0.8, ls="--")
+        ax.set_xscale("log")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_title(kind.replace("_", " "), fontsize=10)
+        ax.set_xlabel(f"magnitude ({units.get(kind, '')})")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("probability of detection")
+    axes[0][0].legend(fontsize=7, loc="lower right")
+    _save(fig, path, images)
+
+
+def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    x = np.arange(len(fa))
+    floor = 1e-4
+    measured = fa["measured_per_hour"].clip(lower=floor).to_numpy()
+    low = fa["measured_low_95"].clip(lower=floor).to_numpy()
+    high = fa["measured_high_95"].to_numpy()
+    ax.errorbar(
+        x,
+        measured,
+        yerr=[measured - low, high - measured],
+        fmt="o",
+        color="black",
+        capsize=4,
+        label="measured (95 % interval)",
+    )
+    ax.scatter(
+        x - 0.18,
+        fa["predicted_paper_per_hour"].clip(lower=floor),
+        marker="v",
+        color="tab:red",
+        label="paper: P_FA·f_s·3600/N_D (rate: target)",
+    )
+    ax.scatter(
+        x + 0.18,
+        fa["predicted_clustered_per_hour"].clip(lower=floor),
+        marker="^",
+        color="tab:purple",
+        label="cluster-corrected: θ·P_FA·f_s·3600 (rate: target)",
+    )
+    ax.set_yscale("log")
+    ax.set_xticks(x, [v.rsplit("/N", 1)[0].replace("/", "\n") for v in fa["variant"]], fontsize=8)
+    ax.set_ylabel("false alarms per hour")
+    ax.grid(alpha=0.3, which="both", axis="y")
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(f"incident-free logs, {fa['monitored_hours'].max():.1f} monitored hours", fontsize=9)
+    _save(fig, path, images)
+
+
+def plot_roc(roc: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    fig, ax = plt.subplots(figsize=(5.6, 4.0))
+    for name, curve in roc.groupby("variant", sort=False):
+        detector = curve["detector"].iloc[0]
+        curve = curve.sort_values("factor")
+        rate = curve["false_alarms_per_hour"].clip(lower=1e-2)
+        ax.plot(
+            rate, curve["p_d_all"], "-", color=COLOURS.get(detector), label=DETECTOR_NAMES.get(detector, name)
+        )
+        at_h = int((curve["factor"] - 1.0).abs().argmin())
+        ax.plot(rate.iloc[at_h], curve["p_d_all"].iloc[at_h], "o", color=COLOURS.get(detector))
+    ax.set_xscale("log")
+    ax.set_xlabel("measured false alarms per hour (incident-free logs; 0 drawn at 0.01)")
+    ax.set_ylabel("P_D, all incidents")
+    ax.set_title("threshold = factor × calibrated Weibull h (dot: factor 1)", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    _save(fig, path, images)
+
+
+def plot_confusion(confusion: pd.DataFrame, variant: str, path: Path, images: list[Path]) -> None:
+    sub = confusion[confusion["variant"] == variant].set_index("true_type").drop(columns="variant")
+    counts = sub.to_numpy(dtype=float)
+    share = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.imshow(share, cmap="Blues", vmin=0, vmax=1)
+    for (i, j), c in np.ndenumerate(counts):
+        ax.text(j, i, f"{int(c)}", ha="center", va="center", color="white" if share[i, j] > 0.6 else "black")
+    ax.set_xticks(range(sub.shape[1]), [c.replace("_", "\n") for c in sub.columns], fontsize=8)
+    ax.set_yticks(range(sub.shape[0]), [c.replace("_", " ") for c in sub.index], fontsize=8)
+    ax.set_xlabel("diagnosed type (first event in the incident's window)")
+    ax.set_ylabel("true type")
+    ax.set_title(f"type confusion, run {variant}", fontsize=9)
+    _save(fig, path, images)
+
+
+def plot_detectability(grid: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    types = _types(grid)
+    fig, axes = plt.subplots(1, len(types), figsize=(3.1 * len(types), 3.1), squeeze=False)
+    styles = {"t": "-", "gaussian": "--", "univariate": ":"}
+    for ax, kind in zip(axes[0], types, strict=True):
+        sub = grid[grid["type"] == kind]
+        for (detector, p_fa), line in sub.groupby(["detector", "p_fa"]):
+            line = line.sort_values("window")
+            ax.plot(
+                line["window"],
+                line["smallest_detectable"],
+                "o" + styles.get(detector, "-"),
+                label=f"{detector}, P_FA {p_fa:.0e}",
+            )
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(kind.replace("_", " "), fontsize=10)
+        ax.set_xlabel("N_D (samples)")
+        ax.grid(alpha=0.3, which="both")
+        ax.set_ylabel(f"smallest with P_D ≥ 0.9 ({sub['unit'].iloc[0]})", fontsize=8)
+    axes[0][0].legend(fontsize=6)
+    _save(fig, path, images)
+
+
+def _fa_sentence(row) -> str:
+    def inside(x: float) -> str:
+        return "inside" if row.measured_low_95 <= x <= row.measured_high_95 else "outside"
+
+    measured = (
+        f"we measured {_fmt(row.measured_per_hour)} /h ({row.false_alarms} alarms in "
+        f"{row.monitored_hours:.1f} h; 95 % interval {_fmt(row.measured_low_95)}–"
+        f"{_fmt(row.measured_high_95)})"
+    )
+    if row.method == "rate":
+        return (
+            f"- **Rate-calibrated threshold, {row.detector}:** target "
+            f"{_fmt(row.predicted_paper_per_hour)} /h; "
+            f"{measured}: the target is {inside(row.predicted_paper_per_hour)} the interval."
+        )
+    holds = "holds" if inside(row.predicted_paper_per_hour) == "inside" else "does not hold"
+    return (
+        f"- **Predicted false-alarm rate, {DETECTOR_NAMES[row.detector]} at P_FA = {row.p_fa:.0e}:** the "
+        f"paper's formula predicts {_fmt(row.predicted_paper_per_hour)} /h; {measured}. The paper's claim "
+        f"{holds} on our data. The cluster-corrected prediction, "
+        f"{_fmt(row.predicted_clustered_per_hour)} /h, "
+        f"is {inside(row.predicted_clustered_per_hour)} the interval."
+    )
+
+
+def _claims(tables: dict[str, pd.DataFrame], confusion_run: str | None) -> list[str]:
+    """Plain statements comparing the paper's claims with the numbers."""
+    fa = tables["false_alarms"]
+    lines = [_fa_sentence(row) for row in fa[fa["base"]].itertuples()]
+    eq = tables.get("equal_rate", pd.DataFrame())
+    for rate, sub in eq.groupby("rate_at_most") if not eq.empty else []:
+        parts = ", ".join(f"{DETECTOR_NAMES[r.detector]} {_fmt(r.p_d_all)}" for r in sub.itertuples())
+        t_row, others = sub[sub["detector"] == "t"], sub[sub["detector"] != "t"]
+        if t_row.empty or others.empty or not others["p_d_all"].notna().any():
+            continue
+        t_pd, best = float(t_row["p_d_all"].iloc[0]), float(others["p_d_all"].max())
+        if not math.isfinite(t_pd):
+            verdict = "cannot be judged (the t-GLRT never gets this rate on the threshold grid)"
+        elif t_pd > best + TIE:
+            verdict = "holds"
+        elif abs(t_pd - best) <= TIE:
+            verdict = f"does not hold: they tie within {TIE:.2f}"
+        else:
+            verdict = "does not hold: a Gaussian baseline detects more"
+        lines.append(
+            "- **t-GLRT against the Gaussian baselines at equal measured false-alarm rate "
+            f"(≤ {_fmt(rate)} /h):** "
+            f"P_D over all incidents: {parts}. The claim that the t-GLRT is superior {verdict}."
+        )
+    conf = tables.get("confusion", pd.DataFrame())
+    if not conf.empty and confusion_run is not None:
+        sub = conf[conf["variant"] == confusion_run].set_index("true_type").drop(columns="variant")
+        detected = sub.drop(columns=metrics.MISSED).sum(axis=1)
+        right = pd.Series({t: sub.loc[t, t] if t in sub.columns else 0 for t in sub.index})
+        share = (right / detected.replace(0, np.nan)).dropna()
+        parts = ", ".join(f"{t.replace('_', ' ')} {_fmt(v, 2)}" for t, v in share.items())
+        lines.append(
+            f"- **Isolation of the type (run {confusion_run}):** share of detected incidents whose first "
+            f"event has the right type: {parts}. The paper isolates the type correctly on its recorded "
+            "cases; on our "
+            "grid that holds for the types with a share near 1 and not for the others."
+        )
+    notices = tables.get("notices", pd.DataFrame())
+    if not notices.empty:
+        lines.append(f"- {len(notices)} calibrations failed and are left out (`notices.csv`).")
+    return lines
+
+
+def _intro(spec: EvaluationSpec, meta: dict) -> list[str]:
+    layout, h0 = spec.incident_log, spec.h0
+    points = ", ".join(
+        f"{op.name} ({op.pump_flow_lpm:.0f} L/min, {op.choke_pressure_bar:.0f} bar)"
+        for op in spec.operating_points
+    )
+    grids = [
+        f"  - {g.type.replace('_', ' ')}: positions {list(g.positions)}, magnitudes {list(g.magnitudes)}"
+        for g in spec.incidents
+    ]
+    runs = ", ".join(f"{d}/{i}" for d, i in spec.runs)
+    partial = []
+    if meta["runs"] < meta["planned_runs"]:
+        partial = [
+            f"**Partial evaluation: {meta['runs']} of the spec's {meta['planned_runs']} runs had finished "
+            "when this report was written** (`drilldiag evaluate --report-only`). Run `make evaluate` to "
+            "finish the rest; finished runs are reused.",
+            "",
+        ]
+    return [
+        "# Evaluation: how good each detector is, and where its limits are",
+        "",
+        *partial,
+        f"Generated by `drilldiag evaluate {spec.name}`: {meta['runs']} simulated logs "
+        f"({meta['incident_runs']} with one incident, {meta['h0_runs']} incident-free), "
+        f"{meta['simulated_hours']:.1f} simulated hours. Wall time of the last invocation "
+        f"{meta['wall_minutes']:.1f} min on {meta['workers']} processes; {meta['compute_minutes']:.1f} "
+        f"process-minutes in all (runs finished by earlier, interrupted invocations are reused). "
+        f"Tables (CSV, `summary.json`) and one JSON per run: `{meta['results']}`.",
+        "",
+        "## What was simulated and run",
+        "",
+        f"- Incident logs: seeds {list(spec.seeds)} × noise scales {list(spec.noise_scales)} × operating "
+        f"points {points}. Each log: {layout.calibration_s:.0f} s H0 calibration, the incident from "
+        f"{layout.onset_s:.0f} s for {layout.duration_s:.0f} s (ramp {layout.ramp_s:.0f} s), then "
+        f"{layout.tail_s:.0f} s.",
+        *grids,
+        f"- Incident-free logs: {h0.hours:g} h in {h0.log_hours:g} h logs, each calibrated on its first "
+        f"{h0.calibration_s:.0f} s, then {h0.pump_steps} pump-rate steps, {h0.choke_moves} choke set-point "
+        f"moves and {h0.pump_stops} pump stop(s) at seeded random times"
+        + (
+            f"; N_I = {spec.detection_only_window_localization} there (detection never reads it)."
+            if spec.detection_only_window_localization
+            else "."
+        ),
+        f"- Full Diagnoser runs (type, position, magnitude scored): {runs}, N_D = "
+        f"{spec.settings.window_detection}, N_I = {spec.settings.window_localization}, P_FA = "
+        f"{spec.settings.p_fa_detection:g}, Weibull thresholds.",
+        f"- Detection variants (detection, delay, false alarms): detectors {list(spec.detectors)} × "
+        "threshold "
+        f"methods {list(spec.threshold_methods)}; detectability grid N_D {list(spec.windows)} × P_FA "
+        f"{list(spec.p_fas)}. How these are read from the statistics: `drilldiag/evaluation/trial.py`.",
+        "",
+    ]
+
+
+def write_report(
+    tables: dict[str, pd.DataFrame], spec: EvaluationSpec, meta: dict, doc_path: Path, image_dir: Path
+) -> list[Path]:
+    """Write the markdown report and its PNGs; return the PNG paths (look at each one)."""
+    image_dir.mkdir(parents=True, exist_ok=True)
+    doc_path.parent.mkdir(parents=True, exist_ok=True)
+    rel = Path(os.path.relpath(image_dir, doc_path.parent))
+    images: list[Path] = []
+    out = _intro(spec, meta)
+    out += [
+        "## Scoring rules",
+        "",
+        (metrics.__doc__ or "").split("\n\n", 1)[1].strip(),
+        "",
+        f"Here the settle time is {spec.settle_s:.0f} s. Smallest detectable magnitude:",
+        "",
+        (detectability.__doc__ or "").split("\n\n", 1)[1].strip(),
+        "",
+    ]
+    if "detection" in tables:
+        plot_detection(tables, image_dir / "eval_detection.png", images)
+        det = tables["detection"]
+        wide = det.pivot_table(index=["type", "magnitude"], columns="variant", values="p_d").reset_index()
+        out += [
+            "## Probability of detection per incident type and magnitude",
+            "",
+            f"![P_D against magnitude]({rel / 'eval_detection.png'})",
+            "",
+            f"Each figure pools seeds, positions, noise scales and operating points "
+            f"({int(det['incidents'].min())}–{int(det['incidents'].max())} incidents per cell).",
+            "",
+            _markdown(wide),
+            "## Detection delay",
+            "",
+            "Seconds from the incident's onset (start of its ramp) to the first event, detected incidents "
+            "only.",
+            "",
+            _markdown(tables["delays"]),
+        ]
+    fa = tables["false_alarms"]
+    if not fa.empty:
+        base = fa[fa["base"]].reset_index(drop=True)
+        plot_false_alarms(base, image_dir / "eval_false_alarms.png", images)
+        cols = [
+            "variant",
+            "monitored_hours",
+            "false_alarms",
+            "measured_per_hour",
+            "measured_low_95",
+            "measured_high_95",
+            "predicted_paper_per_hour",
+            "predicted_clustered_per_hour",
+            "extremal_index",
+        ]
+        out += [
+            "## False alarms per hour: measured against predicted",
+            "",
+            f"![false alarms]({rel / 'eval_false_alarms.png'})",
+            "",
+            "Measured on the incident-free logs, monitored time only (pump ramps, stops and re-referencing "
+            "excluded). Predicted: the paper's formula P_FA·f_s·3600/N_D, and the cluster-corrected "
+            "θ·P_FA·f_s·3600 with θ the extremal index of g on each log's calibration interval at its 99th "
+            "percentile. For rate-calibrated thresholds both columns show the target rate.",
+            "",
+            _markdown(base[cols]),
+            "Every P_FA of the detectability grid at the base N_D, measured the same way:",
+            "",
+            _markdown(fa[~fa["base"] | (fa["method"] == "weibull")][cols]),
+        ]
+        if not tables["consistency"].empty:
+            out += [
+                "Check of the statistic-based counting against the Diagnoser's own events (same H0 logs):",
+                "",
+                _markdown(tables["consistency"]),
+            ]
+    roc = tables.get("roc", pd.DataFrame())
+    if not roc.empty:
+        plot_roc(roc, image_dir / "eval_roc.png", images)
+        out += [
+            "## Detectors at equal measured false-alarm rate",
+            "",
+            f"![ROC]({rel / 'eval_roc.png'})",
+            "",
+            "Each curve scales every log's calibrated Weibull threshold h by a common factor (1/16 to 16), "
+            "then measures the false-alarm rate on the incident-free logs and P_D on the incident logs "
+            "with the same scoring rules. The table reads each curve at the lowest factor whose measured "
+            "rate is at most the stated rate.",
+            "",
+            _markdown(tables["equal_rate"]),
+        ]
+    confusion_run = None
+    if "confusion" in tables:
+        conf = tables["confusion"]
+        for name in conf["variant"].unique():
+            path = image_dir / f"eval_confusion_{name.replace('/', '_')}.png"
+            plot_confusion(conf, name, path, images)
+        confusion_run = conf["variant"].iloc[0]
+        out += [
+            "## Type confusion",
+            "",
+            *[
+                f"![confusion {n}]({rel / ('eval_confusion_' + n.replace('/', '_') + '.png')})"
+                for n in conf["variant"].unique()
+            ],
+            "",
+            "Rows: true type; columns: type of the first event in the incident's window (counts).",
+            "",
+            _markdown(conf),
+            "## Localization accuracy per position",
+            "",
+            "Share of detected incidents whose first located event names the true annulus segment; "
+            "`not_located`: detected, but no event in the window carried a position.",
+            "",
+            _markdown(tables["localization"]),
+            "## Magnitude error",
+            "",
+            "Estimate − truth from the first event of the true type; relative error = that / truth.",
+            "",
+            _markdown(tables["magnitude_error"]),
+        ]
+    if "detectability" in tables:
+        grid = tables["detectability"]
+        plot_detectability(grid, image_dir / "eval_detectability.png", images)
+        wide = grid.pivot_table(
+            index=["detector", "window", "p_fa"], columns="type", values="label", aggfunc="first"
+        ).reset_index()
+        wide["paper_false_alarms_per_hour"] = [
+            metrics.predicted_rate_paper(p, 10.0, int(w))
+            for p, w in zip(wide["p_fa"], wide["window"], strict=True)
+        ]
+        out += [
+            "## Detectability: the smallest incident detected with P_D ≥ 0.9",
+            "",
+            f"![detectability]({rel / 'eval_detectability.png'})",
+            "",
+            "Per detector, detection window N_D and P_FA (Weibull thresholds). The last column is the "
+            "paper's expected false alarms per hour at 10 Hz; the measured rates above say how far to "
+            "trust it.",
+            "",
+            _markdown(wide),
+        ]
+    out += ["## The paper's claims on our data", "", *_claims(tables, confusion_run), ""]
+    doc_path.write_text("\n".join(out) + "\n", encoding="utf-8")
+    return images

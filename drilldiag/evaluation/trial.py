@@ -1,0 +1,260 @@
+"""One evaluation run: simulate its log, diagnose it, score every variant.
+
+The simulation is done once per log. Per detection window N_D the log is calibrated once per threshold
+method, then diagnosed:
+
+* **Full runs** (detector/isolation pairs of the spec, base N_D, Weibull thresholds): the Diagnoser's
+  own events, scored on every metrics rule (detection, delay, type, position, magnitude, false alarms).
+* **Detection variants** (detector × threshold method × P_FA): every Diagnoser run computes the t,
+  Gaussian and univariate statistics side by side, so each detector's alarms are read from its
+  statistic g(k) against its own calibrated threshold: an event starts where g first exceeds h, alarm
+  samples at most the event builder's merge gap apart being one event (the Diagnoser's own rule). This
+  scores detection, delay and false alarms of every detector and threshold without a run per variant;
+  the full runs check that it agrees with the Diagnoser's events (aggregate.consistency_table).
+  For the univariate detector (one GLRT per parameter) the statistic is max_c g_c / h_c against 1.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Callable
+from dataclasses import asdict, replace
+from typing import Any
+
+import numpy as np
+
+from drilldiag.detection import thresholds
+from drilldiag.detection.events import EventRules
+from drilldiag.errors import CalibrationError
+from drilldiag.evaluation import metrics
+from drilldiag.evaluation.aggregate import ROC_FACTORS
+from drilldiag.logs.log import Log
+from drilldiag.logs.reader import read_log
+from drilldiag.pipeline.results import Diagnosis, Event
+from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.simulate.scenario import Incident, NoiseSettings, Scenario
+
+#: Choke set-point moves ramp over this time (the MPD operator types a new set-point; the controller
+#: then follows at its own speed).
+CHOKE_MOVE_RAMP_S = 10.0
+#: The quantile of g over the calibration interval at which the extremal index θ is estimated: the
+#: threshold itself is (nearly) never reached there, so θ is taken from the upper tail that is.
+EXTREMAL_INDEX_QUANTILE = 0.99
+#: Statistic (Diagnosis.statistics column, Calibration threshold key) of the multivariate detectors.
+STATISTIC = {"t": "det_t", "gaussian": "det_gauss"}
+UNIVARIATE_PREFIX = "det_uni_"
+
+
+def _breakpoints(start: float, changes: list[dict], value_key: str, ramp_of) -> tuple:
+    points, level = [(0.0, start)], start
+    for change in changes:
+        t = change["time_s"]
+        points += [(t, level), (t + ramp_of(change), change[value_key])]
+        level = change[value_key]
+    return tuple(points)
+
+
+def scenario_for(run: dict) -> Scenario:
+    """The simulator's Scenario for a run description (scenarios.py)."""
+    op = run["operating_point"]
+    incidents = ()
+    if run["incident"] is not None:
+        i = run["incident"]
+        incidents = (
+            Incident(
+                type=i["type"],
+                start_s=i["start_s"],
+                end_s=i["end_s"],
+                magnitude=i["magnitude"],
+                position=i["position"],
+                ramp_s=i["ramp_s"],
+            ),
+        )
+    return Scenario(
+        duration_s=run["duration_s"],
+        pump_lpm=_breakpoints(op["pump_flow_lpm"], run["pump_changes"], "flow_lpm", lambda c: c["ramp_s"]),
+        choke_setpoint_bar=_breakpoints(
+            op["choke_pressure_bar"], run["choke_changes"], "set_point_bar", lambda c: CHOKE_MOVE_RAMP_S
+        ),
+        incidents=incidents,
+        noise=NoiseSettings(scale=run["noise_scale"]),
+        seed=run["seed"],
+        calibration_s=run["calibration"][1],
+        name=f"{run['kind']}-{run['seed']}",
+    )
+
+
+def log_from_frame(frame, name: str) -> Log:
+    """A validated Log from a simulated frame, through the same reader a user's file goes through."""
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, index=False)
+    return read_log(buffer.getvalue(), name=f"{name}.parquet")
+
+
+def normalised_statistic(diagnosis: Diagnosis, calibration, detector: str, p_fa: float | None) -> np.ndarray:
+    """g(k)/h for ``detector`` (alarm where > 1), NaN where monitoring is off.
+
+    h is the calibration's threshold (its threshold method), or the Weibull threshold at ``p_fa``.
+    """
+    stats = diagnosis.statistics
+
+    def limit(key: str) -> float:
+        return calibration.thresholds[key] if p_fa is None else calibration.weibull[key].threshold(p_fa)
+
+    if detector == "univariate":
+        keys = [k for k in calibration.thresholds if k.startswith(UNIVARIATE_PREFIX)]
+        ratio = np.column_stack([stats[f"g_{k}"].to_numpy(dtype=float) / limit(k) for k in keys])
+        all_nan = np.all(np.isnan(ratio), axis=1)
+        r = np.where(all_nan, np.nan, np.nanmax(np.where(np.isnan(ratio), -np.inf, ratio), axis=1))
+    else:
+        key = STATISTIC[detector]
+        r = stats[f"g_{key}"].to_numpy(dtype=float) / limit(key)
+    r = r.copy()
+    r[~np.asarray(diagnosis.monitoring, dtype=bool)] = np.nan
+    return r
+
+
+def score_trace(
+    t: np.ndarray,
+    r: np.ndarray,
+    truth: list[metrics.Incident],
+    calibration: tuple[float, float],
+    grace_s: float,
+    with_roc: bool,
+) -> dict:
+    """Detection, delay and false alarms of a normalised statistic r = g/h (module docstring)."""
+    merge_gap = EventRules().merge_gap_s
+    starts = t[metrics.alarm_starts(t, r, 1.0, merge_gap)]
+    events = [Event("alarm", None, float(s), float(s), None, "") for s in starts]
+    monitoring = np.isfinite(r)
+    in_cal = (t >= calibration[0]) & (t <= calibration[1])
+    r_cal = r[in_cal & monitoring]
+    theta = float("nan")
+    if r_cal.size:
+        gap = max(1, round(merge_gap / float(np.median(np.diff(t)))))
+        theta = thresholds.extremal_index(r_cal, float(np.quantile(r_cal, EXTREMAL_INDEX_QUANTILE)), gap)
+    out = {
+        "outcomes": [
+            {
+                k: v
+                for k, v in metrics.score_incident(i, events, grace_s).to_dict().items()
+                if k in ("detected", "delay_s")
+            }
+            for i in truth
+        ],
+        "false_alarms": metrics.count_false_alarms(
+            events, truth, grace_s, t, monitoring, calibration
+        ).to_dict(),
+        "extremal_index": theta,
+    }
+    if with_roc:
+        levels = np.asarray(ROC_FACTORS)
+        r_test = r.copy()
+        r_test[metrics.inside_any(t, metrics.excluded_intervals(truth, grace_s, calibration))] = np.nan
+        r_incident = np.where(in_cal, np.nan, r)
+        out["roc"] = {
+            "h0_upcrossings": metrics.upcrossings(t, r_test, levels, merge_gap).tolist(),
+            "detected": [
+                metrics.detected_at_levels(
+                    t, r_incident, metrics.incident_window(i, grace_s), levels, merge_gap
+                ).tolist()
+                for i in truth
+            ],
+        }
+    return out
+
+
+def score_run(
+    diagnosis: Diagnosis, truth: list[metrics.Incident], calibration: tuple[float, float], grace_s: float
+) -> dict:
+    """Every metrics rule on the Diagnoser's own events."""
+    events = diagnosis.events
+    return {
+        "events": [e.to_dict() for e in events],
+        "outcomes": [metrics.score_incident(i, events, grace_s).to_dict() for i in truth],
+        "false_alarms": metrics.count_false_alarms(
+            events, truth, grace_s, diagnosis.time_s, diagnosis.monitoring, calibration
+        ).to_dict(),
+    }
+
+
+def execute(run: dict) -> dict:
+    """Simulate, calibrate, diagnose and score one run description (the runner's worker function)."""
+    from drilldiag.pipeline.diagnoser import Diagnoser
+    from drilldiag.simulate import simulate
+    from drilldiag.well import load_well
+
+    well = load_well()
+    simulated = simulate(scenario_for(run), well=well)
+    log = log_from_frame(simulated.frame, f"{run['kind']}-{run['seed']}")
+    truth = [metrics.Incident.from_dict(i) for i in simulated.truth["incidents"]]
+    return diagnose_and_score(run, log, truth, lambda settings: Diagnoser(well, settings))
+
+
+def diagnose_and_score(
+    run: dict, log: Log, truth: list[metrics.Incident], diagnoser: Callable[[DiagnoserSettings], Any]
+) -> dict:
+    """Calibrate, diagnose and score a log as the module docstring says.
+
+    ``diagnoser(settings)`` returns an object with the Diagnoser's ``calibrate(log, interval)`` and
+    ``run(log, calibration)``.
+    """
+    interval = (float(run["calibration"][0]), float(run["calibration"][1]))
+    fs = 1.0 / log.sample_period_s
+    t = log.time_s
+    base = DiagnoserSettings(**run["settings"])
+    out: dict = {
+        "sample_rate_hz": fs,
+        "truth": [asdict(i) for i in truth],
+        "runs": {},
+        "detection": {},
+        "notices": [],
+    }
+    for window in run["windows"]:
+        at_base = window == base.window_detection
+        settings = replace(base, window_detection=window)
+        if not at_base and run["detection_only_window_localization"] is not None:
+            settings = replace(settings, window_localization=run["detection_only_window_localization"])
+        grace_s = metrics.grace_period_s(window, fs, run["settle_s"])
+        cals = {}
+        for method in run["threshold_methods"] if at_base else ["weibull"]:
+            try:
+                cals[method] = diagnoser(replace(settings, threshold_method=method)).calibrate(log, interval)
+            except CalibrationError as exc:
+                out["notices"].append(f"N_D={window}, {method} thresholds: {exc}")
+        if "weibull" not in cals:
+            continue
+        diagnosis = None
+        for detector, isolation in run["runs"] if at_base else [("t", "likelihood")]:
+            full = diagnoser(replace(settings, detector=detector, isolation=isolation))
+            diagnosis_here = full.run(log, cals["weibull"])
+            diagnosis = diagnosis or diagnosis_here
+            if at_base:
+                out["runs"][f"{detector}/{isolation}"] = score_run(diagnosis_here, truth, interval, grace_s)
+        for detector in run["detectors"]:
+            for method, cal in cals.items():
+                for p_fa in run["p_fas"] if method == "weibull" else [None]:
+                    r = normalised_statistic(diagnosis, cal, detector, p_fa)
+                    base_point = at_base and (method == "rate" or p_fa == base.p_fa_detection)
+                    scored = score_trace(
+                        t, r, truth, interval, grace_s, with_roc=base_point and method == "weibull"
+                    )
+                    if method == "rate":
+                        predicted_paper = predicted_clustered = base.target_false_alarms_per_hour
+                    else:
+                        predicted_paper = metrics.predicted_rate_paper(p_fa, fs, window)
+                        predicted_clustered = metrics.predicted_rate_clustered(
+                            p_fa, fs, scored["extremal_index"]
+                        )
+                    name = f"{detector}/{method}/N{window}" + (f"/{p_fa:.0e}" if p_fa is not None else "")
+                    out["detection"][name] = {
+                        "detector": detector,
+                        "method": method,
+                        "window": window,
+                        "p_fa": p_fa,
+                        "base": base_point,
+                        "predicted_paper": predicted_paper,
+                        "predicted_clustered": predicted_clustered,
+                        **scored,
+                    }
+    return out

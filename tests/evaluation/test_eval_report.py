@@ -1,0 +1,151 @@
+"""Scoring, aggregation and the report on a fake Diagnoser with known statistics (no simulator)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from drilldiag.detection.events import EventRules, build_events
+from drilldiag.detection.thresholds import WeibullFit
+from drilldiag.evaluation import aggregate, metrics, trial
+from drilldiag.evaluation.report import write_report
+from drilldiag.evaluation.scenarios import all_runs, run_key
+from drilldiag.evaluation.spec import load_spec
+from drilldiag.pipeline.results import Diagnosis
+
+RATE_HZ = 10.0
+CHANNELS = ("theta_d", "theta_b", "theta_a", "dq_hat")
+NOISE = {"det_t": 1.0, "det_gauss": 1.6}  # the fake Gaussian statistic is noisier under H0
+
+
+class FakeDiagnoser:
+    """g under H0: smoothed chi-square noise; an incident adds a step proportional to its magnitude."""
+
+    def __init__(self, run: dict, settings) -> None:
+        self.run_, self.settings = run, settings
+
+    def calibrate(self, log, interval):
+        weibull = {k: WeibullFit(5.0, 2.0, 1, 0, 1) for k in (*NOISE, *(f"det_uni_{c}" for c in CHANNELS))}
+        p_fa = self.settings.p_fa_detection
+        return SimpleNamespace(weibull=weibull, thresholds={k: w.threshold(p_fa) for k, w in weibull.items()})
+
+    def run(self, log, calibration) -> Diagnosis:
+        t = log.time_s
+        rng = np.random.default_rng(int(run_key(self.run_)[:8], 16))
+        step = np.zeros(t.size)
+        incident = self.run_["incident"]
+        if incident is not None:
+            on = (t >= incident["start_s"] + 5.0) & (t <= incident["end_s"])
+            step[on] = 30.0 * incident["magnitude"] / (100.0 if incident["type"] != "bit_plugging" else 0.3)
+
+        def trace(noise: float) -> np.ndarray:
+            return np.convolve(noise * rng.chisquare(3, t.size) / 3, np.ones(10) / 10 * 4, mode="same") + step
+
+        stats = {f"g_{k}": trace(n) for k, n in NOISE.items()}
+        stats.update({f"g_det_uni_{c}": trace(1.3) for c in CHANNELS})
+        key = trial.STATISTIC.get(self.settings.detector, "det_t")
+        alarm = stats[f"g_{key}"] > calibration.thresholds[key]
+        kind = incident["type"] if incident else "washout"
+        types = np.where(alarm, kind, "")
+        position = np.where(alarm, (incident or {}).get("position") or 0, 0)
+        magnitude = np.full(t.size, (incident or {}).get("magnitude", np.nan) * 1.1)
+        return Diagnosis(
+            time_s=t,
+            estimates=pd.DataFrame(),
+            statistics=pd.DataFrame(stats),
+            thresholds=calibration.thresholds,
+            alarm=alarm,
+            isolated_type=types,
+            position=position,
+            monitoring=np.ones(t.size, dtype=bool),
+            rig_state=np.full(t.size, "circulating"),
+            events=build_events(alarm, t, types, position, magnitude, EventRules()),
+        )
+
+
+def fake_execute(run: dict) -> dict:
+    log = SimpleNamespace(time_s=np.arange(0.0, run["duration_s"], 1 / RATE_HZ), sample_period_s=1 / RATE_HZ)
+    truth = []
+    if run["incident"] is not None:
+        i = run["incident"]
+        unit = "fraction" if i["type"] == "bit_plugging" else "lpm"
+        truth = [metrics.Incident(i["type"], i["position"], i["start_s"], i["end_s"], i["magnitude"], unit)]
+    return trial.diagnose_and_score(run, log, truth, lambda settings: FakeDiagnoser(run, settings))
+
+
+@pytest.fixture(scope="module")
+def summary():
+    spec = load_spec("small")
+    payloads = [
+        {"key": run_key(r), "run": r, "result": fake_execute(r), "seconds": 1.0} for r in all_runs(spec)
+    ]
+    return spec, payloads, aggregate.summarize(payloads, spec.detection_target)
+
+
+def test_full_runs_and_detection_variants_follow_the_synthetic_truth(summary):
+    _, _, tables = summary
+    det = tables["detection"].set_index(["variant", "type", "magnitude"])["p_d"]
+    assert det[("t/weibull/N150/1e-06", "lost_circulation", 300.0)] == 1.0
+    assert det[("t/weibull/N150/1e-06", "lost_circulation", 30.0)] == 0.0  # +9 stays under h = 18.6
+    runs = tables["run_outcomes"]
+    assert set(runs["variant"]) == {"t/likelihood", "gaussian/likelihood"}
+    hit = runs[runs["detected"]]
+    assert hit["type_correct"].all() and hit["magnitude_rel_error"].to_numpy() == pytest.approx(0.1)
+
+
+def test_false_alarms_pool_h0_logs_and_predictions_use_the_papers_formula(summary):
+    _, payloads, tables = summary
+    fa = tables["false_alarms"].set_index("variant")
+    h0 = [p for p in payloads if p["run"]["kind"] == "h0"]
+    for name in ("t/weibull/N150/1e-06", "gaussian/weibull/N150/1e-04"):
+        counts = [p["result"]["detection"][name]["false_alarms"] for p in h0]
+        assert fa.loc[name, "false_alarms"] == sum(c["false_alarms"] for c in counts)
+        assert fa.loc[name, "monitored_hours"] == pytest.approx(sum(c["monitored_s"] for c in counts) / 3600)
+    assert fa.loc["t/weibull/N150/1e-06", "predicted_paper_per_hour"] == pytest.approx(1e-6 * 36000 / 150)
+    assert (
+        fa.loc["gaussian/weibull/N150/1e-06", "false_alarms"]
+        >= fa.loc["t/weibull/N150/1e-06", "false_alarms"]
+    )
+    # the statistic-based count equals the fake Diagnoser's own events (same threshold, same merge rule)
+    check = tables["consistency"].set_index("variant")
+    assert (
+        check.loc["t/likelihood", "diagnoser_false_alarms"]
+        == check.loc["t/likelihood", "statistic_false_alarms"]
+    )
+
+
+def test_roc_at_factor_one_is_the_operating_point(summary):
+    _, _, tables = summary
+    roc, fa = tables["roc"], tables["false_alarms"].set_index("variant")
+    for name, curve in roc.groupby("variant"):
+        at_one = curve.iloc[(curve["factor"] - 1.0).abs().argmin()]
+        assert at_one["factor"] == pytest.approx(1.0)
+        assert at_one["false_alarms_per_hour"] == pytest.approx(fa.loc[name, "measured_per_hour"])
+        # not monotone in general: a higher level can split one event into two; the ends are ordered
+        assert curve["false_alarms_per_hour"].iloc[0] >= curve["false_alarms_per_hour"].iloc[-1]
+
+
+def test_report_writes_markdown_and_pngs(summary, tmp_path):
+    spec, payloads, tables = summary
+    meta = {
+        "runs": len(payloads),
+        "planned_runs": len(payloads) + 1,
+        "incident_runs": 3,
+        "h0_runs": 1,
+        "simulated_hours": 1.0,
+        "wall_minutes": 0.1,
+        "compute_minutes": 0.2,
+        "workers": 2,
+        "results": "x",
+    }
+    images = write_report(tables, spec, meta, tmp_path / "evaluation.md", tmp_path / "img")
+    text = (tmp_path / "evaluation.md").read_text()
+    assert "## The paper's claims on our data" in text and "Partial evaluation" in text
+    assert len(images) >= 5
+    for image in images:
+        assert image.stat().st_size > 5000 and f"img/{image.name}" in text
+    aggregate.write_tables(tables, tmp_path / "tables")
+    assert (tmp_path / "tables" / "summary.json").exists() and (
+        tmp_path / "tables" / "detection.csv"
+    ).exists()
