@@ -20,7 +20,6 @@ EVENT_NAMES: dict[str, str] = {
 UNKNOWN_EVENT_COLOUR = "#7F7F7F"
 MEASURED_COLOUR = "#555555"
 ESTIMATED_COLOUR = "#0072B2"
-REFERENCE_COLOUR = "#D55E00"
 BAND_COLOUR = "rgba(0, 114, 178, 0.15)"
 NOT_MONITORING_COLOUR = "rgba(120, 120, 120, 0.12)"
 UNIT_NAMES: dict[str, str] = {"lpm": "L/min", "bar": "bar", "": ""}

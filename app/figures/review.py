@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
@@ -43,6 +45,10 @@ STATISTIC_ROWS = (
 )
 STATISTIC_STYLE = {"t-GLRT": ("#000000", None), "Gaussian GLRT": ("#999999", "dot")}
 ROW_HEIGHT = 150
+#: Words naming an incident in a ``ref_`` column (ref_q_loss_lpm, ref_q_washout_lpm, ref_packoff_dp_bar, ...).
+INCIDENT_WORDS = ("loss", "washout", "gas", "influx", "plug", "bit_area", "packoff", "pack_off")
+REFERENCE_UNITS = {"fraction": "-", "l": "L"}
+REFERENCE_COLOURS = ("#D55E00", "#CC79A7", "#009E73", "#E69F00")
 ROW_GAP_PX = 60  # room for a row's time tick labels and the next row's title
 
 
@@ -107,6 +113,24 @@ def measured_figure(
     return _finish(fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s)
 
 
+def incident_references(log: Log) -> dict[str, tuple[str, ...]]:
+    """``ref_`` channels that describe an incident and vary in this log, grouped by unit (Fig. 9).
+
+    Reference copies of measurements (true pump flow, temperature, set-points) are left out: the row
+    shows what actually happened, for comparison with the diagnosis.
+    """
+    groups: dict[str, list[str]] = {}
+    for col in log.reference_columns():
+        if not any(word in col for word in INCIDENT_WORDS):
+            continue
+        values = pd.to_numeric(log.frame[col], errors="coerce").to_numpy(float)
+        if not np.isfinite(values).any() or np.nanmax(values) == np.nanmin(values):
+            continue
+        unit = col.rsplit("_", 1)[-1]
+        groups.setdefault(style.unit_name(REFERENCE_UNITS.get(unit, unit)), []).append(col)
+    return {unit: tuple(cols) for unit, cols in groups.items()}
+
+
 def _segment_columns(diagnosis: Diagnosis) -> list[str]:
     return sorted(
         (c for c in diagnosis.estimates.columns if c.startswith("theta_a") and c[7:].isdigit()),
@@ -131,9 +155,8 @@ def parameters_figure(
     segments = _segment_columns(diagnosis)
     if segments:
         rows.insert(3, (tuple(segments), "Annulus segment friction θ_a,i [bar @ 1000 L/min]"))
-    references = log.reference_columns()
-    if references:
-        rows.append((references, "Actual incident (reference, not used by the diagnosis)"))
+    for unit, refs in incident_references(log).items():
+        rows.append((refs, f"Actual incident (reference, not used by the diagnosis) [{unit}]"))
     fig = make_subplots(
         rows=len(rows),
         cols=1,
@@ -145,7 +168,8 @@ def parameters_figure(
     for row, (cols, title) in enumerate(rows, start=1):
         for i, col in enumerate(cols):
             if col.startswith(columns.REFERENCE_PREFIX):
-                y, name, colour, dash = log.column(col), f"Actual {col[4:]}", style.REFERENCE_COLOUR, "dash"
+                name, dash = f"Actual {col[4:].rsplit('_', 1)[0].replace('_', ' ')}", "dash"
+                y, colour = log.column(col), REFERENCE_COLOURS[i % len(REFERENCE_COLOURS)]
             else:
                 y, dash = diagnosis.estimates[col].to_numpy(float), None
                 name = f"θ̂_a,{col[7:]}" if col in segments else "Estimate"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from app_fakes import INCIDENT, FakeCore, synthetic_frame
@@ -101,15 +103,27 @@ def test_parameters_figure_has_h0_bands_and_the_actual_incident(case):
     band = band_from_interval(diagnosis, (0.0, 600.0))
     fig = review.parameters_figure(log, diagnosis, band)
     names = {t.name for t in fig.data}
-    assert {"θ̂_a,1", "θ̂_a,4", "Actual q_loss_lpm"} <= names
+    assert {"θ̂_a,1", "θ̂_a,4", "Actual q loss"} <= names
     titles = [a.text for a in fig.layout.annotations]
-    assert titles[-1] == "Actual incident (reference, not used by the diagnosis)"
+    assert titles[-1] == "Actual incident (reference, not used by the diagnosis) [L/min]"
     bands = [s for s in fig.layout.shapes if s.yref not in (None, "paper")]
     theta_d = next(s for s in bands if s.yref == "y")
     lo, hi = band["theta_d"]
     assert (theta_d.y0, theta_d.y1) == pytest.approx((lo, hi))
     values = diagnosis.estimates["theta_d"].to_numpy()[:6000]
     assert lo == pytest.approx(values.mean() - 3 * values.std(ddof=1))
+
+
+def test_only_varying_incident_references_are_drawn(case):
+    log, _ = case
+    frame = log.frame.assign(
+        ref_temperature_c=20.0 + log.frame["time_s"] / 1e4,
+        ref_q_gas_in_lpm=0.0,
+        ref_packoff_dp_bar=(log.frame["time_s"] > 1000) * 3.0,
+        ref_incident="washout",
+    )
+    refs = review.incident_references(dataclasses.replace(log, frame=frame))
+    assert refs == {"L/min": ("ref_q_loss_lpm",), "bar": ("ref_packoff_dp_bar",)}
 
 
 def test_runs_of_finds_true_stretches():
