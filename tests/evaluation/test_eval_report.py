@@ -89,7 +89,7 @@ def test_full_runs_and_detection_variants_follow_the_synthetic_truth(summary):
     assert det[("t/weibull/N150/1e-06", "lost_circulation", 300.0)] == 1.0
     assert det[("t/weibull/N150/1e-06", "lost_circulation", 30.0)] == 0.0  # +9 stays under h = 18.6
     runs = tables["run_outcomes"]
-    assert set(runs["variant"]) == {"t/likelihood", "gaussian/likelihood"}
+    assert set(runs["variant"]) == {"t/likelihood"}
     hit = runs[runs["detected"]]
     assert hit["type_correct"].all() and hit["magnitude_rel_error"].to_numpy() == pytest.approx(0.1)
 
