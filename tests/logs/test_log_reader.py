@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import tomllib
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -10,6 +12,7 @@ import pytest
 
 from drilldiag.errors import ConfigError, LogError
 from drilldiag.logs import columns, load_mapping, read_log, write_log
+from drilldiag.logs.mapping import parse_mapping
 from drilldiag.logs.units import BAR_PER_PSI, LPM_PER_US_GALLON_PER_MIN
 from drilldiag.logs.validation import MAX_BRIDGE_S
 
@@ -284,8 +287,6 @@ def test_las_null_value_is_a_gap(tmp_path, log_frame):
             **{f"p_a{i}_bar": f"PA{i}" for i in range(1, 5)},
         },
     }
-    from drilldiag.logs.mapping import parse_mapping
-
     log = read_log(tmp_path / "gap.las", mapping=parse_mapping(mapping))
     assert log.bridged[10] and log.bridged.sum() == 1
 
@@ -303,3 +304,20 @@ def test_canonical_names_in_other_case_are_recognised(tmp_log, log_frame):
     log = read_log(tmp_log(frame))
     assert list(log.frame.columns) == list(columns.canonical(4))
     assert any("'P_P_BAR' read as 'p_p_bar'" in n for n in log.notices)
+
+
+def test_nan_in_ref_or_unknown_columns_never_splits(tmp_log, log_frame):
+    frame = log_frame()
+    frame["ref_q_loss_lpm"] = np.nan
+    frame["note"] = np.where(np.arange(len(frame)) % 7 == 0, "x", None)
+    log = read_log(tmp_log(frame))
+    assert log.segments == ((0, 200),) and not log.bridged.any()
+    assert log.frame["ref_q_loss_lpm"].isna().all()
+
+
+def test_the_mapping_example_in_the_docs_parses():
+    text = (Path(__file__).parents[2] / "docs" / "log_formats.md").read_text()
+    block = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    mapping = parse_mapping(tomllib.loads(block), "docs/log_formats.md")
+    assert mapping.targets["p_p_bar"].source == "SPPA" and mapping.targets["p_p_bar"].unit == "psi"
+    assert mapping.delimiter == ";" and mapping.decimal == ","
