@@ -94,7 +94,7 @@ def write_log(log: Log | pd.DataFrame, path: str | Path) -> Path:
     frame = log.frame if isinstance(log, Log) else log
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        frame.to_csv(path, index=False, float_format="%.10g")
+        frame.to_csv(path, index=False, float_format="%.12g")  # 12 digits: µs at 1e5 s, no float noise
     elif suffix == ".parquet":
         frame.to_parquet(path, index=False)
     else:
