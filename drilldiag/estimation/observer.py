@@ -277,6 +277,7 @@ class AdaptiveObserver:
         self._seen_stop = False
         self._init_start = math.nan
         self._regressors = [math.nan] + [0.0] * (3 + self._n)  # λ of eq. 6g at the previous sample
+        self._compression = math.nan
 
     def step(self, row: Mapping[str, float]) -> dict[str, float | bool]:
         """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict."""
@@ -357,7 +358,7 @@ class AdaptiveObserver:
             return self._output(t, self._x or [math.nan] * 5, self._regressors[0], False)
         q_choke_model = self._choke.flow_lpm(p_c, u_c)  # q_c(p_c, u_c) of eq. 2e, θ_c = 1
         net_choke_side = q_bpp - th[0] * q_choke_model
-        dq_bit_dt, dt = 0.0, math.nan
+        dq_bit_dt, dt, annulus_slowdown = 0.0, math.nan, 0.0
         if self._x is None:
             self._x = [p_p, q_p, 0.0, p_c, 0.0]  # steady start: no compression flow, no loss
         else:
@@ -379,6 +380,12 @@ class AdaptiveObserver:
                 for r in rows
             ]
             dq_bit_dt = (self._x[1] - x1) / dt
+            # Annulus compression flow C_a dp̂_c/dt from the filtered p̂_c and its rate of change: the
+            # annulus flow at fraction s of its length slows by s times that rate (its inertia in 2h-2i).
+            compression = self._sw.compliance_a * (self._x[3] - x3) / dt
+            if math.isfinite(self._compression):
+                annulus_slowdown = (compression - self._compression) / dt
+            self._compression = compression
         self._t = t
         q_bit, q_loss = self._x[1], self._x[4]
         compression_a = q_bit + net_choke_side - q_loss  # C_a ṗ̂_c
@@ -402,9 +409,14 @@ class AdaptiveObserver:
             upstream = [p_p, p_d, *p_a]
             downstream = [p_d, p_a[0], p_c, *p_a[1:], p_c]
             upstream.insert(3, p_a[0])  # θ_a's difference p_a1 − p_c sits between bit and segments
+            accelerations = [dq_bit_dt, 0.0] + [
+                dq_bit_dt - annulus_slowdown * f for f in self._flow_fractions
+            ]
             measured = [q_c] + [
-                up - down + k - m * dq_bit_dt
-                for up, down, k, m in zip(upstream, downstream, self._constants, self._inertia, strict=True)
+                up - down + k - m * a
+                for up, down, k, m, a in zip(
+                    upstream, downstream, self._constants, self._inertia, accelerations, strict=True
+                )
             ]
             self._adapt(regressors, measured, t, dt)
         return self._output(t, self._x, q_choke_model, adapting)

@@ -165,23 +165,28 @@ def _pressures(
     dp_c: float,
     loss: float,
     distributed: bool,
+    annulus_slowdown: float = 0.0,
 ) -> tuple[float, float, list[float]]:
     """Friction + inertia pressure drops (drillstring, bit, annulus segments) at the current flows.
 
     Model 2 proper (``distributed=False``): every conduit carries q_bit (eq. 2f-2i). ``distributed=True``
     is richer: drillstring friction at its mean flow (q_p + q_bit)/2, annulus segments at the flow left
-    after compression upstream of their middle. Both put each part's share of the inertia M of eq. 2c
-    (M_d, M_a,i) in its pressure drop, which eq. 2f-2i leave out (they are written for steady flow).
+    after compression upstream of their middle, whose flow changes at dq_bit/dt − s·C_a d²p_c/dt²
+    (``annulus_slowdown`` = C_a d²p_c/dt²). Both put each part's share of the inertia M of eq. 2c
+    (M_d, M_a,i) times its flow's rate of change in its pressure drop, which eq. 2f-2i leave out (they
+    are written for steady flow).
     """
     q_a = q_bit - loss
     if distributed:
         q_d = q_bit + 0.5 * sw.compliance_d * dp_p
         q_segs = [q_a - sw.compliance_a * dp_c * f for f in sw.segment_mid_fractions]
+        accelerations = [dq_dt - annulus_slowdown * f for f in sw.segment_mid_fractions]
     else:
         q_d, q_segs = q_bit, [q_a] * len(th.a_segments)
+        accelerations = [dq_dt] * len(th.a_segments)
     drop_d = th.d * fm.drillstring.value(q_d) + sw.inertia_d * dq_dt
     segs = [
-        t * fm.annulus_segments[i].value(q_segs[i]) + sw.inertia_a_segments[i] * dq_dt
+        t * fm.annulus_segments[i].value(q_segs[i]) + sw.inertia_a_segments[i] * accelerations[i]
         for i, t in enumerate(th.a_segments)
     ]
     return drop_d, th.b * fm.bit.value(q_bit), segs
@@ -199,14 +204,16 @@ def simulate_model2(
     noise: Noise | None = None,
     seed: int = 0,
     distributed: bool = False,
-    choke_gain_pct_per_bar: float = 4.0,
+    choke_gain_pct_per_bar: float = 2.0,
     choke_reset_time_s: float = 5.0,
+    choke_time_constant_s: float = 0.5,
 ) -> Log:
     """Integrate eq. 2a-2c (RK4, ``substeps`` per sample) with known θ and return the canonical log.
 
     Starts at steady state for the operation at t = 0. The choke follows the set-point through a PI
     controller on opening (gain in % per bar, reset time in s) with the choke table's inverse as
-    feedforward. Columns ``ref_q_bit_lpm`` and ``ref_q_loss_lpm`` hold the truth.
+    feedforward; the actuator follows the command with a first-order lag (``choke_time_constant_s``).
+    Columns ``ref_q_bit_lpm`` and ``ref_q_loss_lpm`` hold the truth.
     """
     sw = scaled_well(well)
     choke = well.choke
@@ -217,24 +224,40 @@ def simulate_model2(
     def choke_flow(p_c: float, u: float) -> float:
         return theta.c * float(choke.flow_lpm(p_c, u))
 
-    def rhs(t: float, s: list[float], u: float) -> list[float]:
-        p_p, p_c, q = s
+    # Inertia split (distributed): segment i's flow changes at dq/dt − s_i (dq/dt − κ), κ = d q_c/dt at a
+    # held opening; M_eff dq/dt + κ Σ M_a,i s_i = p_p − p_c − static − friction.
+    held = sum(m * f for m, f in zip(sw.inertia_a_segments, sw.segment_mid_fractions, strict=True))
+    effective_inertia = sw.inertia - held if distributed else sw.inertia
+
+    def choke_flow_rate(p_c: float, u: float, dp_c: float, du: float) -> float:
+        """d q_c/dt = θ_c (g'(u) u̇ √Δp + g(u) ṗ_c / (2√Δp)); only the distributed inertia needs it."""
+        if not distributed:
+            return 0.0
+        dp = max(abs(p_c - choke.downstream_pressure_bar), 1e-6)
+        slope = (float(choke.coefficient(u + 1e-3)) - float(choke.coefficient(u - 1e-3))) / 2e-3
+        return theta.c * (
+            slope * du * math.sqrt(dp) + float(choke.coefficient(u)) * dp_c / (2.0 * math.sqrt(dp))
+        )
+
+    def rhs(t: float, s: list[float], command: float) -> list[float]:
+        p_p, p_c, q, u = s
         q_p, loss, bpp = operation.pump_lpm(t), operation.loss_lpm(t), operation.backpressure_pump_lpm(t)
         dp_p = (q_p - q) / sw.compliance_d
         dp_c = (q - loss + bpp - choke_flow(p_c, u)) / sw.compliance_a
-        # Inertia terms depend on dq/dt: solve M dq/dt = p_p − p_c − static − friction(dq/dt) (linear).
+        du = (command - u) / choke_time_constant_s
         d0, b0, a0 = _pressures(sw, friction, theta, q_p, q, 0.0, dp_p, dp_c, loss, distributed)
-        dq = (p_p - p_c - static - d0 - b0 - sum(a0)) / sw.inertia
-        return [dp_p, dp_c, dq]
+        kappa = choke_flow_rate(p_c, u, dp_c, du)
+        dq = (p_p - p_c - static - d0 - b0 - sum(a0) - kappa * held) / effective_inertia
+        return [dp_p, dp_c, dq, du]
 
     # Steady state at t = 0: q_bit = q_p, p_c at its set-point, choke opened to pass the flow.
     q0 = operation.pump_lpm(0.0)
     pc0 = operation.choke_setpoint_bar(0.0)
     loss0, bpp0 = operation.loss_lpm(0.0), operation.backpressure_pump_lpm(0.0)
     d0, b0, a0 = _pressures(sw, friction, theta, q0, q0, 0.0, 0.0, 0.0, loss0, distributed)
-    state = [pc0 + static + d0 + b0 + sum(a0), pc0, q0]
     g_needed = (q0 - loss0 + bpp0) / (theta.c * math.sqrt(max(pc0 - choke.downstream_pressure_bar, 1e-6)))
-    u = float(choke.opening_for(g_needed))
+    command = float(choke.opening_for(g_needed))
+    state = [pc0 + static + d0 + b0 + sum(a0), pc0, q0, command]
     integral = 0.0
 
     rows = np.empty((n, 8 + well.n_annulus))
@@ -242,11 +265,22 @@ def simulate_model2(
     t = 0.0
     for k in range(n):
         t = k * sample_period_s
-        derivative = rhs(t, state, u)
+        derivative = rhs(t, state, command)
         q_p, loss, bpp = operation.pump_lpm(t), operation.loss_lpm(t), operation.backpressure_pump_lpm(t)
-        p_p, p_c, q = state
+        p_p, p_c, q, u = state
+        slowdown = derivative[2] - choke_flow_rate(p_c, u, derivative[1], derivative[3])
         drop_d, drop_b, segs = _pressures(
-            sw, friction, theta, q_p, q, derivative[2], derivative[0], derivative[1], loss, distributed
+            sw,
+            friction,
+            theta,
+            q_p,
+            q,
+            derivative[2],
+            derivative[0],
+            derivative[1],
+            loss,
+            distributed,
+            slowdown,
         )
         p_d = p_p + sw.G_d - drop_d
         p_a = [p_d - drop_b]
@@ -254,17 +288,19 @@ def simulate_model2(
             p_a.append(p_a[-1] - segs[i] - sw.G_ai[i])
         rows[k] = [t, q_p, bpp, u, p_p, p_c, choke_flow(p_c, u), p_d, *p_a]
         truth[k] = (q, loss)
-        # Choke PI controller, then integrate one sample.
+        # Choke PI controller commands the opening; the actuator follows with a first-order lag.
         error = p_c - operation.choke_setpoint_bar(t)
         integral += error * sample_period_s / choke_reset_time_s
         g_ff = (q - loss + bpp) / (theta.c * math.sqrt(max(operation.choke_setpoint_bar(t), 1e-6)))
-        u = float(np.clip(choke.opening_for(g_ff) + choke_gain_pct_per_bar * (error + integral), 0.0, 100.0))
+        command = float(
+            np.clip(choke.opening_for(g_ff) + choke_gain_pct_per_bar * (error + integral), 0.0, 100.0)
+        )
         for j in range(substeps):
             tj = t + j * h
-            k1 = rhs(tj, state, u)
-            k2 = rhs(tj + h / 2, [s + h / 2 * d for s, d in zip(state, k1, strict=True)], u)
-            k3 = rhs(tj + h / 2, [s + h / 2 * d for s, d in zip(state, k2, strict=True)], u)
-            k4 = rhs(tj + h, [s + h * d for s, d in zip(state, k3, strict=True)], u)
+            k1 = rhs(tj, state, command)
+            k2 = rhs(tj + h / 2, [s + h / 2 * d for s, d in zip(state, k1, strict=True)], command)
+            k3 = rhs(tj + h / 2, [s + h / 2 * d for s, d in zip(state, k2, strict=True)], command)
+            k4 = rhs(tj + h, [s + h * d for s, d in zip(state, k3, strict=True)], command)
             state = [
                 s + h / 6 * (a + 2 * b + 2 * c + d)
                 for s, a, b, c, d in zip(state, k1, k2, k3, k4, strict=True)

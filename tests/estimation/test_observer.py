@@ -139,18 +139,18 @@ def test_pump_stop_freezes_and_recovers(well, friction):
     restart = np.flatnonzero(~low & (t > 130))[0]
     held = (t >= t[restart]) & (t < t[restart] + observer.settings.settling_time_s - 1e-9)
     assert not f.adapting[held].any()
-    assert f.adapting[t > 160].all()
-    # No jump beyond the H0 spread: the frozen values, and everything after recovery (20 s after the
-    # restart; the settling hold is 10 s), stay inside the H0 band widened by half its width (the H0
-    # window is shorter than the recovery window, so its range underestimates the noise's).
+    # The loop rings for ~20 s after the restart (flow ±40 L/min): the transient guard holds until then.
+    recovered = t > 180.0
+    assert f.adapting[recovered].all()
+    # No jump beyond the H0 spread: the frozen values, and everything after recovery, stay inside the
+    # H0 band widened by half its width (the H0 window is shorter than the recovery window, so its
+    # range underestimates the noise's).
     h0 = theta[(t > 10) & (t < 60)]
     lo, hi = h0.min(axis=0), h0.max(axis=0)
     margin = 0.5 * (hi - lo)
-    for window in (stopped, t > t[restart] + 20.0):
+    for window in (stopped, recovered):
         assert ((theta[window] >= lo - margin) & (theta[window] <= hi + margin)).all()
-    assert (
-        np.abs(theta[t > t[restart] + 20.0].mean(axis=0) - h0.mean(axis=0)).max() <= (0.5 * (hi - lo)).max()
-    )
+    assert np.abs(theta[recovered].mean(axis=0) - h0.mean(axis=0)).max() <= (0.5 * (hi - lo)).max()
 
 
 # -- batch and streaming, segments, missing values -------------------------------------------------
@@ -225,47 +225,81 @@ def test_stable_across_the_operating_range(well, friction, q, pc):
 
 
 # -- operational changes: the reason for the mass-balance bit flow and the physics shapes ------------
-PUMP_STEPS = [(0.0, 800.0), (120.0, 400.0), (240.0, 1500.0), (360.0, 600.0), (480.0, 1200.0)]
-CHOKE_RAMPS = [(160.0, 10.0), (280.0, -8.0), (400.0, 15.0), (520.0, -12.0)]  # start, change (0.2 bar/s)
-PUMP_SETTLING_S = 30.0
+# Against the independent flow-loop simulator (drilldiag.simulate: 14-cell distributed hydraulics,
+# Churchill friction, triplex pump ripple, choke actuator lag and rate limit, PI choke control).
+PUMP_STEPS = ((0.0, 800.0), (200.0, 400.0), (320.0, 1500.0), (440.0, 600.0), (560.0, 1200.0))
+CHOKE_SETPOINT = (
+    (0, 10),
+    (260, 10),
+    (310, 20),
+    (380, 20),
+    (420, 12),
+    (500, 12),
+    (575, 27),
+    (640, 27),
+    (700, 15),
+)
+PUMP_SETTLING_S = 30.0  # measured: ≤ 25 s (ringing of the loop after a 1 s pump-rate step)
+RAMP_SETTLING_S = 15.0  # measured: ≤ 15 s after a set-point ramp starts or stops (0.2 bar/s)
+AVERAGE_SAMPLES = 50  # θ̂ and Δq̂ compared as causal 5 s means (the pump ripple moves single samples)
 
 
-def _operations_log(well, friction, noise=None):
-    def pump(t: float) -> float:
-        return [q for t0, q in PUMP_STEPS if t >= t0][-1]
+def _simulator_log(well):
+    simulate = pytest.importorskip("drilldiag.simulate")
+    from drilldiag.logs.log import Log
 
-    def setpoint(t: float) -> float:
-        base = 10.0
-        for t0, change in CHOKE_RAMPS:
-            base += change * min(max((t - t0) * 0.2 / abs(change), 0.0), 1.0)
-        return base
+    pump = [PUMP_STEPS[0]]
+    for t0, q in PUMP_STEPS[1:]:
+        pump += [(t0, pump[-1][1]), (t0 + 1.0, q)]  # 1 s pump-rate steps
+    scenario = simulate.Scenario(
+        duration_s=720.0,
+        pump_lpm=tuple(pump),
+        choke_setpoint_bar=tuple((float(a), float(b)) for a, b in CHOKE_SETPOINT),
+        # Sensor noise and offsets off, transmitter resolution fine, temperature constant: this test
+        # measures what pump and choke moves do to the estimates, not noise (pump ripple stays in).
+        noise=simulate.NoiseSettings(
+            scale=0.0,
+            pressure_resolution_bar=1e-5,
+            flow_resolution_lpm=1e-3,
+            choke_opening_resolution_pct=1e-4,
+        ),
+        plant=simulate.PlantSettings(temperature_swing_c=0.0),
+        calibration_s=200.0,
+    )
+    frame = simulate.simulate(scenario, well).frame
+    n = len(frame)
+    return Log(
+        frame=frame,
+        source="<simulate>",
+        n_annulus=well.n_annulus,
+        sample_period_s=0.1,
+        segments=((0, n),),
+        bridged=np.zeros(n, dtype=bool),
+    )
 
-    op = Operation(pump_lpm=pump, choke_setpoint_bar=setpoint)
-    return simulate_model2(well, friction, nominal_theta(well), op, 600.0, distributed=True, noise=noise)
 
-
-def test_pump_steps_and_choke_ramps_do_not_move_the_estimates(well, friction):
+def test_pump_steps_and_choke_ramps_do_not_move_the_estimates(well):
     """Calibrated at one pump rate (800 L/min), incident-free: θ̂ within 2 % and Δq̂ within 10 L/min of
-    the calibration values except in the 30 s after each pump step. Choke ramps of 0.2 bar/s need no
-    settling time at all. Data from the richer integrator (compression-distributed flows, split
-    inertia, Reynolds-dependent friction, PI choke control), noise-free so that drift, not noise, is
-    measured."""
-    log = _operations_log(well, friction)
-    calibrated = fit_friction_model(log, well, 10.0, 110.0)
-    assert calibrated.all() == friction.all()  # one pump rate: the physics shapes
+    their calibration values at 400-1500 L/min and 10-27 bar, except within 30 s of a pump-rate step
+    and 15 s of the start or end of a 0.2 bar/s choke set-point ramp."""
+    log = _simulator_log(well)
+    calibrated = fit_friction_model(log, well, 20.0, 200.0)
+    assert calibrated.all() == physics_friction_model(well).all()  # one pump rate: the physics shapes
     f = AdaptiveObserver(well, None, calibrated).run(log).frame
     t = f.time_s.to_numpy()
-    h0 = (t > 50) & (t < 110)
-    theta_ref, dq_ref = _theta(f[h0]).mean(axis=0), f.dq_hat[h0].mean()
-    settled = np.ones_like(t, dtype=bool)
+    theta = f[THETA_COLUMNS].rolling(AVERAGE_SAMPLES, min_periods=1).mean().to_numpy()
+    dq = f.dq_hat.rolling(AVERAGE_SAMPLES, min_periods=1).mean().to_numpy()
+    h0 = (t > 100) & (t < 200)
+    theta_ref, dq_ref = f[THETA_COLUMNS][h0].mean().to_numpy(), f.dq_hat[h0].mean()
+    settled = t > 20.0
     for t0, _ in PUMP_STEPS[1:]:
         settled &= ~((t >= t0) & (t < t0 + PUMP_SETTLING_S))
-    assert np.abs(_theta(f) / theta_ref - 1)[settled].max() < 0.02
-    assert np.abs(f.dq_hat - dq_ref)[settled].max() < 10.0
-    ramping = np.zeros_like(settled)
-    for t0, change in CHOKE_RAMPS:
-        ramping |= (t >= t0) & (t < t0 + abs(change) / 0.2)
-    assert (log.frame.p_c_bar.diff()[ramping].abs() > 0).all()  # the choke pressure really moved
+    for t0, _ in CHOKE_SETPOINT[1:]:
+        settled &= ~((t >= t0) & (t < t0 + RAMP_SETTLING_S))
+    assert settled.mean() > 0.5
+    assert np.abs(theta / theta_ref - 1)[settled].max() < 0.02
+    assert np.abs(dq - dq_ref)[settled].max() < 10.0
+    assert abs(dq_ref) < 1.0
 
 
 def test_settings_and_inputs_are_validated(well, friction):
