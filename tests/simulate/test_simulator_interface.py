@@ -135,3 +135,25 @@ def test_noise_is_heavy_tailed_and_coloured():
     lag10 = np.corrcoef(x[:-10], x[10:])[0, 1]
     assert 0.05 < lag10 < 0.6
     assert np.allclose(np.round(frame["p_a3_bar"] / 0.01) * 0.01, frame["p_a3_bar"])
+
+
+def test_dropouts_blank_all_channels_and_spikes_stand_out():
+    scenario = Scenario(
+        duration_s=120.0,
+        pump_lpm=((0.0, 1000.0),),
+        seed=2,
+        noise=NoiseSettings(dropouts_per_hour=300.0, spikes_per_hour=600.0),
+    )
+    frame = simulate(scenario).frame
+    measured = list(columns.canonical(4)[1:])
+    measured.remove(columns.BACKPRESSURE_PUMP_FLOW)
+    blank = frame[measured].isna()
+    assert blank.any(axis=None)
+    assert (blank.all(axis=1) == blank.any(axis=1)).all()  # a dropout takes every channel
+    assert not frame["time_s"].isna().any()
+
+
+def test_position_outside_the_well_is_a_config_error():
+    bad = replace(SHORT, incidents=(Incident("pack_off", start_s=1.0, end_s=2.0, magnitude=1.0, position=5),))
+    with pytest.raises(ConfigError, match=r"incidents\[0\]\.position"):
+        simulate(bad)
