@@ -130,7 +130,9 @@ def readout_table(r: Readouts) -> html.Table:
         (f"… per year ({YEAR_ASSUMPTION})", fmt(r.false_alarms_per_year), "ro-fay"),
         (
             f"Expected false alarms per hour ({CLUSTERED_ASSUMPTION})",
-            fmt(r.false_alarms_per_hour_clustered),
+            fmt(r.false_alarms_per_hour_clustered)
+            if r.false_alarms_per_hour_clustered is not None
+            else "- (h is never exceeded under H0, so there are no clusters to count)",
             "ro-fahc",
         ),
         ("… per year, clustered", fmt(r.false_alarms_per_year_clustered), "ro-fayc"),
