@@ -186,10 +186,7 @@ class Plant:
             else 0.0
         )
         gas_mass = np.zeros(g.cells + 1)
-        # Incident constants, fixed from the state when each incident starts.
-        washout_k = [None] * len(self.incidents)
-        packoff_k = [None] * len(self.incidents)
-        gas_mdot = [None] * len(self.incidents)
+        constants: dict[int, float] = {}  # per incident, fixed from the state when it starts
 
         rec = {
             k: np.zeros(n_samples)
@@ -203,35 +200,8 @@ class Plant:
         ts = s.sample_period_s
         step_index = 0
         for k in range(n_samples):
-            levels = inputs.levels[k]
             mu = inputs.viscosity_pa_s[k]
-            plugged, packoff, sinks, leaks, injections = 0.0, {}, [], [], []
-            for i, placed in enumerate(self.incidents):
-                lvl = levels[i]
-                inc = placed.incident
-                if inc.type == "bit_plugging":
-                    plugged += lvl * inc.magnitude
-                    continue
-                if lvl <= 0.0:
-                    continue
-                if inc.type == "lost_circulation":
-                    sinks.append((placed.annulus_node, inc.magnitude * lvl))
-                elif inc.type == "washout":
-                    if washout_k[i] is None:
-                        washout_k[i] = self._washout_coefficient(placed, q, mu, inc.magnitude)
-                    leaks.append((placed.drill_node, placed.annulus_node, washout_k[i] * lvl))
-                elif inc.type == "pack_off":
-                    if packoff_k[i] is None:
-                        flow = max(abs(q[placed.annulus_face]), 100.0)
-                        packoff_k[i] = inc.magnitude / flow**2
-                    packoff[placed.annulus_face] = packoff.get(placed.annulus_face, 0.0) + packoff_k[i] * lvl
-                elif inc.type == "gas_influx":
-                    node = placed.annulus_node
-                    if gas_mdot[i] is None:
-                        p_abs = (p[node] + ATMOSPHERE_BAR) * PA_PER_BAR
-                        gas_mdot[i] = inc.magnitude / LPM_PER_M3S * p_abs / self.gas_rt
-                    injections.append((node - ann0, gas_mdot[i] * lvl))
-            plugged = min(plugged, 0.95)
+            plugged, packoff, sinks, leaks, injections = self._active(inputs.levels[k], p, q, mu, constants)
 
             # Record the state at the sample time, then let the controller act on what it measures.
             alpha = self._gas_fraction(gas_mass, p)
@@ -309,6 +279,39 @@ class Plant:
             packoff_coefficient=rec["po_k"],
         )
 
+    def _active(
+        self, levels: np.ndarray, p: np.ndarray, q: np.ndarray, viscosity: float, constants: dict[int, float]
+    ) -> tuple:
+        """What the incidents do during one sample: plugged bit fraction, pack-off coefficients per face,
+        loss sinks (node, L/min), washout leaks (drill node, annulus node, K), gas injections (annulus
+        index, kg/s). ``constants`` keeps each incident's coefficient fixed from the state at its start."""
+        plugged, packoff, sinks, leaks, injections = 0.0, {}, [], [], []
+        for i, placed in enumerate(self.incidents):
+            lvl, inc = levels[i], placed.incident
+            if inc.type == "bit_plugging":
+                plugged += lvl * inc.magnitude
+                continue
+            if lvl <= 0.0:
+                continue
+            if inc.type == "lost_circulation":
+                sinks.append((placed.annulus_node, inc.magnitude * lvl))
+            elif inc.type == "washout":
+                if i not in constants:
+                    constants[i] = self._washout_coefficient(placed, q, viscosity, inc.magnitude)
+                leaks.append((placed.drill_node, placed.annulus_node, constants[i] * lvl))
+            elif inc.type == "pack_off":
+                if i not in constants:
+                    constants[i] = inc.magnitude / max(abs(q[placed.annulus_face]), 100.0) ** 2
+                face = placed.annulus_face
+                packoff[face] = packoff.get(face, 0.0) + constants[i] * lvl
+            elif inc.type == "gas_influx":
+                node = placed.annulus_node
+                if i not in constants:
+                    p_abs = (p[node] + ATMOSPHERE_BAR) * PA_PER_BAR
+                    constants[i] = inc.magnitude / LPM_PER_M3S * p_abs / self.gas_rt
+                injections.append((node - self.grid.annulus_node(0), constants[i] * lvl))
+        return min(plugged, 0.95), packoff, sinks, leaks, injections
+
     def _feedforward(self, pump_lpm: float, setpoint_bar: float) -> float:
         """Opening that passes the measured pump flow at the set-point by the choke table (eq. 2e), the
         model-based part of an MPD choke controller; the PI term trims what the model misses."""
@@ -322,14 +325,16 @@ class Plant:
     ) -> float:
         """Orifice coefficient K (L/min/√bar) that leaks ``leak_lpm`` at the present operating point once
         settled: the pressure difference is the loss along the path drillstring node → bit → annulus
-        node, which carries the flow less the leak."""
+        node, which carries the flow less the leak (the flow taken as at least 1.5 × the leak)."""
         g = self.grid
         faces = np.r_[
             np.arange(placed.drill_node, g.bit_face + 1),
             g.annulus_face(0) + np.arange(placed.annulus_node - g.annulus_node(0)),
         ]
-        reduced = q.copy()
-        reduced[faces] = q[faces] - leak_lpm
+        # At low flow the leak could exceed what passes the bit; size the orifice at a flow that can feed it.
+        reference = np.maximum(q, 1.5 * leak_lpm)
+        reduced = reference.copy()
+        reduced[faces] = reference[faces] - leak_lpm
         _, face_rho = self.densities(np.zeros(g.cells + 1))
         drop = self.losses(reduced, face_rho, viscosity, 0.0, {}) - self.hydrostatic(face_rho)
         root, _ = smooth_sqrt(float(np.sum(drop[faces])))
