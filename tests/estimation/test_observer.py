@@ -311,3 +311,36 @@ def test_settings_and_inputs_are_validated(well, friction):
         AdaptiveObserver(well, None, friction, initial_theta=[1.0, 2.0])
     with pytest.raises(ConfigError, match="annulus segments"):
         AdaptiveObserver(well, None, replace(friction, annulus_segments=friction.annulus_segments[:2]))
+
+
+def test_flow_change_tracks_the_simulator_loss(well):
+    """Independent simulator, default sensor noise: a 100 L/min loss in segment 2 from t = 150 s; the
+    steady-state Δq̂ (less its H0 mean, which holds the flow meters' offsets) is within 5 % of the
+    simulator's ref_q_loss_lpm, and q̂_c tracks the true choke flow."""
+    simulate = pytest.importorskip("drilldiag.simulate")
+    from drilldiag.logs.log import Log
+
+    scenario = simulate.Scenario(
+        duration_s=400.0,
+        pump_lpm=((0.0, 800.0),),
+        choke_setpoint_bar=((0.0, 10.0),),
+        incidents=(simulate.Incident("lost_circulation", 150.0, 390.0, 100.0, position=2, ramp_s=20.0),),
+        calibration_s=150.0,
+    )
+    frame = simulate.simulate(scenario, well).frame
+    log = Log(
+        frame=frame,
+        source="<simulate>",
+        n_annulus=well.n_annulus,
+        sample_period_s=0.1,
+        segments=((0, len(frame)),),
+        bridged=np.zeros(len(frame), dtype=bool),
+    )
+    f = AdaptiveObserver(well, None, physics_friction_model(well)).run(log).frame
+    t = f.time_s.to_numpy()
+    base = f.dq_hat[(t > 50) & (t < 150)].mean()
+    steady = (t > 250) & (t < 390)
+    loss = frame.ref_q_loss_lpm[steady].mean()
+    assert loss > 80.0
+    assert -(f.dq_hat[steady] - base).mean() == pytest.approx(loss, rel=0.05)
+    assert np.abs(f.q_c_hat - frame.ref_q_c_true_lpm)[steady].mean() < 3.0
