@@ -36,8 +36,11 @@ parameters θ = [θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] (eq. 2j). Per sample th
    (2) does not have.
    Friction is evaluated at the compression-corrected local flows: drillstring at its mean flow
    (q_p + q̂_bit)/2, the bit at q̂_bit, the annulus (and segment i) at q̂_bit − C_a ṗ̂_c·s with s the
-   fraction of the annulus length from the bit to the middle of the stretch; the inertial pressure
-   M_part·dq̂_bit/dt of each part is removed from its pressure difference.
+   fraction of the annulus length from the bit to the middle of the stretch. The inertial pressure
+   of each part, M_part times the rate of change of its flow, is removed from its pressure difference:
+   M_d dq̂_bit/dt for the drillstring, M_a,i (dq̂_bit/dt − s d(C_a ṗ̂_c)/dt) for the annulus, the
+   second term from successive filtered p̂_c (at the start and end of a choke ramp the annulus flow
+   near the choke changes while q_bit does not).
 
 3. **Flow change** (eq. 3, compression-corrected). Δq̂ := q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c with
    q̂_c = θ̂_c q_c(p_c, u_c): the choke flow minus the flow the well's volume balance says should leave

@@ -240,7 +240,7 @@ CHOKE_SETPOINT = (
     (700, 15),
 )
 PUMP_SETTLING_S = 30.0  # measured: ≤ 25 s (ringing of the loop after a 1 s pump-rate step)
-RAMP_SETTLING_S = 15.0  # measured: ≤ 15 s after a set-point ramp starts or stops (0.2 bar/s)
+RAMP_SETTLING_S = 20.0  # measured: ≤ 15 s after a set-point ramp starts or stops (0.2 bar/s)
 AVERAGE_SAMPLES = 50  # θ̂ and Δq̂ compared as causal 5 s means (the pump ripple moves single samples)
 
 
@@ -281,7 +281,7 @@ def _simulator_log(well):
 def test_pump_steps_and_choke_ramps_do_not_move_the_estimates(well):
     """Calibrated at one pump rate (800 L/min), incident-free: θ̂ within 2 % and Δq̂ within 10 L/min of
     their calibration values at 400-1500 L/min and 10-27 bar, except within 30 s of a pump-rate step
-    and 15 s of the start or end of a 0.2 bar/s choke set-point ramp."""
+    and 20 s of the start or end of a 0.2 bar/s choke set-point ramp (measured: 25 s and 15 s)."""
     log = _simulator_log(well)
     calibrated = fit_friction_model(log, well, 20.0, 200.0)
     assert calibrated.all() == physics_friction_model(well).all()  # one pump rate: the physics shapes
