@@ -26,11 +26,12 @@ The rules, in the order they are applied (docs/evaluation.md repeats them):
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, astuple, dataclass
 
 import numpy as np
 from scipy import stats
 
+from drilldiag.detection.events import EventRules, alarm_stretches
 from drilldiag.pipeline.results import LOCALIZED_TYPES, Event
 
 MISSED = "missed"
@@ -221,35 +222,32 @@ def predicted_rate_clustered(p_fa: float, sample_rate_hz: float, extremal_index:
     return extremal_index * p_fa * sample_rate_hz * 3600.0
 
 
-def alarm_starts(time_s: np.ndarray, g: np.ndarray, level: float, merge_gap_s: float) -> np.ndarray:
-    """Indices where an event would start with threshold ``level``: the first sample of each maximal
-    stretch with g > level, stretches separated by at most ``merge_gap_s`` merged into one.
+def alarm_starts(time_s: np.ndarray, g: np.ndarray, level: float, rules: EventRules) -> np.ndarray:
+    """Indices where the Diagnoser's event builder would open an event if g > level were its alarm.
 
-    It is a vectorised form of drilldiag.detection.events.alarm_stretches (the ROC curves call it for
-    dozens of levels on hours of samples); NaN in g (monitoring off) counts as below the level.
+    The stretches come from drilldiag.detection.events.alarm_stretches with the rules' own fields (merge
+    gap, and confirmation time where the event rules have one), so the counting here follows the event
+    rules as they change. NaN in g (monitoring off) counts as below the level.
     """
     t = np.asarray(time_s, dtype=float)
     above = np.nan_to_num(np.asarray(g, dtype=float), nan=-np.inf) > level
-    idx = np.flatnonzero(above)
-    if idx.size == 0:
-        return idx
-    new = np.ones(idx.size, dtype=bool)
-    new[1:] = (t[idx[1:]] - t[idx[:-1]]) > merge_gap_s
-    return idx[new]
+    # EventRules' fields are alarm_stretches' parameters after (alarm, time_s), in order
+    stretches = alarm_stretches(above, t, *astuple(rules))
+    return np.array([first for first, _ in stretches], dtype=int)
 
 
-def upcrossings(time_s: np.ndarray, g: np.ndarray, levels: np.ndarray, merge_gap_s: float) -> np.ndarray:
+def upcrossings(time_s: np.ndarray, g: np.ndarray, levels: np.ndarray, rules: EventRules) -> np.ndarray:
     """Events a threshold at each level would raise (counted with :func:`alarm_starts`)."""
-    return np.array([alarm_starts(time_s, g, h, merge_gap_s).size for h in np.asarray(levels, dtype=float)])
+    return np.array([alarm_starts(time_s, g, h, rules).size for h in np.asarray(levels, dtype=float)])
 
 
 def detected_at_levels(
-    time_s: np.ndarray, g: np.ndarray, window: tuple[float, float], levels: np.ndarray, merge_gap_s: float
+    time_s: np.ndarray, g: np.ndarray, window: tuple[float, float], levels: np.ndarray, rules: EventRules
 ) -> np.ndarray:
     """For each level: would a threshold there start an event inside ``window`` (rule 2)?"""
     t = np.asarray(time_s, dtype=float)
     out = []
     for h in np.asarray(levels, dtype=float):
-        starts = t[alarm_starts(t, g, h, merge_gap_s)]
+        starts = t[alarm_starts(t, g, h, rules)]
         out.append(bool(((starts >= window[0]) & (starts <= window[1])).any()))
     return np.array(out, dtype=bool)

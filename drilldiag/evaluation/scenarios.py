@@ -35,7 +35,7 @@ def run_key(run: dict) -> str:
 
 
 #: Bumped whenever a run's result format or scoring changes, so stale result files are not reused.
-RESULT_FORMAT = 2
+RESULT_FORMAT = 3
 
 
 def _plan(spec: EvaluationSpec, kind: str) -> dict:

@@ -7,10 +7,11 @@ method, then diagnosed:
   own events, scored on every metrics rule (detection, delay, type, position, magnitude, false alarms).
 * **Detection variants** (detector × threshold method × P_FA): every Diagnoser run computes the t,
   Gaussian and univariate statistics side by side, so each detector's alarms are read from its
-  statistic g(k) against its own calibrated threshold: an event starts where g first exceeds h, alarm
-  samples at most the event builder's merge gap apart being one event (the Diagnoser's own rule). This
-  scores detection, delay and false alarms of every detector and threshold without a run per variant;
-  the full runs check that it agrees with the Diagnoser's events (aggregate.consistency_table).
+  statistic g(k) against its own calibrated threshold, with the event builder's own stretch rules
+  (merge gap, confirmation): an event starts where such a stretch starts. This scores detection, delay
+  and false alarms of every detector and threshold without a run per variant. It does not apply what
+  only a full run knows (for example a floor on the isolated magnitude); the full runs' own events show
+  the difference on the same logs (aggregate.consistency_table).
   For the univariate detector (one GLRT per parameter) the statistic is max_c g_c / h_c against 1.
 """
 
@@ -123,15 +124,15 @@ def score_trace(
     with_roc: bool,
 ) -> dict:
     """Detection, delay and false alarms of a normalised statistic r = g/h (module docstring)."""
-    merge_gap = EventRules().merge_gap_s
-    starts = t[metrics.alarm_starts(t, r, 1.0, merge_gap)]
+    rules = EventRules()
+    starts = t[metrics.alarm_starts(t, r, 1.0, rules)]
     events = [Event("alarm", None, float(s), float(s), None, "") for s in starts]
     monitoring = np.isfinite(r)
     in_cal = (t >= calibration[0]) & (t <= calibration[1])
     r_cal = r[in_cal & monitoring]
     theta = float("nan")
     if r_cal.size:
-        gap = max(1, round(merge_gap / float(np.median(np.diff(t)))))
+        gap = max(1, round(rules.merge_gap_s / float(np.median(np.diff(t)))))
         theta = thresholds.extremal_index(r_cal, float(np.quantile(r_cal, EXTREMAL_INDEX_QUANTILE)), gap)
     out = {
         "outcomes": [
@@ -153,10 +154,10 @@ def score_trace(
         r_test[metrics.inside_any(t, metrics.excluded_intervals(truth, grace_s, calibration))] = np.nan
         r_incident = np.where(in_cal, np.nan, r)
         out["roc"] = {
-            "h0_upcrossings": metrics.upcrossings(t, r_test, levels, merge_gap).tolist(),
+            "h0_upcrossings": metrics.upcrossings(t, r_test, levels, rules).tolist(),
             "detected": [
                 metrics.detected_at_levels(
-                    t, r_incident, metrics.incident_window(i, grace_s), levels, merge_gap
+                    t, r_incident, metrics.incident_window(i, grace_s), levels, rules
                 ).tolist()
                 for i in truth
             ],

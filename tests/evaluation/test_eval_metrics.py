@@ -1,10 +1,12 @@
 """Scoring rules of drilldiag.evaluation.metrics on hand-made events and truths."""
 
+from dataclasses import astuple, replace
+
 import numpy as np
 import pytest
 from scipy import stats
 
-from drilldiag.detection.events import alarm_stretches
+from drilldiag.detection.events import EventRules, alarm_stretches
 from drilldiag.evaluation.metrics import (
     MISSED,
     Incident,
@@ -20,6 +22,11 @@ from drilldiag.evaluation.metrics import (
 )
 from drilldiag.pipeline.results import Event
 
+# merge gaps without confirmation (EventRules' other fields at their "off" value), to test merging alone
+GAP_1S = replace(
+    EventRules(), merge_gap_s=1.0, **({"confirm_s": 0.0} if hasattr(EventRules(), "confirm_s") else {})
+)
+GAP_3S = replace(GAP_1S, merge_gap_s=3.0)
 LOSS = Incident("lost_circulation", 2, 1000.0, 1300.0, 200.0, "lpm")
 
 
@@ -109,19 +116,17 @@ def test_predicted_rates_reproduce_the_papers_figures():
     assert predicted_rate_clustered(1e-6, 10.0, 0.25) == pytest.approx(0.009)
 
 
-def test_alarm_starts_match_the_event_builders_stretches_brute_force():
+def test_alarm_starts_are_the_event_builders_stretch_starts_with_nan_below():
     rng = np.random.default_rng(11)
     t = np.arange(4000) * 0.1
     g = np.convolve(rng.standard_normal(4000), np.ones(15) / 4, mode="same")
     g[1000:1100] = np.nan  # monitoring off
+    rules = EventRules()
     for level in (0.5, 1.5, 2.5):
         above = np.nan_to_num(g, nan=-np.inf) > level
-        reference = [first for first, _ in alarm_stretches(above, t, 5.0)]
-        assert alarm_starts(t, g, level, 5.0).tolist() == reference
-    levels = np.array([0.5, 1.5, 2.5])
-    assert upcrossings(t, g, levels, 5.0).tolist() == [
-        len(alarm_stretches(np.nan_to_num(g, nan=-np.inf) > h, t, 5.0)) for h in levels
-    ]
+        reference = [first for first, _ in alarm_stretches(above, t, *astuple(rules))]
+        assert alarm_starts(t, g, level, rules).tolist() == reference
+        assert not np.isnan(g[alarm_starts(t, g, level, rules)]).any()
 
 
 def test_upcrossings_merge_short_gaps_and_nan_ends_an_excursion():
@@ -130,16 +135,16 @@ def test_upcrossings_merge_short_gaps_and_nan_ends_an_excursion():
     levels = np.array([0.5, 2.5, 3.5, 10.0])
     # merge gap = one sample period, so nothing merges: level 0.5: [5], [2,3,1], [3], [4] -> 4;
     # 2.5: [5], [3], [3], [4] -> 4; 3.5: [5], [4] -> 2
-    assert upcrossings(t, g, levels, 1.0).tolist() == [4, 4, 2, 0]
+    assert upcrossings(t, g, levels, GAP_1S).tolist() == [4, 4, 2, 0]
     # alarm samples up to 3 s apart merge: level 2.5 alarms at 0, 3, 6, 8 s are one event; 3.5: 0 and 8 s
-    assert upcrossings(t, g, levels, 3.0).tolist() == [1, 1, 2, 0]
+    assert upcrossings(t, g, levels, GAP_3S).tolist() == [1, 1, 2, 0]
 
 
 def test_detected_at_levels_needs_an_event_start_inside_the_window():
     t = np.arange(10.0)
     g = np.array([0.0, 6.0, 6.0, 1.0, 1.0, 3.0, 1.0, 8.0, 0.0, 0.0])
     window = (2.0, 6.0)  # the 6.0 excursion started at t=1, before the window
-    assert detected_at_levels(t, g, window, np.array([2.0, 5.0]), 1.0).tolist() == [True, False]
+    assert detected_at_levels(t, g, window, np.array([2.0, 5.0]), GAP_1S).tolist() == [True, False]
     # merged with the excursion at t=1-2 when gaps up to 3 s merge: no new start inside the window
-    assert detected_at_levels(t, g, window, np.array([2.0]), 3.0).tolist() == [False]
-    assert not detected_at_levels(t, g, (20.0, 30.0), np.array([2.0]), 1.0).any()
+    assert detected_at_levels(t, g, window, np.array([2.0]), GAP_3S).tolist() == [False]
+    assert not detected_at_levels(t, g, (20.0, 30.0), np.array([2.0]), GAP_1S).any()
