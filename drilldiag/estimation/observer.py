@@ -295,7 +295,9 @@ class AdaptiveObserver:
             float(row[columns.BIT_PRESSURE]),
             [float(row[c]) for c in self._pa_columns],
         )
-        return dict(zip(self._names, values, strict=True))
+        out: dict[str, float | bool] = dict(zip(self._names, values, strict=True))
+        out["adapting"] = bool(out["adapting"])
+        return out
 
     # -- batch -------------------------------------------------------------------------------------
     def run(self, log: Log) -> Estimates:
