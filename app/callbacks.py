@@ -362,11 +362,13 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         *(Output(g, "figure", allow_duplicate=True) for g in REVIEW_GRAPHS),
         Input("time-slider", "value"),
         Input("run", "data"),
+        Input("tabs", "value"),
         State("drawn", "data"),
         prevent_initial_call="initial_duplicate",
     )
-    def schematic(time_s, run_data, drawn):
-        """The schematic at the slider's time; the same time is the cursor line in the review plots."""
+    def schematic(time_s, run_data, tab, drawn):
+        """The schematic at the slider's time (drawn only while its tab is open, so it never competes with
+        the review plots); the same time is the cursor line in the review plots."""
         if not run_data:
             return (
                 schematic_figure(engine.well, SchematicState(0.0)),
@@ -382,7 +384,7 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         drawn_now = drawn == run_data["key"] and only_triggered_by("time-slider.value")
         cursors = (cursor,) * 3 if drawn_now else (no_update,) * 3
         return (
-            schematic_figure(engine.well, state),
+            schematic_figure(engine.well, state) if tab == "schematic" else no_update,
             f"Time {style.clock(float(time_s))} "
             f"({float(time_s) / SECONDS_PER_MINUTE:.2f} min): {state.headline()}",
             *cursors,
@@ -400,12 +402,16 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
         Input("h1-end", "value"),
         Input("pfa-slider", "value"),
         Input("pd-slider", "value"),
+        Input("tabs", "value"),
         prevent_initial_call="initial_duplicate",
     )
-    def tune(run_data, column, h1_start, h1_end, log_p_fa, p_d):
-        """Weibull fits under H0 and H1; a slider move only patches the threshold lines and read-outs."""
+    def tune(run_data, column, h1_start, h1_end, log_p_fa, p_d, tab):
+        """Weibull fits under H0 and H1, built when the tuning tab opens; a slider move only patches the
+        threshold lines and read-outs."""
         if not run_data:
             return no_update, no_update, "Run a diagnosis to tune its thresholds.", no_update, no_update
+        if tab != "tuning":
+            return (no_update,) * 5
         result = engine.result(run_data["key"])
         d = result.diagnosis
         label, window_field = STATISTICS[column]

@@ -87,11 +87,35 @@ def _until(predicate, timeout: float = 120.0, poll: float = 0.01):
     raise TimeoutError("benchmark condition not reached")
 
 
-THRESHOLD_X_JS = "return document.querySelector('#fig-weibull .js-plotly-plot').layout.shapes[0].x0"
-DRAWN_JS = """
-const ids = ['fig-measured', 'fig-params', 'fig-stats'];
-return ids.every(id => { const g = document.querySelector('#' + id + ' .js-plotly-plot');
+# Timings are taken inside the page (performance.now()), so webdriver round trips do not count.
+WATCH_REVIEW_JS = """
+window.__bench = {};
+const drawn = () => ['fig-measured', 'fig-params', 'fig-stats'].every(id => {
+  const g = document.querySelector('#' + id + ' .js-plotly-plot');
   return g && g.data && g.data.length > 2 && g.querySelector('.scatterlayer .trace'); });
+const tick = () => {
+  const b = window.__bench, status = document.getElementById('run-status');
+  if (!b.ready && status && status.textContent.includes('Diagnosis ready')) b.ready = performance.now();
+  if (b.ready && !b.drawn && drawn()) b.drawn = performance.now();
+  if (!b.drawn) requestAnimationFrame(tick);
+};
+requestAnimationFrame(tick);
+"""
+WATCH_SLIDER_JS = """
+const before = document.getElementById('ro-h').textContent;
+window.__move = {};
+const handle = document.querySelector('#pfa-slider [role=slider]');
+handle.addEventListener('keydown', () => { window.__move.start = performance.now(); },
+                        {once: true, capture: true});
+const tick = () => {
+  const m = window.__move, h = document.getElementById('ro-h').textContent;
+  const g = document.querySelector('#fig-weibull .js-plotly-plot');
+  const x0 = g && g.layout.shapes[0].x0;
+  const moved = Math.abs(x0 - parseFloat(h)) <= 1e-3 * parseFloat(h);
+  if (m.start && h !== before && moved) m.end = performance.now();
+  else requestAnimationFrame(tick);
+};
+requestAnimationFrame(tick);
 """
 
 
@@ -127,16 +151,13 @@ def main() -> None:
     driver = _driver()
     try:
         driver.get(f"http://127.0.0.1:{server.server_port}/?log=two_hours&cal=0:600")
-        ready, _ = _until(
-            lambda: (
-                "Diagnosis ready"
-                in driver.execute_script(
-                    "const e = document.getElementById('run-status'); return e ? e.textContent : ''"
-                )
-            )
+        _until(lambda: driver.find_elements(By.ID, "run-status"))
+        driver.execute_script(WATCH_REVIEW_JS)
+        _, bench = _until(lambda: driver.execute_script("return window.__bench.drawn && window.__bench"))
+        print(
+            f"review view drawn {(bench['drawn'] - bench['ready']) / 1000:.2f} s after 'Diagnosis ready'"
+            " (target < 3 s)"
         )
-        drawn, _ = _until(lambda: driver.execute_script(DRAWN_JS))
-        print(f"review view drawn {drawn - ready:.2f} s after 'Diagnosis ready' (target < 3 s)")
 
         driver.find_element(By.XPATH, "//*[contains(@class, 'tab') and normalize-space()='Tuning']").click()
         _until(lambda: driver.find_elements(By.ID, "ro-h"))
@@ -145,14 +166,11 @@ def main() -> None:
         time.sleep(1.0)
         moves = []
         for _ in range(SLIDER_MOVES):
-            before = driver.find_element(By.ID, "ro-h").text
-            start = time.perf_counter()
+            driver.execute_script(WATCH_SLIDER_JS)
             handle.send_keys(Keys.ARROW_RIGHT)
-            _, h = _until(
-                lambda before=before: (t := driver.find_element(By.ID, "ro-h").text) != before and t
-            )
-            _until(lambda h=h: abs(driver.execute_script(THRESHOLD_X_JS) - float(h)) <= 1e-3 * float(h))
-            moves.append(time.perf_counter() - start)
+            _, move = _until(lambda: driver.execute_script("return window.__move.end && window.__move"))
+            moves.append((move["end"] - move["start"]) / 1000)
+            time.sleep(0.3)
         print(
             f"threshold slider move -> new h and line: median {statistics.median(moves) * 1000:.0f} ms, "
             f"worst {max(moves) * 1000:.0f} ms over {SLIDER_MOVES} moves (target < 300 ms)"

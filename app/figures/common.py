@@ -18,6 +18,12 @@ from drilldiag.pipeline.results import Event
 SECONDS_PER_MINUTE = 60.0
 TIME_AXIS_TITLE = "Time since log start [min]"
 CURSOR_SHAPE = 0
+TEMPLATE = "plotly_white"
+
+
+def new_figure() -> go.Figure:
+    """An empty figure in the light template, set once at construction (re-templating costs ~0.1 s)."""
+    return go.Figure(layout={"template": TEMPLATE})
 
 
 def minutes(seconds: np.ndarray | float) -> np.ndarray | float:
@@ -140,7 +146,6 @@ def time_layout(
     fig.update_layout(
         height=80 + height_per_row * n_rows,
         margin={"l": 70, "r": 20, "t": 70, "b": 45},
-        template="plotly_white",
         legend={
             "orientation": "h",
             "yref": "container",

@@ -15,6 +15,7 @@ from app.figures.common import (
     event_shapes,
     line,
     minutes,
+    new_figure,
     not_monitoring_shapes,
     time_layout,
 )
@@ -81,6 +82,7 @@ def measured_figure(
 ) -> go.Figure:
     """Fig. 7: each measured channel against the adaptive observer's estimate, events shaded."""
     fig = make_subplots(
+        figure=new_figure(),
         rows=len(MEASURED_ROWS),
         cols=1,
         shared_xaxes=True,
@@ -111,6 +113,24 @@ def measured_figure(
             )
         fig.update_yaxes(title_text=title.rsplit(" ", 1)[-1], row=row, col=1)
     return _finish(fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s)
+
+
+def band_shape(row: int, low: float, high: float, colour: str, opacity: float) -> dict:
+    """The H0 band of one row as a shape across that row's full width (add_hrect, without its cost)."""
+    axis = "" if row == 1 else str(row)
+    return {
+        "type": "rect",
+        "xref": f"x{axis} domain",
+        "x0": 0,
+        "x1": 1,
+        "yref": f"y{axis}",
+        "y0": low,
+        "y1": high,
+        "fillcolor": colour,
+        "opacity": opacity,
+        "line": {"width": 0},
+        "layer": "below",
+    }
 
 
 def incident_references(log: Log) -> dict[str, tuple[str, ...]]:
@@ -158,6 +178,7 @@ def parameters_figure(
     for unit, refs in incident_references(log).items():
         rows.append((refs, f"Actual incident (reference, not used by the diagnosis) [{unit}]"))
     fig = make_subplots(
+        figure=new_figure(),
         rows=len(rows),
         cols=1,
         shared_xaxes=True,
@@ -165,6 +186,7 @@ def parameters_figure(
         subplot_titles=[title for _, title in rows],
     )
     t = diagnosis.time_s
+    bands: list[dict] = []
     for row, (cols, title) in enumerate(rows, start=1):
         for i, col in enumerate(cols):
             if col.startswith(columns.REFERENCE_PREFIX):
@@ -191,22 +213,15 @@ def parameters_figure(
                 col=1,
             )
             if col in band:
-                lo, hi = band[col]
-                fig.add_hrect(
-                    y0=lo,
-                    y1=hi,
-                    fillcolor=style.BAND_COLOUR if len(cols) == 1 else colour,
-                    opacity=1.0 if len(cols) == 1 else 0.12,
-                    line_width=0,
-                    layer="below",
-                    row=row,
-                    col=1,
+                single = len(cols) == 1
+                bands.append(
+                    band_shape(
+                        row, *band[col], style.BAND_COLOUR if single else colour, 1 if single else 0.12
+                    )
                 )
         unit = title[title.rfind("[") :] if "[" in title else ""
         fig.update_yaxes(title_text=unit, row=row, col=1)
-    # add_hrect wrote row-bound band shapes; _finish keeps them after the cursor, events and pauses.
-    bands = tuple(shape.to_plotly_json() for shape in fig.layout.shapes)
-    return _finish(fig, diagnosis, len(rows), x_range_s, cursor_s, bands)
+    return _finish(fig, diagnosis, len(rows), x_range_s, cursor_s, tuple(bands))
 
 
 def _threshold_for(thresholds: dict[str, float], column: str) -> float | None:
@@ -222,6 +237,7 @@ def statistics_figure(
 ) -> go.Figure:
     """Figs. 11-17: g(k) for detection and for localization against their thresholds h, t and Gaussian."""
     fig = make_subplots(
+        figure=new_figure(),
         rows=len(STATISTIC_ROWS),
         cols=1,
         shared_xaxes=True,
@@ -299,7 +315,6 @@ def overview_figure(log: Log, interval_s: tuple[float, float] | None) -> go.Figu
     fig.update_layout(
         dragmode="select",
         selectdirection="h",
-        template="plotly_white",
         showlegend=False,
         height=130,
         margin={"l": 45, "r": 5, "t": 5, "b": 30},
@@ -312,9 +327,8 @@ def overview_figure(log: Log, interval_s: tuple[float, float] | None) -> go.Figu
 
 
 def overview_figure_empty() -> go.Figure:
-    fig = go.Figure()
+    fig = new_figure()
     fig.update_layout(
-        template="plotly_white",
         height=130,
         margin={"l": 45, "r": 5, "t": 5, "b": 30},
         annotations=[

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import plotly.graph_objects as go
 
 from app import style
+from app.figures.common import new_figure
 from drilldiag.well import WellConfig
 
 PIPE_Y = 1.0
@@ -170,7 +171,7 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
             "name": "choke",
         }
     )
-    fig = go.Figure()
+    fig = new_figure()
     # An invisible trace gives the axes their extent (the figure is all shapes otherwise).
     fig.add_trace(
         go.Scatter(
@@ -185,7 +186,6 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     fig.update_layout(
         shapes=shapes,
         annotations=annotations,
-        template="plotly_white",
         height=380,
         margin={"l": 10, "r": 10, "t": 10, "b": 40},
         showlegend=False,

@@ -9,15 +9,15 @@ from dataclasses import dataclass
 import numpy as np
 import plotly.graph_objects as go
 
-from app.figures.common import line, minutes, time_layout
+from app.figures.common import line, minutes, new_figure, time_layout
 
 H0_COLOUR = "#0072B2"
 H1_COLOUR = "#D55E00"
 THRESHOLD_COLOUR = "#CC0000"
 #: Probabilities marked on the Weibull axis, y = ln(−ln(1 − F)).
 PROBABILITY_TICKS = (0.0001, 0.001, 0.01, 0.1, 0.5, 0.9, 0.99, 0.9999)
-MAX_MARKERS = 1500
-TAIL_KEPT = 300
+MAX_MARKERS = 800
+TAIL_KEPT = 200
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def weibull_figure(
     samples: list[tuple[ProbabilityPoints, FittedLine | None]], h: float | None, statistic_label: str
 ) -> go.Figure:
     """Fig. 10: ln(−ln(1−F)) against g on a log axis; a Weibull law is a straight line of slope β."""
-    fig = go.Figure()
+    fig = new_figure()
     colours = (H0_COLOUR, H1_COLOUR)
     positive = [p.g[p.g > 0] for p, _ in samples if len(p.g)]
     lo = min((float(g.min()) for g in positive if g.size), default=1e-3)
@@ -118,7 +118,6 @@ def weibull_figure(
             )
     fig.update_layout(
         shapes=[threshold_line_vertical(h if h is not None else lo)],
-        template="plotly_white",
         height=460,
         margin={"l": 80, "r": 20, "t": 30, "b": 50},
         legend={"orientation": "h", "y": -0.18},
@@ -144,7 +143,7 @@ def statistic_time_figure(
     h1_interval_s: tuple[float, float] | None,
 ) -> go.Figure:
     """g(k) of the statistic being tuned against the what-if threshold h, H0 and H1 intervals shaded."""
-    fig = go.Figure()
+    fig = new_figure()
     fig.add_trace(line(time_s, g, statistic_label, "#000000", None))
     bands = [("H0 (calibration)", h0_interval_s, H0_COLOUR)]
     if h1_interval_s is not None:

@@ -116,6 +116,7 @@ def test_a_slider_move_patches_the_threshold_and_changes_the_readouts(call, run_
         "h1-end.value": 1500.0,
         "pfa-slider.value": -6,
         "pd-slider.value": 0.5,
+        "tabs.value": "tuning",
     }
     full = call("fig-weibull.figure", values, ["run.data"])
     assert len(full["fig-weibull"]["figure"]["data"]) == 4  # H0 and H1 samples, each with its fitted line
