@@ -21,6 +21,9 @@ from drilldiag.pipeline.results import INCIDENT_TYPES
 
 #: Threshold levels of the ROC curves, as multiples of each log's calibrated threshold h.
 ROC_FACTORS = tuple(float(f) for f in np.geomspace(1 / 16, 16, 81))
+#: A false alarm starting this long after an operational change began (pump ramp or choke set-point
+#: move) is counted as following it.
+AFTER_CHANGE_S = 120.0
 #: Measured false-alarm rates (per hour) at which detectors are compared on equal terms.
 EQUAL_RATE_POINTS = (0.1, 1.0)
 
@@ -86,13 +89,31 @@ def run_outcomes(payloads: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _change_windows(run: dict) -> list[tuple[float, float]]:
+    times = [c["time_s"] for c in run["pump_changes"] + run["choke_changes"]]
+    return [(t, t + AFTER_CHANGE_S) for t in times]
+
+
+def _after_changes(run: dict, starts: list[float]) -> int:
+    windows = _change_windows(run)
+    return sum(any(a <= s <= b for a, b in windows) for s in starts)
+
+
 def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
-    """Per detection variant on the H0 logs: hours, alarms, measured rate (95 %), predicted rates."""
+    """Per detection variant on the H0 logs: hours, alarms, measured rate (95 %), predicted rates, and
+    how many alarms start within AFTER_CHANGE_S of an operational change (with the share of the test
+    time those windows cover)."""
     pooled: dict[str, list[dict]] = {}
+    after: dict[str, int] = {}
+    window_s, test_s = 0.0, 0.0
     for p in payloads:
         if p["run"]["kind"] == "h0":
+            run = p["run"]
+            window_s += len(_change_windows(run)) * AFTER_CHANGE_S
+            test_s += run["duration_s"] - run["calibration"][1]
             for name, v in p["result"]["detection"].items():
                 pooled.setdefault(name, []).append(v)
+                after[name] = after.get(name, 0) + _after_changes(run, v["false_alarms"]["alarm_starts_s"])
     rows = []
     for name, logs in pooled.items():
         seconds = np.array([v["false_alarms"]["monitored_s"] for v in logs], dtype=float)
@@ -122,6 +143,8 @@ def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
                 "predicted_paper_per_hour": weighted("predicted_paper"),
                 "predicted_clustered_per_hour": weighted("predicted_clustered"),
                 "extremal_index": weighted("extremal_index"),
+                "after_changes": after[name],
+                "after_changes_time_share": window_s / test_s if test_s else float("nan"),
             }
         )
     return pd.DataFrame(rows)

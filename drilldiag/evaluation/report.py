@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from drilldiag.evaluation import detectability, metrics
+from drilldiag.evaluation import aggregate, detectability, metrics
 from drilldiag.evaluation.spec import EvaluationSpec
 from drilldiag.pipeline.results import INCIDENT_TYPES
 
@@ -222,6 +222,13 @@ def _claims(tables: dict[str, pd.DataFrame], confusion_run: str | None) -> list[
     """Plain statements comparing the paper's claims with the numbers."""
     fa = tables["false_alarms"]
     lines = [_fa_sentence(row) for row in fa[fa["base"]].itertuples()]
+    for row in fa[fa["base"] & (fa["false_alarms"] > 0)].itertuples():
+        lines.append(
+            f"- **Where the false alarms come from, {DETECTOR_NAMES[row.detector]}:** {row.after_changes} of "
+            f"{row.false_alarms} start within {aggregate.AFTER_CHANGE_S:.0f} s after a pump-rate change or "
+            f"choke set-point move, windows that cover {_fmt(row.after_changes_time_share * 100, 2)} % of the "
+            "time; the rest arise in steady circulation."
+        )
     eq = tables.get("equal_rate", pd.DataFrame())
     for rate, sub in eq.groupby("rate_at_most") if not eq.empty else []:
         parts = ", ".join(f"{DETECTOR_NAMES[r.detector]} {_fmt(r.p_d_all)}" for r in sub.itertuples())
@@ -370,7 +377,9 @@ def write_report(
             "predicted_paper_per_hour",
             "predicted_clustered_per_hour",
             "extremal_index",
+            "after_changes",
         ]
+        share = float(base["after_changes_time_share"].iloc[0]) * 100
         out += [
             "## False alarms per hour: measured against predicted",
             "",
@@ -379,12 +388,14 @@ def write_report(
             "Measured on the incident-free logs, monitored time only (pump ramps, stops and re-referencing "
             "excluded). Predicted: the paper's formula P_FA·f_s·3600/N_D, and the cluster-corrected "
             "θ·P_FA·f_s·3600 with θ the extremal index of g on each log's calibration interval at its 99th "
-            "percentile. For rate-calibrated thresholds both columns show the target rate.",
+            "percentile. For rate-calibrated thresholds both columns show the target rate. "
+            f"`after_changes`: alarms starting within {aggregate.AFTER_CHANGE_S:.0f} s after a pump-rate "
+            f"change or choke set-point move began; those windows cover {_fmt(share, 2)} % of the test time.",
             "",
             _markdown(base[cols]),
             "Every P_FA of the detectability grid at the base N_D, measured the same way:",
             "",
-            _markdown(fa[~fa["base"] | (fa["method"] == "weibull")][cols]),
+            _markdown(fa[fa["method"] == "weibull"][cols]),
         ]
         if not tables["consistency"].empty:
             out += [
