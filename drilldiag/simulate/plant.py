@@ -409,14 +409,19 @@ class Plant:
 
     def _gas_flux(self, q, alpha, p_abs, q_choke):
         """Gas volume flux through each annulus face and out of the choke (L/min, at the upwind node's
-        pressure) by drift flux: q_g = α (C₀ q + v_d A), upwind α."""
+        pressure) by drift flux: q_g = α (C₀ q + v_d A). For flow toward the choke α at the face is the
+        upwind value with a minmod-limited slope (second order, no new extrema), so a gas slug is not
+        smeared over the whole annulus by 100 m cells; reverse flow uses plain upwind."""
         s = self.settings
         qa = q[self.ann_faces]
         forward = qa >= 0
-        a_up = np.where(forward, alpha[:-1], alpha[1:])
+        behind = np.concatenate([alpha[:1], alpha[:-2]])  # node upstream of each face's upwind node
+        left, right = alpha[:-1] - behind, alpha[1:] - alpha[:-1]
+        slope = np.where(left * right > 0, np.sign(left) * np.minimum(np.abs(left), np.abs(right)), 0.0)
+        a_face = np.where(forward, alpha[:-1] + 0.5 * slope, alpha[1:])
         area = self.grid.face_area_m2[self.ann_faces]
-        qg = np.minimum(s.gas_distribution_coefficient * a_up, 1.0) * qa
-        qg += np.where(forward, alpha[:-1], 0.0) * s.gas_drift_velocity_m_s * area * LPM_PER_M3S
+        qg = np.minimum(s.gas_distribution_coefficient * a_face, 1.0) * qa
+        qg += np.where(forward, a_face, 0.0) * s.gas_drift_velocity_m_s * area * LPM_PER_M3S
         p_up = np.where(forward, p_abs[:-1], p_abs[1:])
         qg_choke = min(s.gas_distribution_coefficient * alpha[-1], 1.0) * q_choke
         return qg, p_up, forward, qg_choke

@@ -145,7 +145,7 @@ def test_gas_influx_raises_outflow_then_leaves_through_the_choke():
     assert during["q_c_lpm"] - during["q_p_lpm"] > 50.0
     assert during["ref_gas_volume_l"] > 50.0
     # gas injected 700 m from the choke moves at ~1.4 m/s (C₀ v), so it starts leaving ~8 min later; the
-    # upwind transport on 100 m cells smears the plug, so most (not all) of it is out after 12 min
+    # 100 m cells still spread the slug, so most (not all) of it is out 12.5 min after injection stops
     assert frame["ref_gas_volume_l"].iloc[-1] < 0.2 * during["ref_gas_volume_l"]
 
 
