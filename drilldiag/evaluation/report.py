@@ -227,7 +227,8 @@ def _claims(tables: dict[str, pd.DataFrame], confusion_run: str | None) -> list[
             f"- **Where the false alarms come from, {DETECTOR_NAMES[row.detector]}:** {row.after_changes} of "
             f"{row.false_alarms} start within {aggregate.AFTER_CHANGE_S:.0f} s after a pump-rate change or "
             "choke set-point move, windows that cover "
-            f"{_fmt(row.after_changes_time_share * 100, 2)} % of the time; the rest arise in steady circulation."
+            f"{_fmt(row.after_changes_time_share * 100, 2)} % of the time; the rest arise in steady "
+            "circulation."
         )
     eq = tables.get("equal_rate", pd.DataFrame())
     for rate, sub in eq.groupby("rate_at_most") if not eq.empty else []:
