@@ -9,6 +9,7 @@ aggregated tables as CSV and ``summary.json``); the report goes to ``docs/evalua
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -22,6 +23,18 @@ from drilldiag.evaluation.spec import load_spec
 
 class EvaluationError(DrilldiagError):
     """Nothing to evaluate or report on."""
+
+
+def _code_version() -> str:
+    """The git commit the evaluation ran on (with "+changes" for a dirty tree), or "unknown"."""
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        )
+        dirty = subprocess.run(["git", "status", "--porcelain", "drilldiag"], capture_output=True, text=True)
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head.stdout.strip() + ("+changes" if dirty.stdout.strip() else "")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -73,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         "compute_minutes": sum(p["seconds"] for p in payloads) / 60.0,
         "workers": args.workers,
         "results": str(results),
+        "code": _code_version(),
     }
     images = write_report(tables, spec, meta, report, report.parent / "img")
     print(

@@ -297,7 +297,9 @@ def _intro(spec: EvaluationSpec, meta: dict) -> list[str]:
         f"{meta['simulated_hours']:.1f} simulated hours. Wall time of the last invocation "
         f"{meta['wall_minutes']:.1f} min on {meta['workers']} processes; {meta['compute_minutes']:.1f} "
         f"process-minutes in all (runs finished by earlier, interrupted invocations are reused). "
-        f"Tables (CSV, `summary.json`) and one JSON per run: `{meta['results']}`.",
+        f"Tables (CSV, `summary.json`) and one JSON per run: `{meta['results']}`. Code: "
+        f"{meta.get('code', 'unknown')} when the report was written (runs reused from earlier "
+        "invocations carry the code of their time).",
         "",
         "## What was simulated and run",
         "",
