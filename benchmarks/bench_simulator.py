@@ -14,12 +14,12 @@ def main() -> None:
     hour = next(c.scenario for c in sample_cases() if c.name == "incident_free_1h")
     gas = replace(hour, incidents=(Incident("gas_influx", 700.0, 3000.0, 100.0, ramp_s=5.0),))
     for label, scenario in (("incident-free 1 h", hour), ("1 h with 38 min gas influx", gas)):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         result = simulate(scenario)
-        elapsed = time.perf_counter() - start
+        elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
         steps = len(result.frame) * round(scenario.plant.sample_period_s / scenario.plant.step_s)
         print(
-            f"simulate {label}: {elapsed:.1f} s wall for {len(result.frame)} samples "
+            f"simulate {label}: {elapsed:.1f} s wall, {cpu:.1f} s CPU for {len(result.frame)} samples "
             f"({steps} internal steps of {scenario.plant.step_s} s, {scenario.plant.cells} cells per conduit)"
         )
 
