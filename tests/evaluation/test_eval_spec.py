@@ -66,16 +66,15 @@ def test_operational_changes_are_seeded_ordered_and_inside_the_log():
 def test_spec_errors_name_the_key(tmp_path):
     bad = tmp_path / "bad.toml"
     small = resources.files("drilldiag.evaluation") / "specs" / "small.toml"
-    text = small.read_text().replace('type = "bit_plugging"', 'type = "stuck_pipe"')
-    bad.write_text(text)
-    with pytest.raises(ConfigError, match=r"\[\[incidents\]\] #2.*'type'.*stuck_pipe"):
+    text = small.read_text()
+    bad.write_text(text.replace('type = "lost_circulation"', 'type = "stuck_pipe"'))
+    with pytest.raises(ConfigError, match=r"\[\[incidents\]\] #1.*'type'.*stuck_pipe"):
         load_spec(bad)
-    bad.write_text(
-        text.replace('type = "stuck_pipe"', 'type = "bit_plugging"').replace(
-            "window_detection = 150", "window_detection = 1"
-        )
-    )
+    bad.write_text(text.replace("window_detection = 150", "window_detection = 1"))
     with pytest.raises(ConfigError, match="window_detection"):
+        load_spec(bad)
+    bad.write_text(text.replace('runs = ["t/likelihood"]', 'runs = ["t/bayes"]'))
+    with pytest.raises(ConfigError, match=r"runs.*t/bayes"):
         load_spec(bad)
     with pytest.raises(ConfigError, match="no such file"):
         load_spec(tmp_path / "missing.toml")
