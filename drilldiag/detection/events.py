@@ -5,6 +5,11 @@ Rules (documented for operators):
 * An event is a maximal stretch of samples where the detection statistic exceeds its threshold while
   monitoring is on (DESIGN §3.3). Two stretches separated by less than ``merge_gap_s`` are one event
   (a statistic that dips under its threshold for a second does not end an incident).
+* An event is confirmed only when one unbroken exceedance lasts ``confirm_s`` (the paper's "consecutive
+  hypothesis evaluations confirm a detection", Sec. 8). Under H0 the GLRT's exceedances come in clusters
+  of a few samples (extremal index 0.1-0.4, docs/statistics notes), while an incident keeps g above h;
+  one second of confirmation removes most isolated H0 excursions for one second of delay. The confirmed
+  event still starts at its first exceedance.
 * The event's type is the type isolated most often over its samples; its position is the position
   located most often among samples where localization succeeded (null where it never did, or for types
   without a position); its magnitude is the median of the per-sample magnitude estimates of that type.
@@ -32,23 +37,68 @@ MAGNITUDE_UNITS = {
 @dataclass(frozen=True)
 class EventRules:
     merge_gap_s: float = 5.0
+    confirm_s: float = 1.0
 
 
-def alarm_stretches(alarm: np.ndarray, time_s: np.ndarray, merge_gap_s: float) -> list[tuple[int, int]]:
-    """[first, last] sample indices of each maximal alarm stretch, gaps shorter than merge_gap_s merged."""
+@dataclass(frozen=True)
+class ReportingFloors:
+    """Smallest incident worth an alarm, by type, in the event's unit.
+
+    The GLRT answers "has the mean changed?", and with ten samples a second it will say yes to a
+    change of a litre per minute or a hundredth of a bar — well inside what a Coriolis meter's or a
+    pressure transmitter's calibration can promise, and nothing a driller acts on. An alarm is raised
+    only when the isolated incident's estimated size also reaches its floor: flow-like incidents
+    ``flow_lpm`` or ``flow_fraction`` of the pump flow, whichever is larger (a Coriolis meter's and a
+    stroke counter's accuracy are each about 0.5 % of reading); plugging ``plugged_fraction`` of the
+    nozzle area (2 % more bit pressure drop); pack-off ``pack_off_bar`` (2.5 times a transmitter's
+    0.02 bar zero error).
+    """
+
+    flow_lpm: float = 10.0
+    flow_fraction: float = 0.01
+    plugged_fraction: float = 0.01
+    pack_off_bar: float = 0.05
+
+    def reached(self, incident: str, magnitude: float, q_p: float) -> bool:
+        if not np.isfinite(magnitude):
+            return False
+        if incident == "bit_plugging":
+            return magnitude >= self.plugged_fraction
+        if incident == "pack_off":
+            return magnitude >= self.pack_off_bar
+        return magnitude >= max(self.flow_lpm, self.flow_fraction * abs(q_p))
+
+
+def alarm_stretches(
+    alarm: np.ndarray, time_s: np.ndarray, merge_gap_s: float, confirm_s: float = 0.0
+) -> list[tuple[int, int]]:
+    """[first, last] sample indices of each event: unbroken exceedance runs, the runs lasting at least
+    ``confirm_s`` open events, and any run within ``merge_gap_s`` of an event joins it."""
     idx = np.flatnonzero(alarm)
     if idx.size == 0:
         return []
-    stretches = []
-    start = prev = int(idx[0])
-    for i in idx[1:]:
-        i = int(i)
-        if i > prev + 1 and time_s[i] - time_s[prev] > merge_gap_s:
-            stretches.append((start, prev))
-            start = i
-        prev = i
-    stretches.append((start, prev))
-    return stretches
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    runs = list(
+        zip(idx[np.r_[0, breaks + 1]].tolist(), idx[np.r_[breaks, idx.size - 1]].tolist(), strict=True)
+    )
+    confirmed = [time_s[b] - time_s[a] >= confirm_s - 1e-9 for a, b in runs]
+    events: list[list[int]] = []
+    pending: list[tuple[int, int]] = []  # unconfirmed runs since the last event, may join the next one
+    for (a, b), ok in zip(runs, confirmed, strict=True):
+        near_last = events and time_s[a] - time_s[events[-1][1]] <= merge_gap_s
+        if near_last:
+            events[-1][1] = b
+            pending = []
+        elif ok:
+            first = a
+            while pending and time_s[a] - time_s[pending[-1][1]] <= merge_gap_s:
+                first = pending.pop()[0]
+                a = first
+            events.append([first, b])
+            pending = []
+        else:
+            pending.append((a, b))
+    return [(a, b) for a, b in events]
 
 
 def build_events(
@@ -61,7 +111,7 @@ def build_events(
 ) -> tuple[Event, ...]:
     """Events from per-sample arrays (isolated_type "" and position 0 mean none; magnitude NaN unknown)."""
     events = []
-    for first, last in alarm_stretches(alarm, time_s, rules.merge_gap_s):
+    for first, last in alarm_stretches(alarm, time_s, rules.merge_gap_s, rules.confirm_s):
         span = slice(first, last + 1)
         on = alarm[span]
         types = [t for t in isolated_type[span][on] if t]

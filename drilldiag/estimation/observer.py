@@ -51,8 +51,10 @@ parameters θ = [θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] (eq. 2j). Per sample th
 Condition (8) with Γ = 0 reads Λ λᵀλ > k I: every λ_j must stay away from zero, i.e. flow through the
 bit, the annulus and the choke, and bounded pressures. It is checked every sample as q_p, q̂_bit and
 q_c(p_c, u_c) ≥ q_floor and finite p_p ≤ p_max. The steady-flow equations 2f-2i must also hold, so a
-compression flow |q_p − q̂_bit| above ``transient_flow_fraction``·q̂_bit (a pump-rate change) counts as
-a failure too. Where either fails, θ̂ is frozen (``adapting`` False) and after both hold again
+compression flow |q_p − q̂_bit| above ``transient_flow_fraction``·q̂_bit while the pump rate is
+changing (or within ``settling_time_s`` of a change) counts as a failure too; with a steady pump the
+same flow means an incident is moving p_p, and θ̂ keeps adapting to follow it. Where either fails,
+θ̂ is frozen (``adapting`` False) and after both hold again
 adaptation stays frozen for ``settling_time_s`` so that the transient of a pump restart is not read as
 friction; Δq̂ and the states keep running.
 
@@ -78,6 +80,10 @@ from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.well import WellConfig
 
+#: A pump-rate change is the stroke-counter flow leaving its PUMP_AVERAGE_S average by this fraction.
+PUMP_AVERAGE_S = 2.0
+PUMP_CHANGE_FRACTION = 0.01
+
 
 @dataclass(frozen=True)
 class ObserverSettings:
@@ -95,8 +101,10 @@ class ObserverSettings:
     max_pressure_bar: bound on p_p for condition (8) (a transmitter at full scale or a spike).
     settling_time_s: adaptation stays frozen this long after condition (8) holds again (pump restart):
         10 τ_x covers the q̂_bit filter and the choke controller's pressure transient.
-    transient_flow_fraction: adaptation also holds while the drillstring compression flow
-        |q_p − q̂_bit| = C_d |ṗ̂_p| exceeds this fraction of q̂_bit (then settles as after a stop). 5 %:
+    transient_flow_fraction: adaptation also holds while the pump rate is changing (or settling after
+        a change) and the drillstring compression flow |q_p − q̂_bit| = C_d |ṗ̂_p| exceeds this
+        fraction of q̂_bit (then settles as after a stop); with a steady pump such a flow comes from an
+        incident moving p_p, which θ̂ must follow, so it does not hold adaptation. 5 %:
         a pump-rate change then holds adaptation (friction read at a flow that is 5 % off would be 10 %
         off), while a 0.2 bar/s choke ramp (C_d·0.2 ≈ 11 L/min, 4 % at 270 L/min) does not.
     initial_solve_s: span of the algebraic initial solve of eq. 2e-2i (the first second of data).
@@ -278,6 +286,8 @@ class AdaptiveObserver:
         self._init_count = 0
         self._informative_since = math.nan
         self._seen_stop = False
+        self._q_p_slow = math.nan
+        self._pump_moved_at = -math.inf
         self._init_start = math.nan
         self._regressors = [math.nan] + [0.0] * (3 + self._n)  # λ of eq. 6g at the previous sample
         self._compression = math.nan
@@ -398,10 +408,20 @@ class AdaptiveObserver:
         regressors = [q_choke_model] + [f(q) for f, q in zip(self._shapes, flows, strict=True)]
         self._regressors = regressors
 
+        # Pump-rate change: the stroke-counter flow leaves its 2 s average by more than 1 %. Only then
+        # does a compression flow mean "friction read at the wrong flow"; a compression flow with a
+        # steady pump is an incident (a plugging or a washout moving p_p) that θ̂ must follow.
+        alpha = min(1.0, dt / PUMP_AVERAGE_S) if math.isfinite(dt) else 1.0
+        self._q_p_slow = (
+            q_p if math.isnan(self._q_p_slow) else self._q_p_slow + alpha * (q_p - self._q_p_slow)
+        )
+        if abs(q_p - self._q_p_slow) > PUMP_CHANGE_FRACTION * max(self._q_p_slow, s.flow_floor_lpm):
+            self._pump_moved_at = t
+        pump_settling = t - self._pump_moved_at < s.settling_time_s
         informative = (
             min(q_p, q_bit, q_choke_model) >= s.flow_floor_lpm
             and p_p <= s.max_pressure_bar
-            and abs(q_p - q_bit) <= s.transient_flow_fraction * q_bit
+            and not (pump_settling and abs(q_p - q_bit) > s.transient_flow_fraction * q_bit)
         )
         if not informative:
             self._informative_since = math.nan

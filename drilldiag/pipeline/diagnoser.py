@@ -23,7 +23,7 @@ import pandas as pd
 from scipy import linalg
 
 from drilldiag.detection import glrt, isolation, signatures, thresholds
-from drilldiag.detection.events import EventRules, build_events
+from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.errors import CalibrationError
 from drilldiag.estimation.friction import FrictionModel, fit_friction_model
 from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
@@ -96,6 +96,7 @@ class _FrontEnd:
     q_p: np.ndarray
     state: np.ndarray
     residual: np.ndarray
+    noise: np.ndarray
     whitened: np.ndarray
 
 
@@ -110,6 +111,7 @@ class Diagnoser:
         rig_settings: rigstate.RigStateSettings | None = None,
         reference_settings: ReferenceSettings | None = None,
         event_rules: EventRules | None = None,
+        floors: ReportingFloors | None = None,
     ) -> None:
         self.well = well
         self.settings = settings or DiagnoserSettings()
@@ -117,6 +119,7 @@ class Diagnoser:
         self.rig_settings = rig_settings or rigstate.RigStateSettings()
         self.reference_settings = reference_settings or ReferenceSettings()
         self.event_rules = event_rules or EventRules()
+        self.floors = floors or ReportingFloors()
 
     # ------------------------------------------------------------------------------------ calibration
     def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
@@ -149,7 +152,7 @@ class Diagnoser:
         reference = fit_reference(
             raw[in_h0], q_p[in_h0], FLOW_CHANNEL, _friction_exponent(friction), head.sample_period_s
         )
-        residual = _track(raw, q_p, state, reference, self.reference_settings, head.sample_period_s)
+        residual, _ = _track(raw, q_p, state, reference, self.reference_settings, head.sample_period_s)
         h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
         n_d = len(DETECTION_CHANNELS)
         x_d, x_i = residual[:, :n_d], residual[:, n_d:]
@@ -217,7 +220,7 @@ class Diagnoser:
         w_d, w_i = fe.whitened[:, :n_d], fe.whitened[:, n_d:]
         valid = np.all(np.isfinite(fe.residual), axis=1)
         parts = (cal.t_detection, cal.t_localization, cal.gauss_detection, cal.gauss_localization)
-        judge = _Judge(self.well, cal)
+        judge = _Judge(self.well, cal, self.floors)
         stats, starts = _statistics(s, w_d, w_i, x_d, x_i, valid, *parts, localize_at=judge.detector_alarm)
         n = len(log)
         alarm = np.zeros(n, dtype=bool)
@@ -230,7 +233,13 @@ class Diagnoser:
             lengths = {name: np.where(st[k] >= 0, k - st[k] + 1, 0) for name, st in starts.items()}
             lo = max(0, k - tail + 1)
             alarm[k], kinds[k], where[k], magnitude[k] = judge.decide(
-                at_k, lengths, fe.residual[lo : k + 1], fe.whitened[lo : k + 1], fe.q_p[k], valid[k]
+                at_k,
+                lengths,
+                fe.residual[lo : k + 1],
+                fe.whitened[lo : k + 1],
+                fe.q_p[k],
+                fe.noise[k],
+                valid[k],
             )
         return _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, self.event_rules)
 
@@ -238,7 +247,9 @@ class Diagnoser:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
         from drilldiag.pipeline.stream import DiagnosisStream
 
-        return DiagnosisStream(self.well, _with_settings(calibration, self.settings), self.event_rules)
+        return DiagnosisStream(
+            self.well, _with_settings(calibration, self.settings), self.event_rules, self.floors
+        )
 
     def _front_end(self, log: Log, cal: Calibration) -> _FrontEnd:
         observer = AdaptiveObserver(self.well, cal.observer_settings, cal.friction)
@@ -246,7 +257,7 @@ class Diagnoser:
         raw = _raw_channels(estimates, self.well.n_annulus)
         q_p = log.column(columns.PUMP_FLOW)
         state = rigstate.classify(q_p, _observer_ok(estimates, raw), cal.rig, log.sample_period_s)
-        residual = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
+        residual, noise = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
         segments = _runs(np.all(np.isfinite(residual), axis=1))
         n_d = len(DETECTION_CHANNELS)
         whitened = np.hstack(
@@ -255,7 +266,7 @@ class Diagnoser:
                 cal.whitening_localization.apply(residual[:, n_d:], segments),
             ]
         )
-        return _FrontEnd(estimates, raw, q_p, state, residual, whitened)
+        return _FrontEnd(estimates, raw, q_p, state, residual, noise, whitened)
 
 
 # ------------------------------------------------------------------------------------------- helpers
@@ -303,9 +314,15 @@ def _track(
     model: ReferenceModel,
     settings: ReferenceSettings,
     dt: float,
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
+    """Residuals (n, c) and the noise ratio in force at each sample (n, c)."""
     tracker = ReferenceTracker(model, settings, dt)
-    return np.array([tracker.push(r, float(q), str(s)) for r, q, s in zip(raw, q_p, state, strict=True)])
+    residual = np.empty_like(raw)
+    noise = np.empty_like(raw)
+    for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
+        residual[k] = tracker.push(r, float(q), str(s))
+        noise[k] = tracker.noise
+    return residual, noise
 
 
 def _runs(ok: np.ndarray) -> tuple[tuple[int, int], ...]:
@@ -377,7 +394,7 @@ def _where(kernel, valid: np.ndarray, window: int, mask: np.ndarray | None):
 class _Judge:
     """Per-sample decision: alarm, isolated type, located position, magnitude (shared by batch and stream)."""
 
-    def __init__(self, well: WellConfig, cal: Calibration) -> None:
+    def __init__(self, well: WellConfig, cal: Calibration, floors: ReportingFloors) -> None:
         self.cal = cal
         self.s = cal.settings
         ref = cal.reference
@@ -393,6 +410,7 @@ class _Judge:
         # Type and position are re-decided every ISOLATION_PERIOD_S of an alarm and held between
         # (a decision costs a likelihood fit per candidate; an operator needs it at most twice a second).
         self._every = max(1, round(ISOLATION_PERIOD_S / cal.sample_period_s))
+        self.floors = floors
         self._age = -1
         self._last = ("", 0)
 
@@ -424,12 +442,20 @@ class _Judge:
         return True, int(lengths["det_uni"][c])
 
     def decide(
-        self, at_k: dict, lengths: dict, residual: np.ndarray, whitened: np.ndarray, q_p: float, valid: bool
+        self,
+        at_k: dict,
+        lengths: dict,
+        residual: np.ndarray,
+        whitened: np.ndarray,
+        q_p: float,
+        noise: np.ndarray,
+        valid: bool,
     ) -> tuple[bool, str, int, float]:
         """Alarm, type, position (0 = none) and magnitude at sample k.
 
         at_k: each statistic's value at k; lengths: each statistic's best window length at k;
-        residual, whitened: the latest rows up to and including k (at least the longest window).
+        residual, whitened: the latest rows up to and including k (at least the longest window);
+        noise: the reference tracker's noise ratios at k (residual = deviation / (scale · noise)).
         """
         on, m = self._detector(at_k, lengths)
         if not (on and valid and m > 0):
@@ -438,7 +464,7 @@ class _Judge:
         n_d = self.n_d
         mean_change = residual[-m:, :n_d].mean(axis=0)
         if self._age < 0 or self._age >= self._every:
-            candidates = self._candidates(q_p)
+            candidates = self._candidates(q_p, noise[:n_d])
             if self.s.isolation == "paper":
                 choice = isolation.isolate_paper(mean_change, candidates)
             else:
@@ -446,16 +472,20 @@ class _Judge:
                 profile = isolation.step_profile(self.step_d, m)
                 t = self.cal.t_detection
                 choice = isolation.isolate_likelihood(w_win, t.mu, self.l_d, t.nu, profile, candidates)
-            self._last = (choice.incident, self._locate(choice.incident, at_k, lengths, residual, whitened))
+            located = self._locate(choice.incident, at_k, lengths, residual, whitened, noise[n_d:])
+            self._last = (choice.incident, located)
             self._age = 0
         self._age += 1
         kind, position = self._last
-        return True, kind, position, self._magnitude(kind, mean_change, q_p)
+        magnitude = self._magnitude(kind, mean_change * noise[:n_d], q_p)
+        if not self.floors.reached(kind, magnitude, q_p):
+            return False, "", 0, np.nan
+        return True, kind, position, magnitude
 
-    def _candidates(self, q_p: float) -> list[isolation.Candidate]:
+    def _candidates(self, q_p: float, noise: np.ndarray) -> list[isolation.Candidate]:
         ref = self.cal.reference
         phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
-        to_residual = np.array([phi, phi, phi, q_p / ref.q_bar])
+        to_residual = np.array([phi, phi, phi, q_p / ref.q_bar]) / noise
         out = []
         for kind, rows in self._signatures().detection.items():
             for r, d in enumerate(rows):
@@ -464,7 +494,13 @@ class _Judge:
         return out
 
     def _locate(
-        self, kind: str, at_k: dict, lengths: dict, residual: np.ndarray, whitened: np.ndarray
+        self,
+        kind: str,
+        at_k: dict,
+        lengths: dict,
+        residual: np.ndarray,
+        whitened: np.ndarray,
+        noise: np.ndarray,
     ) -> int:
         """Position 1..N when the localization GLRT exceeds its threshold (eq. 20-22), else 0."""
         if kind not in LOCALIZED_TYPES:
@@ -475,7 +511,9 @@ class _Judge:
             return 0
         n_d = self.n_d
         directions = self._signatures().localization[kind]
-        candidates = [isolation.Candidate(kind, p + 1, directions[:, p]) for p in range(directions.shape[1])]
+        candidates = [
+            isolation.Candidate(kind, p + 1, directions[:, p] / noise) for p in range(directions.shape[1])
+        ]
         if self.s.isolation == "paper":
             choice = isolation.isolate_paper(residual[-m:, n_d:].mean(axis=0), candidates)
         else:

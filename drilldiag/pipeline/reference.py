@@ -14,11 +14,21 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    observer's friction model; the flow change has a part proportional to the flow (pump volumetric
    efficiency, meter span error), μ_Δq = c·q_p, with c from the calibration.
 3. **Re-references** after each pump-rate change, once the rig state machine has let the transients
-   settle: the mean residual over ``reference_s`` becomes part of μ — but only when it is no larger than
-   an operating change can explain (a transmitter zero error ``guard_pressure_bar`` on a friction
-   parameter; ``guard_flow_lpm`` plus ``guard_flow_fraction`` of the rate change on Δq). A larger shift is
-   an incident that began during the ramp: the old reference is kept, so that it is detected.
-4. **Tracks drift** with an exponential average of time constant ``drift_time_s`` that halts while a
+   settle: the mean deviation from the calibrated prediction over ``reference_s`` becomes the plateau's
+   offset — but only when it is no larger than an operating change can explain (a transmitter zero
+   error ``guard_pressure_bar`` on a friction parameter, in pressure at the new flow; ``guard_flow_lpm``
+   plus ``guard_flow_fraction`` of the flow's distance from the calibration flow on Δq). A larger shift is
+   an incident that began during the ramp: the plateau keeps the calibrated prediction, so that it is
+   detected. The guard is measured from the calibration, never from the previous plateau, so that
+   offsets do not accumulate over a sequence of rate changes.
+4. **Re-scales the noise** at each re-reference: how noisy an estimate is depends on the operating point
+   (transmitter noise divided by friction, pump pulsation growing with flow, the choke loop's activity),
+   and a GLRT calibrated at one point and fed noisier residuals at another raises false alarms. The
+   reference window's mean absolute sample-to-sample change of each residual (robust to heavy tails,
+   blind to slow mean changes, so an incident's onset does not inflate it), against the same figure
+   under H0, gives the channel's noise ratio, clipped to ``noise_ratio_bounds``; residuals are divided
+   by it until the next re-reference. Isolation and magnitudes undo it (``noise`` below).
+5. **Tracks drift** with an exponential average of time constant ``drift_time_s`` that halts while a
    change is pending (a 30 s average of the residual beyond ``pending_sigmas`` of its H0 spread), so a
    slow temperature-like drift is followed and an incident is not.
 """
@@ -44,6 +54,7 @@ class ReferenceSettings:
     drift_time_s: float = 1200.0
     short_time_s: float = 30.0
     pending_sigmas: float = 3.0
+    noise_ratio_bounds: tuple[float, float] = (0.5, 4.0)
 
 
 @dataclass(frozen=True)
@@ -53,7 +64,8 @@ class ReferenceModel:
     ``theta_bar``: H0 mean of every friction channel (bar at 1000 L/min), in channel order.
     ``flow_channel``: index of Δq̂ among the channels. ``q_bar``: calibration pump flow (L/min).
     ``dq_per_q``: c in μ_Δq = c·q_p. ``friction_exponent``: e. ``short_sigma``: H0 spread of the 30 s
-    average of each residual channel (for the change-pending test).
+    average of each residual channel (for the change-pending test). ``step_spread``: H0 mean absolute
+    sample-to-sample change of each residual channel (for the noise ratio).
     """
 
     theta_bar: tuple[float, ...]
@@ -62,6 +74,7 @@ class ReferenceModel:
     dq_per_q: float
     friction_exponent: float
     short_sigma: tuple[float, ...]
+    step_spread: tuple[float, ...]
 
     @property
     def n_channels(self) -> int:
@@ -100,6 +113,7 @@ def fit_reference(
         dq_per_q,
         friction_exponent,
         tuple(np.ones(raw.shape[1])),
+        tuple(np.ones(raw.shape[1])),
     )
     scales = np.array([model.scale(q) for q in q_p])
     x = (raw - np.array([model.prediction(q) for q in q_p])) / scales
@@ -107,6 +121,7 @@ def fit_reference(
     short = _ewma(x, alpha)
     settle = min(len(x) // 2, round(3 * ReferenceSettings().short_time_s / dt))
     sigma = short[settle:].std(axis=0) if len(x) - settle > 10 else x.std(axis=0)
+    spread = np.abs(np.diff(x, axis=0)).mean(axis=0)
     return ReferenceModel(
         model.theta_bar,
         flow_channel,
@@ -114,6 +129,7 @@ def fit_reference(
         dq_per_q,
         friction_exponent,
         tuple(float(max(s, 1e-12)) for s in sigma),
+        tuple(float(max(s, 1e-12)) for s in spread),
     )
 
 
@@ -127,29 +143,42 @@ def _ewma(x: np.ndarray, alpha: float) -> np.ndarray:
 
 
 class ReferenceTracker:
-    """Causal residuals: ``push(raw, q_p, state) -> x`` (NaN where the rig state stops monitoring)."""
+    """Causal residuals: ``push(raw, q_p, state) -> x`` (NaN where the rig state stops monitoring).
+
+    μ(k) = calibrated prediction at q_p + slow drift + the current plateau's offset; ``noise`` is the
+    current plateau's noise ratio per channel (x = deviation / (scale · noise)).
+    """
 
     def __init__(self, model: ReferenceModel, settings: ReferenceSettings, dt: float) -> None:
         self.model, self.settings, self.dt = model, settings, dt
         self._friction = model.friction_mask()
         self._sigma = np.asarray(model.short_sigma)
+        self._spread = np.asarray(model.step_spread)
         self.reset()
 
     def reset(self) -> None:
         n = self.model.n_channels
-        self.offset = np.zeros(n)
+        self.drift = np.zeros(n)
+        self.plateau = np.zeros(n)
+        self.noise = np.ones(n)
         self._short = np.zeros(n)
+        self._step_sum = np.zeros(n)
+        self._previous = np.full(n, np.nan)
         self._ref_sum = np.zeros(n)
         self._ref_count = 0
         self._ref_q = 0.0
-        self._last_ref_q = self.model.q_bar
         self.rejected_references = 0
 
     def push(self, raw: np.ndarray, q_p: float, state: str) -> np.ndarray:
         s = self.settings
         nan = np.full(self.model.n_channels, np.nan)
         if state == rigstate.RE_REFERENCING and np.all(np.isfinite(raw)):
-            self._ref_sum += raw - (self.model.prediction(q_p) + self.offset)
+            deviation = raw - (self.model.prediction(q_p) + self.drift)
+            self._ref_sum += deviation
+            scaled = deviation / self.model.scale(q_p)
+            if self._ref_count:
+                self._step_sum += np.abs(scaled - self._previous)
+            self._previous = scaled
             self._ref_count += 1
             self._ref_q += q_p
             return nan
@@ -158,24 +187,28 @@ class ReferenceTracker:
         if state != rigstate.CIRCULATING or not np.all(np.isfinite(raw)):
             self._short[:] = 0.0
             return nan
-        deviation = raw - (self.model.prediction(q_p) + self.offset)
-        x = deviation / self.model.scale(q_p)
+        deviation = raw - (self.model.prediction(q_p) + self.drift + self.plateau)
+        x = deviation / (self.model.scale(q_p) * self.noise)
         self._short += min(1.0, self.dt / s.short_time_s) * (x - self._short)
         if not np.any(np.abs(self._short) > s.pending_sigmas * self._sigma):
-            self.offset += min(1.0, self.dt / s.drift_time_s) * deviation
+            self.drift += min(1.0, self.dt / s.drift_time_s) * deviation
         return x
 
     def _accept_reference(self) -> None:
         s = self.settings
         mean = self._ref_sum / self._ref_count
         q = self._ref_q / self._ref_count
+        if self._ref_count > 1:
+            ratio = self._step_sum / (self._ref_count - 1) / self._spread
+            self.noise = np.clip(ratio, *s.noise_ratio_bounds)
         self._ref_sum[:] = 0.0
+        self._step_sum[:] = 0.0
         self._ref_count, self._ref_q = 0, 0.0
         pressure = np.abs(mean[self._friction]) * (q / Q_REF_LPM) ** self.model.friction_exponent
-        flow_limit = s.guard_flow_lpm + s.guard_flow_fraction * abs(q - self._last_ref_q)
+        flow_limit = s.guard_flow_lpm + s.guard_flow_fraction * abs(q - self.model.q_bar)
         flow_ok = abs(mean[self.model.flow_channel]) <= flow_limit
         if np.all(pressure <= s.guard_pressure_bar) and flow_ok:
-            self.offset += mean
-            self._last_ref_q = q
+            self.plateau = mean
         else:
+            self.plateau = np.zeros_like(mean)
             self.rejected_references += 1

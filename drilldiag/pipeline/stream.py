@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drilldiag.detection import glrt
-from drilldiag.detection.events import EventRules, build_events
+from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.estimation.observer import AdaptiveObserver
 from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
@@ -48,13 +48,19 @@ class StreamStep:
 class DiagnosisStream:
     """Push samples in time order; a time gap longer than two sample periods restarts the observer."""
 
-    def __init__(self, well: WellConfig, calibration: Calibration, rules: EventRules | None = None) -> None:
+    def __init__(
+        self,
+        well: WellConfig,
+        calibration: Calibration,
+        rules: EventRules | None = None,
+        floors: ReportingFloors | None = None,
+    ) -> None:
         self.well, self.cal = well, calibration
         self.rules = rules or EventRules()
         s = calibration.settings
         n_d = len(DETECTION_CHANNELS)
         self._n_d = n_d
-        self._judge = _Judge(well, calibration)
+        self._judge = _Judge(well, calibration, floors or ReportingFloors())
         self._observer = AdaptiveObserver(well, calibration.observer_settings, calibration.friction)
         self._rig = rigstate.RigStateMachine(calibration.rig, calibration.sample_period_s)
         self._tracker = ReferenceTracker(
@@ -117,7 +123,7 @@ class DiagnosisStream:
         self._residual.append(x)
         self._whitened.append(w)
         alarm, kind, position, magnitude = self._judge.decide(
-            at_k, lengths, np.array(self._residual), np.array(self._whitened), q_p, valid
+            at_k, lengths, np.array(self._residual), np.array(self._whitened), q_p, self._tracker.noise, valid
         )
         self._time.append(t)
         self._alarm.append(alarm)

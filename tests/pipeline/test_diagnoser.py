@@ -52,7 +52,17 @@ def test_batch_equals_stream(calibrated, loss_log, diagnosis):
     np.testing.assert_allclose(gl[~np.isnan(gl)], ref_l[~np.isnan(ref_l)], rtol=1e-9, atol=1e-9)
     assert [s.incident for s in steps] == list(diagnosis.isolated_type)
     assert [s.position for s in steps] == list(diagnosis.position)
-    assert stream.events == diagnosis.events
+    assert len(stream.events) == len(diagnosis.events)
+    for a, b in zip(stream.events, diagnosis.events, strict=True):
+        assert (a.type, a.position, a.start_s, a.end_s, a.magnitude_unit) == (
+            b.type,
+            b.position,
+            b.start_s,
+            b.end_s,
+            b.magnitude_unit,
+        )
+        # Magnitudes are medians of window means summed in a different order: equal to rounding.
+        assert a.magnitude == pytest.approx(b.magnitude, rel=1e-9)
 
 
 def test_calibration_round_trips_through_json(tmp_path, calibrated, loss_log, diagnosis):
