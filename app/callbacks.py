@@ -151,11 +151,13 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
                 None,
                 no_update,
             )
+        # Without a log nothing else changes, so no diagnosis is started for an empty page.
+        unchanged = not log_id
         return (
-            log_id,
+            no_update if unchanged else log_id,
             bundled + uploaded,
-            cal[0],
-            cal[1],
+            no_update if unchanged else cal[0],
+            no_update if unchanged else cal[1],
             *settings,
             message["children"],
             message["className"],

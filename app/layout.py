@@ -248,8 +248,11 @@ def tuning_view() -> html.Div:
                     ),
                 ],
             ),
-            html.Div(id="readouts", className="readouts"),
-            html.Div(className="two", children=[_graph("fig-weibull"), _graph("fig-tune-g")]),
+            html.Div(
+                className="two",
+                children=[_graph("fig-weibull"), html.Div(id="readouts", className="readouts")],
+            ),
+            _graph("fig-tune-g"),
         ]
     )
 

@@ -1,0 +1,90 @@
+"""Screenshots of each view for the docs, over the real core and a bundled case, in headless Chromium.
+
+    .venv/bin/python -m app.screenshots docs/img [CASE]     (default case: washout)
+
+Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png and dashboard_schematic.png.
+Needs the test extras (selenium) and Debian's chromium + chromium-driver (``make browser``).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+WAIT_S = 600.0
+
+
+def _driver():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    options = Options()
+    options.binary_location = CHROMIUM
+    for flag in (
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--window-size=1400,1000",
+        f"--user-data-dir={tempfile.mkdtemp(prefix='shots-chromium-')}",
+    ):
+        options.add_argument(flag)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+
+
+def _wait(predicate, pause: float = 1.5) -> None:
+    end = time.monotonic() + WAIT_S
+    while not predicate():
+        if time.monotonic() > end:
+            raise TimeoutError("the page did not get there in time")
+        time.sleep(0.2)
+    time.sleep(pause)  # let plotly finish its transitions before the picture
+
+
+def main(argv: list[str]) -> int:
+    from selenium.webdriver.common.by import By
+    from werkzeug.serving import make_server
+
+    from app import create_app
+
+    out = Path(argv[0] if argv else "docs/img")
+    case = argv[1] if len(argv) > 1 else "washout"
+    out.mkdir(parents=True, exist_ok=True)
+    server = make_server("127.0.0.1", 0, create_app().server, threaded=True)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    driver = _driver()
+    url = f"http://127.0.0.1:{server.server_port}/"
+
+    def tab(label: str) -> None:
+        driver.find_element(By.XPATH, f"//*[contains(@class, 'tab') and normalize-space()='{label}']").click()
+
+    try:
+        driver.get(url)
+        _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".case button"), pause=3)
+        driver.save_screenshot(str(out / "dashboard_landing.png"))
+        driver.get(f"{url}?log={case}")
+        _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, "run-status").text, pause=4)
+        driver.save_screenshot(str(out / "dashboard_review.png"))
+        rows = driver.find_elements(By.CSS_SELECTOR, ".event-row")
+        if rows:
+            rows[0].click()
+            time.sleep(3)
+        tab("Tuning")
+        _wait(lambda: driver.find_elements(By.ID, "ro-h"), pause=4)
+        driver.save_screenshot(str(out / "dashboard_tuning.png"))
+        tab("Schematic")
+        _wait(lambda: "Time" in driver.find_element(By.ID, "schematic-time").text, pause=3)
+        driver.save_screenshot(str(out / "dashboard_schematic.png"))
+    finally:
+        driver.quit()
+        server.shutdown()
+    print(f"screenshots of {case} in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
