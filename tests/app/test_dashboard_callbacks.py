@@ -137,3 +137,22 @@ def test_a_slider_move_patches_the_threshold_and_changes_the_readouts(call, run_
     assert cell(by_pd, "ro-pd") == pytest.approx(0.9, abs=1e-3)
     # The toy H1 statistic is far above H0, so P_FA underflows: the P_FA slider parks at its minimum.
     assert by_pd["pfa-slider"]["value"] == -10
+
+
+def test_dragging_on_the_strip_sets_the_calibration_interval(call):
+    out = call(
+        "cal-start.value@", {"overview.selectedData": {"range": {"x": [2.5, 9.0]}}}, ["overview.selectedData"]
+    )
+    assert (out["cal-start"]["value"], out["cal-end"]["value"]) == (150.0, 540.0)
+    assert call("cal-start.value@", {"overview.selectedData": None}, ["overview.selectedData"]) == {}
+
+
+def test_two_sessions_on_different_logs_see_only_their_own_run(call, dash_app, run_data, sample_dir):
+    other_id, _ = dash_app.engine.add_upload(
+        "short.csv", (sample_dir / "loss_demo.csv").read_bytes()[:400_000]
+    )
+    other = {"key": dash_app.engine.run(other_id, (0.0, 100.0), DiagnoserSettings()), "log": other_id}
+    mine = call("events-table.children", {"run.data": run_data}, ["run.data"])
+    theirs = call("events-table.children", {"run.data": other}, ["run.data"])
+    assert mine["time-slider"]["max"] == pytest.approx(2399.9)
+    assert theirs["time-slider"]["max"] < 200.0, "the other session's log is its own, shorter one"
