@@ -99,10 +99,23 @@ def _after_changes(run: dict, starts: list[float]) -> int:
     return sum(any(a <= s <= b for a, b in windows) for s in starts)
 
 
+def _base_trace(result: dict, detector: str) -> dict | None:
+    """The base Weibull detection variant of ``detector`` in a run result."""
+    return next(
+        (
+            d
+            for d in result["detection"].values()
+            if d["base"] and d["method"] == "weibull" and d["detector"] == detector
+        ),
+        None,
+    )
+
+
 def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
     """Per detection variant on the H0 logs: hours, alarms, measured rate (95 %), predicted rates, and
     how many alarms start within AFTER_CHANGE_S of an operational change (with the share of the test
-    time those windows cover)."""
+    time those windows cover). The full runs on the H0 logs add rows "<run> (Diagnoser events)": the
+    Diagnoser's own events, beside the predictions of their detector's base variant."""
     pooled: dict[str, list[dict]] = {}
     after: dict[str, int] = {}
     window_s, test_s = 0.0, 0.0
@@ -111,7 +124,12 @@ def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
             run = p["run"]
             window_s += len(_change_windows(run)) * AFTER_CHANGE_S
             test_s += run["duration_s"] - run["calibration"][1]
-            for name, v in p["result"]["detection"].items():
+            entries = dict(p["result"]["detection"])
+            for name, v in p["result"]["runs"].items():
+                trace = _base_trace(p["result"], name.split("/")[0])
+                if trace is not None:
+                    entries[f"{name} (Diagnoser events)"] = {**trace, "false_alarms": v["false_alarms"]}
+            for name, v in entries.items():
                 pooled.setdefault(name, []).append(v)
                 after[name] = after.get(name, 0) + _after_changes(run, v["false_alarms"]["alarm_starts_s"])
     rows = []
@@ -129,6 +147,7 @@ def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
         rows.append(
             {
                 "variant": name,
+                "source": "Diagnoser events" if name.endswith("(Diagnoser events)") else "statistic",
                 "detector": first["detector"],
                 "method": first["method"],
                 "window": first["window"],
@@ -157,14 +176,7 @@ def consistency_table(payloads: list[dict]) -> pd.DataFrame:
         if p["run"]["kind"] != "h0":
             continue
         for name, v in p["result"]["runs"].items():
-            trace = next(
-                (
-                    d
-                    for d in p["result"]["detection"].values()
-                    if d["base"] and d["method"] == "weibull" and d["detector"] == name.split("/")[0]
-                ),
-                None,
-            )
+            trace = _base_trace(p["result"], name.split("/")[0])
             rows.append(
                 {
                     "run": p["key"],
@@ -188,6 +200,12 @@ def detection_table(outcomes: pd.DataFrame) -> pd.DataFrame:
     """P_D per base detection variant × type × magnitude, with the number of incidents behind it."""
     base = outcomes[outcomes["base"]]
     g = base.groupby(["variant", "detector", "method", "type", "magnitude"], sort=True)
+    return g.agg(incidents=("detected", "size"), p_d=("detected", "mean")).reset_index()
+
+
+def run_detection_table(outcomes: pd.DataFrame) -> pd.DataFrame:
+    """P_D per full Diagnoser run × type × magnitude (its own events, all its rules)."""
+    g = outcomes.groupby(["variant", "type", "magnitude"], sort=True)
     return g.agg(incidents=("detected", "size"), p_d=("detected", "mean")).reset_index()
 
 
@@ -346,6 +364,8 @@ def summarize(payloads: list[dict], target: float = 0.9) -> dict[str, pd.DataFra
         )
     if not runs.empty:
         tables.update(
+            run_detection=run_detection_table(runs),
+            run_delays=delay_table(runs.assign(base=True)),
             confusion=confusion_table(runs),
             localization=localization_table(runs),
             magnitude_error=magnitude_table(runs),

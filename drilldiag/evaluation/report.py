@@ -83,6 +83,18 @@ def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Pat
             ax.plot(
                 d["magnitude"], d["p_d"], "o-", color=COLOURS.get(detector), label=DETECTOR_NAMES[detector]
             )
+        runs = tables.get("run_detection", pd.DataFrame())
+        for name, d in runs[runs["type"] == kind].groupby("variant", sort=False) if not runs.empty else []:
+            detector = name.split("/")[0]
+            ax.plot(
+                d["magnitude"],
+                d["p_d"],
+                "s--",
+                ms=4,
+                color=COLOURS.get(detector),
+                alpha=0.6,
+                label=f"Diagnoser events, {name}",
+            )
         ax.axhline(0.9, color="grey", lw=0.8, ls="--")
         ax.set_xscale("log")
         ax.set_ylim(-0.03, 1.03)
@@ -193,6 +205,12 @@ def plot_detectability(grid: pd.DataFrame, path: Path, images: list[Path]) -> No
     _save(fig, path, images)
 
 
+def _who(row) -> str:
+    if row.source == "statistic":
+        return DETECTOR_NAMES[row.detector] + " (its statistic)"
+    return f"the Diagnoser's own events ({row.variant.split(' ')[0]})"
+
+
 def _fa_sentence(row) -> str:
     def inside(x: float) -> str:
         return "inside" if row.measured_low_95 <= x <= row.measured_high_95 else "outside"
@@ -210,7 +228,7 @@ def _fa_sentence(row) -> str:
         )
     holds = "holds" if inside(row.predicted_paper_per_hour) == "inside" else "does not hold"
     return (
-        f"- **Predicted false-alarm rate, {DETECTOR_NAMES[row.detector]} at P_FA = {row.p_fa:.0e}:** the "
+        f"- **Predicted false-alarm rate, {_who(row)} at P_FA = {row.p_fa:.0e}:** the "
         f"paper's formula predicts {_fmt(row.predicted_paper_per_hour)} /h; {measured}. The paper's claim "
         f"{holds} on our data. The cluster-corrected prediction, "
         f"{_fmt(row.predicted_clustered_per_hour)} /h, "
@@ -224,7 +242,7 @@ def _claims(tables: dict[str, pd.DataFrame], confusion_run: str | None) -> list[
     lines = [_fa_sentence(row) for row in fa[fa["base"]].itertuples()]
     for row in fa[fa["base"] & (fa["false_alarms"] > 0)].itertuples():
         lines.append(
-            f"- **Where the false alarms come from, {DETECTOR_NAMES[row.detector]}:** {row.after_changes} of "
+            f"- **Where the false alarms come from, {_who(row)}:** {row.after_changes} of "
             f"{row.false_alarms} start within {aggregate.AFTER_CHANGE_S:.0f} s after a pump-rate change or "
             "choke set-point move, windows that cover "
             f"{_fmt(row.after_changes_time_share * 100, 2)} % of the time; the rest arise in steady "
@@ -359,12 +377,25 @@ def write_report(
             f"({int(det['incidents'].min())}–{int(det['incidents'].max())} incidents per cell).",
             "",
             _markdown(wide),
+            "The same for the full Diagnoser runs (their own events, after every rule of the Diagnoser, "
+            "including any floor on the isolated magnitude; dashed in the plot):",
+            "",
+            _markdown(
+                tables["run_detection"]
+                .pivot_table(index=["type", "magnitude"], columns="variant", values="p_d")
+                .reset_index()
+            )
+            if "run_detection" in tables
+            else "",
             "## Detection delay",
             "",
             "Seconds from the incident's onset (start of its ramp) to the first event, detected incidents "
             "only.",
             "",
             _markdown(tables["delays"]),
+            "Full Diagnoser runs:",
+            "",
+            _markdown(tables["run_delays"]) if "run_delays" in tables else "",
         ]
     fa = tables["false_alarms"]
     if not fa.empty:
@@ -372,6 +403,7 @@ def write_report(
         plot_false_alarms(base, image_dir / "eval_false_alarms.png", images)
         cols = [
             "variant",
+            "source",
             "monitored_hours",
             "false_alarms",
             "measured_per_hour",
@@ -398,7 +430,7 @@ def write_report(
             _markdown(base[cols]),
             "Every P_FA of the detectability grid at the base N_D, measured the same way:",
             "",
-            _markdown(fa[fa["method"] == "weibull"][cols]),
+            _markdown(fa[(fa["method"] == "weibull") & (fa["source"] == "statistic")][cols]),
         ]
         if not tables["consistency"].empty:
             out += [
