@@ -27,6 +27,21 @@ DETECTOR_NAMES = {
     "univariate": "univariate Gaussian",
 }
 COLOURS = {"t": "tab:blue", "gaussian": "tab:orange", "univariate": "tab:green"}
+CAVEATS = (
+    "- **Two ways of counting.** Detection variants read each detector's statistic against its own "
+    "threshold with the event builder's stretch rules; the full runs are the Diagnoser's own events, "
+    "which also pass its other rules (for example a floor on the isolated magnitude). Compare detectors "
+    "on the first, judge the product on the second; the consistency table shows how far they differ.",
+    "- **Few incidents per cell.** A P_D from n incidents has a binomial standard error up to "
+    "0.5/√n; the `incidents` counts are in `detection.csv`. The detectability figures inherit that.",
+    "- **Thresholds targeted at a rate** (peaks over threshold) need at least 30 exceedance clusters in "
+    "the calibration interval, hours of H0 data; the logs here calibrate on minutes, so that method is "
+    "left out of the bundled specs (it raised CalibrationError on every log tried).",
+    "- **Measured rates at other N_D** are not measured: the incident-free logs run at the base N_D only "
+    "(each further N_D is another full diagnosis of 100 h).",
+    "- **Our own simulator** generated every log. The project is judged on scenarios generated "
+    "independently; these figures say how the method behaves on physics we modelled, not on a rig.",
+)
 #: Two detectors' P_D closer than this are called a tie.
 TIE = 0.02
 
@@ -505,5 +520,6 @@ def write_report(
             _markdown(wide),
         ]
     out += ["## The paper's claims on our data", "", *_claims(tables, confusion_run), ""]
+    out += ["## How far to trust these figures", "", *CAVEATS, ""]
     doc_path.write_text("\n".join(out) + "\n", encoding="utf-8")
     return images
