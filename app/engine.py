@@ -302,6 +302,19 @@ class Engine:
         self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, band))
         return key
 
+    def warm(self, settings: DiagnoserSettings | None = None) -> list[str]:
+        """Diagnose every bundled case with its default interval, so a demo's first click is instant.
+
+        Returns the problems met, one line per case that could not be diagnosed (the others are cached).
+        """
+        problems = []
+        for case in self.cases():
+            try:
+                self.run(case.name, self.default_interval(case.name), settings or DiagnoserSettings())
+            except DrilldiagError as exc:
+                problems.append(f"{case.name}: {exc}")
+        return problems
+
     def result(self, key: str) -> RunResult:
         def load() -> RunResult:
             result = self.cache.get(f"run:{key}")

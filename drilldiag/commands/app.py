@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import threading
 from pathlib import Path
 
 
@@ -17,6 +18,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder of bundled logs with index.json (default: the repository's sample_data/)",
     )
     parser.add_argument(
+        "--no-warm",
+        action="store_true",
+        help="do not diagnose the bundled cases in the background at start (they are then diagnosed "
+        "on first opening, which takes tens of seconds each)",
+    )
+    parser.add_argument(
         "--cache-dir",
         type=Path,
         default=None,
@@ -29,6 +36,9 @@ def run(args: argparse.Namespace) -> int:
     from app import create_app
 
     app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir)
+    if not args.no_warm:
+        # Cached per (log, interval, settings) on disk: after the first start, warming is instant.
+        threading.Thread(target=app.engine.warm, name="warm-bundled-cases", daemon=True).start()
     print(f"drilldiag dashboard on http://{args.host}:{args.port}/", flush=True)
     app.run(host=args.host, port=args.port, debug=args.debug)
     return 0

@@ -116,3 +116,27 @@ def test_readouts_follow_eq_24_and_25():
     assert r.empirical_exceedance == pytest.approx(np.mean(g_h0 > r.h))
     by_pd = readouts(FakeCore(), h0, h1, g_h0, 300, 10.0, 150, p_d=r.p_d)
     assert by_pd.h == pytest.approx(r.h) and by_pd.p_fa == pytest.approx(1e-6)
+
+
+def test_warming_diagnoses_each_bundled_case_once(engine, fake_core):
+    assert engine.warm() == []
+    assert fake_core.diagnoses == 1
+    engine.run("loss_demo", engine.default_interval("loss_demo"), DiagnoserSettings())
+    assert fake_core.diagnoses == 1, "the demo's first click finds the warmed result"
+
+
+def test_app_command_arguments():
+    import argparse
+
+    from drilldiag.commands import app as command
+
+    parser = argparse.ArgumentParser()
+    command.add_arguments(parser)
+    args = parser.parse_args(["--port", "8123", "--no-warm", "--sample-dir", "x"])
+    assert (args.host, args.port, args.no_warm, str(args.sample_dir), args.debug) == (
+        "127.0.0.1",
+        8123,
+        True,
+        "x",
+        False,
+    )
