@@ -88,37 +88,56 @@ def _types(frame: pd.DataFrame) -> list[str]:
     return [t for t in INCIDENT_TYPES if t in set(frame["type"])]
 
 
+def _magnitude_axis(ax, magnitudes: np.ndarray, label: str) -> None:
+    """Log axis labelled at the simulated magnitudes only (minor-tick labels collide on short ranges)."""
+    ax.set_xscale("log")
+    ax.set_xticks(magnitudes, [f"{m:g}" for m in magnitudes], fontsize=8)
+    ax.minorticks_off()
+    ax.set_xlabel(label)
+
+
+#: Line style of each isolation rule's full-run curve.
+RUN_STYLES = {"likelihood": "s--", "paper": "^:"}
+
+
 def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Path]) -> None:
     det = tables["detection"]
     det = det[det["method"] == "weibull"]
+    runs = tables.get("run_detection", pd.DataFrame())
     types, units = _types(det), _units(tables)
-    fig, axes = plt.subplots(1, len(types), figsize=(3.1 * len(types), 3.1), squeeze=False)
+    fig, axes = plt.subplots(1, len(types), figsize=(3.1 * len(types), 3.6), squeeze=False)
     for ax, kind in zip(axes[0], types, strict=True):
         for detector, d in det[det["type"] == kind].groupby("detector", sort=False):
             ax.plot(
                 d["magnitude"], d["p_d"], "o-", color=COLOURS.get(detector), label=DETECTOR_NAMES[detector]
             )
-        runs = tables.get("run_detection", pd.DataFrame())
         for name, d in runs[runs["type"] == kind].groupby("variant", sort=False) if not runs.empty else []:
-            detector = name.split("/")[0]
+            detector, isolation = name.split("/")
             ax.plot(
                 d["magnitude"],
                 d["p_d"],
-                "s--",
+                RUN_STYLES.get(isolation, "s--"),
                 ms=4,
                 color=COLOURS.get(detector),
                 alpha=0.6,
                 label=f"Diagnoser events, {name}",
             )
         ax.axhline(0.9, color="grey", lw=0.8, ls="--")
-        ax.set_xscale("log")
         ax.set_ylim(-0.03, 1.03)
         ax.set_title(kind.replace("_", " "), fontsize=10)
-        ax.set_xlabel(f"magnitude ({units.get(kind, '')})")
+        _magnitude_axis(
+            ax,
+            np.sort(det.loc[det["type"] == kind, "magnitude"].unique()),
+            f"magnitude ({units.get(kind, '')})",
+        )
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("probability of detection")
-    axes[0][0].legend(fontsize=7, loc="lower right")
-    _save(fig, path, images)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    images.append(path)
 
 
 def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
