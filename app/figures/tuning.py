@@ -16,8 +16,8 @@ H1_COLOUR = "#D55E00"
 THRESHOLD_COLOUR = "#CC0000"
 #: Probabilities marked on the Weibull axis, y = ln(−ln(1 − F)).
 PROBABILITY_TICKS = (0.0001, 0.001, 0.01, 0.1, 0.5, 0.9, 0.99, 0.9999)
-MAX_MARKERS = 800
-TAIL_KEPT = 200
+MAX_MARKERS = 300
+TAIL_KEPT = 100
 
 
 @dataclass(frozen=True)
