@@ -11,8 +11,9 @@ Rules (documented for operators):
   one second of confirmation removes most isolated H0 excursions for one second of delay. The confirmed
   event still starts at its first exceedance.
 * The event's type is the type isolated most often over its samples; its position is the position
-  located most often among samples where localization succeeded (null where it never did, or for types
-  without a position); its magnitude is the median of the per-sample magnitude estimates of that type.
+  located most often among samples where localization succeeded, provided localization succeeded on at
+  least ``min_located_share`` of the event's samples of that type (null otherwise, and for types without
+  a position: a position seen in a few samples of a long event is a guess, not a location); its magnitude is the median of the per-sample magnitude estimates of that type.
 * start_s is the first alarm sample, end_s the last.
 """
 
@@ -38,6 +39,7 @@ MAGNITUDE_UNITS = {
 class EventRules:
     merge_gap_s: float = 5.0
     confirm_s: float = 1.0
+    min_located_share: float = 1.0 / 3.0
 
 
 @dataclass(frozen=True)
@@ -47,25 +49,29 @@ class ReportingFloors:
     The GLRT answers "has the mean changed?", and with ten samples a second it will say yes to a
     change of a litre per minute or a hundredth of a bar — well inside what a Coriolis meter's or a
     pressure transmitter's calibration can promise, and nothing a driller acts on. An alarm is raised
-    only when the isolated incident's estimated size also reaches its floor: flow-like incidents
-    ``flow_lpm`` or ``flow_fraction`` of the pump flow, whichever is larger (a Coriolis meter's and a
-    stroke counter's accuracy are each about 0.5 % of reading); plugging ``plugged_fraction`` of the
-    nozzle area (2 % more bit pressure drop); pack-off ``pack_off_bar`` (2.5 times a transmitter's
-    0.02 bar zero error).
+    only when the isolated incident's estimated size also reaches its floor:
+
+    * flow-like incidents (loss, influx, washout): ``flow_lpm`` or ``flow_fraction`` of the pump flow,
+      whichever is larger (a Coriolis meter's and a stroke counter's accuracy are each about 0.5 % of
+      reading);
+    * pressure-like incidents: a pack-off's extra annulus loss, and a plugging's extra bit pressure loss
+      at the current flow, of at least ``pressure_bar`` (two transmitters of 0.1 % of a 50 bar span
+      each, read as a difference), and a plugging of at least ``plugged_fraction`` of the nozzle area.
     """
 
     flow_lpm: float = 10.0
     flow_fraction: float = 0.01
     plugged_fraction: float = 0.01
-    pack_off_bar: float = 0.05
+    pressure_bar: float = 0.1
 
-    def reached(self, incident: str, magnitude: float, q_p: float) -> bool:
+    def reached(self, incident: str, magnitude: float, q_p: float, pressure_rise_bar: float) -> bool:
+        """``pressure_rise_bar``: the incident's extra pressure loss at q_p (used for plugging)."""
         if not np.isfinite(magnitude):
             return False
         if incident == "bit_plugging":
-            return magnitude >= self.plugged_fraction
+            return magnitude >= self.plugged_fraction and pressure_rise_bar >= self.pressure_bar
         if incident == "pack_off":
-            return magnitude >= self.pack_off_bar
+            return magnitude >= self.pressure_bar
         return magnitude >= max(self.flow_lpm, self.flow_fraction * abs(q_p))
 
 
@@ -120,7 +126,8 @@ def build_events(
         kind = Counter(types).most_common(1)[0][0]
         same = on & (isolated_type[span] == kind)
         located = [int(p) for p in position[span][same] if p > 0]
-        where = Counter(located).most_common(1)[0][0] if located else None
+        enough = len(located) >= rules.min_located_share * int(same.sum())
+        where = Counter(located).most_common(1)[0][0] if located and enough else None
         mags = magnitude[span][same]
         mags = mags[np.isfinite(mags)]
         events.append(

@@ -33,24 +33,41 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Choice:
-    """The winning candidate, its score (rule-dependent) and its magnitude along the direction."""
+    """The winning candidate, its score (rule-dependent), its magnitude along the direction, and the
+    runner-up's score (−inf when there is a single candidate)."""
 
     incident: str
     position: int | None
     score: float
     magnitude: float
+    runner_up: float = -np.inf
+
+    @property
+    def margin(self) -> float:
+        return self.score - self.runner_up
 
 
 def isolate_paper(mean_change: np.ndarray, candidates: list[Candidate]) -> Choice:
     """Eq. 19 (and 21): argmax over unit directions D_i of D_iᵀ(μ̂₁ − μ₀) / D_iᵀD_i."""
-    best: Choice | None = None
-    for c in candidates:
-        d = c.direction / np.linalg.norm(c.direction)
-        v = float(d @ mean_change / (d @ d))
-        if best is None or v > best.score:
-            best = Choice(c.incident, c.position, v, v)
-    assert best is not None
-    return best
+    units = np.array([c.direction / np.linalg.norm(c.direction) for c in candidates])
+    v = units @ mean_change / np.einsum("ij,ij->i", units, units)
+    return _choice(candidates, v, v)
+
+
+def isolate_window_mean(mean_change: np.ndarray, mean_cov: np.ndarray, candidates: list[Candidate]) -> Choice:
+    """Gaussian log-likelihood gain of the window's mean change along each direction (v ≥ 0).
+
+    mean_cov is the covariance of the window mean under H0 (long-run covariance / window length). For
+    direction d the gain is (dᵀC⁻¹m)² / (2 dᵀC⁻¹d) when dᵀC⁻¹m > 0, else 0; the magnitude is
+    dᵀC⁻¹m / dᵀC⁻¹d. Used for localization: over the 40 s localization window the mean averages out
+    the onset's transport delays between segments, which a step profile at j* does not describe.
+    """
+    inv = np.linalg.inv(mean_cov)
+    d = np.array([c.direction for c in candidates])
+    dm = d @ inv @ mean_change
+    dd = np.einsum("ij,jk,ik->i", d, inv, d)
+    v = np.maximum(dm, 0.0) / dd
+    return _choice(candidates, np.where(dm > 0, dm**2 / (2 * dd), 0.0), v)
 
 
 def step_profile(step_response: np.ndarray, length: int) -> np.ndarray:
@@ -99,6 +116,11 @@ def isolate_likelihood(
             break
     r2 = np.maximum(yy - 2 * v[:, None] * sy + v[:, None] ** 2 * ss, 0.0)
     gain = (nu + p) / 2 * np.sum(np.log1p(yy / nu) - np.log1p(r2 / nu), axis=1)
-    best = int(np.argmax(gain))
-    c = candidates[best]
-    return Choice(c.incident, c.position, float(gain[best]), float(v[best]))
+    return _choice(candidates, gain, v)
+
+
+def _choice(candidates: list[Candidate], score: np.ndarray, magnitude: np.ndarray) -> Choice:
+    order = np.argsort(score)[::-1]
+    best = candidates[order[0]]
+    runner_up = float(score[order[1]]) if len(order) > 1 else -np.inf
+    return Choice(best.incident, best.position, float(score[order[0]]), float(magnitude[order[0]]), runner_up)

@@ -49,6 +49,9 @@ FLOW_CHANNEL = 3
 MIN_CALIBRATION_SAMPLES = 1200
 STEP_RESPONSE_LENGTH = 8
 ISOLATION_PERIOD_S = 0.5
+#: The likelihood rule reports a position only when it beats the next one by this log-likelihood
+#: (a likelihood ratio of e³ ≈ 20): a wrong position sends a crew to the wrong place, null does not.
+LOCALIZATION_MARGIN_NATS = 3.0
 #: Settings a run may change without recalibrating (they do not enter thresholds).
 RUN_TIME_SETTINGS = ("detector", "isolation", "signature_set")
 
@@ -81,6 +84,7 @@ class Calibration:
     thresholds: dict[str, float]
     h0_band: dict[str, tuple[float, float]]
     n_h0_samples: int
+    localization_inflation: float = 1.0
     notices: tuple[str, ...] = ()
     rig: rigstate.RigStateSettings = field(default_factory=rigstate.RigStateSettings)
     reference_settings: ReferenceSettings = field(default_factory=ReferenceSettings)
@@ -182,6 +186,7 @@ class Diagnoser:
                     hs[key] = thresholds.fit_rate_threshold(v, fs, s.target_false_alarms_per_hour).h
                 else:
                     hs[key] = fits[key].threshold(p_fa)
+        inflation = _window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
         band = {}
         for c in estimates.columns:
             if c not in ("time_s", "adapting"):
@@ -204,6 +209,7 @@ class Diagnoser:
             thresholds=hs,
             h0_band=band,
             n_h0_samples=n_h0,
+            localization_inflation=inflation,
             rig=self.rig_settings,
             reference_settings=self.reference_settings,
             observer_settings=self.observer_settings,
@@ -407,6 +413,12 @@ class _Judge:
         self.l_i = linalg.cholesky(linalg.inv(cal.t_localization.S), lower=True)
         self.step_d = _step_response(cal.whitening_detection, n_d)
         self.step_i = _step_response(cal.whitening_localization, well.n_annulus)
+        # Long-run covariance of the Θ_I residuals: per-channel AR filters with innovation covariance
+        # Σ_e (the t law's covariance, S·ν/(ν−2)) give G⁻¹ Σ_e G⁻¹ with G = diag(1 − Σaᵢ).
+        t_i = cal.t_localization
+        innovations = t_i.S * (t_i.nu / (t_i.nu - 2.0) if t_i.nu > 2.0 else 1.0)
+        gain = np.clip(cal.whitening_localization.mean_step_gain, 1e-3, None)
+        self.long_run_cov_i = cal.localization_inflation * innovations / np.outer(gain, gain)
         # Type and position are re-decided every ISOLATION_PERIOD_S of an alarm and held between
         # (a decision costs a likelihood fit per candidate; an operator needs it at most twice a second).
         self._every = max(1, round(ISOLATION_PERIOD_S / cal.sample_period_s))
@@ -477,8 +489,9 @@ class _Judge:
             self._age = 0
         self._age += 1
         kind, position = self._last
-        magnitude = self._magnitude(kind, mean_change * noise[:n_d], q_p)
-        if not self.floors.reached(kind, magnitude, q_p):
+        change = mean_change * noise[:n_d]
+        magnitude = self._magnitude(kind, change, q_p)
+        if not self.floors.reached(kind, magnitude, q_p, self._bit_rise_bar(change, q_p)):
             return False, "", 0, np.nan
         return True, kind, position, magnitude
 
@@ -517,15 +530,21 @@ class _Judge:
         if self.s.isolation == "paper":
             choice = isolation.isolate_paper(residual[-m:, n_d:].mean(axis=0), candidates)
         else:
-            t = self.cal.t_localization
-            profile = isolation.step_profile(self.step_i, m)
-            choice = isolation.isolate_likelihood(
-                whitened[-m:, n_d:], t.mu, self.l_i, t.nu, profile, candidates
+            choice = isolation.isolate_window_mean(
+                residual[-m:, n_d:].mean(axis=0), self.long_run_cov_i / m, candidates
             )
+            if choice.margin < LOCALIZATION_MARGIN_NATS:
+                return 0
         return int(choice.position or 0)
 
     def _signatures(self) -> signatures.Signatures:
         return self.physics if self.s.signature_set == "physics" else self.paper
+
+    def _bit_rise_bar(self, mean_change: np.ndarray, q_p: float) -> float:
+        """Extra bit pressure loss at q_p that the θ_b change means (bar)."""
+        ref = self.cal.reference
+        relative_b = mean_change[1] / (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
+        return float(relative_b * ref.theta_bar[1] * (q_p / Q_REF_LPM) ** ref.friction_exponent)
 
     def _magnitude(self, kind: str, mean_change: np.ndarray, q_p: float) -> float:
         """Per-sample size in the event's unit (L/min, plugged area fraction, bar)."""
@@ -545,6 +564,23 @@ class _Judge:
         # pack-off: the extra annulus pressure loss at the current flow, in bar.
         theta_a = ref.theta_bar[2]
         return float(mean_change[2] / phi * theta_a * (q_p / Q_REF_LPM) ** ref.friction_exponent)
+
+
+def _window_mean_inflation(x: np.ndarray, white: WhiteningFilter, t: MultivariateT, window: int) -> float:
+    """How much more H0 window means of the Θ_I residuals spread than the AR(3) long-run variance says.
+
+    The third-order filters see a few seconds of memory; slow components (coloured transmitter noise,
+    the choke loop) make means over the localization window wander more. The ratio of the observed
+    variance of non-overlapping window means to the predicted one (median over channels, at least 1)
+    scales the covariance the localization rule uses, so that its margin is not overconfident.
+    """
+    n_blocks = len(x) // window
+    if n_blocks < 3:
+        return 1.0
+    means = x[: n_blocks * window].reshape(n_blocks, window, -1).mean(axis=1)
+    innovations = np.diag(t.S) * (t.nu / (t.nu - 2.0) if t.nu > 2.0 else 1.0)
+    predicted = innovations / np.clip(white.mean_step_gain, 1e-3, None) ** 2 / window
+    return float(max(1.0, np.median(means.var(axis=0, ddof=1) / predicted)))
 
 
 def _step_response(white: WhiteningFilter, p: int) -> np.ndarray:
