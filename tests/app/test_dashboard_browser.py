@@ -121,3 +121,26 @@ def test_a_broken_upload_is_explained_in_the_page(dash_duo, dash_app, free_port,
     assert "error" in dash_duo.find_element("#data-message").get_attribute("class")
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_upload_error.png"))
     assert _severe(dash_duo) == []
+
+
+def test_dragging_the_strip_sets_the_calibration_interval_and_the_link(dash_duo, dash_app, free_port):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    _start(dash_duo, dash_app, free_port, "/?log=loss_demo&cal=0:600")
+    _ready(dash_duo)
+    strip = dash_duo.find_element("#overview .nsewdrag")
+    width = strip.size["width"]
+    # From 20 % to 50 % of the 40-minute strip: about 8 to 20 minutes.
+    ActionChains(dash_duo.driver).move_to_element_with_offset(
+        strip, int(-0.3 * width), 0
+    ).click_and_hold().move_by_offset(int(0.15 * width), 0).move_by_offset(
+        int(0.15 * width), 0
+    ).release().perform()
+    start = _wait(
+        lambda: (v := dash_duo.find_element("#cal-start").get_attribute("value")) not in ("0", "") and v,
+        what="the interval to follow the drag",
+    )
+    end = float(dash_duo.find_element("#cal-end").get_attribute("value"))
+    assert 300 < float(start) < 700 < 1000 < end < 1400
+    _wait(lambda: f"cal={start}%3A" in dash_duo.driver.current_url, what="the link to carry the new interval")
+    assert _severe(dash_duo) == []
