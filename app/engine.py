@@ -1,11 +1,11 @@
 """The one seam between the dashboard and the drilldiag core: read logs, run diagnoses, cache results.
 
 Only ids and settings travel to the browser; the logs and diagnoses stay here, in a ``diskcache`` under
-``cache_dir`` keyed by a hash of the log's bytes, the calibration interval and the settings, so every
-worker process (and the background-callback processes) shares them and two sessions never mix: a session
-only ever holds the keys of what it asked for.
+``cache_dir`` keyed by a hash of the log's bytes, the calibration interval, the settings, the well file
+and the core's code, so every worker process (and the background-callback processes) shares them and
+two sessions never mix: a session only ever holds the keys of what it asked for.
 
-``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same five methods.
+``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import diskcache
 import numpy as np
 
+import drilldiag
 from drilldiag.errors import DrilldiagError, LogError
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis
@@ -159,6 +160,13 @@ class RunResult:
     band: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
+def core_fingerprint() -> str:
+    """Identity of the installed core code: a cached diagnosis from other code is never served."""
+    root = Path(drilldiag.__file__).parent
+    files = sorted(root.rglob("*.py")) + sorted(root.rglob("*.toml"))
+    return _digest(*(f"{p.relative_to(root)}:{p.stat().st_size}:{p.stat().st_mtime_ns}" for p in files))
+
+
 def _digest(*parts: bytes | str) -> str:
     h = hashlib.sha256()
     for part in parts:
@@ -196,6 +204,7 @@ class Engine:
         self.core = core or DrilldiagCore(self.well)
         self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
         self._memory = _Memory()
+        self._code = core_fingerprint()
 
     # -- logs ------------------------------------------------------------------------------------------
     def cases(self) -> list[Case]:
@@ -274,7 +283,13 @@ class Engine:
     # -- diagnoses -------------------------------------------------------------------------------------
     def run_key(self, log_id: str, interval_s: tuple[float, float], settings: DiagnoserSettings) -> str:
         content, _, _ = self._source(log_id)
-        return _digest(content, json.dumps([*interval_s]), json.dumps(settings.to_dict(), sort_keys=True))
+        return _digest(
+            self._code,
+            self.well.source,
+            content,
+            json.dumps([*interval_s]),
+            json.dumps(settings.to_dict(), sort_keys=True),
+        )
 
     def run(
         self,
