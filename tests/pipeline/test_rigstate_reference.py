@@ -1,0 +1,123 @@
+"""Rig-state machine and the operating-point reference: known sequences, guards, floors."""
+
+import numpy as np
+import pytest
+
+from drilldiag.detection.events import ReportingFloors
+from drilldiag.detection.isolation import Candidate, isolate_window_mean
+from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
+
+DT = 0.1
+
+
+def _states(q):
+    s = rigstate.RigStateSettings()
+    return rigstate.classify(np.asarray(q, float), np.ones(len(q), bool), s, DT)
+
+
+def test_a_pump_step_walks_ramp_settle_reference_then_circulating():
+    q = np.r_[np.full(1000, 1300.0), np.linspace(1300, 900, 200), np.full(1500, 900.0)]
+    st = _states(q)
+    s = rigstate.RigStateSettings()
+    # Start of the log: settle and reference before monitoring.
+    n_start = round((s.settle_s + s.reference_s) / DT)
+    assert set(st[:n_start]) <= {rigstate.SETTLING, rigstate.RE_REFERENCING}
+    assert st[n_start] == rigstate.CIRCULATING
+    ramp = np.flatnonzero(st == rigstate.PUMP_RAMP)
+    assert 1000 <= ramp[0] <= 1000 + 20 and ramp[-1] >= 1199 - 20  # the ramp is seen within 2 s
+    after = st[ramp[-1] + 1 :]
+    n_settle, n_ref = round(s.settle_s / DT), round(s.reference_s / DT)
+    assert set(after[:n_settle]) == {rigstate.SETTLING}
+    assert set(after[n_settle : n_settle + n_ref]) == {rigstate.RE_REFERENCING}
+    assert set(after[n_settle + n_ref :]) == {rigstate.CIRCULATING}
+
+
+def test_pumps_off_below_the_flow_floor_and_a_steady_pump_is_never_a_ramp():
+    rng = np.random.default_rng(0)
+    q = 1300 * (1 + 0.002 * rng.standard_normal(3000))  # stroke-counter noise 0.2 %
+    st = _states(q)
+    assert rigstate.PUMP_RAMP not in set(st)
+    st = _states(np.r_[np.full(700, 1300.0), np.zeros(300)])
+    assert set(st[-290:]) == {rigstate.PUMPS_OFF}
+
+
+def _model():
+    return ReferenceModel(
+        theta_bar=(2.0, 4.0, 0.6, -2.0, 0.15),
+        flow_channel=3,
+        q_bar=1000.0,
+        dq_per_q=-0.002,
+        friction_exponent=2.0,
+        short_sigma=(1e-3,) * 5,
+        step_spread=(1.0,) * 5,
+    )
+
+
+def _feed(tracker, raw, q, state, n):
+    return [tracker.push(np.asarray(raw, float), q, state) for _ in range(n)][-1]
+
+
+def test_reference_accepts_an_operating_shift_within_the_guard_and_rejects_an_incident():
+    model = _model()
+    tr = ReferenceTracker(model, ReferenceSettings(drift_time_s=1e12), DT)
+    # At 1500 L/min θ_d reads 0.02 bar·(1000/1500)² higher: a 0.02 bar zero offset, within 0.1 bar.
+    shifted = np.array(model.theta_bar) + np.array([0.02 / 2.25, 0, 0, 0, 0])
+    shifted[3] = model.dq_per_q * 1500
+    _feed(tr, shifted, 1500.0, rigstate.RE_REFERENCING, 300)
+    x = _feed(tr, shifted, 1500.0, rigstate.CIRCULATING, 1)
+    assert np.allclose(x, 0.0, atol=1e-12) and tr.rejected_references == 0
+    # A 60 L/min loss that began during the ramp: more than the 5 + 2 % · 500 L/min flow guard.
+    lossy = shifted.copy()
+    lossy[3] -= 60.0
+    _feed(tr, lossy, 1500.0, rigstate.RE_REFERENCING, 300)
+    x = _feed(tr, lossy, 1500.0, rigstate.CIRCULATING, 1)
+    assert tr.rejected_references == 1
+    # Noise-free input: the noise ratio sits at its lower bound and scales the residual by 1/0.5.
+    assert x[3] * tr.noise[3] == pytest.approx(-60.0 / model.q_bar)
+
+
+def test_noise_ratio_rescales_residuals_of_a_noisier_plateau():
+    model = _model()
+    rng = np.random.default_rng(1)
+    tr = ReferenceTracker(model, ReferenceSettings(drift_time_s=1e12), DT)
+    mu = np.array(model.prediction(1000.0))
+    for _ in range(300):
+        tr.push(
+            mu + 2.0 * rng.standard_normal(5) * np.array(model.theta_bar) * 0.1,
+            1000.0,
+            rigstate.RE_REFERENCING,
+        )
+    tr.push(mu, 1000.0, rigstate.CIRCULATING)
+    # Mean |Δx| of white noise of std σ is 2σ/sqrt(pi); H0 spread was 1.0 in these units.
+    expected = 2 * 0.2 * 2 / np.sqrt(np.pi)
+    assert np.all(tr.noise >= 0.5) and np.all(tr.noise <= 4.0)
+    assert tr.noise[0] == pytest.approx(max(0.5, expected), rel=0.15)
+
+
+def test_reporting_floors():
+    f = ReportingFloors()
+    assert not f.reached("lost_circulation", 9.0, 500.0, 0.0)
+    assert f.reached("lost_circulation", 12.0, 500.0, 0.0)
+    assert not f.reached("lost_circulation", 12.0, 1500.0, 0.0)  # 1 % of 1500 L/min is 15
+    assert not f.reached("bit_plugging", 0.03, 400.0, 0.05)  # too little bit pressure change
+    assert f.reached("bit_plugging", 0.03, 1300.0, 0.3)
+    assert not f.reached("pack_off", 0.05, 1300.0, 0.0)
+    assert not f.reached("gas_influx", float("nan"), 1300.0, 0.0)
+
+
+def test_window_mean_rule_brute_force():
+    rng = np.random.default_rng(2)
+    cov = np.array([[2.0, 0.3], [0.3, 1.0]])
+    cands = [Candidate("a", 1, np.array([1.0, 0.0])), Candidate("a", 2, np.array([1.0, 1.0]))]
+    m = np.array([0.8, 0.9]) + 0.01 * rng.standard_normal(2)
+    choice = isolate_window_mean(m, cov, cands)
+    inv = np.linalg.inv(cov)
+    gains = []
+    for c in cands:
+        vs = np.linspace(0, 3, 30001)
+        ll = [-(m - v * c.direction) @ inv @ (m - v * c.direction) / 2 + m @ inv @ m / 2 for v in vs]
+        gains.append(max(ll))
+    assert choice.position == 1 + int(np.argmax(gains))
+    assert choice.score == pytest.approx(max(gains), abs=1e-6)
+    assert choice.margin == pytest.approx(abs(gains[1] - gains[0]), abs=1e-6)
