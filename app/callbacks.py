@@ -1,12 +1,14 @@
 """Callbacks, registered on the app passed in (never the global registry: see docs/dashboard.md).
 
-Every callback that touches user input catches DrilldiagError and shows its message in the page.
+Callbacks that take user input show a DrilldiagError in its own words and anything else as a one-line
+internal error (traceback to the server log), never a traceback in the page.
 """
 
 from __future__ import annotations
 
 import base64
 import binascii
+import logging
 import math
 
 import numpy as np
@@ -44,10 +46,20 @@ SETTINGS_FIELDS = (
 REVIEW_GRAPHS = ("fig-measured", "fig-params", "fig-stats")
 BACKGROUND_POLL_MS = 250
 SELECT_LOG_OUTPUTS = 8 + len(SETTINGS_OUTPUTS)
+logger = logging.getLogger(__name__)
 
 
 def _message(text: str, kind: str = "error") -> dict:
     return {"children": text, "className": f"message {kind}"}
+
+
+def plain_error(exc: Exception) -> str:
+    """A user's problem (DrilldiagError) in its own words; anything else as a one-line internal error,
+    with the traceback in the server log and never in the page."""
+    if isinstance(exc, DrilldiagError):
+        return str(exc)
+    logger.error("dashboard: unexpected error", exc_info=exc)
+    return f"Internal error ({type(exc).__name__}: {exc}). The details are in the server log."
 
 
 def decode_upload(contents: str, filename: str) -> bytes:
@@ -138,8 +150,8 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
             if log_id and trigger in ("log", "url", None):
                 notices = engine.log(log_id).notices
                 message = _message(" ".join(notices), "ok") if notices else message
-        except DrilldiagError as exc:
-            error = _message(str(exc))
+        except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
+            error = _message(plain_error(exc))
             return (
                 no_update,
                 bundled + uploaded,
@@ -241,9 +253,9 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
             key = engine.run(
                 log_id, (float(start), float(end)), settings, progress=lambda s: set_progress((s,))
             )
-        except DrilldiagError as exc:
+        except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
             set_progress(("",))
-            return None, str(exc), "message error"
+            return None, plain_error(exc), "message error"
         set_progress(("",))
         n = len(engine.result(key).diagnosis.events)
         return ({"key": key, "log": log_id}, f"Diagnosis ready: {n} event{'s' * (n != 1)}.", "message ok")

@@ -156,3 +156,15 @@ def test_two_sessions_on_different_logs_see_only_their_own_run(call, dash_app, r
     theirs = call("events-table.children", {"run.data": other}, ["run.data"])
     assert mine["time-slider"]["max"] == pytest.approx(2399.9)
     assert theirs["time-slider"]["max"] < 200.0, "the other session's log is its own, shorter one"
+
+
+def test_an_unexpected_failure_is_one_plain_line(call, fake_core, monkeypatch):
+    def broken(source, name):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr(fake_core, "read_log", broken)
+    out = call(
+        SELECT_LOG, {"upload.contents": _data_url(b"x"), "upload.filename": "odd.csv"}, ["upload.contents"]
+    )
+    message = out["data-message"]["children"]
+    assert message.startswith("Internal error (ZeroDivisionError") and "Traceback" not in message
