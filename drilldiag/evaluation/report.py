@@ -215,10 +215,15 @@ def plot_confusion(confusion: pd.DataFrame, variant: str, path: Path, images: li
     _save(fig, path, images)
 
 
-def plot_detectability(grid: pd.DataFrame, path: Path, images: list[Path]) -> None:
+def plot_detectability(grid: pd.DataFrame, magnitudes: dict, path: Path, images: list[Path]) -> None:
+    """Smallest detected magnitude against N_D: colour = P_FA, line style = detector; the grid's
+    smallest magnitude is drawn where P_D ≥ 0.9 already there, nothing where it is never reached."""
     types = _types(grid)
-    fig, axes = plt.subplots(1, len(types), figsize=(3.1 * len(types), 3.1), squeeze=False)
-    styles = {"t": "-", "gaussian": "--", "univariate": ":"}
+    fig, axes = plt.subplots(1, len(types), figsize=(3.1 * len(types), 3.6), squeeze=False)
+    styles = {"t": "o-", "gaussian": "s--", "univariate": "^:"}
+    p_fas = sorted(grid["p_fa"].unique())
+    colours = dict(zip(p_fas, plt.get_cmap("viridis")(np.linspace(0.1, 0.85, len(p_fas))), strict=True))
+    windows = np.sort(grid["window"].unique())
     for ax, kind in zip(axes[0], types, strict=True):
         sub = grid[grid["type"] == kind]
         for (detector, p_fa), line in sub.groupby(["detector", "p_fa"]):
@@ -226,17 +231,28 @@ def plot_detectability(grid: pd.DataFrame, path: Path, images: list[Path]) -> No
             ax.plot(
                 line["window"],
                 line["smallest_detectable"],
-                "o" + styles.get(detector, "-"),
+                styles.get(detector, "o-"),
+                color=colours[p_fa],
+                ms=4,
                 label=f"{detector}, P_FA {p_fa:.0e}",
             )
         ax.set_xscale("log")
+        ax.set_xticks(windows, [str(int(w)) for w in windows], fontsize=8)
         ax.set_yscale("log")
+        ticks = magnitudes[kind]
+        ax.set_yticks(ticks, [f"{m:g}" for m in ticks], fontsize=8)
+        ax.set_ylim(ticks[0] / 1.2, ticks[-1] * 1.2)
+        ax.minorticks_off()
         ax.set_title(kind.replace("_", " "), fontsize=10)
         ax.set_xlabel("N_D (samples)")
         ax.grid(alpha=0.3, which="both")
         ax.set_ylabel(f"smallest with P_D ≥ 0.9 ({sub['unit'].iloc[0]})", fontsize=8)
-    axes[0][0].legend(fontsize=6)
-    _save(fig, path, images)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 9), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    images.append(path)
 
 
 def _who(row) -> str:
@@ -519,7 +535,9 @@ def write_report(
         ]
     if "detectability" in tables:
         grid = tables["detectability"]
-        plot_detectability(grid, image_dir / "eval_detectability.png", images)
+        outcomes = tables["detection_outcomes"]
+        grids = {k: np.sort(g["magnitude"].unique()) for k, g in outcomes.groupby("type")}
+        plot_detectability(grid, grids, image_dir / "eval_detectability.png", images)
         wide = grid.pivot_table(
             index=["detector", "window", "p_fa"], columns="type", values="label", aggfunc="first"
         ).reset_index()
