@@ -98,3 +98,10 @@ def test_runner_resumes_without_redoing_finished_runs(tmp_path):
             assert path.stat().st_mtime_ns == stamps[path.name]
     assert json.loads(runner.result_path(tmp_path, runs[4]).read_text())["run"] == {"x": 4}
     assert not list((tmp_path / "runs").glob("*.tmp*"))
+
+
+def test_report_only_without_finished_runs_is_a_plain_error(tmp_path, capsys):
+    from drilldiag.cli import main
+
+    assert main(["evaluate", "small", "--results", str(tmp_path), "--report-only"]) == 2
+    assert "no finished runs of spec 'small'" in capsys.readouterr().err
