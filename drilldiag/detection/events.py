@@ -13,7 +13,8 @@ Rules (documented for operators):
 * The event's type is the type isolated most often over its samples; its position is the position
   located most often among samples where localization succeeded, provided localization succeeded on at
   least ``min_located_share`` of the event's samples of that type (null otherwise, and for types without
-  a position: a position seen in a few samples of a long event is a guess, not a location); its magnitude is the median of the per-sample magnitude estimates of that type.
+  a position: a position seen in a few samples of a long event is a guess, not a location); its
+  magnitude is the median of the per-sample magnitude estimates of that type.
 * start_s is the first alarm sample, end_s the last.
 """
 
