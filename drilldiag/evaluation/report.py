@@ -286,7 +286,7 @@ def _fa_sentence(row) -> str:
     )
 
 
-def _claims(tables: dict[str, pd.DataFrame], confusion_run: str | None) -> list[str]:
+def _claims(tables: dict[str, pd.DataFrame]) -> list[str]:
     """Plain statements comparing the paper's claims with the numbers."""
     fa = tables["false_alarms"]
     lines = [_fa_sentence(row) for row in fa[fa["base"]].itertuples()]
@@ -319,17 +319,24 @@ def _claims(tables: dict[str, pd.DataFrame], confusion_run: str | None) -> list[
             f"P_D over all incidents: {parts}. The claim that the t-GLRT is superior {verdict}."
         )
     conf = tables.get("confusion", pd.DataFrame())
-    if not conf.empty and confusion_run is not None:
-        sub = conf[conf["variant"] == confusion_run].set_index("true_type").drop(columns="variant")
+    for name in [] if conf.empty else conf["variant"].unique():
+        sub = conf[conf["variant"] == name].set_index("true_type").drop(columns="variant")
         detected = sub.drop(columns=metrics.MISSED).sum(axis=1)
         right = pd.Series({t: sub.loc[t, t] if t in sub.columns else 0 for t in sub.index})
         share = (right / detected.replace(0, np.nan)).dropna()
+        overall = right.sum() / detected.sum() if detected.sum() else float("nan")
         parts = ", ".join(f"{t.replace('_', ' ')} {_fmt(v, 2)}" for t, v in share.items())
+        good = [t.replace("_", " ") for t, v in share.items() if v >= 0.9]
+        bad = [t.replace("_", " ") for t, v in share.items() if v < 0.9]
+        verdict = (
+            "the paper's claim of correct isolation holds for every type"
+            if not bad
+            else f"the paper's claim of correct isolation holds for {', '.join(good) or 'no type'} and not for "
+            f"{', '.join(bad)} (share below 0.9)"
+        )
         lines.append(
-            f"- **Isolation of the type (run {confusion_run}):** share of detected incidents whose first "
-            f"event has the right type: {parts}. The paper isolates the type correctly on its recorded "
-            "cases; on our "
-            "grid that holds for the types with a share near 1 and not for the others."
+            f"- **Isolation of the type, run {name}:** a share {_fmt(overall, 2)} of the detected incidents "
+            f"get the right type from their first event ({parts}): {verdict}."
         )
     notices = tables.get("notices", pd.DataFrame())
     if not notices.empty:
@@ -503,13 +510,11 @@ def write_report(
             "",
             _markdown(tables["equal_rate"]),
         ]
-    confusion_run = None
     if "confusion" in tables:
         conf = tables["confusion"]
         for name in conf["variant"].unique():
             path = image_dir / f"eval_confusion_{name.replace('/', '_')}.png"
             plot_confusion(conf, name, path, images)
-        confusion_run = conf["variant"].iloc[0]
         out += [
             "## Type confusion",
             "",
@@ -556,7 +561,7 @@ def write_report(
             "",
             _markdown(wide),
         ]
-    out += ["## The paper's claims on our data", "", *_claims(tables, confusion_run), ""]
+    out += ["## The paper's claims on our data", "", *_claims(tables), ""]
     out += ["## How far to trust these figures", "", *CAVEATS, ""]
     doc_path.write_text("\n".join(out) + "\n", encoding="utf-8")
     return images
