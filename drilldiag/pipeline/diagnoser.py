@@ -183,7 +183,7 @@ class Diagnoser:
                 key = name if values.ndim == 1 else f"{name}_{DETECTION_CHANNELS[c]}"
                 fits[key] = thresholds.fit_weibull(v)
                 if s.threshold_method == "rate" and not name.startswith("loc"):
-                    hs[key] = thresholds.fit_rate_threshold(v, fs, s.target_false_alarms_per_hour).h
+                    hs[key] = _rate_threshold(v, fs, s.target_false_alarms_per_hour, log.source)
                 else:
                     hs[key] = fits[key].threshold(p_fa)
         inflation = _window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
@@ -564,6 +564,24 @@ class _Judge:
         # pack-off: the extra annulus pressure loss at the current flow, in bar.
         theta_a = ref.theta_bar[2]
         return float(mean_change[2] / phi * theta_a * (q_p / Q_REF_LPM) ** ref.friction_exponent)
+
+
+#: Base quantiles tried in turn by the rate calibration: the highest that leaves enough clusters.
+RATE_BASE_QUANTILES = (0.99, 0.98, 0.95, 0.9)
+
+
+def _rate_threshold(g: np.ndarray, fs: float, target: float, source: str) -> float:
+    """Peaks-over-threshold h for ``target`` alarms per hour, from the highest workable base quantile."""
+    last = None
+    for q in RATE_BASE_QUANTILES:
+        try:
+            return thresholds.fit_rate_threshold(g, fs, target, base_quantile=q).h
+        except CalibrationError as exc:
+            last = exc
+    raise CalibrationError(
+        f"{source}: the rate-targeted threshold needs a longer incident-free interval ({last}); "
+        "use about an hour of H0 data, or --threshold-method weibull"
+    )
 
 
 def _window_mean_inflation(x: np.ndarray, white: WhiteningFilter, t: MultivariateT, window: int) -> float:
