@@ -26,7 +26,7 @@ The rules, in the order they are applied (docs/evaluation.md repeats them):
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, astuple, dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy import stats
@@ -225,14 +225,12 @@ def predicted_rate_clustered(p_fa: float, sample_rate_hz: float, extremal_index:
 def alarm_starts(time_s: np.ndarray, g: np.ndarray, level: float, rules: EventRules) -> np.ndarray:
     """Indices where the Diagnoser's event builder would open an event if g > level were its alarm.
 
-    The stretches come from drilldiag.detection.events.alarm_stretches with the rules' own fields (merge
-    gap, and confirmation time where the event rules have one), so the counting here follows the event
-    rules as they change. NaN in g (monitoring off) counts as below the level.
+    The stretches come from drilldiag.detection.events.alarm_stretches with the rules' merge gap and
+    confirmation time, as build_events calls it. NaN in g (monitoring off) counts as below the level.
     """
     t = np.asarray(time_s, dtype=float)
     above = np.nan_to_num(np.asarray(g, dtype=float), nan=-np.inf) > level
-    # EventRules' fields are alarm_stretches' parameters after (alarm, time_s), in order
-    stretches = alarm_stretches(above, t, *astuple(rules))
+    stretches = alarm_stretches(above, t, rules.merge_gap_s, rules.confirm_s)
     return np.array([first for first, _ in stretches], dtype=int)
 
 

@@ -331,8 +331,8 @@ def _claims(tables: dict[str, pd.DataFrame]) -> list[str]:
         verdict = (
             "the paper's claim of correct isolation holds for every type"
             if not bad
-            else f"the paper's claim of correct isolation holds for {', '.join(good) or 'no type'} and not for "
-            f"{', '.join(bad)} (share below 0.9)"
+            else "the paper's claim of correct isolation holds for "
+            f"{', '.join(good) or 'no type'} and not for {', '.join(bad)} (share below 0.9)"
         )
         lines.append(
             f"- **Isolation of the type, run {name}:** a share {_fmt(overall, 2)} of the detected incidents "

@@ -1,6 +1,6 @@
 """Scoring rules of drilldiag.evaluation.metrics on hand-made events and truths."""
 
-from dataclasses import astuple, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -22,10 +22,8 @@ from drilldiag.evaluation.metrics import (
 )
 from drilldiag.pipeline.results import Event
 
-# merge gaps without confirmation (EventRules' other fields at their "off" value), to test merging alone
-GAP_1S = replace(
-    EventRules(), merge_gap_s=1.0, **({"confirm_s": 0.0} if hasattr(EventRules(), "confirm_s") else {})
-)
+# merge gaps without confirmation, to test merging alone
+GAP_1S = replace(EventRules(), merge_gap_s=1.0, confirm_s=0.0)
 GAP_3S = replace(GAP_1S, merge_gap_s=3.0)
 LOSS = Incident("lost_circulation", 2, 1000.0, 1300.0, 200.0, "lpm")
 
@@ -124,7 +122,7 @@ def test_alarm_starts_are_the_event_builders_stretch_starts_with_nan_below():
     rules = EventRules()
     for level in (0.5, 1.5, 2.5):
         above = np.nan_to_num(g, nan=-np.inf) > level
-        reference = [first for first, _ in alarm_stretches(above, t, *astuple(rules))]
+        reference = [first for first, _ in alarm_stretches(above, t, rules.merge_gap_s, rules.confirm_s)]
         assert alarm_starts(t, g, level, rules).tolist() == reference
         assert not np.isnan(g[alarm_starts(t, g, level, rules)]).any()
 
