@@ -71,6 +71,19 @@ def test_open_a_case_review_it_and_jump_to_an_event(dash_duo, dash_app, free_por
     _wait(lambda: _x_range(dash_duo, "fig-measured") == moved, what="all plots to follow")
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_review_event.png"))
 
+    # A zoom (as a mouse drag would do) brings back the data of that minute at full detail.
+    dash_duo.driver.execute_script(
+        "Plotly.relayout(document.querySelector('#fig-stats .js-plotly-plot'), {'xaxis.range': [21, 22]})"
+    )
+    shown = _wait(
+        lambda: dash_duo.driver.execute_script(
+            "const x = document.querySelector('#fig-measured .js-plotly-plot').data[0].x;"
+            " return x[0] > 20.9 && x[x.length - 1] < 22.1 ? x.length : 0"
+        ),
+        what="re-downsampled data",
+    )
+    assert shown >= 590, "one minute at 10 Hz is 600 samples, all shown once zoomed in"
+
     _open_tab(dash_duo, "Schematic")
     dash_duo.wait_for_contains_text("#schematic-time", "Lost circulation at position 2", timeout=TIMEOUT)
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_schematic.png"))
