@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 #: Okabe-Ito colours (readable with the common colour-vision deficiencies), one per incident type.
 EVENT_COLOURS: dict[str, str] = {
     "lost_circulation": "#E69F00",
@@ -35,6 +37,15 @@ def event_name(kind: str) -> str:
 
 def unit_name(unit: str) -> str:
     return UNIT_NAMES.get(unit, unit)
+
+
+def magnitude(value: float | None, unit: str) -> str:
+    """An event's magnitude with its unit; fractions (e.g. of the bit's nozzle area) as percent."""
+    if value is None or not math.isfinite(value):
+        return "-"
+    if unit == "fraction":
+        return f"{100 * value:.3g} %"
+    return f"{value:.3g} {unit_name(unit)}".strip()
 
 
 def clock(seconds: float) -> str:

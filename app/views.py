@@ -67,14 +67,12 @@ def event_window(event: Event, log_span_s: tuple[float, float]) -> tuple[float, 
 
 
 def position_text(event: Event, segment_bounds_m) -> str:
+    if event.type == "bit_plugging":
+        return "at the bit"
     if not event.position:
         return "not located"
     a, b = segment_bounds_m[event.position - 1]
     return f"{event.position} ({a:g}-{b:g} m from the bit)"
-
-
-def magnitude_text(value: float | None, unit: str) -> str:
-    return "-" if value is None or not np.isfinite(value) else f"{value:.3g} {style.unit_name(unit)}"
 
 
 def events_table(
@@ -95,7 +93,7 @@ def events_table(
                 html.Td(position_text(e, segment_bounds_m)),
                 html.Td(style.clock(e.start_s)),
                 html.Td(f"{e.duration_s:.1f} s"),
-                html.Td(magnitude_text(e.magnitude, e.magnitude_unit)),
+                html.Td(style.magnitude(e.magnitude, e.magnitude_unit)),
             ],
         )
         for i, e in enumerate(events)

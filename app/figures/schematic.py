@@ -42,7 +42,7 @@ class SchematicState:
         if self.position:
             text += f" at position {self.position}"
         if self.magnitude is not None:
-            text += f", magnitude {self.magnitude:.3g} {style.unit_name(self.magnitude_unit)}"
+            text += f", magnitude {style.magnitude(self.magnitude, self.magnitude_unit)}"
         return text
 
 

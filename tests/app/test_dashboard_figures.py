@@ -54,6 +54,8 @@ def test_event_colours_cover_every_incident_type_and_differ():
     assert set(style.EVENT_COLOURS) == set(INCIDENT_TYPES) == set(style.EVENT_NAMES)
     assert len(set(style.EVENT_COLOURS.values())) == len(INCIDENT_TYPES)
     assert style.clock(3725.4) == "01:02:05"
+    assert style.magnitude(0.399, "fraction") == "39.9 %" and style.magnitude(120.0, "lpm") == "120 L/min"
+    assert style.magnitude(None, "lpm") == "-" and style.magnitude(3.0, "bar") == "3 bar"
 
 
 def test_measured_figure_pairs_each_channel_with_its_estimate(case):
