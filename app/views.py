@@ -75,9 +75,7 @@ def position_text(event: Event, segment_bounds_m) -> str:
     return f"{event.position} ({a:g}-{b:g} m from the bit)"
 
 
-def events_table(
-    events: tuple[Event, ...], segment_bounds_m, selected: int | None = None
-) -> html.Table | html.P:
+def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | html.P:
     if not events:
         return html.P("No events: the detection statistic stayed below its threshold.", className="hint")
     header = html.Tr([html.Th(h) for h in ("", "Type", "Position", "Start", "Duration", "Magnitude")])
@@ -85,7 +83,7 @@ def events_table(
         html.Tr(
             id={"type": "event-row", "index": i},
             n_clicks=0,
-            className="event-row selected" if i == selected else "event-row",
+            className="event-row",
             title="Show this event in every plot",
             children=[
                 html.Td(html.Span(className="swatch", style={"background": style.event_colour(e.type)})),
