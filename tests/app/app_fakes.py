@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -98,8 +99,9 @@ def _moving_glrt(z: np.ndarray, window: int) -> np.ndarray:
 class FakeCore:
     """The Core protocol of app.engine with toy numerics; counts diagnoses to check the cache."""
 
-    def __init__(self) -> None:
+    def __init__(self, delay_s: float = 0.0) -> None:
         self.diagnoses = 0
+        self.delay_s = delay_s  # a slow diagnosis, to test progress and cancel
 
     def read_log(self, source, name: str) -> Log:
         raw = source.read_bytes() if isinstance(source, Path) else source
@@ -126,6 +128,7 @@ class FakeCore:
 
     def diagnose(self, log: Log, interval_s, settings: DiagnoserSettings):
         self.diagnoses += 1
+        time.sleep(self.delay_s)
         t = log.time_s
         smooth = lambda y: pd.Series(y).ewm(alpha=0.2).mean().to_numpy()  # noqa: E731
         dq = smooth(log.column(columns.PUMP_FLOW) - log.column(columns.CHOKE_FLOW))

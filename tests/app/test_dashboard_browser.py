@@ -157,3 +157,20 @@ def test_dragging_the_strip_sets_the_calibration_interval_and_the_link(dash_duo,
     assert 300 < float(start) < 700 < 1000 < end < 1400
     _wait(lambda: f"cal={start}%3A" in dash_duo.driver.current_url, what="the link to carry the new interval")
     assert _severe(dash_duo) == []
+
+
+def test_a_long_diagnosis_shows_progress_and_can_be_cancelled(dash_duo, sample_dir, tmp_path, free_port):
+    from app_fakes import FakeCore
+
+    from app import create_app
+
+    app = create_app(sample_dir, tmp_path / "slow-cache", core=FakeCore(delay_s=60.0))
+    _start(dash_duo, app, free_port, "/?log=loss_demo&cal=0:600")
+    cancel = dash_duo.find_element("#cancel-button")
+    _wait(lambda: cancel.is_enabled(), what="the run to start")
+    assert not dash_duo.find_element("#run-button").is_enabled(), "no second run while one is going"
+    dash_duo.wait_for_contains_text("#run-progress", "Calibrating", timeout=TIMEOUT)
+    cancel.click()
+    _wait(lambda: dash_duo.find_element("#run-button").is_enabled(), what="the run to stop")
+    assert "Diagnosis ready" not in dash_duo.find_element("#run-status").text
+    assert _severe(dash_duo) == []
