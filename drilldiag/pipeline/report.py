@@ -22,7 +22,8 @@ def format_magnitude(event: Event) -> str:
         return "-"
     if event.magnitude_unit == "fraction":
         return f"{100 * event.magnitude:.0f} % {UNIT_LABELS['fraction']}"
-    return f"{event.magnitude:.3g} {UNIT_LABELS.get(event.magnitude_unit, event.magnitude_unit)}"
+    value = f"{event.magnitude:.0f}" if abs(event.magnitude) >= 100 else f"{event.magnitude:.3g}"
+    return f"{value} {UNIT_LABELS.get(event.magnitude_unit, event.magnitude_unit)}"
 
 
 def format_clock(seconds: float) -> str:
@@ -46,7 +47,7 @@ def events_table(events: tuple[Event, ...]) -> str:
         for e in events
     ]
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) for r in (header, *rows)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (header, *rows)]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
 

@@ -1,0 +1,43 @@
+"""`drilldiag diagnose`: DESIGN §3.3 JSON, the human table, and plain errors with exit status 2."""
+
+import json
+
+from drilldiag.cli import main
+from drilldiag.logs import write_log
+
+
+def test_diagnose_writes_the_design_json_and_a_table(tmp_path, loss_log, capsys):
+    log_path = write_log(loss_log, tmp_path / "loss.csv")
+    out = tmp_path / "events.json"
+    code = main(
+        [
+            "diagnose",
+            str(log_path),
+            "--calibration",
+            "0:600",
+            "--window-localization",
+            "200",
+            "--json",
+            str(out),
+        ]
+    )
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "lost circulation" in printed and "L/min" in printed
+    payload = json.loads(out.read_text())
+    assert set(payload) >= {"events", "settings", "thresholds"}
+    (event,) = [e for e in payload["events"] if e["type"] == "lost_circulation"]
+    assert set(event) >= {"type", "position", "start_s", "end_s", "magnitude", "magnitude_unit"}
+    assert payload["settings"]["calibration"] == [0.0, 600.0]
+    assert payload["settings"]["window_localization"] == 200
+    assert payload["thresholds"]["det_t"] > 0
+
+
+def test_bad_interval_and_short_calibration_are_plain_errors(tmp_path, loss_log, capsys):
+    log_path = write_log(loss_log, tmp_path / "loss.csv")
+    assert main(["diagnose", str(log_path), "--calibration", "0-600"]) == 2
+    assert "START:END" in capsys.readouterr().err
+    assert main(["diagnose", str(log_path), "--calibration", "0:60"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "Traceback" not in err and "loss.csv" in err
+    assert main(["diagnose", str(tmp_path / "missing.csv"), "--calibration", "0:600"]) == 2
