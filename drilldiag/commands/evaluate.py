@@ -87,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         "workers": args.workers,
         "results": str(results),
         "code": _code_version(),
+        "report_only": args.report_only,
     }
     images = write_report(tables, spec, meta, report, report.parent / "img")
     print(
