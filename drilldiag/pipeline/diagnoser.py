@@ -143,7 +143,13 @@ class Diagnoser:
         estimates = observer.run(head).frame
         raw = _raw_channels(estimates, self.well.n_annulus)
         q_p = head.column(columns.PUMP_FLOW)
-        state = rigstate.classify(q_p, _observer_ok(estimates, raw), self.rig_settings, head.sample_period_s)
+        state = rigstate.classify(
+            q_p,
+            _observer_ok(estimates, raw),
+            self.rig_settings,
+            head.sample_period_s,
+            head.column(columns.BACKPRESSURE_PUMP_FLOW),
+        )
         in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
         n_h0 = int(in_h0.sum())
         needed = max(MIN_CALIBRATION_SAMPLES, 2 * self.settings.window_localization)
@@ -262,7 +268,13 @@ class Diagnoser:
         estimates = observer.run(log).frame
         raw = _raw_channels(estimates, self.well.n_annulus)
         q_p = log.column(columns.PUMP_FLOW)
-        state = rigstate.classify(q_p, _observer_ok(estimates, raw), cal.rig, log.sample_period_s)
+        state = rigstate.classify(
+            q_p,
+            _observer_ok(estimates, raw),
+            cal.rig,
+            log.sample_period_s,
+            log.column(columns.BACKPRESSURE_PUMP_FLOW),
+        )
         residual, noise = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
         segments = _runs(np.all(np.isfinite(residual), axis=1))
         n_d = len(DETECTION_CHANNELS)

@@ -1,14 +1,14 @@
 """Rig state from the commanded inputs: when the diagnosis may watch, and when it must re-reference.
 
-Only the pump flow q_p and the observer's own condition (8) decide the rig state: both are set by the
-crew or by physics that no incident changes. Choke pressure and opening are *not* used, because the MPD
-choke controller answers every incident (a loss closes the choke, an influx opens it), so a rule on them
-would mute exactly what must be seen.
+Only the pump flows (rig pump q_p and back-pressure pump q_bpp) and the observer's own condition (8)
+decide the rig state: all are set by the crew or by physics that no incident changes. Choke pressure
+and opening are *not* used, because the MPD choke controller answers every incident (a loss closes the
+choke, an influx opens it), so a rule on them would mute exactly what must be seen.
 
 States, in the order a pump-rate change walks through them:
 
 * ``circulating`` — steady flow, observer adapting: detection is on.
-* ``pump_ramp`` — the filtered pump flow is moving (|Δq̄_p| over ``ramp_window_s`` above
+* ``pump_ramp`` — a filtered pump flow is moving (|Δq̄_p| or |Δq̄_bpp| over ``ramp_window_s`` above
   ``ramp_threshold``): detection off, GLRT windows restart afterwards.
 * ``settling`` — ``settle_s`` after a ramp ends: the choke controller and the observer's adaptation
   settle (the loop's hydraulic time constants are ~1 s; the choke loop and adaptation take ~10-20 s).
@@ -66,21 +66,24 @@ class RigStateMachine:
         self.reset()
 
     def reset(self) -> None:
-        self._raw: deque[float] = deque(maxlen=self._n_smooth)
-        self._smooth: deque[float] = deque(maxlen=self._n_lag + 1)
+        self._raw: deque[tuple[float, float]] = deque(maxlen=self._n_smooth)
+        self._smooth: deque[tuple[float, float]] = deque(maxlen=self._n_lag + 1)
         self._state = PUMPS_OFF
         self._countdown = 0
         self._first = True
 
-    def push(self, q_p: float, observer_ok: bool) -> str:
+    def push(self, q_p: float, observer_ok: bool, q_bpp: float = 0.0) -> str:
         s = self.settings
-        if not np.isfinite(q_p):
-            q_p = 0.0
-        self._raw.append(q_p)
-        q_bar = sum(self._raw) / len(self._raw)
-        self._smooth.append(q_bar)
-        moving = len(self._smooth) > 1 and abs(self._smooth[-1] - self._smooth[0]) > max(
-            s.ramp_threshold_lpm, s.ramp_threshold_fraction * abs(q_bar)
+        q_p = q_p if np.isfinite(q_p) else 0.0
+        q_bpp = q_bpp if np.isfinite(q_bpp) else 0.0
+        self._raw.append((q_p, q_bpp))
+        q_bar = sum(r[0] for r in self._raw) / len(self._raw)
+        bpp_bar = sum(r[1] for r in self._raw) / len(self._raw)
+        self._smooth.append((q_bar, bpp_bar))
+        limit = max(s.ramp_threshold_lpm, s.ramp_threshold_fraction * abs(q_bar))
+        first, last = self._smooth[0], self._smooth[-1]
+        moving = len(self._smooth) > 1 and (
+            abs(last[0] - first[0]) > limit or abs(last[1] - first[1]) > limit
         )
         if q_bar < s.min_flow_lpm or not observer_ok:
             self._state = PUMPS_OFF
@@ -100,7 +103,16 @@ class RigStateMachine:
         return self._state
 
 
-def classify(q_p: np.ndarray, observer_ok: np.ndarray, settings: RigStateSettings, dt: float) -> np.ndarray:
+def classify(
+    q_p: np.ndarray,
+    observer_ok: np.ndarray,
+    settings: RigStateSettings,
+    dt: float,
+    q_bpp: np.ndarray | None = None,
+) -> np.ndarray:
     """Rig state of every sample (batch form of :class:`RigStateMachine`, same numbers)."""
     machine = RigStateMachine(settings, dt)
-    return np.array([machine.push(float(q), bool(ok)) for q, ok in zip(q_p, observer_ok, strict=True)])
+    bpp = np.zeros(len(q_p)) if q_bpp is None else q_bpp
+    return np.array(
+        [machine.push(float(q), bool(ok), float(b)) for q, ok, b in zip(q_p, observer_ok, bpp, strict=True)]
+    )

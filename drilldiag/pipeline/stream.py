@@ -99,7 +99,7 @@ class DiagnosisStream:
         raw = _raw_row(est, self.well.n_annulus)
         q_p = float(sample[columns.PUMP_FLOW])
         ok = bool(est["adapting"]) and bool(np.all(np.isfinite(raw)))
-        state = self._rig.push(q_p, ok)
+        state = self._rig.push(q_p, ok, float(sample.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)))
         x = self._tracker.push(raw, q_p, state)
         valid = bool(np.all(np.isfinite(x)))
         if valid and not self._was_valid:

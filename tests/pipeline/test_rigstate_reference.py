@@ -121,3 +121,11 @@ def test_window_mean_rule_brute_force():
     assert choice.position == 1 + int(np.argmax(gains))
     assert choice.score == pytest.approx(max(gains), abs=1e-6)
     assert choice.margin == pytest.approx(abs(gains[1] - gains[0]), abs=1e-6)
+
+
+def test_a_back_pressure_pump_change_is_an_operational_change_too():
+    q = np.full(2000, 1300.0)
+    bpp = np.r_[np.zeros(1000), np.linspace(0, 300, 100), np.full(900, 300.0)]
+    st = rigstate.classify(q, np.ones(2000, bool), rigstate.RigStateSettings(), DT, bpp)
+    assert rigstate.PUMP_RAMP in set(st[1000:1110])
+    assert st[-1] == rigstate.RE_REFERENCING or st[-1] == rigstate.CIRCULATING
