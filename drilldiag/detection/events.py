@@ -3,8 +3,9 @@
 Rules (documented for operators):
 
 * An event is a maximal stretch of samples where the detection statistic exceeds its threshold while
-  monitoring is on (DESIGN §3.3). Two stretches separated by less than ``merge_gap_s`` are one event
-  (a statistic that dips under its threshold for a second does not end an incident).
+  monitoring is on (DESIGN §3.3). Two stretches separated by less than ``merge_gap_s`` (30 s) are one
+  event: a small incident's statistic can dip under its threshold for a few seconds — the whitening
+  leaves only (1 − Σaᵢ) of a persistent change after its onset — and that does not end the incident.
 * An event is confirmed only when one unbroken exceedance lasts ``confirm_s`` (the paper's "consecutive
   hypothesis evaluations confirm a detection", Sec. 8). Under H0 the GLRT's exceedances come in clusters
   of a few samples (extremal index 0.1-0.4, docs/statistics notes), while an incident keeps g above h;
@@ -38,7 +39,7 @@ MAGNITUDE_UNITS = {
 
 @dataclass(frozen=True)
 class EventRules:
-    merge_gap_s: float = 5.0
+    merge_gap_s: float = 30.0
     confirm_s: float = 1.0
     min_located_share: float = 1.0 / 3.0
 
