@@ -139,16 +139,8 @@ class Diagnoser:
             )
         head = log.slice_time(t[0], end_s)
         friction = fit_friction_model(log, self.well, start_s, end_s)
-        observer = AdaptiveObserver(self.well, self.observer_settings, friction)
-        estimates = observer.run(head).frame
-        raw = _raw_channels(estimates, self.well.n_annulus)
-        q_p = head.column(columns.PUMP_FLOW)
-        state = rigstate.classify(
-            q_p,
-            _observer_ok(estimates, raw),
-            self.rig_settings,
-            head.sample_period_s,
-            head.column(columns.BACKPRESSURE_PUMP_FLOW),
+        estimates, raw, q_p, state = _observe(
+            self.well, head, AdaptiveObserver(self.well, self.observer_settings, friction), self.rig_settings
         )
         in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
         n_h0 = int(in_h0.sum())
@@ -265,16 +257,7 @@ class Diagnoser:
 
     def _front_end(self, log: Log, cal: Calibration) -> _FrontEnd:
         observer = AdaptiveObserver(self.well, cal.observer_settings, cal.friction)
-        estimates = observer.run(log).frame
-        raw = _raw_channels(estimates, self.well.n_annulus)
-        q_p = log.column(columns.PUMP_FLOW)
-        state = rigstate.classify(
-            q_p,
-            _observer_ok(estimates, raw),
-            cal.rig,
-            log.sample_period_s,
-            log.column(columns.BACKPRESSURE_PUMP_FLOW),
-        )
+        estimates, raw, q_p, state = _observe(self.well, log, observer, cal.rig)
         residual, noise = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
         segments = _runs(np.all(np.isfinite(residual), axis=1))
         n_d = len(DETECTION_CHANNELS)
@@ -301,6 +284,18 @@ def _with_settings(cal: Calibration, settings: DiagnoserSettings) -> Calibration
             "method than this run asks for: calibrate again with these settings"
         )
     return replace(cal, settings=settings)
+
+
+def _observe(
+    well: WellConfig, log: Log, observer: AdaptiveObserver, rig: rigstate.RigStateSettings
+) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, np.ndarray]:
+    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample."""
+    estimates = observer.run(log).frame
+    raw = _raw_channels(estimates, well.n_annulus)
+    q_p = log.column(columns.PUMP_FLOW)
+    ok = _observer_ok(estimates, raw)
+    state = rigstate.classify(q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW))
+    return estimates, raw, q_p, state
 
 
 def _channel_names(n_annulus: int) -> list[str]:
