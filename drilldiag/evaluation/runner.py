@@ -13,7 +13,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TextIO
@@ -21,6 +21,8 @@ from typing import TextIO
 from drilldiag.evaluation.scenarios import run_key
 
 Executor = Callable[[dict], dict]
+#: How often the pool loop looks for finished result files (s).
+POLL_S = 2.0
 
 
 def result_path(folder: Path, run: dict) -> Path:
@@ -85,6 +87,31 @@ class Progress:
         self.stream.flush()
 
 
+def _run_pool(todo: list[tuple[dict, Path]], execute: Executor, workers: int, bar: Progress) -> None:
+    """Run on a spawn-context process pool until every run's result file exists.
+
+    Completion is read from the result files (written atomically by the worker as its last act) as well
+    as from the futures: on this machine a long evaluation once stopped receiving futures' results while
+    the workers went on writing files, so the files are the record that counts. Worker errors still
+    surface through the futures.
+    """
+    spawn = multiprocessing.get_context("spawn")
+    with _single_threaded_workers():
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=spawn)
+        try:
+            pending = {pool.submit(_execute_and_store, execute, r, p): p for r, p in todo}
+            while pending:
+                done, _ = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                for future in done:
+                    future.result()
+                finished = [f for f in pending if f in done or pending[f].exists()]
+                for future in finished:
+                    del pending[future]
+                    bar.advance()
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
 def finished(runs: Sequence[dict], folder: Path) -> list[dict]:
     """The stored payloads of the runs already finished, in run order (nothing is executed)."""
     paths = [result_path(Path(folder), r) for r in runs]
@@ -114,10 +141,5 @@ def run_all(
             _execute_and_store(execute, run, path)
             bar.advance()
     elif todo:
-        spawn = multiprocessing.get_context("spawn")
-        with _single_threaded_workers(), ProcessPoolExecutor(max_workers=workers, mp_context=spawn) as pool:
-            futures = [pool.submit(_execute_and_store, execute, r, p) for r, p in todo]
-            for future in as_completed(futures):
-                future.result()
-                bar.advance()
+        _run_pool(todo, execute, workers, bar)
     return [json.loads(p.read_text(encoding="utf-8")) for p in paths]

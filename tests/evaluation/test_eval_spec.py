@@ -105,3 +105,17 @@ def test_report_only_without_finished_runs_is_a_plain_error(tmp_path, capsys):
 
     assert main(["evaluate", "small", "--results", str(tmp_path), "--report-only"]) == 2
     assert "no finished runs of spec 'small'" in capsys.readouterr().err
+
+
+def fail_on_three(run):
+    if run["x"] == 3:
+        raise ValueError("run 3 broke")
+    return {"value": run["x"]}
+
+
+def test_a_failing_run_stops_the_evaluation_and_leaves_the_others_stored(tmp_path):
+    runs = [{"x": i} for i in range(5)]
+    with pytest.raises(ValueError, match="run 3 broke"):
+        runner.run_all(runs, tmp_path, fail_on_three, workers=2, progress=None)
+    assert not runner.result_path(tmp_path, runs[3]).exists()
+    assert len(runner.finished(runs, tmp_path)) >= 1
