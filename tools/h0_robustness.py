@@ -5,7 +5,8 @@ Each seed simulates one hour: random pump-rate steps across 270-1500 L/min every
 the simulator's default sensor noise and temperature drift. The Diagnoser is calibrated on the first
 600 s (at 1300 L/min, 15 bar) and run over the hour with the t and the Gaussian detector.
 
-    .venv/bin/python tools/h0_robustness.py 10        # seeds 1..10, one JSON line per seed, then totals
+    .venv/bin/python tools/h0_robustness.py 10 [FIRST]   # 10 seeds from FIRST (default 1): one JSON line
+                                                         # per seed, then totals
 """
 
 from __future__ import annotations
@@ -75,7 +76,9 @@ def run(seed: int) -> dict:
 
 
 def main() -> None:
-    seeds = range(1, int(sys.argv[1]) + 1 if len(sys.argv) > 1 else 11)
+    count = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+    first = int(sys.argv[2]) if len(sys.argv) > 2 else 1
+    seeds = range(first, first + count)
     totals = {"t": [0, 0.0], "gaussian": [0, 0.0]}
     for seed in seeds:
         result = run(seed)
