@@ -16,7 +16,7 @@ Stages (each causal, in this order, for every sample k):
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -245,7 +245,7 @@ class Diagnoser:
                 fe.noise[k],
                 valid[k],
             )
-        return _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, self.event_rules)
+        return _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, self.event_rules, self.floors)
 
     def stream(self, calibration: Calibration):
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
@@ -617,7 +617,7 @@ def _step_response(white: WhiteningFilter, p: int) -> np.ndarray:
     return out[lead:]
 
 
-def _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, rules) -> Diagnosis:
+def _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, rules, floors) -> Diagnosis:
     s = cal.settings
     events = build_events(alarm, log.time_s, kinds, where, magnitude, rules)
     statistics = pd.DataFrame(
@@ -641,5 +641,5 @@ def _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, rules) -> Di
         monitoring=monitoring,
         rig_state=fe.state.astype(str),
         events=events,
-        settings=s.to_dict(),
+        settings={**s.to_dict(), "event_rules": asdict(rules), "reporting_floors": asdict(floors)},
     )
