@@ -46,6 +46,8 @@ class RigStateSettings:
     ramp_threshold_fraction: float = 0.01
     settle_s: float = 30.0
     reference_s: float = 30.0
+    slow_window_s: float = 30.0
+    operating_change_fraction: float = 0.05
 
 
 class RigStateMachine:
@@ -53,7 +55,11 @@ class RigStateMachine:
 
     ``ramp_threshold`` is max(ramp_threshold_lpm, ramp_threshold_fraction·q̄_p): a stroke-counter pump
     flow averaged over ``smoothing_s`` moves far less than 1 % in 2 s at steady rate, while an operator's
-    rate change of 50 L/min or more crosses it within a second.
+    rate change of 50 L/min or more crosses it within a second. Slow changes are operational changes
+    too: while circulating, a move of more than ``ramp_threshold`` over ``slow_window_s``, or a flow more
+    than ``operating_change_fraction`` away from the flow of the last reference, starts the same
+    settle-and-re-reference sequence (a slow ramp then keeps detection off until it ends, instead of
+    reading the friction characteristic's error across the range as an incident).
     """
 
     def __init__(self, settings: RigStateSettings, sample_period_s: float) -> None:
@@ -63,11 +69,14 @@ class RigStateMachine:
         self._n_lag = max(1, round(settings.ramp_window_s / sample_period_s))
         self._n_settle = round(settings.settle_s / sample_period_s)
         self._n_ref = round(settings.reference_s / sample_period_s)
+        self._n_slow = max(1, round(settings.slow_window_s / sample_period_s))
         self.reset()
 
     def reset(self) -> None:
         self._raw: deque[tuple[float, float]] = deque(maxlen=self._n_smooth)
         self._smooth: deque[tuple[float, float]] = deque(maxlen=self._n_lag + 1)
+        self._slow: deque[tuple[float, float]] = deque(maxlen=self._n_slow + 1)
+        self._reference_flow = (np.nan, np.nan)
         self._state = PUMPS_OFF
         self._countdown = 0
         self._first = True
@@ -85,6 +94,13 @@ class RigStateMachine:
         moving = len(self._smooth) > 1 and (
             abs(last[0] - first[0]) > limit or abs(last[1] - first[1]) > limit
         )
+        self._slow.append((q_bar, bpp_bar))
+        if self._state == CIRCULATING:
+            old, ref = self._slow[0], self._reference_flow
+            band = s.operating_change_fraction * max(abs(ref[0]), s.min_flow_lpm)
+            moving = moving or any(
+                abs(last[i] - old[i]) > limit or abs(last[i] - ref[i]) > band for i in (0, 1)
+            )
         if q_bar < s.min_flow_lpm or not observer_ok:
             self._state = PUMPS_OFF
         elif moving:
@@ -98,7 +114,12 @@ class RigStateMachine:
             self._countdown -= 1
         elif self._state == RE_REFERENCING:
             if self._countdown <= 0:
-                self._state = CIRCULATING
+                still_moving = any(abs(last[i] - self._slow[0][i]) > limit for i in (0, 1))
+                if still_moving:  # a slow ramp goes on: settle and re-reference again
+                    self._state, self._countdown = SETTLING, self._n_settle
+                else:
+                    self._state = CIRCULATING
+                    self._reference_flow = (q_bar, bpp_bar)
             self._countdown -= 1
         return self._state
 

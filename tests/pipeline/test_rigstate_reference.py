@@ -129,3 +129,12 @@ def test_a_back_pressure_pump_change_is_an_operational_change_too():
     st = rigstate.classify(q, np.ones(2000, bool), rigstate.RigStateSettings(), DT, bpp)
     assert rigstate.PUMP_RAMP in set(st[1000:1110])
     assert st[-1] == rigstate.RE_REFERENCING or st[-1] == rigstate.CIRCULATING
+
+
+def test_a_slow_ramp_is_an_operational_change_and_keeps_monitoring_off():
+    # 2 L/min/s from 600 to 1200 L/min: below the 2 s ramp threshold, far above the 30 s one.
+    q = np.r_[np.full(1500, 600.0), np.linspace(600, 1200, 3000), np.full(1500, 1200.0)]
+    st = _states(q)
+    during = st[1500 + 400 : 4500]
+    assert rigstate.CIRCULATING not in set(during)
+    assert st[-1] == rigstate.CIRCULATING
