@@ -32,8 +32,12 @@ def parse_interval(text: str) -> tuple[float, float]:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = DiagnoserSettings()
     parser.add_argument("log", help="log file (.csv, .parquet, .las)")
-    parser.add_argument("--calibration", required=True, metavar="START:END",
-                        help="incident-free (H0) interval in seconds, e.g. 0:600")
+    parser.add_argument(
+        "--calibration",
+        required=True,
+        metavar="START:END",
+        help="incident-free (H0) interval in seconds, e.g. 0:600",
+    )
     parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
     parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
     parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")

@@ -42,3 +42,15 @@ def test_event_without_located_samples_has_null_position():
     kinds = np.full(10, "bit_plugging", dtype=object)
     (event,) = build_events(alarm, t, kinds, np.zeros(10, dtype=int), np.full(10, 0.2), EventRules())
     assert event.position is None and event.magnitude_unit == "fraction"
+
+
+def test_short_excursions_do_not_open_events_but_join_confirmed_ones():
+    t = np.arange(200) * 0.1
+    alarm = np.zeros(200, dtype=bool)
+    alarm[10:13] = True  # 0.2 s, 2.8 s before the next run: alone, never confirmed
+    alarm[40:43] = True  # 0.2 s, 1.3 s before a confirmed run: joins it (the onset flickers)
+    alarm[55:75] = True  # 1.9 s: confirmed
+    alarm[80:82] = True  # 0.6 s after: joins
+    alarm[180:182] = True  # alone: dropped
+    assert alarm_stretches(alarm, t, 2.0, 1.0) == [(40, 81)]
+    assert alarm_stretches(alarm, t, 2.0, 0.0) == [(10, 12), (40, 81), (180, 181)]
