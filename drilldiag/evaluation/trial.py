@@ -26,7 +26,7 @@ import numpy as np
 
 from drilldiag.detection import thresholds
 from drilldiag.detection.events import EventRules
-from drilldiag.errors import CalibrationError
+from drilldiag.errors import CalibrationError, LogError
 from drilldiag.evaluation import metrics
 from drilldiag.evaluation.aggregate import ROC_FACTORS
 from drilldiag.logs.log import Log
@@ -187,7 +187,18 @@ def execute(run: dict) -> dict:
 
     well = load_well()
     simulated = simulate(scenario_for(run), well=well)
-    log = log_from_frame(simulated.frame, f"{run['kind']}-{run['seed']}")
+    try:
+        log = log_from_frame(simulated.frame, f"{run['kind']}-{run['seed']}")
+    except LogError as exc:
+        # A simulated log the reader rejects is a finding, not a reason to stop 170 runs: it is kept as
+        # a notice (aggregate's notices table) and scores nothing.
+        return {
+            "sample_rate_hz": None,
+            "truth": [],
+            "runs": {},
+            "detection": {},
+            "notices": [f"log rejected: {exc}"],
+        }
     truth = [metrics.Incident.from_dict(i) for i in simulated.truth["incidents"]]
     return diagnose_and_score(run, log, truth, lambda settings: Diagnoser(well, settings))
 
