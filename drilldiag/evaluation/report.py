@@ -340,7 +340,9 @@ def _claims(tables: dict[str, pd.DataFrame]) -> list[str]:
         )
     notices = tables.get("notices", pd.DataFrame())
     if not notices.empty:
-        lines.append(f"- {len(notices)} notices (failed calibrations, rejected logs) left runs out: `notices.csv`.")
+        lines.append(
+            f"- {len(notices)} notices (failed calibrations, rejected logs) left runs out: `notices.csv`."
+        )
     return lines
 
 
