@@ -7,8 +7,9 @@ Thresholds (module constants, documented in docs/log_formats.md):
 
 * pressure below ``MIN_PRESSURE_BAR`` (−1 bar gauge: full vacuum) is impossible;
 * choke opening outside 0–100 % by more than ``CHOKE_TOLERANCE_PCT`` is impossible;
-* flow below ``−FLOW_TOLERANCE_LPM`` is impossible (smaller negative readings are meter noise at rest and
-  are kept as measured);
+* flow below −max(``FLOW_TOLERANCE_LPM``, ``FLOW_TOLERANCE_FRACTION`` × the column's largest reading) is
+  impossible (smaller negative readings are meter noise or a transient at rest — a flow meter's zero
+  stability is a fraction of its span — and are kept as measured);
 * sampling is regular when every step is within ``JITTER_FRACTION`` of the period (the median step,
   snapped to a round logger period within ``SNAP_FRACTION``), otherwise the log is resampled onto it;
 * NaN gaps of at most ``MAX_BRIDGE_S`` are bridged linearly, longer ones split the log into segments.
@@ -28,6 +29,7 @@ from drilldiag.logs import columns
 MIN_PRESSURE_BAR = -1.0
 CHOKE_TOLERANCE_PCT = 0.5
 FLOW_TOLERANCE_LPM = 10.0
+FLOW_TOLERANCE_FRACTION = 0.02
 JITTER_FRACTION = 0.01
 SNAP_FRACTION = 0.02
 MAX_BRIDGE_S = 2.0
@@ -152,10 +154,13 @@ def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName)
             "outside 0-100 %",
         )
     )
-    rules += [
-        (c, lambda v: v < -FLOW_TOLERANCE_LPM, f"a negative flow (below -{FLOW_TOLERANCE_LPM} L/min)")
-        for c in columns.flows()
-    ]
+    for c in columns.flows():
+        if c in frame:
+            span = float(np.nanmax(np.abs(frame[c].to_numpy(dtype=float)), initial=0.0))
+            limit = max(FLOW_TOLERANCE_LPM, FLOW_TOLERANCE_FRACTION * span)
+            rules.append(
+                (c, lambda v, limit=limit: v < -limit, f"a negative flow (below -{limit:.3g} L/min)")
+            )
     for column, impossible, what in rules:
         if column not in frame:
             continue

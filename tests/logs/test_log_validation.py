@@ -9,7 +9,7 @@ import pytest
 
 from drilldiag.errors import DrilldiagError, LogError
 from drilldiag.logs import columns, read_log
-from drilldiag.logs.validation import FLOW_TOLERANCE_LPM
+from drilldiag.logs.validation import FLOW_TOLERANCE_FRACTION, FLOW_TOLERANCE_LPM
 
 
 def _csv(tmp_path, text: str, name: str = "bad.csv"):
@@ -104,7 +104,7 @@ def test_empty_time_cell_is_an_error(tmp_log, log_frame):
         (columns.annulus_pressure(2), -7.0, "below -1.0 bar gauge"),
         (columns.CHOKE_OPENING, 101.0, "outside 0-100 %"),
         (columns.CHOKE_OPENING, -2.0, "outside 0-100 %"),
-        (columns.PUMP_FLOW, -FLOW_TOLERANCE_LPM - 1, "negative flow"),
+        (columns.PUMP_FLOW, -60.0, "negative flow"),
         (columns.CHOKE_FLOW, -50.0, "negative flow"),
     ],
 )
@@ -112,6 +112,17 @@ def test_physically_impossible_values(tmp_log, log_frame, column, value, what):
     frame = log_frame()
     frame.loc[99, column] = value
     _raises(tmp_log(frame), f"column {column}", what, "row 100 (line 101")
+
+
+def test_small_negative_flow_at_rest_is_meter_noise_and_kept(tmp_log, log_frame):
+    """−12 L/min on a meter that reads up to ~1300 L/min: within 2 % of its span (a simulated pump stop
+    gave this reading on the choke's Coriolis meter), kept as measured."""
+    frame = log_frame()
+    span = float(frame[columns.CHOKE_FLOW].abs().max())
+    value = -max(FLOW_TOLERANCE_LPM, FLOW_TOLERANCE_FRACTION * span) + 0.5
+    frame.loc[99, columns.CHOKE_FLOW] = value
+    log = read_log(tmp_log(frame))
+    assert log.frame[columns.CHOKE_FLOW].iloc[99] == pytest.approx(value)
 
 
 @pytest.mark.parametrize(
