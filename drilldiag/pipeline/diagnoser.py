@@ -49,6 +49,9 @@ FLOW_CHANNEL = 3
 MIN_CALIBRATION_SAMPLES = 1200
 STEP_RESPONSE_LENGTH = 8
 ISOLATION_PERIOD_S = 0.5
+#: e in the residual scaling (q_p/q̄)^e (reference.py): the friction characteristics (Darcy turbulent,
+#: orifice) are close to q², so transmitter noise divided by f(q) scales with about the second power.
+NOISE_FRICTION_EXPONENT = 2.0
 #: The likelihood rule reports a position only when it beats the next one by this log-likelihood
 #: (a likelihood ratio of e³ ≈ 20): a wrong position sends a crew to the wrong place, null does not.
 LOCALIZATION_MARGIN_NATS = 3.0
@@ -152,7 +155,7 @@ class Diagnoser:
                 f"{self.rig_settings.settle_s + self.rig_settings.reference_s:g} s after each do not count)"
             )
         reference = fit_reference(
-            raw[in_h0], q_p[in_h0], FLOW_CHANNEL, _friction_exponent(friction), head.sample_period_s
+            raw[in_h0], q_p[in_h0], FLOW_CHANNEL, NOISE_FRICTION_EXPONENT, head.sample_period_s
         )
         residual, _ = _track(raw, q_p, state, reference, self.reference_settings, head.sample_period_s)
         h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
@@ -160,8 +163,7 @@ class Diagnoser:
         x_d, x_i = residual[:, :n_d], residual[:, n_d:]
         white_d = WhiteningFilter.fit(_longest_run(x_d, h0))
         white_i = WhiteningFilter.fit(_longest_run(x_i, h0))
-        segments = _runs(np.all(np.isfinite(residual), axis=1))
-        w_d, w_i = white_d.apply(x_d, segments), white_i.apply(x_i, segments)
+        w_d, w_i = np.hsplit(_whiten(residual, white_d, white_i), [n_d])
         ok = h0 & np.all(np.isfinite(w_d), axis=1) & np.all(np.isfinite(w_i), axis=1)
         t_d, t_i = fit_multivariate_t(w_d[ok]), fit_multivariate_t(w_i[ok])
         g_d = GaussianFit(x_d[ok].mean(axis=0), np.cov(x_d[ok], rowvar=False))
@@ -232,7 +234,11 @@ class Diagnoser:
         where = np.zeros(n, dtype=int)
         magnitude = np.full(n, np.nan)
         tail = judge.tail_length
+        alarmed = valid & judge.detector_alarm(stats)
         for k in range(n):
+            if not alarmed[k]:  # what decide() would conclude at once; skip building its inputs
+                judge.quiet()
+                continue
             at_k = {name: g[k] for name, g in stats.items()}
             lengths = {name: np.where(st[k] >= 0, k - st[k] + 1, 0) for name, st in starts.items()}
             lo = max(0, k - tail + 1)
@@ -259,14 +265,7 @@ class Diagnoser:
         observer = AdaptiveObserver(self.well, cal.observer_settings, cal.friction)
         estimates, raw, q_p, state = _observe(self.well, log, observer, cal.rig)
         residual, noise = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
-        segments = _runs(np.all(np.isfinite(residual), axis=1))
-        n_d = len(DETECTION_CHANNELS)
-        whitened = np.hstack(
-            [
-                cal.whitening_detection.apply(residual[:, :n_d], segments),
-                cal.whitening_localization.apply(residual[:, n_d:], segments),
-            ]
-        )
+        whitened = _whiten(residual, cal.whitening_detection, cal.whitening_localization)
         return _FrontEnd(estimates, raw, q_p, state, residual, noise, whitened)
 
 
@@ -315,11 +314,6 @@ def _observer_ok(estimates: pd.DataFrame, raw: np.ndarray) -> np.ndarray:
     return estimates["adapting"].to_numpy(dtype=bool) & np.all(np.isfinite(raw), axis=1)
 
 
-def _friction_exponent(friction: FrictionModel) -> float:
-    """Exponent e with which friction-parameter noise scales (q/q̄)^e; 2 for the quadratic-like shapes."""
-    return float(getattr(friction, "noise_exponent", 2.0))
-
-
 def _track(
     raw: np.ndarray,
     q_p: np.ndarray,
@@ -336,6 +330,15 @@ def _track(
         residual[k] = tracker.push(r, float(q), str(s))
         noise[k] = tracker.noise
     return residual, noise
+
+
+def _whiten(residual: np.ndarray, detection: WhiteningFilter, localization: WhiteningFilter) -> np.ndarray:
+    """Stage 4: Θ_D and Θ_I residuals whitened, each monitored stretch with a fresh warm start."""
+    segments = _runs(np.all(np.isfinite(residual), axis=1))
+    n_d = len(DETECTION_CHANNELS)
+    return np.hstack(
+        [detection.apply(residual[:, :n_d], segments), localization.apply(residual[:, n_d:], segments)]
+    )
 
 
 def _runs(ok: np.ndarray) -> tuple[tuple[int, int], ...]:
@@ -438,27 +441,45 @@ class _Judge:
         """Rows of history a decision reads: the longest window."""
         return max(self.s.window_detection, self.s.window_localization)
 
+    @property
+    def detection_name(self) -> str:
+        """The statistic the chosen detector alarms on: det_t, det_gauss or det_uni (one per channel)."""
+        return {"t": "det_t", "gaussian": "det_gauss", "univariate": "det_uni"}[self.s.detector]
+
+    @property
+    def localization_name(self) -> str:
+        """The localization statistic read with the chosen detector (t, else the Gaussian one)."""
+        return "loc_t" if self.s.detector == "t" else "loc_gauss"
+
+    def _limits(self) -> float | np.ndarray:
+        h = self.cal.thresholds
+        if self.s.detector == "univariate":
+            return np.array([h[f"det_uni_{c}"] for c in DETECTION_CHANNELS])
+        return h[self.detection_name]
+
     def detector_alarm(self, stats: dict[str, np.ndarray]) -> np.ndarray:
         """Samples where the chosen detector exceeds its threshold (NaN counts as not)."""
-        h = self.cal.thresholds
-        if self.s.detector in ("t", "gaussian"):
-            name = "det_t" if self.s.detector == "t" else "det_gauss"
-            return np.nan_to_num(stats[name], nan=-np.inf) > h[name]
-        limits = np.array([h[f"det_uni_{c}"] for c in DETECTION_CHANNELS])
-        return np.any(np.nan_to_num(stats["det_uni"], nan=-np.inf) > limits, axis=1)
+        above = np.nan_to_num(stats[self.detection_name], nan=-np.inf) > self._limits()
+        return np.any(above, axis=1) if above.ndim == 2 else above
+
+    def alarmed_at(self, at_k: dict) -> bool:
+        """:meth:`detector_alarm` for one sample's statistics (scalars, or one row per channel)."""
+        name = self.detection_name
+        return bool(self.detector_alarm({name: np.atleast_1d(at_k[name])[None]})[0])
 
     def _detector(self, at_k: dict, lengths: dict) -> tuple[bool, int]:
         """Is the chosen detector above its threshold, and over how many samples is its best window?"""
-        s, h = self.s, self.cal.thresholds
-        if s.detector in ("t", "gaussian"):
-            name = "det_t" if s.detector == "t" else "det_gauss"
-            return bool(at_k[name] > h[name]), int(lengths[name])
-        limits = np.array([h[f"det_uni_{c}"] for c in DETECTION_CHANNELS])
-        ratio = at_k["det_uni"] / limits
-        if not np.any(ratio > 1):
+        name = self.detection_name
+        if not self.alarmed_at(at_k):
             return False, 0
-        c = int(np.nanargmax(ratio))
-        return True, int(lengths["det_uni"][c])
+        if self.s.detector != "univariate":
+            return True, int(lengths[name])
+        c = int(np.nanargmax(at_k[name] / self._limits()))  # the channel furthest above its threshold
+        return True, int(lengths[name][c])
+
+    def quiet(self) -> None:
+        """A sample without alarm: the next alarm decides type and position afresh."""
+        self._age = -1
 
     def decide(
         self,
@@ -478,7 +499,7 @@ class _Judge:
         """
         on, m = self._detector(at_k, lengths)
         if not (on and valid and m > 0):
-            self._age = -1
+            self.quiet()
             return False, "", 0, np.nan
         n_d = self.n_d
         mean_change = residual[-m:, :n_d].mean(axis=0)
@@ -525,7 +546,7 @@ class _Judge:
         """Position 1..N when the localization GLRT exceeds its threshold (eq. 20-22), else 0."""
         if kind not in LOCALIZED_TYPES:
             return 0
-        name = "loc_t" if self.s.detector == "t" else "loc_gauss"
+        name = self.localization_name
         m = int(lengths[name])
         if not (at_k[name] > self.cal.thresholds[name] and m > 0):
             return 0

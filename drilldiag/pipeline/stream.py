@@ -117,7 +117,7 @@ class DiagnosisStream:
             at_k[name] = g
             start = np.asarray(start)
             lengths[name] = np.where(start >= 0, len(self._time) - start + 1, 0)
-        if not (valid and self._judge.detector_alarm({k: np.atleast_1d(v) for k, v in at_k.items()})[0]):
+        if not (valid and self._judge.alarmed_at(at_k)):
             # Localization is subject to prior detection: the batch form computes it only while alarmed.
             at_k["loc_t"] = at_k["loc_gauss"] = np.nan
         self._residual.append(x)
@@ -130,8 +130,9 @@ class DiagnosisStream:
         self._kind.append(kind)
         self._position.append(position)
         self._magnitude.append(magnitude)
-        loc = "loc_t" if self.cal.settings.detector == "t" else "loc_gauss"
+        # The univariate detector has no single statistic: report the t statistic beside it.
         det = "det_gauss" if self.cal.settings.detector == "gaussian" else "det_t"
+        loc = self._judge.localization_name
         return StreamStep(t, state, float(at_k[det]), float(at_k[loc]), alarm, kind, position, magnitude)
 
     @property

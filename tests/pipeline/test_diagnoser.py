@@ -112,3 +112,15 @@ def test_settings_are_validated():
         DiagnoserSettings(window_detection=1)
     with pytest.raises(ConfigError, match="p_fa_detection"):
         DiagnoserSettings(p_fa_detection=1.5)
+
+
+def test_batch_equals_stream_for_the_univariate_detector(calibrated, loss_log):
+    """The per-channel detector alarms when any channel is above its own threshold, in both forms."""
+    diagnoser, calibration = calibrated
+    uni = Diagnoser(diagnoser.well, dataclasses.replace(SETTINGS, detector="univariate"))
+    batch = uni.run(loss_log, calibration)
+    stream = uni.stream(calibration)
+    steps = [stream.push(row) for row in loss_log.frame.to_dict("records")]
+    assert [s.alarm for s in steps] == list(batch.alarm)
+    assert [s.incident for s in steps] == list(batch.isolated_type)
+    assert [s.position for s in steps] == list(batch.position)
