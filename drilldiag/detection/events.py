@@ -26,15 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilldiag.pipeline.results import Event
-
-MAGNITUDE_UNITS = {
-    "lost_circulation": "lpm",
-    "gas_influx": "lpm",
-    "washout": "lpm",
-    "bit_plugging": "fraction",
-    "pack_off": "bar",
-}
+from drilldiag.pipeline.results import MAGNITUDE_UNITS, Event
 
 
 @dataclass(frozen=True)

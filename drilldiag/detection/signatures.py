@@ -42,8 +42,6 @@ import numpy as np
 from drilldiag.pipeline.results import INCIDENT_TYPES, LOCALIZED_TYPES
 from drilldiag.well import WellConfig
 
-SIGNATURE_SETS = ("physics", "paper")
-
 #: eq. 17, columns lost circulation, washout, gas influx, bit plugging, pack-off; rows θ_d, θ_b, θ_a, Δq.
 PAPER_UPSILON_D = np.array(
     [

@@ -155,7 +155,12 @@ class Diagnoser:
                 f"{self.rig_settings.settle_s + self.rig_settings.reference_s:g} s after each do not count)"
             )
         reference = fit_reference(
-            raw[in_h0], q_p[in_h0], FLOW_CHANNEL, NOISE_FRICTION_EXPONENT, head.sample_period_s
+            raw[in_h0],
+            q_p[in_h0],
+            FLOW_CHANNEL,
+            NOISE_FRICTION_EXPONENT,
+            head.sample_period_s,
+            self.reference_settings,
         )
         residual, _ = _track(raw, q_p, state, reference, self.reference_settings, head.sample_period_s)
         h0 = in_h0 & np.all(np.isfinite(residual), axis=1)

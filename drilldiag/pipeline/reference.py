@@ -99,7 +99,12 @@ class ReferenceModel:
 
 
 def fit_reference(
-    raw: np.ndarray, q_p: np.ndarray, flow_channel: int, friction_exponent: float, dt: float
+    raw: np.ndarray,
+    q_p: np.ndarray,
+    flow_channel: int,
+    friction_exponent: float,
+    dt: float,
+    settings: ReferenceSettings,
 ) -> ReferenceModel:
     """Fit the reference on H0 rows (raw: (n, c) estimates of monitored samples, q_p: (n,))."""
     theta_bar = raw.mean(axis=0)
@@ -117,9 +122,9 @@ def fit_reference(
     )
     scales = np.array([model.scale(q) for q in q_p])
     x = (raw - np.array([model.prediction(q) for q in q_p])) / scales
-    alpha = min(1.0, dt / ReferenceSettings().short_time_s)
+    alpha = min(1.0, dt / settings.short_time_s)
     short = _ewma(x, alpha)
-    settle = min(len(x) // 2, round(3 * ReferenceSettings().short_time_s / dt))
+    settle = min(len(x) // 2, round(3 * settings.short_time_s / dt))
     sigma = short[settle:].std(axis=0) if len(x) - settle > 10 else x.std(axis=0)
     spread = np.abs(np.diff(x, axis=0)).mean(axis=0)
     return ReferenceModel(

@@ -13,6 +13,14 @@ import pandas as pd
 
 IncidentType = Literal["lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off"]
 INCIDENT_TYPES: tuple[str, ...] = ("lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off")
+#: Unit of each type's magnitude, in the truth files (DESIGN §3.2) and in the events (§3.3).
+MAGNITUDE_UNITS: dict[str, str] = {
+    "lost_circulation": "lpm",
+    "washout": "lpm",
+    "gas_influx": "lpm",
+    "bit_plugging": "fraction",
+    "pack_off": "bar",
+}
 #: Incident types whose position along the annulus is localized (eq. 20-22).
 LOCALIZED_TYPES: tuple[str, ...] = ("lost_circulation", "washout", "pack_off")
 

@@ -42,16 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from drilldiag.errors import ConfigError
-
-INCIDENT_TYPES = ("lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off")
-#: Unit of each incident type's magnitude, as written in the truth file (DESIGN §3.2).
-MAGNITUDE_UNITS = {
-    "lost_circulation": "lpm",
-    "washout": "lpm",
-    "gas_influx": "lpm",
-    "bit_plugging": "fraction",
-    "pack_off": "bar",
-}
+from drilldiag.pipeline.results import INCIDENT_TYPES, MAGNITUDE_UNITS
 
 
 @dataclass(frozen=True)
