@@ -41,8 +41,8 @@ RESULT_FORMAT = 3
 def _plan(spec: EvaluationSpec, kind: str) -> dict:
     """What to diagnose on a log: full runs, detection variants, detectability grid (see trial.py).
 
-    Incident-free logs get one full run (false alarms do not depend on the isolation rule, which names
-    an event's type but never moves its start), the base window only, and the detection-only N_I if the
+    Incident-free logs get one full run (the isolation rule names an event's type, and so which reporting
+    floor applies, but never moves an alarm), the base window only, and the detection-only N_I if the
     spec gives one; every P_FA of the grid is still scored, since it only moves the threshold.
     """
     settings = spec.settings.to_dict()
@@ -61,7 +61,6 @@ def _plan(spec: EvaluationSpec, kind: str) -> dict:
         "threshold_methods": list(spec.threshold_methods),
         "windows": windows,
         "p_fas": list(spec.p_fas),
-        "detection_only_window_localization": detection_only,
         "settle_s": spec.settle_s,
     }
 

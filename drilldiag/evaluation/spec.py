@@ -78,9 +78,9 @@ class EvaluationSpec:
     position and magnitude; Weibull thresholds at the base settings). ``detectors`` × ``threshold_methods``:
     the detection variants, scored from each detector's statistic g(k) against its calibrated threshold
     (trial.py). ``windows`` × ``p_fas``: the detectability grid (N_D, P_FA), Weibull thresholds.
-    ``detection_only_window_localization`` (optional) replaces N_I in runs whose localization is not
-    scored (incident-free logs, detectability windows): detection never reads the localization GLRT,
-    whose O(N_I²) cost dominates a diagnosis.
+    ``detection_only_window_localization`` (optional) replaces N_I on the incident-free logs, whose
+    localization is not scored: detection never reads the localization GLRT, and a shorter N_I lets the
+    calibration's localization statistics cost less.
     """
 
     name: str

@@ -1,7 +1,8 @@
 """One evaluation run: simulate its log, diagnose it, score every variant.
 
-The simulation is done once per log. Per detection window N_D the log is calibrated once per threshold
-method, then diagnosed:
+The simulation is done once per log, and so is the fit of the models (Diagnoser.calibrate_windows: only
+the detection thresholds depend on N_D); all diagnoses of the log share one front end
+(Diagnoser.run_many), so a variant costs its own GLRT window and decisions, not another observer pass:
 
 * **Full runs** (detector/isolation pairs of the spec, base N_D, Weibull thresholds): the Diagnoser's
   own events, scored on every metrics rule (detection, delay, type, position, magnitude, false alarms).
@@ -208,8 +209,9 @@ def diagnose_and_score(
 ) -> dict:
     """Calibrate, diagnose and score a log as the module docstring says.
 
-    ``diagnoser(settings)`` returns an object with the Diagnoser's ``calibrate(log, interval)`` and
-    ``run(log, calibration)``.
+    ``diagnoser(settings)`` returns an object with the Diagnoser's ``calibrate``, ``calibrate_windows`` and
+    ``run_many``: the log is calibrated once for every window (the models do not depend on N_D) and all
+    its diagnoses share one front end.
     """
     interval = (float(run["calibration"][0]), float(run["calibration"][1]))
     fs = 1.0 / log.sample_period_s
@@ -222,32 +224,43 @@ def diagnose_and_score(
         "detection": {},
         "notices": [],
     }
-    for window in run["windows"]:
-        at_base = window == base.window_detection
-        settings = replace(base, window_detection=window)
-        if not at_base and run["detection_only_window_localization"] is not None:
-            settings = replace(settings, window_localization=run["detection_only_window_localization"])
+    windows = list(run["windows"])
+    try:
+        weibull = dict(zip(windows, diagnoser(base).calibrate_windows(log, interval, windows), strict=True))
+    except CalibrationError as exc:
+        out["notices"].append(f"weibull thresholds: {exc}")
+        return out
+    rate = None
+    if "rate" in run["threshold_methods"]:
+        try:
+            rate = diagnoser(replace(base, threshold_method="rate")).calibrate(log, interval)
+        except CalibrationError as exc:
+            out["notices"].append(f"N_D={base.window_detection}, rate thresholds: {exc}")
+    at_base = weibull[base.window_detection]
+    full = [replace(base, detector=d, isolation=i) for d, i in run["runs"]]
+    others = [w for w in windows if w != base.window_detection]
+    pairs = [(at_base, s) for s in full] + [(weibull[w], weibull[w].settings) for w in others]
+    diagnoses = diagnoser(base).run_many(log, pairs)
+    by_window = {
+        base.window_detection: diagnoses[0],
+        **dict(zip(others, diagnoses[len(full) :], strict=True)),
+    }
+    base_grace = metrics.grace_period_s(base.window_detection, fs, run["settle_s"])
+    for settings, diagnosis in zip(full, diagnoses, strict=False):
+        name = f"{settings.detector}/{settings.isolation}"
+        out["runs"][name] = score_run(diagnosis, truth, interval, base_grace)
+    for window, diagnosis in by_window.items():
         grace_s = metrics.grace_period_s(window, fs, run["settle_s"])
-        cals = {}
-        for method in run["threshold_methods"] if at_base else ["weibull"]:
-            try:
-                cals[method] = diagnoser(replace(settings, threshold_method=method)).calibrate(log, interval)
-            except CalibrationError as exc:
-                out["notices"].append(f"N_D={window}, {method} thresholds: {exc}")
-        if "weibull" not in cals:
-            continue
-        diagnosis = None
-        for detector, isolation in run["runs"] if at_base else [("t", "likelihood")]:
-            full = diagnoser(replace(settings, detector=detector, isolation=isolation))
-            diagnosis_here = full.run(log, cals["weibull"])
-            diagnosis = diagnosis or diagnosis_here
-            if at_base:
-                out["runs"][f"{detector}/{isolation}"] = score_run(diagnosis_here, truth, interval, grace_s)
+        cals = {"weibull": weibull[window]}
+        if window == base.window_detection and rate is not None:
+            cals["rate"] = rate
         for detector in run["detectors"]:
             for method, cal in cals.items():
                 for p_fa in run["p_fas"] if method == "weibull" else [None]:
                     r = normalised_statistic(diagnosis, cal, detector, p_fa)
-                    base_point = at_base and (method == "rate" or p_fa == base.p_fa_detection)
+                    base_point = window == base.window_detection and (
+                        method == "rate" or p_fa == base.p_fa_detection
+                    )
                     scored = score_trace(
                         t, r, truth, interval, grace_s, with_roc=base_point and method == "weibull"
                     )

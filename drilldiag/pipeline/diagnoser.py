@@ -15,7 +15,7 @@ Stages (each causal, in this order, for every sample k):
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -131,6 +131,17 @@ class Diagnoser:
     # ------------------------------------------------------------------------------------ calibration
     def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
         """Fit friction model, reference, whitening, t-laws and thresholds on the H0 interval."""
+        return self.calibrate_windows(log, interval, (self.settings.window_detection,))[0]
+
+    def calibrate_windows(
+        self, log: Log, interval: tuple[float, float], windows: Sequence[int]
+    ) -> tuple[Calibration, ...]:
+        """:meth:`calibrate` for several detection windows N_D at once, one Calibration per window.
+
+        Only the detection thresholds depend on N_D: the models are fitted once and shared (the very
+        same objects), so that :meth:`run_many` also computes their front end once. This is what choosing
+        N_D costs (evaluation, detectability).
+        """
         start_s, end_s = (float(v) for v in interval)
         t = log.time_s
         if not end_s > start_s:
@@ -140,6 +151,7 @@ class Diagnoser:
                 f"{log.source}: calibration interval {start_s}:{end_s} s lies outside the log "
                 f"({t[0]:.1f}-{t[-1]:.1f} s)"
             )
+        per_window = [replace(self.settings, window_detection=int(w)) for w in windows]
         head = log.slice_time(t[0], end_s)
         friction = fit_friction_model(log, self.well, start_s, end_s)
         estimates, raw, q_p, state = _observe(
@@ -176,70 +188,130 @@ class Diagnoser:
 
         s = self.settings
         valid = np.all(np.isfinite(residual), axis=1)
-        stats, _ = _statistics(s, w_d, w_i, x_d, x_i, valid, t_d, t_i, g_d, g_i)
-        fits: dict[str, thresholds.WeibullFit] = {}
-        hs: dict[str, float] = {}
         fs = 1.0 / head.sample_period_s
-        for name, g in stats.items():
-            values = g[h0]
-            p_fa = s.p_fa_localization if name.startswith("loc") else s.p_fa_detection
-            cols = [values] if values.ndim == 1 else [values[:, c] for c in range(values.shape[1])]
-            for c, v in enumerate(cols):
-                key = name if values.ndim == 1 else f"{name}_{DETECTION_CHANNELS[c]}"
-                fits[key] = thresholds.fit_weibull(v)
-                if s.threshold_method == "rate" and not name.startswith("loc"):
-                    hs[key] = _rate_threshold(v, fs, s.target_false_alarms_per_hour, log.source)
-                else:
-                    hs[key] = fits[key].threshold(p_fa)
+        loc, _ = _localization_statistics(s, w_i, x_i, valid, t_i, g_i, None)
+        loc_fits, loc_h = _fit_thresholds(s, loc, h0, fs, log.source)
         inflation = _window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
         band = {}
         for c in estimates.columns:
             if c not in ("time_s", "adapting"):
                 h0_values = estimates[c].to_numpy(dtype=float)[in_h0]
                 band[c] = (float(np.nanmean(h0_values)), float(np.nanstd(h0_values)))
-        return Calibration(
-            settings=s,
-            interval=(start_s, end_s),
-            well_name=self.well.name,
-            sample_period_s=head.sample_period_s,
-            friction=friction,
-            reference=reference,
-            whitening_detection=white_d,
-            whitening_localization=white_i,
-            t_detection=t_d,
-            t_localization=t_i,
-            gauss_detection=g_d,
-            gauss_localization=g_i,
-            weibull=fits,
-            thresholds=hs,
-            h0_band=band,
-            n_h0_samples=n_h0,
-            localization_inflation=inflation,
-            rig=self.rig_settings,
-            reference_settings=self.reference_settings,
-            observer_settings=self.observer_settings,
-        )
+        calibrations = []
+        for settings in per_window:
+            det, _ = _detection_statistics(settings, w_d, x_d, valid, t_d, g_d)
+            fits, hs = _fit_thresholds(settings, det, h0, fs, log.source)
+            calibrations.append(
+                Calibration(
+                    settings=settings,
+                    interval=(start_s, end_s),
+                    well_name=self.well.name,
+                    sample_period_s=head.sample_period_s,
+                    friction=friction,
+                    reference=reference,
+                    whitening_detection=white_d,
+                    whitening_localization=white_i,
+                    t_detection=t_d,
+                    t_localization=t_i,
+                    gauss_detection=g_d,
+                    gauss_localization=g_i,
+                    weibull={**fits, **loc_fits},
+                    thresholds={**hs, **loc_h},
+                    h0_band=band,
+                    n_h0_samples=n_h0,
+                    localization_inflation=inflation,
+                    rig=self.rig_settings,
+                    reference_settings=self.reference_settings,
+                    observer_settings=self.observer_settings,
+                )
+            )
+        return tuple(calibrations)
 
     # ---------------------------------------------------------------------------------------- batch
     def run(self, log: Log, calibration: Calibration) -> Diagnosis:
         """Diagnose a whole log (vectorised where the stages allow; same numbers as :meth:`stream`)."""
-        cal = _with_settings(calibration, self.settings)
-        fe = self._front_end(log, cal)
-        s = cal.settings
-        n_d = len(DETECTION_CHANNELS)
-        x_d, x_i = fe.residual[:, :n_d], fe.residual[:, n_d:]
-        w_d, w_i = fe.whitened[:, :n_d], fe.whitened[:, n_d:]
-        valid = np.all(np.isfinite(fe.residual), axis=1)
-        parts = (cal.t_detection, cal.t_localization, cal.gauss_detection, cal.gauss_localization)
-        judge = _Judge(self.well, cal, self.floors)
-        stats, starts = _statistics(s, w_d, w_i, x_d, x_i, valid, *parts, localize_at=judge.detector_alarm)
+        return self.run_many(log, [(calibration, self.settings)])[0]
+
+    def run_many(self, log: Log, runs: Sequence[tuple[Calibration, DiagnoserSettings]]) -> list[Diagnosis]:
+        """:meth:`run` for several (calibration, settings) pairs on one log; each Diagnosis is the one its
+        own run gives.
+
+        Work that is the same is done once: the front end (stages 1-4) for calibrations that share their
+        fitted models (one :meth:`calibrate_windows` call), the detection GLRTs per window N_D, and the
+        localization GLRTs over the union of the runs' alarms (each run keeps only its own alarms').
+        """
+        cals = [_with_settings(cal, settings) for cal, settings in runs]
+        judges = [_Judge(self.well, cal, self.floors) for cal in cals]
+        front: dict[tuple, _FrontEnd] = {}
+        detection: dict[tuple, tuple[dict, dict]] = {}
+        for cal in cals:
+            if _models_key(cal) not in front:
+                front[_models_key(cal)] = self._front_end(log, cal)
+            fe = front[_models_key(cal)]
+            key = _detection_key(cal)
+            if key not in detection:
+                valid = np.all(np.isfinite(fe.residual), axis=1)
+                n_d = len(DETECTION_CHANNELS)
+                detection[key] = _detection_statistics(
+                    cal.settings,
+                    fe.whitened[:, :n_d],
+                    fe.residual[:, :n_d],
+                    valid,
+                    cal.t_detection,
+                    cal.gauss_detection,
+                )
+        # Localization is subject to prior detection (paper, Sec. 8): computed only where some run alarms.
+        alarms = []
+        wanted: dict[tuple, np.ndarray] = {}
+        for cal, judge in zip(cals, judges, strict=True):
+            fe = front[_models_key(cal)]
+            valid = np.all(np.isfinite(fe.residual), axis=1)
+            alarm = valid & judge.detector_alarm(detection[_detection_key(cal)][0])
+            alarms.append(alarm)
+            key = _localization_key(cal)
+            wanted[key] = wanted[key] | alarm if key in wanted else alarm
+        localization = {}
+        for cal in cals:
+            key = _localization_key(cal)
+            if key not in localization:
+                fe = front[_models_key(cal)]
+                n_d = len(DETECTION_CHANNELS)
+                localization[key] = _localization_statistics(
+                    cal.settings,
+                    fe.whitened[:, n_d:],
+                    fe.residual[:, n_d:],
+                    np.all(np.isfinite(fe.residual), axis=1),
+                    cal.t_localization,
+                    cal.gauss_localization,
+                    wanted[key],
+                )
+        out = []
+        for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
+            det_g, det_start = detection[_detection_key(cal)]
+            loc_g, loc_start = localization[_localization_key(cal)]
+            stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
+            starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
+            out.append(self._decide(log, front[_models_key(cal)], cal, judge, stats, starts, alarmed))
+        return out
+
+    def _decide(
+        self,
+        log: Log,
+        fe: _FrontEnd,
+        cal: Calibration,
+        judge: _Judge,
+        stats: dict[str, np.ndarray],
+        starts: dict[str, np.ndarray],
+        alarmed: np.ndarray,
+    ) -> Diagnosis:
+        """Stages 7-8 over the samples: type, position and magnitude where the detector alarms, events."""
         n = len(log)
+        valid = np.all(np.isfinite(fe.residual), axis=1)
         alarm = np.zeros(n, dtype=bool)
         kinds = np.full(n, "", dtype=object)
         where = np.zeros(n, dtype=int)
         magnitude = np.full(n, np.nan)
         tail = judge.tail_length
-        alarmed = valid & judge.detector_alarm(stats)
         for k in range(n):
             if not alarmed[k]:  # what decide() would conclude at once; skip building its inputs
                 judge.quiet()
@@ -358,44 +430,98 @@ def _longest_run(x: np.ndarray, ok: np.ndarray) -> np.ndarray:
     return x[a:b]
 
 
-def _statistics(
+def _detection_statistics(
     s: DiagnoserSettings,
     w_d: np.ndarray,
-    w_i: np.ndarray,
     x_d: np.ndarray,
-    x_i: np.ndarray,
     valid: np.ndarray,
     t_d: MultivariateT,
-    t_i: MultivariateT,
     g_d: GaussianFit,
-    g_i: GaussianFit,
-    localize_at: Callable[[dict[str, np.ndarray]], np.ndarray] | None = None,
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Every GLRT trace and its best window start: detection and localization, t (whitened) and
-    Gaussian (raw), univariate.
-
-    Localization is subject to prior detection (paper, Sec. 8): with ``localize_at`` (detection traces →
-    bool mask) its statistics are computed only there, exactly (each stretch with N_I − 1 samples of
-    history), and are NaN elsewhere — the N_I = 400 t-GLRT is the costliest stage and is needed only
-    while alarmed.
-    """
-    nd, ni, m = s.window_detection, s.window_localization, s.min_window
+    """Detection GLRT traces over window N_D and their best window starts: t on the whitened Θ_D
+    (eq. 14-15), multivariate and univariate Gaussian on the raw residuals."""
+    nd, m = s.window_detection, s.min_window
     out = {
         "det_t": glrt.glrt_t_with_start(w_d, t_d.mu, t_d.S, t_d.nu, nd, m, valid),
         "det_gauss": glrt.glrt_gaussian_with_start(x_d, g_d.mean, g_d.cov, nd, m, valid),
         "det_uni": glrt.glrt_univariate_with_start(x_d, g_d.mean, np.diag(g_d.cov), nd, m, valid),
     }
-    mask = None if localize_at is None else valid & localize_at({k: v[0] for k, v in out.items()})
-    out["loc_t"] = _where(
-        lambda a, b, ok: glrt.glrt_t_with_start(w_i[a:b], t_i.mu, t_i.S, t_i.nu, ni, m, ok), valid, ni, mask
-    )
-    out["loc_gauss"] = _where(
-        lambda a, b, ok: glrt.glrt_gaussian_with_start(x_i[a:b], g_i.mean, g_i.cov, ni, m, ok),
-        valid,
-        ni,
-        mask,
-    )
     return {k: v[0] for k, v in out.items()}, {k: v[1] for k, v in out.items()}
+
+
+def _localization_statistics(
+    s: DiagnoserSettings,
+    w_i: np.ndarray,
+    x_i: np.ndarray,
+    valid: np.ndarray,
+    t_i: MultivariateT,
+    g_i: GaussianFit,
+    mask: np.ndarray | None,
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Localization GLRT traces over window N_I (t on the whitened Θ_I, Gaussian on the raw residuals).
+
+    With ``mask`` they are computed only there, exactly (each stretch with N_I − 1 samples of history),
+    and are NaN elsewhere: the N_I = 400 t-GLRT is the costliest stage and is needed only while alarmed.
+    """
+    ni, m = s.window_localization, s.min_window
+    out = {
+        "loc_t": _where(
+            lambda a, b, ok: glrt.glrt_t_with_start(w_i[a:b], t_i.mu, t_i.S, t_i.nu, ni, m, ok),
+            valid,
+            ni,
+            mask,
+        ),
+        "loc_gauss": _where(
+            lambda a, b, ok: glrt.glrt_gaussian_with_start(x_i[a:b], g_i.mean, g_i.cov, ni, m, ok),
+            valid,
+            ni,
+            mask,
+        ),
+    }
+    return {k: v[0] for k, v in out.items()}, {k: v[1] for k, v in out.items()}
+
+
+def _fit_thresholds(
+    s: DiagnoserSettings, stats: dict[str, np.ndarray], h0: np.ndarray, fs: float, source: str
+) -> tuple[dict[str, thresholds.WeibullFit], dict[str, float]]:
+    """Weibull fit of each statistic's H0 values (one per channel for the univariate one) and its
+    threshold: Weibull at P_FA (eq. 23-24 corrected) or, for detection, the rate-targeted one."""
+    fits: dict[str, thresholds.WeibullFit] = {}
+    hs: dict[str, float] = {}
+    for name, g in stats.items():
+        values = g[h0]
+        p_fa = s.p_fa_localization if name.startswith("loc") else s.p_fa_detection
+        cols = [values] if values.ndim == 1 else [values[:, c] for c in range(values.shape[1])]
+        for c, v in enumerate(cols):
+            key = name if values.ndim == 1 else f"{name}_{DETECTION_CHANNELS[c]}"
+            fits[key] = thresholds.fit_weibull(v)
+            if s.threshold_method == "rate" and not name.startswith("loc"):
+                hs[key] = _rate_threshold(v, fs, s.target_false_alarms_per_hour, source)
+            else:
+                hs[key] = fits[key].threshold(p_fa)
+    return fits, hs
+
+
+def _models_key(cal: Calibration) -> tuple:
+    """What the front end depends on; the fitted models by identity (shared by calibrate_windows)."""
+    parts = (cal.friction, cal.reference, cal.whitening_detection, cal.whitening_localization)
+    return (*map(id, parts), cal.observer_settings, cal.rig, cal.reference_settings)
+
+
+def _detection_key(cal: Calibration) -> tuple:
+    s = cal.settings
+    return (_models_key(cal), id(cal.t_detection), id(cal.gauss_detection), s.window_detection, s.min_window)
+
+
+def _localization_key(cal: Calibration) -> tuple:
+    s = cal.settings
+    return (
+        _models_key(cal),
+        id(cal.t_localization),
+        id(cal.gauss_localization),
+        s.window_localization,
+        s.min_window,
+    )
 
 
 def _where(kernel, valid: np.ndarray, window: int, mask: np.ndarray | None):

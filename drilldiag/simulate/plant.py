@@ -46,6 +46,12 @@ def smooth_sqrt(x: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
     return x * r**-0.25, (0.5 * x * x + SQRT_SMOOTHING_BAR**2) * r**-1.25
 
 
+def _clamp(x: float, lo: float, hi: float) -> float:
+    """np.clip for one float (the time loop calls it 40 times a simulated second; np.clip on a scalar
+    costs microseconds of dispatch)."""
+    return min(max(float(x), lo), hi)
+
+
 @dataclass(frozen=True)
 class Inputs:
     """Inputs per internal step (pump flow) and per sample (the rest)."""
@@ -97,14 +103,23 @@ class Plant:
         rising = np.concatenate([[True], np.diff(table_g) > 0])
         self._choke_inverse = (table_g[rising], np.asarray(well.choke.opening_pct)[rising])
         self._choke_table = (np.asarray(well.choke.opening_pct), table_g)
+        # Without gas the densities are constant: computed once (the time loop asks 40 times a second).
+        self._liquid_densities = self._mixture_densities(np.zeros(self.grid.cells + 1))
 
     # --- pieces of the right-hand side ------------------------------------------------------------------
 
     def densities(self, gas_fraction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Mixture density per node and per face (mean of its two nodes)."""
+        """Mixture density per node and per face (mean of its two nodes); read-only arrays."""
+        if not gas_fraction.any():
+            return self._liquid_densities
+        return self._mixture_densities(gas_fraction)
+
+    def _mixture_densities(self, gas_fraction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         node = np.full(self.grid.n_nodes, self.rho)
         node[self.ann] = self.rho * (1.0 - gas_fraction)
-        return node, 0.5 * (node[self.grid.face_up] + node[self.grid.face_down])
+        face = 0.5 * (node[self.grid.face_up] + node[self.grid.face_down])
+        node.flags.writeable = face.flags.writeable = False
+        return node, face
 
     def losses(
         self,
@@ -234,16 +249,16 @@ class Plant:
             )
             command = base + integral + kp * error
             if 0.0 < command < 100.0 or (command >= 100.0 and error < 0) or (command <= 0.0 and error > 0):
-                integral = float(np.clip(integral + ki * error * ts, -100.0, 100.0))
-            command = float(np.clip(base + integral + kp * error, 0.0, 100.0))
+                integral = _clamp(integral + ki * error * ts, -100.0, 100.0)
+            command = _clamp(base + integral + kp * error, 0.0, 100.0)
 
             for _ in range(sub):
-                rate = np.clip(
+                rate = _clamp(
                     (command - opening) / s.choke_time_constant_s,
                     -s.choke_rate_limit_pct_per_s,
                     s.choke_rate_limit_pct_per_s,
                 )
-                opening += dt * float(rate)
+                opening += dt * rate
                 p, q, gas_mass = self._step(
                     p,
                     q,

@@ -1,5 +1,6 @@
 """Scoring, aggregation and the report on a fake Diagnoser with known statistics (no simulator)."""
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -28,7 +29,20 @@ class FakeDiagnoser:
     def calibrate(self, log, interval):
         weibull = {k: WeibullFit(5.0, 2.0, 1, 0, 1) for k in (*NOISE, *(f"det_uni_{c}" for c in CHANNELS))}
         p_fa = self.settings.p_fa_detection
-        return SimpleNamespace(weibull=weibull, thresholds={k: w.threshold(p_fa) for k, w in weibull.items()})
+        return SimpleNamespace(
+            weibull=weibull,
+            thresholds={k: w.threshold(p_fa) for k, w in weibull.items()},
+            settings=self.settings,
+        )
+
+    def calibrate_windows(self, log, interval, windows):
+        return tuple(
+            FakeDiagnoser(self.run_, replace(self.settings, window_detection=w)).calibrate(log, interval)
+            for w in windows
+        )
+
+    def run_many(self, log, runs):
+        return [FakeDiagnoser(self.run_, settings).run(log, cal) for cal, settings in runs]
 
     def run(self, log, calibration) -> Diagnosis:
         t = log.time_s

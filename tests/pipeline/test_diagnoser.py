@@ -3,6 +3,7 @@
 import dataclasses
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from drilldiag.errors import CalibrationError, ConfigError
@@ -96,6 +97,28 @@ def test_other_windows_need_a_new_calibration(calibrated, loss_log):
     other = Diagnoser(diagnoser.well, dataclasses.replace(SETTINGS, window_detection=100))
     with pytest.raises(CalibrationError, match="calibrate again"):
         other.run(loss_log, calibration)
+
+
+def test_shared_calibration_and_runs_equal_separate_ones(calibrated, loss_log):
+    """calibrate_windows/run_many only share work: every number equals a separate calibrate/run."""
+    diagnoser, _ = calibrated
+    windows = (60, SETTINGS.window_detection)
+    shared = diagnoser.calibrate_windows(loss_log, (0.0, 600.0), windows)
+    variants = [("t", "likelihood"), ("gaussian", "paper"), ("univariate", "likelihood")]
+    pairs = [
+        (cal, dataclasses.replace(cal.settings, detector=d, isolation=i))
+        for cal in shared
+        for d, i in variants
+    ]
+    together = diagnoser.run_many(loss_log, pairs)
+    for (cal, settings), got in zip(pairs, together, strict=True):
+        alone = Diagnoser(diagnoser.well, settings)
+        own_cal = alone.calibrate(loss_log, (0.0, 600.0))
+        assert cal.thresholds == own_cal.thresholds
+        want = alone.run(loss_log, own_cal)
+        pd.testing.assert_frame_equal(got.statistics, want.statistics, check_exact=True)
+        assert got.events == want.events
+        assert np.array_equal(got.position, want.position) and np.array_equal(got.alarm, want.alarm)
 
 
 @pytest.mark.parametrize(
