@@ -9,6 +9,7 @@ aggregated tables as CSV and ``summary.json``); the report goes to ``docs/evalua
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import time
@@ -61,11 +62,23 @@ def run(args: argparse.Namespace) -> int:
     h0, incidents = h0_runs(spec), incident_runs(spec)
     runs = interleave(h0 if args.only != "incident" else [], incidents if args.only != "h0" else [])
     started = time.monotonic()
+    timing_path = results / "last_invocation.json"
     if args.report_only:
         payloads = runner.finished(runs, results)
     else:
+        reused = len(runner.finished(runs, results))
         progress = None if args.quiet else sys.stderr
         payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
+        # What `make evaluate` costs is read from here by later --report-only reports too.
+        timing = {
+            "executed_runs": len(payloads) - reused,
+            "reused_runs": reused,
+            "wall_minutes": (time.monotonic() - started) / 60.0,
+            "workers": args.workers,
+            "code": _code_version(),
+            "finished": time.strftime("%Y-%m-%d %H:%M %Z"),
+        }
+        timing_path.write_text(json.dumps(timing, indent=1), encoding="utf-8")
     if not payloads:
         raise EvaluationError(f"{results}: no finished runs of spec '{spec.name}' to report on")
     tables = aggregate.summarize(payloads, spec.detection_target)
@@ -88,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
         "results": str(results),
         "code": _code_version(),
         "report_only": args.report_only,
+        "last_invocation": json.loads(timing_path.read_text(encoding="utf-8"))
+        if timing_path.exists()
+        else None,
     }
     images = write_report(tables, spec, meta, report, report.parent / "img")
     print(

@@ -346,6 +346,18 @@ def _claims(tables: dict[str, pd.DataFrame]) -> list[str]:
     return lines
 
 
+def _last_invocation(last: dict | None) -> list[str]:
+    """The cost of the last invocation that executed runs (``last_invocation.json`` in the results)."""
+    if not last:
+        return []
+    return [
+        f"Last invocation that ran simulations ({last['finished']}, code {last['code']}): "
+        f"{last['executed_runs']} runs executed and {last['reused_runs']} reused in "
+        f"{last['wall_minutes']:.1f} min wall time on {last['workers']} worker processes.",
+        "",
+    ]
+
+
 def _intro(spec: EvaluationSpec, meta: dict) -> list[str]:
     layout, h0 = spec.incident_log, spec.h0
     points = ", ".join(
@@ -382,6 +394,7 @@ def _intro(spec: EvaluationSpec, meta: dict) -> list[str]:
         f"{meta.get('code', 'unknown')} when the report was written (runs reused from earlier "
         "invocations carry the code of their time).",
         "",
+        *_last_invocation(meta.get("last_invocation")),
         "## What was simulated and run",
         "",
         f"- Incident logs: seeds {list(spec.seeds)} × noise scales {list(spec.noise_scales)} × operating "
@@ -556,14 +569,23 @@ def write_report(
             metrics.predicted_rate_paper(p, 10.0, int(w))
             for p, w in zip(wide["p_fa"], wide["window"], strict=True)
         ]
+        fa = tables["false_alarms"]
+        measured = fa[(fa["source"] == "statistic") & (fa["method"] == "weibull")].set_index(
+            ["detector", "window", "p_fa"]
+        )["measured_per_hour"]
+        wide["measured_false_alarms_per_hour"] = [
+            measured.get((d, int(w), float(p)), float("nan"))
+            for d, w, p in zip(wide["detector"], wide["window"], wide["p_fa"], strict=True)
+        ]
         out += [
             "## Detectability: the smallest incident detected with P_D ≥ 0.9",
             "",
             f"![detectability]({rel / 'eval_detectability.png'})",
             "",
-            "Per detector, detection window N_D and P_FA (Weibull thresholds). The last column is the "
-            "paper's expected false alarms per hour at 10 Hz; the measured rates above say how far to "
-            "trust it.",
+            "Per detector, detection window N_D and P_FA (Weibull thresholds). The last columns are the "
+            "paper's expected false alarms per hour at 10 Hz and the rate measured on the incident-free "
+            "logs, which are diagnosed at the base N_D only (empty elsewhere: the rate at another N_D "
+            "would need its own 100 h).",
             "",
             _markdown(wide),
         ]

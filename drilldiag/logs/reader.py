@@ -61,7 +61,7 @@ def read_log(
     notices += _to_internal_units(frame, measured, declared, table)
     time = frame[columns.TIME].to_numpy(dtype=float)
     validation.check_time(time, name, table.row)
-    validation.check_physical(frame, well.n_annulus, name, table.row)
+    notices += validation.check_physical(frame, well.n_annulus, name, table.row)
     validation.check_units_plausible(frame, well.n_annulus, set(declared), name)
 
     if columns.BACKPRESSURE_PUMP_FLOW not in frame:

@@ -7,9 +7,12 @@ Thresholds (module constants, documented in docs/log_formats.md):
 
 * pressure below ``MIN_PRESSURE_BAR`` (−1 bar gauge: full vacuum) is impossible;
 * choke opening outside 0–100 % by more than ``CHOKE_TOLERANCE_PCT`` is impossible;
-* flow below −max(``FLOW_TOLERANCE_LPM``, ``FLOW_TOLERANCE_FRACTION`` × the column's largest reading) is
-  impossible (smaller negative readings are meter noise or a transient at rest — a flow meter's zero
-  stability is a fraction of its span — and are kept as measured);
+* pump flows (stroke counters) below −max(``FLOW_TOLERANCE_LPM``, ``FLOW_TOLERANCE_FRACTION`` × the
+  column's largest reading) are impossible (smaller negative readings are rounding or a transient at
+  rest, kept as measured); the choke's Coriolis meter reads noise around zero at rest and spurious values
+  with gas, so its limit is ``CORIOLIS_TOLERANCE_FRACTION`` of its largest reading (at least the pump
+  rule's) — a sign or column error reads near −span, far beyond — and readings between the pump rule's
+  limit and that are kept as measured with a notice that counts them;
 * sampling is regular when every step is within ``JITTER_FRACTION`` of the period (the median step,
   snapped to a round logger period within ``SNAP_FRACTION``), otherwise the log is resampled onto it;
 * NaN gaps of at most ``MAX_BRIDGE_S`` are bridged linearly, longer ones split the log into segments.
@@ -30,6 +33,7 @@ MIN_PRESSURE_BAR = -1.0
 CHOKE_TOLERANCE_PCT = 0.5
 FLOW_TOLERANCE_LPM = 10.0
 FLOW_TOLERANCE_FRACTION = 0.02
+CORIOLIS_TOLERANCE_FRACTION = 0.10
 JITTER_FRACTION = 0.01
 SNAP_FRACTION = 0.02
 MAX_BRIDGE_S = 2.0
@@ -141,8 +145,10 @@ def check_time(t: np.ndarray, file: str, row: RowName) -> None:
         )
 
 
-def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName) -> None:
-    """Values no sensor can read: pressure below full vacuum, choke outside 0-100 %, negative flow."""
+def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName) -> list[str]:
+    """Values no sensor can read: pressure below full vacuum, choke outside 0-100 %, negative flow.
+
+    Returns notices for negative Coriolis readings kept as meter noise (module docstring)."""
     rules = [
         (c, lambda v: v < MIN_PRESSURE_BAR, f"below {MIN_PRESSURE_BAR} bar gauge (full vacuum)")
         for c in columns.pressures(n_annulus)
@@ -154,10 +160,23 @@ def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName)
             "outside 0-100 %",
         )
     )
+    notices = []
     for c in columns.flows():
         if c in frame:
-            span = float(np.nanmax(np.abs(frame[c].to_numpy(dtype=float)), initial=0.0))
+            values = frame[c].to_numpy(dtype=float)
+            span = float(np.nanmax(np.abs(values), initial=0.0))
             limit = max(FLOW_TOLERANCE_LPM, FLOW_TOLERANCE_FRACTION * span)
+            if c == columns.CHOKE_FLOW:
+                noisy = limit
+                limit = max(limit, CORIOLIS_TOLERANCE_FRACTION * span)
+                with np.errstate(invalid="ignore"):
+                    kept = np.flatnonzero((values < -noisy) & (values >= -limit))
+                if len(kept):
+                    lowest = int(kept[np.argmin(values[kept])])
+                    notices.append(
+                        f"{file}: column {c} reads below -{noisy:.3g} L/min on {len(kept)} row(s) (lowest "
+                        f"{values[lowest]:.4g} at {row(lowest)}): kept as Coriolis meter noise at rest"
+                    )
             rules.append(
                 (c, lambda v, limit=limit: v < -limit, f"a negative flow (below -{limit:.3g} L/min)")
             )
@@ -172,6 +191,7 @@ def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName)
                 f"{file}: column {column} is {what}, which is physically impossible, at "
                 f"{_listing(bad, row, [float(values[i]) for i in bad[:_SHOWN]])}"
             )
+    return notices
 
 
 def check_units_plausible(frame: pd.DataFrame, n_annulus: int, declared: set[str], file: str) -> None:

@@ -17,10 +17,15 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    settle: the mean deviation from the calibrated prediction over ``reference_s`` becomes the plateau's
    offset — but only when it is no larger than an operating change can explain (a transmitter zero
    error ``guard_pressure_bar`` on a friction parameter, in pressure at the new flow; ``guard_flow_lpm``
-   plus ``guard_flow_fraction`` of the flow's distance from the calibration flow on Δq). A larger shift is
-   an incident that began during the ramp: the plateau keeps the calibrated prediction, so that it is
-   detected. The guard is measured from the calibration, never from the previous plateau, so that
-   offsets do not accumulate over a sequence of rate changes.
+   plus ``guard_flow_fraction`` of the flow's distance from the calibration flow on Δq) plus what the
+   reference window's own noise can explain (``guard_sigmas`` standard deviations of an H0 mean over
+   that window, at the plateau's noise ratio: the test is on a short mean, and on a noisy rig a
+   re-reference rejected for its noise leaves the whole plateau biased by it — measured on simulated
+   logs at twice the default noise: a 0.101 bar rejection against a 0.1 bar guard gave sixteen 0.1 bar
+   pack-off events in 25 minutes). A larger shift is an incident that began during the ramp: the
+   plateau keeps the calibrated prediction, so that it is detected. The guard is measured from the
+   calibration, never from the previous plateau, so that offsets do not accumulate over a sequence of
+   rate changes.
 4. **Re-scales the noise** at each re-reference: how noisy an estimate is depends on the operating point
    (transmitter noise divided by friction, pump pulsation growing with flow, the choke loop's activity),
    and a GLRT calibrated at one point and fed noisier residuals at another raises false alarms. The
@@ -51,6 +56,7 @@ class ReferenceSettings:
     guard_pressure_bar: float = 0.1
     guard_flow_lpm: float = 5.0
     guard_flow_fraction: float = 0.02
+    guard_sigmas: float = 3.0
     drift_time_s: float = 1200.0
     short_time_s: float = 30.0
     pending_sigmas: float = 3.0
@@ -201,18 +207,30 @@ class ReferenceTracker:
 
     def _accept_reference(self) -> None:
         s = self.settings
-        mean = self._ref_sum / self._ref_count
-        q = self._ref_q / self._ref_count
+        count = self._ref_count
+        mean = self._ref_sum / count
+        q = self._ref_q / count
         if self._ref_count > 1:
             ratio = self._step_sum / (self._ref_count - 1) / self._spread
             self.noise = np.clip(ratio, *s.noise_ratio_bounds)
         self._ref_sum[:] = 0.0
         self._step_sum[:] = 0.0
         self._ref_count, self._ref_q = 0, 0.0
-        pressure = np.abs(mean[self._friction]) * (q / Q_REF_LPM) ** self.model.friction_exponent
-        flow_limit = s.guard_flow_lpm + s.guard_flow_fraction * abs(q - self.model.q_bar)
-        flow_ok = abs(mean[self.model.flow_channel]) <= flow_limit
-        if np.all(pressure <= s.guard_pressure_bar) and flow_ok:
+        # H0 spread of a mean over this window, raw units: short_sigma is that of a 30 s EWMA of the
+        # residual, whose variance is ~1/2 of a block mean's over its time constant, so the block mean
+        # over T has sigma ≈ short_sigma · √(2 τ / T).
+        window_s = count * self.dt
+        sigma = self._sigma * np.sqrt(2.0 * s.short_time_s / window_s) * self.noise * self.model.scale(q)
+        to_bar = (q / Q_REF_LPM) ** self.model.friction_exponent
+        pressure = np.abs(mean[self._friction]) * to_bar
+        pressure_limit = s.guard_pressure_bar + s.guard_sigmas * sigma[self._friction] * to_bar
+        flow = self.model.flow_channel
+        flow_limit = (
+            s.guard_flow_lpm
+            + s.guard_flow_fraction * abs(q - self.model.q_bar)
+            + s.guard_sigmas * sigma[flow]
+        )
+        if np.all(pressure <= pressure_limit) and abs(mean[flow]) <= flow_limit:
             self.plateau = mean
         else:
             self.plateau = np.zeros_like(mean)

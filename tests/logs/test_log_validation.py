@@ -105,7 +105,7 @@ def test_empty_time_cell_is_an_error(tmp_log, log_frame):
         (columns.CHOKE_OPENING, 101.0, "outside 0-100 %"),
         (columns.CHOKE_OPENING, -2.0, "outside 0-100 %"),
         (columns.PUMP_FLOW, -60.0, "negative flow"),
-        (columns.CHOKE_FLOW, -50.0, "negative flow"),
+        (columns.CHOKE_FLOW, -400.0, "negative flow"),
     ],
 )
 def test_physically_impossible_values(tmp_log, log_frame, column, value, what):
@@ -123,6 +123,23 @@ def test_small_negative_flow_at_rest_is_meter_noise_and_kept(tmp_log, log_frame)
     frame.loc[99, columns.CHOKE_FLOW] = value
     log = read_log(tmp_log(frame))
     assert log.frame[columns.CHOKE_FLOW].iloc[99] == pytest.approx(value)
+
+
+def test_coriolis_noise_beyond_the_pump_rule_is_kept_with_a_notice(tmp_log, log_frame):
+    """−27 L/min on the choke's Coriolis meter (a simulated pump stop at twice the default noise): beyond
+    2 % of span but within 10 %, kept as measured and counted in a notice naming column and row; the
+    same reading on the pump's stroke counter is an error."""
+    frame = log_frame()
+    span = float(frame[columns.CHOKE_FLOW].abs().max())
+    value = -0.05 * span
+    frame.loc[99, columns.CHOKE_FLOW] = value
+    log = read_log(tmp_log(frame))
+    assert log.frame[columns.CHOKE_FLOW].iloc[99] == pytest.approx(value)
+    notice = next(n for n in log.notices if columns.CHOKE_FLOW in n)
+    assert "1 row(s)" in notice and "row 100" in notice and "meter noise" in notice
+    frame = log_frame()
+    frame.loc[99, columns.PUMP_FLOW] = -0.05 * float(frame[columns.PUMP_FLOW].abs().max())
+    _raises(tmp_log(frame), f"column {columns.PUMP_FLOW}", "negative flow", "row 100 (line 101")
 
 
 @pytest.mark.parametrize(
