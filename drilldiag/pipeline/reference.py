@@ -35,7 +35,11 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    by it until the next re-reference. Isolation and magnitudes undo it (``noise`` below).
 5. **Tracks drift** with an exponential average of time constant ``drift_time_s`` that halts while a
    change is pending (a 30 s average of the residual beyond ``pending_sigmas`` of its H0 spread), so a
-   slow temperature-like drift is followed and an incident is not.
+   slow temperature-like drift is followed and an incident is not. On a re-referenced plateau that spread
+   includes the plateau offset's own error (a mean over the short reference window): otherwise a
+   reference that happened to land ~3 H0 spreads off halts drift tracking for the whole plateau and
+   keeps its bias (measured at twice the default noise: a 0.057 bar bias for 30 minutes, 0.1 bar
+   pack-off events whenever the detector fired).
 """
 
 from __future__ import annotations
@@ -178,6 +182,8 @@ class ReferenceTracker:
         self._ref_sum = np.zeros(n)
         self._ref_count = 0
         self._ref_q = 0.0
+        # (spread of the plateau offset / H0 spread of the 30 s average)²: 0 on the calibrated reference.
+        self._offset_variance = 0.0
         self.rejected_references = 0
 
     def push(self, raw: np.ndarray, q_p: float, state: str) -> np.ndarray:
@@ -201,7 +207,8 @@ class ReferenceTracker:
         deviation = raw - (self.model.prediction(q_p) + self.drift + self.plateau)
         x = deviation / (self.model.scale(q_p) * self.noise)
         self._short += min(1.0, self.dt / s.short_time_s) * (x - self._short)
-        if not np.any(np.abs(self._short) > s.pending_sigmas * self._sigma):
+        pending = s.pending_sigmas * self._sigma * np.sqrt(1.0 + self._offset_variance)
+        if not np.any(np.abs(self._short) > pending):
             self.drift += min(1.0, self.dt / s.drift_time_s) * deviation
         return x
 
@@ -220,7 +227,8 @@ class ReferenceTracker:
         # residual, whose variance is ~1/2 of a block mean's over its time constant, so the block mean
         # over T has sigma ≈ short_sigma · √(2 τ / T).
         window_s = count * self.dt
-        sigma = self._sigma * np.sqrt(2.0 * s.short_time_s / window_s) * self.noise * self.model.scale(q)
+        self._offset_variance = 2.0 * s.short_time_s / window_s
+        sigma = self._sigma * np.sqrt(self._offset_variance) * self.noise * self.model.scale(q)
         to_bar = (q / Q_REF_LPM) ** self.model.friction_exponent
         pressure = np.abs(mean[self._friction]) * to_bar
         pressure_limit = s.guard_pressure_bar + s.guard_sigmas * sigma[self._friction] * to_bar
@@ -233,5 +241,8 @@ class ReferenceTracker:
         if np.all(pressure <= pressure_limit) and abs(mean[flow]) <= flow_limit:
             self.plateau = mean
         else:
+            # Kept on the calibrated prediction so that an incident begun in the ramp is detected: the
+            # change-pending test stays as strict as on the calibrated plateau.
             self.plateau = np.zeros_like(mean)
+            self._offset_variance = 0.0
             self.rejected_references += 1

@@ -77,6 +77,54 @@ def test_reference_accepts_an_operating_shift_within_the_guard_and_rejects_an_in
     assert x[3] * tr.noise[3] == pytest.approx(-60.0 / model.q_bar)
 
 
+JITTER = 1e-4  # residual units: the reference windows below alternate ±JITTER around their mean
+
+
+def _noisy_model(sigma: float):
+    """short_sigma = sigma; step_spread = 2·JITTER, so an alternating window has noise ratio 1."""
+    return ReferenceModel(
+        **{**_model().__dict__, "short_sigma": (sigma,) * 5, "step_spread": (2 * JITTER,) * 5}
+    )
+
+
+def _reference_window(tracker, mean, q, n=300):
+    scale = tracker.model.scale(q)
+    for k in range(n):
+        tracker.push(np.asarray(mean, float) + (-1) ** k * JITTER * scale, q, rigstate.RE_REFERENCING)
+
+
+def test_the_guard_allows_for_the_noise_of_the_reference_window():
+    """A 30 s mean has spread short_sigma·√2 (EWMA over τ = 30 s against a block mean over 30 s): the
+    guard on θ_d at 1000 L/min is 0.1 bar + 3 of those, in bar."""
+    sigma = 0.01  # residual units (relative change of θ_d)
+    allowance_bar = 3 * sigma * np.sqrt(2.0) * 2.0  # θ̄_d = 2 bar at 1000 L/min
+    for excess, rejected in ((0.9, 0), (1.1, 1)):
+        tr = ReferenceTracker(_noisy_model(sigma), ReferenceSettings(drift_time_s=1e12), DT)
+        raw = np.array(_model().prediction(1000.0))
+        raw[0] += 0.1 + excess * allowance_bar  # bar at 1000 L/min = θ units here
+        _reference_window(tr, raw, 1000.0)
+        _feed(tr, raw, 1000.0, rigstate.CIRCULATING, 1)
+        assert tr.noise == pytest.approx(1.0)
+        assert tr.rejected_references == rejected
+
+
+def test_drift_tracking_allows_for_the_error_of_a_re_referenced_offset():
+    """A bias of 4 short_sigma halts drift tracking on the calibrated reference (a pending change), but
+    not after a 30 s re-reference, whose own error makes the test's spread short_sigma·√3."""
+    sigma = 0.01
+    model = _noisy_model(sigma)
+    mu = np.array(model.prediction(1000.0))
+    biased = mu.copy()
+    biased[0] += 4 * sigma * model.theta_bar[0]
+    calibrated = ReferenceTracker(model, ReferenceSettings(), DT)
+    _feed(calibrated, biased, 1000.0, rigstate.CIRCULATING, 3000)
+    re_referenced = ReferenceTracker(model, ReferenceSettings(), DT)
+    _reference_window(re_referenced, mu, 1000.0)
+    _feed(re_referenced, biased, 1000.0, rigstate.CIRCULATING, 3000)
+    # Both track for the first ~30 s while the short average builds up; only the second goes on.
+    assert re_referenced.drift[0] > 5 * calibrated.drift[0] > 0
+
+
 def test_noise_ratio_rescales_residuals_of_a_noisier_plateau():
     model = _model()
     rng = np.random.default_rng(1)
