@@ -41,18 +41,19 @@ RESULT_FORMAT = 3
 def _plan(spec: EvaluationSpec, kind: str) -> dict:
     """What to diagnose on a log: full runs, detection variants, detectability grid (see trial.py).
 
-    Incident-free logs get one full run (the isolation rule names an event's type, and so which reporting
-    floor applies, but never moves an alarm), the base window only, and the detection-only N_I if the
-    spec gives one; every P_FA of the grid is still scored, since it only moves the threshold.
+    Incident-free logs get every full run (their false alarms are the product's; the isolation rule names
+    an event's type, and so which reporting floor applies), the base window only, and the detection-only
+    N_I if the spec gives one; every P_FA of the grid is still scored, since it only moves the threshold.
     """
     settings = spec.settings.to_dict()
     detection_only = spec.detection_only_window_localization
     if kind == "h0":
         if detection_only is not None:
             settings["window_localization"] = detection_only
-        runs, windows = [list(spec.runs[0])], [spec.settings.window_detection]
+        windows = [spec.settings.window_detection]
     else:
-        runs, windows = [list(r) for r in spec.runs], list(spec.windows)
+        windows = list(spec.windows)
+    runs = [list(r) for r in spec.runs]
     return {
         "format": RESULT_FORMAT,
         "settings": settings,

@@ -31,10 +31,12 @@ def test_incident_grid_is_the_full_product():
     assert len({run_key(r) for r in runs}) == len(runs)
 
 
-def test_h0_runs_diagnose_once_at_the_base_window_with_their_own_localization_window():
+def test_h0_runs_diagnose_every_full_run_at_the_base_window_with_their_own_localization_window():
     spec = load_spec("full")
     run = h0_runs(spec)[0]
-    assert run["runs"] == [list(spec.runs[0])] and run["windows"] == [spec.settings.window_detection]
+    assert run["runs"] == [list(r) for r in spec.runs] and run["windows"] == [spec.settings.window_detection]
+    assert {d for d, _ in spec.runs} == {"t", "gaussian", "univariate"}
+    assert {i for _, i in spec.runs} == {"likelihood", "paper"} and spec.runs[0] == ("t", "likelihood")
     assert run["settings"]["window_localization"] == spec.detection_only_window_localization
     assert run["p_fas"] == list(spec.p_fas)
     incident = incident_runs(spec)[0]
