@@ -342,6 +342,41 @@ def equal_rate_table(roc: pd.DataFrame, rates: tuple[float, ...] = EQUAL_RATE_PO
     return pd.DataFrame(rows)
 
 
+def product_table(payloads: list[dict], runs: pd.DataFrame) -> pd.DataFrame:
+    """The full Diagnoser runs as an operator meets them, per noise scale and pooled: P_D over every
+    incident log (the grid includes magnitudes below the reporting floors) beside the false alarms per
+    monitored hour of their own events on the incident-free logs (95 % interval)."""
+    counts: dict[tuple[str, object], list[float]] = {}
+    for p in payloads:
+        if p["run"]["kind"] != "h0":
+            continue
+        for name, v in p["result"]["runs"].items():
+            for key in ((name, p["run"]["noise_scale"]), (name, "all")):
+                c = counts.setdefault(key, [0, 0.0])
+                c[0] += v["false_alarms"]["false_alarms"]
+                c[1] += v["false_alarms"]["monitored_s"] / 3600.0
+    rows = []
+    for (name, noise), (count, hours) in sorted(counts.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
+        sub = runs[runs["variant"] == name] if not runs.empty else runs
+        if noise != "all" and not sub.empty:
+            sub = sub[sub["noise_scale"] == noise]
+        rate, lo, hi = rate_with_interval(int(count), hours)
+        rows.append(
+            {
+                "variant": name,
+                "noise_scale": noise,
+                "incidents": len(sub),
+                "p_d": float(sub["detected"].mean()) if len(sub) else float("nan"),
+                "monitored_hours": hours,
+                "false_alarms": int(count),
+                "false_alarms_per_hour": rate,
+                "low_95": lo,
+                "high_95": hi,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
 def summarize(payloads: list[dict], target: float = 0.9) -> dict[str, pd.DataFrame]:
     """Every table of the report, keyed by its file name stem."""
     detections = detection_outcomes(payloads)
@@ -351,6 +386,7 @@ def summarize(payloads: list[dict], target: float = 0.9) -> dict[str, pd.DataFra
         "run_outcomes": runs,
         "false_alarms": false_alarm_table(payloads),
         "consistency": consistency_table(payloads),
+        "product": product_table(payloads, runs),
         "notices": pd.DataFrame(
             [{"run": p["key"], "notice": n} for p in payloads for n in p["result"].get("notices", [])],
             columns=["run", "notice"],

@@ -140,6 +140,14 @@ def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Pat
     images.append(path)
 
 
+def _tick_label(variant: str) -> str:
+    """Axis label in lines: "t/weibull/N150/1e-06" → t, weibull; "t/likelihood (Diagnoser events)" →
+    t, likelihood, Diagnoser."""
+    if variant.endswith(" (Diagnoser events)"):
+        return variant.removesuffix(" (Diagnoser events)").replace("/", "\n") + "\nDiagnoser"
+    return variant.rsplit("/N", 1)[0].replace("/", "\n")
+
+
 def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 3.8))
     x = np.arange(len(fa))
@@ -171,7 +179,7 @@ def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
         label="cluster-corrected: θ·P_FA·f_s·3600 (rate: target)",
     )
     ax.set_yscale("log")
-    ax.set_xticks(x, [v.rsplit("/N", 1)[0].replace("/", "\n") for v in fa["variant"]], fontsize=8)
+    ax.set_xticks(x, [_tick_label(v) for v in fa["variant"]], fontsize=8)
     ax.set_ylabel("false alarms per hour")
     ax.grid(alpha=0.3, which="both", axis="y")
     ax.legend(fontsize=7, loc="best")
@@ -318,6 +326,18 @@ def _claims(tables: dict[str, pd.DataFrame]) -> list[str]:
             f"(≤ {_fmt(rate)} /h):** "
             f"P_D over all incidents: {parts}. The claim that the t-GLRT is superior {verdict}."
         )
+    product = tables.get("product", pd.DataFrame())
+    pooled = product[product["noise_scale"] == "all"] if not product.empty else product
+    if len(pooled) > 1:
+        parts = "; ".join(
+            f"{r.variant}: P_D {_fmt(r.p_d)}, {_fmt(r.false_alarms_per_hour)} false alarms /h"
+            for r in pooled.itertuples()
+        )
+        lines.append(
+            "- **The Diagnoser with each detector, as delivered (its own events, each at its own "
+            f"calibrated threshold):** {parts}. These pairs are not at equal false-alarm rate; the "
+            "comparison at equal rate is the one above."
+        )
     conf = tables.get("confusion", pd.DataFrame())
     for name in [] if conf.empty else conf["variant"].unique():
         sub = conf[conf["variant"] == name].set_index("true_type").drop(columns="variant")
@@ -388,7 +408,7 @@ def _intro(spec: EvaluationSpec, meta: dict) -> list[str]:
         + (
             "this report was written from the runs already finished, `--report-only`). "
             if meta.get("report_only")
-            else f"this invocation took {meta['wall_minutes']:.1f} min, reusing runs finished earlier). "
+            else f"this invocation took {meta['wall_minutes']:.1f} min). "
         )
         + f"Tables (CSV, `summary.json`) and one JSON per run: `{meta['results']}`. Code: "
         f"{meta.get('code', 'unknown')} when the report was written (runs reused from earlier "
@@ -508,6 +528,15 @@ def write_report(
             "",
             _markdown(fa[(fa["method"] == "weibull") & (fa["source"] == "statistic")][cols]),
         ]
+        product = tables.get("product", pd.DataFrame())
+        if not product.empty:
+            out += [
+                "The Diagnoser as an operator meets it: each full run's own events, false alarms per "
+                "monitored hour on the incident-free logs and P_D over the incident logs, per noise scale "
+                "of the simulated sensors and pooled:",
+                "",
+                _markdown(product),
+            ]
         if not tables["consistency"].empty:
             out += [
                 "Check of the statistic-based counting against the Diagnoser's own events (same H0 logs):",
@@ -525,7 +554,10 @@ def write_report(
             "Each curve scales every log's calibrated Weibull threshold h by a common factor (1/16 to 16), "
             "then measures the false-alarm rate on the incident-free logs and P_D on the incident logs "
             "with the same scoring rules. The table reads each curve at the lowest factor whose measured "
-            "rate is at most the stated rate.",
+            "rate is at most the stated rate. Where a curve turns down at the right (factors below 1, "
+            "several false alarms per hour) alarms run together: an event that began before an "
+            "incident's onset does not count for it (scoring rule 2), so that part shows the scoring "
+            "rule, not the detector.",
             "",
             _markdown(tables["equal_rate"]),
         ]

@@ -129,6 +129,21 @@ def test_false_alarms_pool_h0_logs_and_predictions_use_the_papers_formula(summar
     )
 
 
+def test_product_table_splits_the_diagnosers_own_false_alarms_by_noise_and_pools_them(summary):
+    _, _, tables = summary
+    product = tables["product"].set_index(["variant", "noise_scale"])
+    fa = tables["false_alarms"].set_index("variant")
+    pooled = product.loc[("t/likelihood", "all")]
+    assert pooled["false_alarms"] == fa.loc["t/likelihood (Diagnoser events)", "false_alarms"]
+    assert pooled["monitored_hours"] == pytest.approx(
+        fa.loc["t/likelihood (Diagnoser events)", "monitored_hours"]
+    )
+    per_noise = product.drop(index=("t/likelihood", "all"))
+    assert per_noise["false_alarms"].sum() == pooled["false_alarms"]
+    runs = tables["run_outcomes"]
+    assert pooled["p_d"] == pytest.approx(runs[runs["variant"] == "t/likelihood"]["detected"].mean())
+
+
 def test_roc_at_factor_one_is_the_operating_point(summary):
     _, _, tables = summary
     roc, fa = tables["roc"], tables["false_alarms"].set_index("variant")
