@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     if args.report_only:
         payloads = runner.finished(runs, results)
     else:
-        reused = len(runner.finished(runs, results))
+        reused = sum(runner.result_path(results, r).exists() for r in runs)
         progress = None if args.quiet else sys.stderr
         payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
         # What `make evaluate` costs is read from here by later --report-only reports too.
@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
             "code": _code_version(),
             "finished": time.strftime("%Y-%m-%d %H:%M %Z"),
         }
-        timing_path.write_text(json.dumps(timing, indent=1), encoding="utf-8")
+        if timing["executed_runs"]:
+            timing_path.write_text(json.dumps(timing, indent=1), encoding="utf-8")
     if not payloads:
         raise EvaluationError(f"{results}: no finished runs of spec '{spec.name}' to report on")
     tables = aggregate.summarize(payloads, spec.detection_target)

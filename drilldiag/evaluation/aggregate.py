@@ -356,7 +356,12 @@ def product_table(payloads: list[dict], runs: pd.DataFrame) -> pd.DataFrame:
                 c[0] += v["false_alarms"]["false_alarms"]
                 c[1] += v["false_alarms"]["monitored_s"] / 3600.0
     rows = []
-    for (name, noise), (count, hours) in sorted(counts.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
+
+    def order(item) -> tuple:
+        (name, noise), _ = item
+        return (name, noise == "all", 0.0 if noise == "all" else float(noise))
+
+    for (name, noise), (count, hours) in sorted(counts.items(), key=order):
         sub = runs[runs["variant"] == name] if not runs.empty else runs
         if noise != "all" and not sub.empty:
             sub = sub[sub["noise_scale"] == noise]

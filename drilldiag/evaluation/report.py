@@ -426,7 +426,8 @@ def _intro(spec: EvaluationSpec, meta: dict) -> list[str]:
         f"{h0.calibration_s:.0f} s, then {h0.pump_steps} pump-rate steps, {h0.choke_moves} choke set-point "
         f"moves and {h0.pump_stops} pump stop(s) at seeded random times"
         + (
-            f"; N_I = {spec.detection_only_window_localization} there (detection never reads it)."
+            f"; N_I = {spec.detection_only_window_localization} there (detection never reads it; it "
+            "only names an event's position)."
             if spec.detection_only_window_localization
             else "."
         ),
@@ -602,9 +603,13 @@ def write_report(
             for p, w in zip(wide["p_fa"], wide["window"], strict=True)
         ]
         fa = tables["false_alarms"]
-        measured = fa[(fa["source"] == "statistic") & (fa["method"] == "weibull")].set_index(
-            ["detector", "window", "p_fa"]
-        )["measured_per_hour"]
+        measured = (
+            fa[(fa["source"] == "statistic") & (fa["method"] == "weibull")].set_index(
+                ["detector", "window", "p_fa"]
+            )["measured_per_hour"]
+            if not fa.empty
+            else pd.Series(dtype=float)
+        )
         wide["measured_false_alarms_per_hour"] = [
             measured.get((d, int(w), float(p)), float("nan"))
             for d, w, p in zip(wide["detector"], wide["window"], wide["p_fa"], strict=True)

@@ -151,6 +151,8 @@ def _runs(table: dict, where: str) -> tuple[tuple[str, str], ...]:
                 f"and isolation one of {', '.join(ISOLATIONS)}; got {name!r}"
             )
         out.append((detector, isolation))
+    if not out:
+        raise ConfigError(f"{where}: key 'runs' needs at least one detector/isolation pair")
     return tuple(out)
 
 
@@ -207,6 +209,11 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
     variants, where_v = _require(doc, "variants", source), f"{source} [variants]"
     grid, where_g = doc.get("detectability", {}), f"{source} [detectability]"
     windows = tuple(int(w) for w in grid.get("windows", [settings.window_detection]))
+    if settings.window_detection not in windows:
+        raise ConfigError(
+            f"{where_g}: key 'windows' must include the base N_D, window_detection = "
+            f"{settings.window_detection} of [settings] (the full runs are made there)"
+        )
     p_fas = _numbers(grid.get("p_fa", [settings.p_fa_detection]), "p_fa", where_g)
     for window, p_fa in itertools.product(windows, p_fas):
         _settings({**settings.to_dict(), "window_detection": window, "p_fa_detection": p_fa}, where_g)

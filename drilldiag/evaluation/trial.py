@@ -227,8 +227,15 @@ def diagnose_and_score(
     windows = list(run["windows"])
     try:
         weibull = dict(zip(windows, diagnoser(base).calibrate_windows(log, interval, windows), strict=True))
-    except CalibrationError as exc:
-        out["notices"].append(f"weibull thresholds: {exc}")
+    except CalibrationError:
+        # One window's thresholds may fail where the others fit: calibrate them one at a time.
+        weibull = {}
+        for window in windows:
+            try:
+                weibull[window] = diagnoser(base).calibrate_windows(log, interval, [window])[0]
+            except CalibrationError as exc:
+                out["notices"].append(f"N_D={window}, weibull thresholds: {exc}")
+    if base.window_detection not in weibull:
         return out
     rate = None
     if "rate" in run["threshold_methods"]:
@@ -238,7 +245,7 @@ def diagnose_and_score(
             out["notices"].append(f"N_D={base.window_detection}, rate thresholds: {exc}")
     at_base = weibull[base.window_detection]
     full = [replace(base, detector=d, isolation=i) for d, i in run["runs"]]
-    others = [w for w in windows if w != base.window_detection]
+    others = [w for w in weibull if w != base.window_detection]
     pairs = [(at_base, s) for s in full] + [(weibull[w], weibull[w].settings) for w in others]
     diagnoses = diagnoser(base).run_many(log, pairs)
     by_window = {

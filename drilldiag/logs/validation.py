@@ -174,8 +174,9 @@ def check_physical(frame: pd.DataFrame, n_annulus: int, file: str, row: RowName)
                 if len(kept):
                     lowest = int(kept[np.argmin(values[kept])])
                     notices.append(
-                        f"{file}: column {c} reads below -{noisy:.3g} L/min on {len(kept)} row(s) (lowest "
-                        f"{values[lowest]:.4g} at {row(lowest)}): kept as Coriolis meter noise at rest"
+                        f"{file}: column {c} reads below -{noisy:.3g} L/min on {len(kept)} row(s), lowest "
+                        f"{values[lowest]:.4g} at {row(lowest)}; kept as measured (Coriolis zero noise or "
+                        "gas in the meter)"
                     )
             rules.append(
                 (c, lambda v, limit=limit: v < -limit, f"a negative flow (below -{limit:.3g} L/min)")

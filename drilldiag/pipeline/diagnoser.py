@@ -238,7 +238,8 @@ class Diagnoser:
 
         Work that is the same is done once: the front end (stages 1-4) for calibrations that share their
         fitted models (one :meth:`calibrate_windows` call), the detection GLRTs per window N_D, and the
-        localization GLRTs over the union of the runs' alarms (each run keeps only its own alarms').
+        localization GLRTs over the union of the runs' alarms (each run keeps them only where it alarms).
+        Diagnoses that share a front end share its ``estimates`` frame (read-only by convention).
         """
         cals = [_with_settings(cal, settings) for cal, settings in runs]
         judges = [_Judge(self.well, cal, self.floors) for cal in cals]

@@ -9,6 +9,7 @@ import pytest
 
 from drilldiag.detection.events import EventRules, build_events
 from drilldiag.detection.thresholds import WeibullFit
+from drilldiag.errors import CalibrationError
 from drilldiag.evaluation import aggregate, metrics, trial
 from drilldiag.evaluation.report import write_report
 from drilldiag.evaluation.scenarios import all_runs, run_key
@@ -37,7 +38,7 @@ class FakeDiagnoser:
 
     def calibrate_windows(self, log, interval, windows):
         return tuple(
-            FakeDiagnoser(self.run_, replace(self.settings, window_detection=w)).calibrate(log, interval)
+            type(self)(self.run_, replace(self.settings, window_detection=w)).calibrate(log, interval)
             for w in windows
         )
 
@@ -142,6 +143,21 @@ def test_product_table_splits_the_diagnosers_own_false_alarms_by_noise_and_pools
     assert per_noise["false_alarms"].sum() == pooled["false_alarms"]
     runs = tables["run_outcomes"]
     assert pooled["p_d"] == pytest.approx(runs[runs["variant"] == "t/likelihood"]["detected"].mean())
+
+
+def test_a_window_whose_thresholds_fail_is_noted_and_the_others_are_scored():
+    class Failing(FakeDiagnoser):
+        def calibrate(self, log, interval):
+            if self.settings.window_detection == 50:
+                raise CalibrationError("no H0 value of g above zero")
+            return super().calibrate(log, interval)
+
+    run = {**all_runs(load_spec("small"))[0], "windows": [50, 150]}
+    log = SimpleNamespace(time_s=np.arange(0.0, run["duration_s"], 1 / RATE_HZ), sample_period_s=1 / RATE_HZ)
+    out = trial.diagnose_and_score(run, log, [], lambda settings: Failing(run, settings))
+    assert [n for n in out["notices"] if "N_D=50" in n and "above zero" in n]
+    assert any("/N150/" in k for k in out["detection"]) and not any("/N50/" in k for k in out["detection"])
+    assert set(out["runs"]) == {"t/likelihood"}
 
 
 def test_roc_at_factor_one_is_the_operating_point(summary):

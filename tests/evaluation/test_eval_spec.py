@@ -78,6 +78,12 @@ def test_spec_errors_name_the_key(tmp_path):
     bad.write_text(text.replace('runs = ["t/likelihood"]', 'runs = ["t/bayes"]'))
     with pytest.raises(ConfigError, match=r"runs.*t/bayes"):
         load_spec(bad)
+    bad.write_text(text.replace('runs = ["t/likelihood"]', "runs = []"))
+    with pytest.raises(ConfigError, match=r"runs.*at least one"):
+        load_spec(bad)
+    bad.write_text(text.replace("windows = [150]", "windows = [50]"))
+    with pytest.raises(ConfigError, match=r"\[detectability\].*'windows'.*150"):
+        load_spec(bad)
     with pytest.raises(ConfigError, match="no such file"):
         load_spec(tmp_path / "missing.toml")
 

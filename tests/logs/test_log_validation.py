@@ -136,7 +136,7 @@ def test_coriolis_noise_beyond_the_pump_rule_is_kept_with_a_notice(tmp_log, log_
     log = read_log(tmp_log(frame))
     assert log.frame[columns.CHOKE_FLOW].iloc[99] == pytest.approx(value)
     notice = next(n for n in log.notices if columns.CHOKE_FLOW in n)
-    assert "1 row(s)" in notice and "row 100" in notice and "meter noise" in notice
+    assert "1 row(s)" in notice and "row 100" in notice and "kept as measured" in notice
     frame = log_frame()
     frame.loc[99, columns.PUMP_FLOW] = -0.05 * float(frame[columns.PUMP_FLOW].abs().max())
     _raises(tmp_log(frame), f"column {columns.PUMP_FLOW}", "negative flow", "row 100 (line 101")
