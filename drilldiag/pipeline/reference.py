@@ -21,7 +21,7 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    reference window's own noise can explain (``guard_sigmas`` standard deviations of an H0 mean over
    that window, at the plateau's noise ratio: the test is on a short mean, and on a noisy rig a
    re-reference rejected for its noise leaves the whole plateau biased by it — measured on simulated
-   logs at twice the default noise: a 0.101 bar rejection against a 0.1 bar guard gave sixteen 0.1 bar
+   logs at twice the default noise: a 0.101 bar rejection against a 0.1 bar guard gave fourteen 0.10-0.12 bar
    pack-off events in 25 minutes). A larger shift is an incident that began during the ramp: the
    plateau keeps the calibrated prediction, so that it is detected. The guard is measured from the
    calibration, never from the previous plateau, so that offsets do not accumulate over a sequence of
