@@ -18,7 +18,9 @@ CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 WAIT_S = 600.0
 
 
-def _driver():
+def chromium_driver(profile_prefix: str = "shots-chromium-"):
+    """Headless Debian Chromium through chromedriver, a fresh profile in a temporary folder (also used
+    by benchmarks/bench_dashboard.py)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
@@ -30,7 +32,7 @@ def _driver():
         "--no-sandbox",
         "--disable-gpu",
         "--window-size=1400,1000",
-        f"--user-data-dir={tempfile.mkdtemp(prefix='shots-chromium-')}",
+        f"--user-data-dir={tempfile.mkdtemp(prefix=profile_prefix)}",
     ):
         options.add_argument(flag)
     return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
@@ -56,7 +58,7 @@ def main(argv: list[str]) -> int:
     out.mkdir(parents=True, exist_ok=True)
     server = make_server("127.0.0.1", 0, create_app().server, threaded=True)
     threading.Thread(target=server.serve_forever, daemon=True).start()
-    driver = _driver()
+    driver = chromium_driver()
     url = f"http://127.0.0.1:{server.server_port}/"
 
     def tab(label: str) -> None:

@@ -25,6 +25,7 @@ import pandas as pd
 
 from app import create_app
 from app.figures import review
+from app.screenshots import chromium_driver
 from drilldiag.logs import columns
 from drilldiag.pipeline.settings import DiagnoserSettings
 
@@ -34,7 +35,6 @@ PARTS = ("incident_free_1h.parquet", "washout.csv", "lost_circulation.csv")
 SAMPLES_2H = 72_000
 #: 12 canonical columns (time and 11 measurements) and one reference channel: 13 channels.
 REFERENCE = "ref_q_loss_lpm"
-CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 SLIDER_MOVES = 10
 
 
@@ -57,24 +57,6 @@ def two_hour_log(folder: Path) -> Path:
     )
     print(f"log: {len(log)} samples x {log.shape[1]} channels")
     return folder
-
-
-def _driver():
-    from selenium import webdriver
-    from selenium.webdriver.chrome.options import Options
-    from selenium.webdriver.chrome.service import Service
-
-    options = Options()
-    options.binary_location = CHROMIUM
-    for flag in (
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--window-size=1400,1000",
-        f"--user-data-dir={tempfile.mkdtemp(prefix='bench-chromium-')}",
-    ):
-        options.add_argument(flag)
-    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
 
 
 def _until(predicate, timeout: float = 120.0, poll: float = 0.01):
@@ -148,7 +130,7 @@ def main() -> None:
 
     server = make_server("127.0.0.1", 0, app.server, threaded=True)
     threading.Thread(target=server.serve_forever, daemon=True).start()
-    driver = _driver()
+    driver = chromium_driver("bench-chromium-")
     try:
         driver.get(f"http://127.0.0.1:{server.server_port}/?log=two_hours&cal=0:600")
         _until(lambda: driver.find_elements(By.ID, "run-status"))

@@ -73,8 +73,21 @@ def _markdown(frame: pd.DataFrame) -> str:
     return "\n".join([head, rule, *body]) + "\n"
 
 
-def _save(fig, path: Path, images: list[Path]) -> None:
-    fig.tight_layout()
+def _save(fig, path: Path, images: list[Path], legend_from=None, legend_columns: int = 6) -> None:
+    """Write the figure; with ``legend_from`` (an axes) its legend goes below all panels."""
+    if legend_from is None:
+        fig.tight_layout()
+    else:
+        handles, labels = legend_from.get_legend_handles_labels()
+        fig.legend(
+            handles,
+            labels,
+            loc="lower center",
+            ncol=min(len(labels), legend_columns),
+            fontsize=7,
+            frameon=False,
+        )
+        fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     images.append(path)
@@ -132,12 +145,7 @@ def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Pat
         )
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("probability of detection")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    images.append(path)
+    _save(fig, path, images, legend_from=axes[0][0], legend_columns=6)
 
 
 def _tick_label(variant: str) -> str:
@@ -255,12 +263,7 @@ def plot_detectability(grid: pd.DataFrame, magnitudes: dict, path: Path, images:
         ax.set_xlabel("N_D (samples)")
         ax.grid(alpha=0.3, which="both")
         ax.set_ylabel(f"smallest with P_D ≥ 0.9 ({sub['unit'].iloc[0]})", fontsize=8)
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 9), fontsize=7, frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    images.append(path)
+    _save(fig, path, images, legend_from=axes[0][0], legend_columns=9)
 
 
 def _who(row) -> str:
