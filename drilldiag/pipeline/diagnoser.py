@@ -105,6 +105,7 @@ class _FrontEnd:
     residual: np.ndarray
     noise: np.ndarray
     whitened: np.ndarray
+    valid: np.ndarray  # every residual channel finite: the samples the GLRTs may read
 
 
 class Diagnoser:
@@ -251,13 +252,12 @@ class Diagnoser:
             fe = front[_models_key(cal)]
             key = _detection_key(cal)
             if key not in detection:
-                valid = np.all(np.isfinite(fe.residual), axis=1)
                 n_d = len(DETECTION_CHANNELS)
                 detection[key] = _detection_statistics(
                     cal.settings,
                     fe.whitened[:, :n_d],
                     fe.residual[:, :n_d],
-                    valid,
+                    fe.valid,
                     cal.t_detection,
                     cal.gauss_detection,
                 )
@@ -266,8 +266,7 @@ class Diagnoser:
         wanted: dict[tuple, np.ndarray] = {}
         for cal, judge in zip(cals, judges, strict=True):
             fe = front[_models_key(cal)]
-            valid = np.all(np.isfinite(fe.residual), axis=1)
-            alarm = valid & judge.detector_alarm(detection[_detection_key(cal)][0])
+            alarm = fe.valid & judge.detector_alarm(detection[_detection_key(cal)][0])
             alarms.append(alarm)
             key = _localization_key(cal)
             wanted[key] = wanted[key] | alarm if key in wanted else alarm
@@ -281,7 +280,7 @@ class Diagnoser:
                     cal.settings,
                     fe.whitened[:, n_d:],
                     fe.residual[:, n_d:],
-                    np.all(np.isfinite(fe.residual), axis=1),
+                    fe.valid,
                     cal.t_localization,
                     cal.gauss_localization,
                     wanted[key],
@@ -307,7 +306,6 @@ class Diagnoser:
     ) -> Diagnosis:
         """Stages 7-8 over the samples: type, position and magnitude where the detector alarms, events."""
         n = len(log)
-        valid = np.all(np.isfinite(fe.residual), axis=1)
         alarm = np.zeros(n, dtype=bool)
         kinds = np.full(n, "", dtype=object)
         where = np.zeros(n, dtype=int)
@@ -327,7 +325,7 @@ class Diagnoser:
                 fe.whitened[lo : k + 1],
                 fe.q_p[k],
                 fe.noise[k],
-                valid[k],
+                fe.valid[k],
             )
         return _diagnosis(log, fe, stats, cal, alarm, kinds, where, magnitude, self.event_rules, self.floors)
 
@@ -344,7 +342,8 @@ class Diagnoser:
         estimates, raw, q_p, state = _observe(self.well, log, observer, cal.rig)
         residual, noise = _track(raw, q_p, state, cal.reference, cal.reference_settings, log.sample_period_s)
         whitened = _whiten(residual, cal.whitening_detection, cal.whitening_localization)
-        return _FrontEnd(estimates, raw, q_p, state, residual, noise, whitened)
+        valid = np.all(np.isfinite(residual), axis=1)
+        return _FrontEnd(estimates, raw, q_p, state, residual, noise, whitened, valid)
 
 
 # ------------------------------------------------------------------------------------------- helpers

@@ -217,8 +217,8 @@ class ReferenceTracker:
         count = self._ref_count
         mean = self._ref_sum / count
         q = self._ref_q / count
-        if self._ref_count > 1:
-            ratio = self._step_sum / (self._ref_count - 1) / self._spread
+        if count > 1:
+            ratio = self._step_sum / (count - 1) / self._spread
             self.noise = np.clip(ratio, *s.noise_ratio_bounds)
         self._ref_sum[:] = 0.0
         self._step_sum[:] = 0.0
