@@ -10,8 +10,8 @@ from dash import dcc, html
 from app import style
 from app.engine import Engine
 from app.tuning import STATISTICS
-from drilldiag.pipeline.results import INCIDENT_TYPES
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.vocabulary import INCIDENT_TYPES
 
 UPLOAD_LIMIT_MB = 10
 UPLOAD_LIMIT_BYTES = UPLOAD_LIMIT_MB * 1024 * 1024

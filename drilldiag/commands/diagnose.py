@@ -12,6 +12,7 @@ from drilldiag.logs import read_log
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json, events_table
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 from drilldiag.well import load_well
 
 
@@ -46,10 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--min-window", type=int, default=d.min_window, metavar="N_TILDE")
     parser.add_argument("--p-fa-detection", type=float, default=d.p_fa_detection)
     parser.add_argument("--p-fa-localization", type=float, default=d.p_fa_localization)
-    parser.add_argument("--detector", choices=("t", "gaussian", "univariate"), default=d.detector)
-    parser.add_argument("--isolation", choices=("likelihood", "paper"), default=d.isolation)
-    parser.add_argument("--signatures", choices=("physics", "paper"), default=d.signature_set)
-    parser.add_argument("--threshold-method", choices=("weibull", "rate"), default=d.threshold_method)
+    parser.add_argument("--detector", choices=DETECTORS, default=d.detector)
+    parser.add_argument("--isolation", choices=ISOLATION_RULES, default=d.isolation)
+    parser.add_argument("--signatures", choices=SIGNATURE_SETS, default=d.signature_set)
+    parser.add_argument("--threshold-method", choices=THRESHOLD_METHODS, default=d.threshold_method)
     parser.add_argument("--target-false-alarms-per-hour", type=float, default=d.target_false_alarms_per_hour)
 
 

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilldiag.pipeline.results import MAGNITUDE_UNITS, Event
+from drilldiag.pipeline.results import Event
+from drilldiag.vocabulary import MAGNITUDE_UNITS
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilldiag.pipeline.results import INCIDENT_TYPES, LOCALIZED_TYPES
+from drilldiag.vocabulary import INCIDENT_TYPES, LOCALIZED_TYPES
 from drilldiag.well import WellConfig
 
 #: eq. 17, columns lost circulation, washout, gas influx, bit plugging, pack-off; rows θ_d, θ_b, θ_a, Δq.

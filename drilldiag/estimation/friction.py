@@ -33,9 +33,9 @@ from scipy.optimize import minimize_scalar
 from drilldiag.errors import CalibrationError
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
+from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 from drilldiag.well import M3S_PER_LPM, Conduit, WellConfig
 
-REFERENCE_FLOW_LPM = 1000.0
 LAMINAR_REYNOLDS = 2300.0
 TURBULENT_REYNOLDS = 4000.0
 #: Fitted exponents outside this band are not believed (laminar is 1, fully rough turbulent 2).

@@ -17,7 +17,7 @@ import pandas as pd
 
 from drilldiag.evaluation.detectability import smallest_detectable
 from drilldiag.evaluation.metrics import MISSED, rate_with_interval
-from drilldiag.pipeline.results import INCIDENT_TYPES
+from drilldiag.vocabulary import INCIDENT_TYPES
 
 #: Threshold levels of the ROC curves, as multiples of each log's calibrated threshold h.
 ROC_FACTORS = tuple(float(f) for f in np.geomspace(1 / 16, 16, 81))

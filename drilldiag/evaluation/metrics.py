@@ -32,7 +32,8 @@ import numpy as np
 from scipy import stats
 
 from drilldiag.detection.events import EventRules, alarm_stretches
-from drilldiag.pipeline.results import LOCALIZED_TYPES, Event
+from drilldiag.pipeline.results import Event
+from drilldiag.vocabulary import LOCALIZED_TYPES
 
 MISSED = "missed"
 NOT_LOCATED = "not located"

@@ -19,7 +19,7 @@ import pandas as pd
 
 from drilldiag.evaluation import aggregate, detectability, metrics
 from drilldiag.evaluation.spec import EvaluationSpec
-from drilldiag.pipeline.results import INCIDENT_TYPES
+from drilldiag.vocabulary import INCIDENT_TYPES
 
 DETECTOR_NAMES = {
     "t": "t-GLRT (whitened)",

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from drilldiag.errors import ConfigError, DrilldiagError
-from drilldiag.pipeline.results import INCIDENT_TYPES
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.vocabulary import INCIDENT_TYPES
 
 BUNDLED = ("small", "full")
 DETECTORS = ("t", "gaussian", "univariate")

@@ -33,14 +33,14 @@ from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.reference import (
-    Q_REF_LPM,
     ReferenceModel,
     ReferenceSettings,
     ReferenceTracker,
     fit_reference,
 )
-from drilldiag.pipeline.results import LOCALIZED_TYPES, Diagnosis
+from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.vocabulary import LOCALIZED_TYPES, REFERENCE_FLOW_LPM
 from drilldiag.well import WellConfig
 
 DETECTION_CHANNELS = ("theta_d", "theta_b", "theta_a", "dq_hat")
@@ -703,7 +703,7 @@ class _Judge:
         """Extra bit pressure loss at q_p that the θ_b change means (bar)."""
         ref = self.cal.reference
         relative_b = mean_change[1] / (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
-        return float(relative_b * ref.theta_bar[1] * (q_p / Q_REF_LPM) ** ref.friction_exponent)
+        return float(relative_b * ref.theta_bar[1] * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent)
 
     def _magnitude(self, kind: str, mean_change: np.ndarray, q_p: float) -> float:
         """Per-sample size in the event's unit (L/min, plugged area fraction, bar)."""
@@ -722,7 +722,7 @@ class _Judge:
             return float(1.0 - 1.0 / np.sqrt(max(1.0 + relative_b, 1e-9)))
         # pack-off: the extra annulus pressure loss at the current flow, in bar.
         theta_a = ref.theta_bar[2]
-        return float(mean_change[2] / phi * theta_a * (q_p / Q_REF_LPM) ** ref.friction_exponent)
+        return float(mean_change[2] / phi * theta_a * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent)
 
 
 #: Base quantiles tried in turn by the rate calibration: the highest that leaves enough clusters.

@@ -49,8 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drilldiag.pipeline import rigstate
-
-Q_REF_LPM = 1000.0
+from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 
 
 @dataclass(frozen=True)
@@ -229,7 +228,7 @@ class ReferenceTracker:
         window_s = count * self.dt
         self._offset_variance = 2.0 * s.short_time_s / window_s
         sigma = self._sigma * np.sqrt(self._offset_variance) * self.noise * self.model.scale(q)
-        to_bar = (q / Q_REF_LPM) ** self.model.friction_exponent
+        to_bar = (q / REFERENCE_FLOW_LPM) ** self.model.friction_exponent
         pressure = np.abs(mean[self._friction]) * to_bar
         pressure_limit = s.guard_pressure_bar + s.guard_sigmas * sigma[self._friction] * to_bar
         flow = self.model.flow_channel

@@ -6,29 +6,7 @@ from dataclasses import asdict
 
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis, Event
-
-TYPE_LABELS = {
-    "lost_circulation": "lost circulation",
-    "washout": "drillstring washout",
-    "gas_influx": "gas influx",
-    "bit_plugging": "bit plugging",
-    "pack_off": "pack-off",
-}
-UNIT_LABELS = {"lpm": "L/min", "fraction": "of nozzle area", "bar": "bar"}
-
-
-def format_magnitude(event: Event) -> str:
-    if event.magnitude is None:
-        return "-"
-    if event.magnitude_unit == "fraction":
-        return f"{100 * event.magnitude:.0f} % {UNIT_LABELS['fraction']}"
-    value = f"{event.magnitude:.0f}" if abs(event.magnitude) >= 100 else f"{event.magnitude:.3g}"
-    return f"{value} {UNIT_LABELS.get(event.magnitude_unit, event.magnitude_unit)}"
-
-
-def format_clock(seconds: float) -> str:
-    s = round(seconds)
-    return f"{s // 3600:d}:{s // 60 % 60:02d}:{s % 60:02d}"
+from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
 
 def events_table(events: tuple[Event, ...]) -> str:
@@ -38,11 +16,11 @@ def events_table(events: tuple[Event, ...]) -> str:
     header = ("type", "position", "start", "duration", "magnitude")
     rows = [
         (
-            TYPE_LABELS.get(e.type, e.type),
+            type_label(e.type),
             str(e.position) if e.position is not None else "-",
             format_clock(e.start_s),
             f"{e.duration_s:.0f} s",
-            format_magnitude(e),
+            format_magnitude(e.magnitude, e.magnitude_unit),
         )
         for e in events
     ]

@@ -6,23 +6,9 @@ Event JSON keys follow DESIGN §3.3 exactly; extra keys are allowed, these keep 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Literal
 
 import numpy as np
 import pandas as pd
-
-IncidentType = Literal["lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off"]
-INCIDENT_TYPES: tuple[str, ...] = ("lost_circulation", "washout", "gas_influx", "bit_plugging", "pack_off")
-#: Unit of each type's magnitude, in the truth files (DESIGN §3.2) and in the events (§3.3).
-MAGNITUDE_UNITS: dict[str, str] = {
-    "lost_circulation": "lpm",
-    "washout": "lpm",
-    "gas_influx": "lpm",
-    "bit_plugging": "fraction",
-    "pack_off": "bar",
-}
-#: Incident types whose position along the annulus is localized (eq. 20-22).
-LOCALIZED_TYPES: tuple[str, ...] = ("lost_circulation", "washout", "pack_off")
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass
 from typing import Literal
 
 from drilldiag.errors import ConfigError
+from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 
 Detector = Literal["t", "gaussian", "univariate"]
 IsolationRule = Literal["likelihood", "paper"]
@@ -54,22 +55,21 @@ class DiagnoserSettings:
             value = getattr(self, name)
             if not 0 < value < 1:
                 raise ConfigError(f"setting '{name}' must lie strictly between 0 and 1, got {value!r}")
-        if self.detector not in ("t", "gaussian", "univariate"):
-            raise ConfigError(f"setting 'detector' must be t, gaussian or univariate, got {self.detector!r}")
-        if self.isolation not in ("likelihood", "paper"):
-            raise ConfigError(f"setting 'isolation' must be likelihood or paper, got {self.isolation!r}")
-        if self.threshold_method not in ("weibull", "rate"):
-            raise ConfigError(
-                f"setting 'threshold_method' must be weibull or rate, got {self.threshold_method!r}"
-            )
+        for name, choices in (
+            ("detector", DETECTORS),
+            ("isolation", ISOLATION_RULES),
+            ("threshold_method", THRESHOLD_METHODS),
+            ("signature_set", SIGNATURE_SETS),
+        ):
+            if getattr(self, name) not in choices:
+                raise ConfigError(
+                    f"setting '{name}' must be one of {', '.join(choices)}, got {getattr(self, name)!r}"
+                )
         if not self.target_false_alarms_per_hour > 0:
             raise ConfigError(
                 "setting 'target_false_alarms_per_hour' must be positive, "
                 f"got {self.target_false_alarms_per_hour!r}"
             )
-
-        if self.signature_set not in ("physics", "paper"):
-            raise ConfigError(f"setting 'signature_set' must be physics or paper, got {self.signature_set!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -27,7 +27,6 @@ Physics, parameter values and their sources: docs/simulator.md.
 
 from drilldiag.simulate.run import SimulationResult, simulate, write_log
 from drilldiag.simulate.scenario import (
-    INCIDENT_TYPES,
     Incident,
     NoiseSettings,
     PlantSettings,

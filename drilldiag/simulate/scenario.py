@@ -42,7 +42,7 @@ from pathlib import Path
 from typing import Any
 
 from drilldiag.errors import ConfigError
-from drilldiag.pipeline.results import INCIDENT_TYPES, MAGNITUDE_UNITS
+from drilldiag.vocabulary import INCIDENT_TYPES, MAGNITUDE_UNITS
 
 
 @dataclass(frozen=True)

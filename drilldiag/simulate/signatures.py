@@ -25,9 +25,9 @@ import pandas as pd
 from drilldiag.logs import columns
 from drilldiag.simulate.run import simulate
 from drilldiag.simulate.scenario import Incident, NoiseSettings, PlantSettings, Scenario
+from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 from drilldiag.well import WellConfig, load_well
 
-REFERENCE_FLOW_LPM = 1000.0
 CLEAN_NOISE = NoiseSettings(
     scale=0.0, pressure_resolution_bar=0.0, flow_resolution_lpm=0.0, choke_opening_resolution_pct=0.0
 )

@@ -13,8 +13,8 @@ from app.downsample import downsample, minmax_indices
 from app.engine import band_from_interval
 from app.figures import review, schematic, tuning
 from app.figures.common import CURSOR_SHAPE, runs_of
-from drilldiag.pipeline.results import INCIDENT_TYPES
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.vocabulary import INCIDENT_TYPES
 from drilldiag.well import load_well
 
 
