@@ -17,6 +17,7 @@ from pathlib import Path
 
 from drilldiag.errors import DrilldiagError
 from drilldiag.evaluation import aggregate, runner, trial
+from drilldiag.evaluation.records import StoredTrial
 from drilldiag.evaluation.report import write_report
 from drilldiag.evaluation.scenarios import h0_runs, incident_runs, interleave
 from drilldiag.evaluation.spec import load_spec
@@ -82,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
             timing_path.write_text(json.dumps(timing, indent=1), encoding="utf-8")
     if not payloads:
         raise EvaluationError(f"{results}: no finished runs of spec '{spec.name}' to report on")
-    tables = aggregate.summarize(payloads, spec.detection_target)
+    trials = [StoredTrial.from_payload(p) for p in payloads]
+    tables = aggregate.summarize(trials, spec.detection_target)
     aggregate.write_tables(tables, results / "tables")
     if args.report is not None:
         report = args.report
@@ -93,11 +95,11 @@ def run(args: argparse.Namespace) -> int:
     meta = {
         "runs": len(payloads),
         "planned_runs": len(runs),
-        "incident_runs": sum(p["run"]["kind"] == "incident" for p in payloads),
-        "h0_runs": sum(p["run"]["kind"] == "h0" for p in payloads),
-        "simulated_hours": sum(p["run"]["duration_s"] for p in payloads) / 3600.0,
+        "incident_runs": sum(t.kind == "incident" for t in trials),
+        "h0_runs": sum(t.kind == "h0" for t in trials),
+        "simulated_hours": sum(t.run["duration_s"] for t in trials) / 3600.0,
         "wall_minutes": (time.monotonic() - started) / 60.0,
-        "compute_minutes": sum(p["seconds"] for p in payloads) / 60.0,
+        "compute_minutes": sum(t.seconds for t in trials) / 60.0,
         "workers": args.workers,
         "results": str(results),
         "code": _code_version(),

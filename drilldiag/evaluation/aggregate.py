@@ -1,22 +1,24 @@
 """From stored run results to the evaluation's tables (pandas DataFrames, written as CSV and JSON).
 
-A run result (trial.execute) holds ``truth`` (incidents), ``runs`` (full Diagnoser runs by
-"detector/isolation": events and every metrics outcome) and ``detection`` (detection variants by
-"detector/method/N<window>[/<P_FA>]": detection and delay per incident, false alarms, predicted rates,
-and ROC counts at ROC_FACTORS × h for the base variants). False alarms per hour come from the
-incident-free (H0) logs only.
+A run's result (records.TrialResult) holds the truth (incidents), the full Diagnoser runs (events and
+every metrics outcome) and the detection variants (detection and delay per incident, false alarms,
+predicted rates, and ROC counts at ROC_FACTORS × h for the base variants). The tables name them by
+their stored names (records.FullRun.name, records.DetectionVariant.name). False alarms per hour come
+from the incident-free (H0) logs only.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from drilldiag.evaluation.detectability import smallest_detectable
-from drilldiag.evaluation.metrics import MISSED, rate_with_interval
+from drilldiag.evaluation.metrics import MISSED, Incident, rate_with_interval
+from drilldiag.evaluation.records import DIAGNOSER_EVENTS, DetectionResult, StoredTrial, TrialResult
 from drilldiag.vocabulary import INCIDENT_TYPES
 
 #: Threshold levels of the ROC curves, as multiples of each log's calibrated threshold h.
@@ -28,10 +30,10 @@ AFTER_CHANGE_S = 120.0
 EQUAL_RATE_POINTS = (0.1, 1.0)
 
 
-def _scenario(p: dict) -> dict:
-    run = p["run"]
+def _scenario(trial: StoredTrial) -> dict:
+    run = trial.run
     return {
-        "run": p["key"],
+        "run": trial.key,
         "seed": run["seed"],
         "noise_scale": run["noise_scale"],
         "operating_point": run["operating_point"]["name"],
@@ -39,51 +41,36 @@ def _scenario(p: dict) -> dict:
     }
 
 
-def detection_outcomes(payloads: list[dict]) -> pd.DataFrame:
+def _truth(incident: Incident) -> dict:
+    return {"type": incident.type, "position": incident.position, "magnitude_unit": incident.magnitude_unit}
+
+
+def detection_outcomes(trials: list[StoredTrial]) -> pd.DataFrame:
     """One row per incident × detection variant: scenario, truth, detected, delay."""
     rows = []
-    for p in payloads:
-        if p["run"]["kind"] != "incident":
-            continue
-        scenario = _scenario(p)
-        for name, v in p["result"]["detection"].items():
-            for truth, outcome in zip(p["result"]["truth"], v["outcomes"], strict=True):
-                rows.append(
-                    {
-                        **scenario,
-                        "variant": name,
-                        "detector": v["detector"],
-                        "method": v["method"],
-                        "window": v["window"],
-                        "p_fa": v["p_fa"],
-                        "base": v["base"],
-                        "type": truth["type"],
-                        "position": truth.get("position"),
-                        "magnitude_unit": truth["magnitude_unit"],
-                        **outcome,
-                    }
-                )
+    for trial in (t for t in trials if t.kind == "incident"):
+        scenario = _scenario(trial)
+        for v in trial.result.detection:
+            variant = {"variant": v.variant.name, **asdict(v.variant), "base": v.base}
+            for truth, outcome in zip(trial.result.truth, v.outcomes, strict=True):
+                rows.append({**scenario, **variant, **_truth(truth), **asdict(outcome)})
     return pd.DataFrame(rows)
 
 
-def run_outcomes(payloads: list[dict]) -> pd.DataFrame:
+def run_outcomes(trials: list[StoredTrial]) -> pd.DataFrame:
     """One row per incident × full Diagnoser run: every metrics outcome."""
     rows = []
-    for p in payloads:
-        if p["run"]["kind"] != "incident":
-            continue
-        scenario = _scenario(p)
-        for name, v in p["result"]["runs"].items():
-            for truth, outcome in zip(p["result"]["truth"], v["outcomes"], strict=True):
+    for trial in (t for t in trials if t.kind == "incident"):
+        scenario = _scenario(trial)
+        for v in trial.result.runs:
+            for truth, outcome in zip(trial.result.truth, v.outcomes, strict=True):
                 rows.append(
                     {
                         **scenario,
-                        "variant": name,
-                        "type": truth["type"],
-                        "position": truth.get("position"),
-                        "magnitude_unit": truth["magnitude_unit"],
-                        "false_alarms_in_log": v["false_alarms"]["false_alarms"],
-                        **outcome,
+                        "variant": v.run.name,
+                        **_truth(truth),
+                        "false_alarms_in_log": v.false_alarms.false_alarms,
+                        **asdict(outcome),
                     }
                 )
     return pd.DataFrame(rows)
@@ -94,98 +81,83 @@ def _change_windows(run: dict) -> list[tuple[float, float]]:
     return [(t, t + AFTER_CHANGE_S) for t in times]
 
 
-def _after_changes(run: dict, starts: list[float]) -> int:
+def _after_changes(run: dict, starts: tuple[float, ...]) -> int:
     windows = _change_windows(run)
     return sum(any(a <= s <= b for a, b in windows) for s in starts)
 
 
-def _base_trace(result: dict, detector: str) -> dict | None:
-    """The base Weibull detection variant of ``detector`` in a run result."""
-    return next(
-        (
-            d
-            for d in result["detection"].values()
-            if d["base"] and d["method"] == "weibull" and d["detector"] == detector
-        ),
-        None,
-    )
+def _h0_entries(result: TrialResult) -> dict[str, DetectionResult]:
+    """A H0 log's detection variants by name, and each full run's own events under its false-alarm row
+    (its false alarms beside the predictions of its detector's base variant)."""
+    entries = {d.variant.name: d for d in result.detection}
+    for v in result.runs:
+        trace = result.base_trace(v.run.detector)
+        if trace is not None:
+            entries[v.run.events_variant] = replace(trace, false_alarms=v.false_alarms)
+    return entries
 
 
-def false_alarm_table(payloads: list[dict]) -> pd.DataFrame:
+def _false_alarm_row(name: str, logs: list[DetectionResult], after: int, time_share: float) -> dict:
+    seconds = np.array([v.false_alarms.monitored_s for v in logs], dtype=float)
+    count = sum(v.false_alarms.false_alarms for v in logs)
+    rate, lo, hi = rate_with_interval(count, seconds.sum() / 3600.0)
+
+    def weighted(key: str) -> float:
+        values = np.array([getattr(v, key) for v in logs], dtype=float)
+        ok = np.isfinite(values) & (seconds > 0)
+        return float(np.average(values[ok], weights=seconds[ok])) if ok.any() else float("nan")
+
+    return {
+        "variant": name,
+        "source": "Diagnoser events" if name.endswith(DIAGNOSER_EVENTS) else "statistic",
+        **asdict(logs[0].variant),
+        "base": logs[0].base,
+        "h0_logs": len(logs),
+        "monitored_hours": seconds.sum() / 3600.0,
+        "false_alarms": count,
+        "measured_per_hour": rate,
+        "measured_low_95": lo,
+        "measured_high_95": hi,
+        "predicted_paper_per_hour": weighted("predicted_paper"),
+        "predicted_clustered_per_hour": weighted("predicted_clustered"),
+        "extremal_index": weighted("extremal_index"),
+        "after_changes": after,
+        "after_changes_time_share": time_share,
+    }
+
+
+def false_alarm_table(trials: list[StoredTrial]) -> pd.DataFrame:
     """Per detection variant on the H0 logs: hours, alarms, measured rate (95 %), predicted rates, and
     how many alarms start within AFTER_CHANGE_S of an operational change (with the share of the test
     time those windows cover). The full runs on the H0 logs add rows "<run> (Diagnoser events)": the
     Diagnoser's own events, beside the predictions of their detector's base variant."""
-    pooled: dict[str, list[dict]] = {}
+    pooled: dict[str, list[DetectionResult]] = {}
     after: dict[str, int] = {}
     window_s, test_s = 0.0, 0.0
-    for p in payloads:
-        if p["run"]["kind"] == "h0":
-            run = p["run"]
-            window_s += len(_change_windows(run)) * AFTER_CHANGE_S
-            test_s += run["duration_s"] - run["calibration"][1]
-            entries = dict(p["result"]["detection"])
-            for name, v in p["result"]["runs"].items():
-                trace = _base_trace(p["result"], name.split("/")[0])
-                if trace is not None:
-                    entries[f"{name} (Diagnoser events)"] = {**trace, "false_alarms": v["false_alarms"]}
-            for name, v in entries.items():
-                pooled.setdefault(name, []).append(v)
-                after[name] = after.get(name, 0) + _after_changes(run, v["false_alarms"]["alarm_starts_s"])
-    rows = []
-    for name, logs in pooled.items():
-        seconds = np.array([v["false_alarms"]["monitored_s"] for v in logs], dtype=float)
-        count = sum(v["false_alarms"]["false_alarms"] for v in logs)
-        rate, lo, hi = rate_with_interval(count, seconds.sum() / 3600.0)
-
-        def weighted(key: str, logs=logs, seconds=seconds) -> float:
-            values = np.array([v[key] for v in logs], dtype=float)
-            ok = np.isfinite(values) & (seconds > 0)
-            return float(np.average(values[ok], weights=seconds[ok])) if ok.any() else float("nan")
-
-        first = logs[0]
-        rows.append(
-            {
-                "variant": name,
-                "source": "Diagnoser events" if name.endswith("(Diagnoser events)") else "statistic",
-                "detector": first["detector"],
-                "method": first["method"],
-                "window": first["window"],
-                "p_fa": first["p_fa"],
-                "base": first["base"],
-                "h0_logs": len(logs),
-                "monitored_hours": seconds.sum() / 3600.0,
-                "false_alarms": count,
-                "measured_per_hour": rate,
-                "measured_low_95": lo,
-                "measured_high_95": hi,
-                "predicted_paper_per_hour": weighted("predicted_paper"),
-                "predicted_clustered_per_hour": weighted("predicted_clustered"),
-                "extremal_index": weighted("extremal_index"),
-                "after_changes": after[name],
-                "after_changes_time_share": window_s / test_s if test_s else float("nan"),
-            }
-        )
-    return pd.DataFrame(rows)
+    for trial in (t for t in trials if t.kind == "h0"):
+        run = trial.run
+        window_s += len(_change_windows(run)) * AFTER_CHANGE_S
+        test_s += run["duration_s"] - run["calibration"][1]
+        for name, v in _h0_entries(trial.result).items():
+            pooled.setdefault(name, []).append(v)
+            after[name] = after.get(name, 0) + _after_changes(run, v.false_alarms.alarm_starts_s)
+    share = window_s / test_s if test_s else float("nan")
+    return pd.DataFrame([_false_alarm_row(name, logs, after[name], share) for name, logs in pooled.items()])
 
 
-def consistency_table(payloads: list[dict]) -> pd.DataFrame:
+def consistency_table(trials: list[StoredTrial]) -> pd.DataFrame:
     """Full runs' own false alarms on the H0 logs beside those read from their detector's statistic."""
     rows = []
-    for p in payloads:
-        if p["run"]["kind"] != "h0":
-            continue
-        for name, v in p["result"]["runs"].items():
-            trace = _base_trace(p["result"], name.split("/")[0])
+    for trial in (t for t in trials if t.kind == "h0"):
+        for v in trial.result.runs:
+            trace = trial.result.base_trace(v.run.detector)
             rows.append(
                 {
-                    "run": p["key"],
-                    "variant": name,
-                    "diagnoser_false_alarms": v["false_alarms"]["false_alarms"],
-                    "statistic_false_alarms": None
-                    if trace is None
-                    else trace["false_alarms"]["false_alarms"],
-                    "monitored_hours": v["false_alarms"]["monitored_s"] / 3600.0,
+                    "run": trial.key,
+                    "variant": v.run.name,
+                    "diagnoser_false_alarms": v.false_alarms.false_alarms,
+                    "statistic_false_alarms": None if trace is None else trace.false_alarms.false_alarms,
+                    "monitored_hours": v.false_alarms.monitored_s / 3600.0,
                 }
             )
     table = pd.DataFrame(rows)
@@ -278,24 +250,25 @@ def detectability_table(outcomes: pd.DataFrame, target: float) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def roc_table(payloads: list[dict]) -> pd.DataFrame:
+def roc_table(trials: list[StoredTrial]) -> pd.DataFrame:
     """Measured false alarms per hour (H0 logs) and P_D per type at each level of ROC_FACTORS."""
     upcross: dict[str, np.ndarray] = {}
     seconds: dict[str, float] = {}
     detector: dict[str, str] = {}
     detected: dict[str, dict[str, list[np.ndarray]]] = {}
-    for p in payloads:
-        for name, v in p["result"]["detection"].items():
-            if "roc" not in v:
+    for trial in trials:
+        for v in trial.result.detection:
+            if v.roc is None:
                 continue
-            detector[name] = v["detector"]
-            if p["run"]["kind"] == "h0":
-                upcross[name] = upcross.get(name, 0) + np.asarray(v["roc"]["h0_upcrossings"], dtype=float)
-                seconds[name] = seconds.get(name, 0.0) + v["false_alarms"]["monitored_s"]
+            name = v.variant.name
+            detector[name] = v.variant.detector
+            if trial.kind == "h0":
+                upcross[name] = upcross.get(name, 0) + np.asarray(v.roc.h0_upcrossings, dtype=float)
+                seconds[name] = seconds.get(name, 0.0) + v.false_alarms.monitored_s
             else:
                 per_type = detected.setdefault(name, {})
-                for truth, hits in zip(p["result"]["truth"], v["roc"]["detected"], strict=True):
-                    per_type.setdefault(truth["type"], []).append(np.asarray(hits, dtype=float))
+                for truth, hits in zip(trial.result.truth, v.roc.detected, strict=True):
+                    per_type.setdefault(truth.type, []).append(np.asarray(hits, dtype=float))
     rows = []
     for name in upcross:
         if seconds[name] <= 0:
@@ -342,19 +315,17 @@ def equal_rate_table(roc: pd.DataFrame, rates: tuple[float, ...] = EQUAL_RATE_PO
     return pd.DataFrame(rows)
 
 
-def product_table(payloads: list[dict], runs: pd.DataFrame) -> pd.DataFrame:
+def product_table(trials: list[StoredTrial], runs: pd.DataFrame) -> pd.DataFrame:
     """The full Diagnoser runs as an operator meets them, per noise scale and pooled: P_D over every
     incident log (the grid includes magnitudes below the reporting floors) beside the false alarms per
     monitored hour of their own events on the incident-free logs (95 % interval)."""
     counts: dict[tuple[str, object], list[float]] = {}
-    for p in payloads:
-        if p["run"]["kind"] != "h0":
-            continue
-        for name, v in p["result"]["runs"].items():
-            for key in ((name, p["run"]["noise_scale"]), (name, "all")):
+    for trial in (t for t in trials if t.kind == "h0"):
+        for v in trial.result.runs:
+            for key in ((v.run.name, trial.run["noise_scale"]), (v.run.name, "all")):
                 c = counts.setdefault(key, [0, 0.0])
-                c[0] += v["false_alarms"]["false_alarms"]
-                c[1] += v["false_alarms"]["monitored_s"] / 3600.0
+                c[0] += v.false_alarms.false_alarms
+                c[1] += v.false_alarms.monitored_s / 3600.0
     rows = []
 
     def order(item) -> tuple:
@@ -382,18 +353,18 @@ def product_table(payloads: list[dict], runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def summarize(payloads: list[dict], target: float = 0.9) -> dict[str, pd.DataFrame]:
+def summarize(trials: list[StoredTrial], target: float = 0.9) -> dict[str, pd.DataFrame]:
     """Every table of the report, keyed by its file name stem."""
-    detections = detection_outcomes(payloads)
-    runs = run_outcomes(payloads)
+    detections = detection_outcomes(trials)
+    runs = run_outcomes(trials)
     tables = {
         "detection_outcomes": detections,
         "run_outcomes": runs,
-        "false_alarms": false_alarm_table(payloads),
-        "consistency": consistency_table(payloads),
-        "product": product_table(payloads, runs),
+        "false_alarms": false_alarm_table(trials),
+        "consistency": consistency_table(trials),
+        "product": product_table(trials, runs),
         "notices": pd.DataFrame(
-            [{"run": p["key"], "notice": n} for p in payloads for n in p["result"].get("notices", [])],
+            [{"run": t.key, "notice": n} for t in trials for n in t.result.notices],
             columns=["run", "notice"],
         ),
     }
@@ -411,7 +382,7 @@ def summarize(payloads: list[dict], target: float = 0.9) -> dict[str, pd.DataFra
             localization=localization_table(runs),
             magnitude_error=magnitude_table(runs),
         )
-    roc = roc_table(payloads)
+    roc = roc_table(trials)
     tables["roc"] = roc
     tables["equal_rate"] = equal_rate_table(roc) if not roc.empty else pd.DataFrame()
     return tables

@@ -41,7 +41,7 @@ NOT_LOCATED = "not located"
 
 @dataclass(frozen=True)
 class Incident:
-    """One ground-truth incident (DESIGN §3.2)."""
+    """One ground-truth incident (docs/contracts.md §2, the truth file)."""
 
     type: str
     position: int | None
@@ -99,6 +99,10 @@ class FalseAlarmCount:
             "monitored_s": self.monitored_s,
             "alarm_starts_s": list(self.alarm_starts_s),
         }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> FalseAlarmCount:
+        return cls(d["false_alarms"], d["monitored_s"], tuple(d["alarm_starts_s"]))
 
 
 def grace_period_s(window_detection: int, sample_rate_hz: float, settle_s: float) -> float:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Callable
-from dataclasses import asdict, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -30,6 +30,15 @@ from drilldiag.detection.events import EventRules
 from drilldiag.errors import CalibrationError, LogError
 from drilldiag.evaluation import metrics
 from drilldiag.evaluation.aggregate import ROC_FACTORS
+from drilldiag.evaluation.records import (
+    DetectionOutcome,
+    DetectionResult,
+    DetectionVariant,
+    FullRun,
+    FullRunResult,
+    RocCounts,
+    TrialResult,
+)
 from drilldiag.logs.log import Log
 from drilldiag.logs.reader import read_log
 from drilldiag.pipeline.results import Diagnosis, Event
@@ -116,6 +125,42 @@ def normalised_statistic(diagnosis: Diagnosis, calibration, detector: str, p_fa:
     return r
 
 
+@dataclass(frozen=True)
+class TraceScore:
+    """What :func:`score_trace` reads from one normalised statistic (see records.DetectionResult)."""
+
+    outcomes: tuple[DetectionOutcome, ...]
+    false_alarms: metrics.FalseAlarmCount
+    extremal_index: float
+    roc: RocCounts | None
+
+
+def _roc_counts(
+    t: np.ndarray,
+    r: np.ndarray,
+    truth: list[metrics.Incident],
+    calibration: tuple[float, float],
+    grace_s: float,
+    rules: EventRules,
+) -> RocCounts:
+    levels = np.asarray(ROC_FACTORS)
+    in_cal = (t >= calibration[0]) & (t <= calibration[1])
+    r_test = r.copy()
+    r_test[metrics.inside_any(t, metrics.excluded_intervals(truth, grace_s, calibration))] = np.nan
+    r_incident = np.where(in_cal, np.nan, r)
+    return RocCounts(
+        h0_upcrossings=tuple(metrics.upcrossings(t, r_test, levels, rules).tolist()),
+        detected=tuple(
+            tuple(
+                metrics.detected_at_levels(
+                    t, r_incident, metrics.incident_window(i, grace_s), levels, rules
+                ).tolist()
+            )
+            for i in truth
+        ),
+    )
+
+
 def score_trace(
     t: np.ndarray,
     r: np.ndarray,
@@ -123,7 +168,7 @@ def score_trace(
     calibration: tuple[float, float],
     grace_s: float,
     with_roc: bool,
-) -> dict:
+) -> TraceScore:
     """Detection, delay and false alarms of a normalised statistic r = g/h (module docstring)."""
     rules = EventRules()
     starts = t[metrics.alarm_starts(t, r, 1.0, rules)]
@@ -135,53 +180,39 @@ def score_trace(
     if r_cal.size:
         gap = max(1, round(rules.merge_gap_s / float(np.median(np.diff(t)))))
         theta = thresholds.extremal_index(r_cal, float(np.quantile(r_cal, EXTREMAL_INDEX_QUANTILE)), gap)
-    out = {
-        "outcomes": [
-            {
-                k: v
-                for k, v in metrics.score_incident(i, events, grace_s).to_dict().items()
-                if k in ("detected", "delay_s")
-            }
-            for i in truth
-        ],
-        "false_alarms": metrics.count_false_alarms(
-            events, truth, grace_s, t, monitoring, calibration
-        ).to_dict(),
-        "extremal_index": theta,
-    }
-    if with_roc:
-        levels = np.asarray(ROC_FACTORS)
-        r_test = r.copy()
-        r_test[metrics.inside_any(t, metrics.excluded_intervals(truth, grace_s, calibration))] = np.nan
-        r_incident = np.where(in_cal, np.nan, r)
-        out["roc"] = {
-            "h0_upcrossings": metrics.upcrossings(t, r_test, levels, rules).tolist(),
-            "detected": [
-                metrics.detected_at_levels(
-                    t, r_incident, metrics.incident_window(i, grace_s), levels, rules
-                ).tolist()
-                for i in truth
-            ],
-        }
-    return out
+    outcomes = []
+    for incident in truth:
+        scored = metrics.score_incident(incident, events, grace_s)
+        outcomes.append(DetectionOutcome(scored.detected, scored.delay_s))
+    return TraceScore(
+        outcomes=tuple(outcomes),
+        false_alarms=metrics.count_false_alarms(events, truth, grace_s, t, monitoring, calibration),
+        extremal_index=theta,
+        roc=_roc_counts(t, r, truth, calibration, grace_s, rules) if with_roc else None,
+    )
 
 
 def score_run(
-    diagnosis: Diagnosis, truth: list[metrics.Incident], calibration: tuple[float, float], grace_s: float
-) -> dict:
+    run: FullRun,
+    diagnosis: Diagnosis,
+    truth: list[metrics.Incident],
+    calibration: tuple[float, float],
+    grace_s: float,
+) -> FullRunResult:
     """Every metrics rule on the Diagnoser's own events."""
     events = diagnosis.events
-    return {
-        "events": [e.to_dict() for e in events],
-        "outcomes": [metrics.score_incident(i, events, grace_s).to_dict() for i in truth],
-        "false_alarms": metrics.count_false_alarms(
+    return FullRunResult(
+        run=run,
+        events=tuple(events),
+        outcomes=tuple(metrics.score_incident(i, events, grace_s) for i in truth),
+        false_alarms=metrics.count_false_alarms(
             events, truth, grace_s, diagnosis.time_s, diagnosis.monitoring, calibration
-        ).to_dict(),
-    }
+        ),
+    )
 
 
-def execute(run: dict) -> dict:
-    """Simulate, calibrate, diagnose and score one run description (the runner's worker function)."""
+def simulate_and_score(run: dict) -> TrialResult:
+    """Simulate, calibrate, diagnose and score one run description."""
     from drilldiag.pipeline.diagnoser import Diagnoser
     from drilldiag.simulate import simulate
     from drilldiag.well import load_well
@@ -193,40 +224,27 @@ def execute(run: dict) -> dict:
     except LogError as exc:
         # A simulated log the reader rejects is a finding, not a reason to stop 170 runs: it is kept as
         # a notice (aggregate's notices table) and scores nothing.
-        return {
-            "sample_rate_hz": None,
-            "truth": [],
-            "runs": {},
-            "detection": {},
-            "notices": [f"log rejected: {exc}"],
-        }
+        return TrialResult(sample_rate_hz=None, notices=(f"log rejected: {exc}",))
     truth = [metrics.Incident.from_dict(i) for i in simulated.truth["incidents"]]
     return diagnose_and_score(run, log, truth, lambda settings: Diagnoser(well, settings))
 
 
-def diagnose_and_score(
-    run: dict, log: Log, truth: list[metrics.Incident], diagnoser: Callable[[DiagnoserSettings], Any]
-) -> dict:
-    """Calibrate, diagnose and score a log as the module docstring says.
+def execute(run: dict) -> dict:
+    """The runner's worker function: :func:`simulate_and_score` as its result file stores it."""
+    return simulate_and_score(run).to_dict()
 
-    ``diagnoser(settings)`` returns an object with the Diagnoser's ``calibrate``, ``calibrate_windows`` and
-    ``run_many``: the log is calibrated once for every window (the models do not depend on N_D) and all
-    its diagnoses share one front end.
-    """
-    interval = (float(run["calibration"][0]), float(run["calibration"][1]))
-    fs = 1.0 / log.sample_period_s
-    t = log.time_s
-    base = DiagnoserSettings(**run["settings"])
-    out: dict = {
-        "sample_rate_hz": fs,
-        "truth": [asdict(i) for i in truth],
-        "runs": {},
-        "detection": {},
-        "notices": [],
-    }
-    windows = list(run["windows"])
+
+def _weibull_calibrations(
+    diagnoser: Callable[[DiagnoserSettings], Any],
+    base: DiagnoserSettings,
+    log: Log,
+    interval: tuple[float, float],
+    windows: list[int],
+    notices: list[str],
+) -> dict:
+    """Weibull calibration per N_D, all windows at once; one window's failure noted, the others kept."""
     try:
-        weibull = dict(zip(windows, diagnoser(base).calibrate_windows(log, interval, windows), strict=True))
+        return dict(zip(windows, diagnoser(base).calibrate_windows(log, interval, windows), strict=True))
     except CalibrationError:
         # One window's thresholds may fail where the others fit: calibrate them one at a time.
         weibull = {}
@@ -234,59 +252,125 @@ def diagnose_and_score(
             try:
                 weibull[window] = diagnoser(base).calibrate_windows(log, interval, [window])[0]
             except CalibrationError as exc:
-                out["notices"].append(f"N_D={window}, weibull thresholds: {exc}")
+                notices.append(f"N_D={window}, weibull thresholds: {exc}")
+        return weibull
+
+
+def _rate_calibration(
+    run: dict,
+    diagnoser: Callable[[DiagnoserSettings], Any],
+    base: DiagnoserSettings,
+    log: Log,
+    interval: tuple[float, float],
+    notices: list[str],
+):
+    """The rate-targeted calibration at the base N_D, or None when the spec or the data do not give it."""
+    if "rate" not in run["threshold_methods"]:
+        return None
+    try:
+        return diagnoser(replace(base, threshold_method="rate")).calibrate(log, interval)
+    except CalibrationError as exc:
+        notices.append(f"N_D={base.window_detection}, rate thresholds: {exc}")
+        return None
+
+
+@dataclass(frozen=True)
+class _LogContext:
+    """What every score of one log shares: its truth, sample times and rate, calibration interval and
+    the spec's settle time."""
+
+    truth: list[metrics.Incident]
+    t: np.ndarray
+    fs: float
+    interval: tuple[float, float]
+    settle_s: float
+
+    def grace_s(self, window: int) -> float:
+        return metrics.grace_period_s(window, self.fs, self.settle_s)
+
+
+def _detection_variants(run: dict, window: int, calibrations: dict) -> list[tuple[DetectionVariant, Any]]:
+    """Detector × threshold method (× P_FA for Weibull thresholds) at one N_D, with each one's calibration."""
+    return [
+        (DetectionVariant(detector, method, window, p_fa), calibration)
+        for detector in run["detectors"]
+        for method, calibration in calibrations.items()
+        for p_fa in (run["p_fas"] if method == "weibull" else [None])
+    ]
+
+
+def _score_variant(
+    variant: DetectionVariant, calibration, diagnosis: Diagnosis, base: DiagnoserSettings, log: _LogContext
+) -> DetectionResult:
+    """Score one detection variant's statistic; the base point (base N_D and P_FA) gets ROC counts."""
+    r = normalised_statistic(diagnosis, calibration, variant.detector, variant.p_fa)
+    is_base = variant.window == base.window_detection and (
+        variant.method == "rate" or variant.p_fa == base.p_fa_detection
+    )
+    scored = score_trace(
+        log.t,
+        r,
+        log.truth,
+        log.interval,
+        log.grace_s(variant.window),
+        with_roc=is_base and variant.method == "weibull",
+    )
+    if variant.method == "rate":
+        predicted_paper = predicted_clustered = base.target_false_alarms_per_hour
+    else:
+        predicted_paper = metrics.predicted_rate_paper(variant.p_fa, log.fs, variant.window)
+        predicted_clustered = metrics.predicted_rate_clustered(variant.p_fa, log.fs, scored.extremal_index)
+    return DetectionResult(
+        variant=variant,
+        base=is_base,
+        predicted_paper=predicted_paper,
+        predicted_clustered=predicted_clustered,
+        outcomes=scored.outcomes,
+        false_alarms=scored.false_alarms,
+        extremal_index=scored.extremal_index,
+        roc=scored.roc,
+    )
+
+
+def diagnose_and_score(
+    run: dict, log: Log, truth: list[metrics.Incident], diagnoser: Callable[[DiagnoserSettings], Any]
+) -> TrialResult:
+    """Calibrate, diagnose and score a log as the module docstring says.
+
+    ``diagnoser(settings)`` returns an object with the Diagnoser's ``calibrate``, ``calibrate_windows`` and
+    ``run_many``: the log is calibrated once for every window (the models do not depend on N_D) and all
+    its diagnoses share one front end.
+    """
+    interval = (float(run["calibration"][0]), float(run["calibration"][1]))
+    context = _LogContext(truth, log.time_s, 1.0 / log.sample_period_s, interval, run["settle_s"])
+    base = DiagnoserSettings(**run["settings"])
+    notices: list[str] = []
+    weibull = _weibull_calibrations(diagnoser, base, log, interval, list(run["windows"]), notices)
     if base.window_detection not in weibull:
-        return out
-    rate = None
-    if "rate" in run["threshold_methods"]:
-        try:
-            rate = diagnoser(replace(base, threshold_method="rate")).calibrate(log, interval)
-        except CalibrationError as exc:
-            out["notices"].append(f"N_D={base.window_detection}, rate thresholds: {exc}")
-    at_base = weibull[base.window_detection]
-    full = [replace(base, detector=d, isolation=i) for d, i in run["runs"]]
+        return TrialResult(context.fs, tuple(truth), notices=tuple(notices))
+    rate = _rate_calibration(run, diagnoser, base, log, interval, notices)
+    full = [FullRun(d, i) for d, i in run["runs"]]
     others = [w for w in weibull if w != base.window_detection]
-    pairs = [(at_base, s) for s in full] + [(weibull[w], weibull[w].settings) for w in others]
+    pairs = [
+        (weibull[base.window_detection], replace(base, detector=f.detector, isolation=f.isolation))
+        for f in full
+    ]
+    pairs += [(weibull[w], weibull[w].settings) for w in others]
     diagnoses = diagnoser(base).run_many(log, pairs)
     by_window = {
         base.window_detection: diagnoses[0],
         **dict(zip(others, diagnoses[len(full) :], strict=True)),
     }
-    base_grace = metrics.grace_period_s(base.window_detection, fs, run["settle_s"])
-    for settings, diagnosis in zip(full, diagnoses, strict=False):
-        name = f"{settings.detector}/{settings.isolation}"
-        out["runs"][name] = score_run(diagnosis, truth, interval, base_grace)
+    base_grace = context.grace_s(base.window_detection)
+    runs = tuple(
+        score_run(f, diagnosis, truth, interval, base_grace)
+        for f, diagnosis in zip(full, diagnoses, strict=False)
+    )
+    detection = []
     for window, diagnosis in by_window.items():
-        grace_s = metrics.grace_period_s(window, fs, run["settle_s"])
-        cals = {"weibull": weibull[window]}
+        calibrations = {"weibull": weibull[window]}
         if window == base.window_detection and rate is not None:
-            cals["rate"] = rate
-        for detector in run["detectors"]:
-            for method, cal in cals.items():
-                for p_fa in run["p_fas"] if method == "weibull" else [None]:
-                    r = normalised_statistic(diagnosis, cal, detector, p_fa)
-                    base_point = window == base.window_detection and (
-                        method == "rate" or p_fa == base.p_fa_detection
-                    )
-                    scored = score_trace(
-                        t, r, truth, interval, grace_s, with_roc=base_point and method == "weibull"
-                    )
-                    if method == "rate":
-                        predicted_paper = predicted_clustered = base.target_false_alarms_per_hour
-                    else:
-                        predicted_paper = metrics.predicted_rate_paper(p_fa, fs, window)
-                        predicted_clustered = metrics.predicted_rate_clustered(
-                            p_fa, fs, scored["extremal_index"]
-                        )
-                    name = f"{detector}/{method}/N{window}" + (f"/{p_fa:.0e}" if p_fa is not None else "")
-                    out["detection"][name] = {
-                        "detector": detector,
-                        "method": method,
-                        "window": window,
-                        "p_fa": p_fa,
-                        "base": base_point,
-                        "predicted_paper": predicted_paper,
-                        "predicted_clustered": predicted_clustered,
-                        **scored,
-                    }
-    return out
+            calibrations["rate"] = rate
+        for variant, calibration in _detection_variants(run, window, calibrations):
+            detection.append(_score_variant(variant, calibration, diagnosis, base, context))
+    return TrialResult(context.fs, tuple(truth), runs, tuple(detection), tuple(notices))

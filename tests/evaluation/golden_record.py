@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from drilldiag.evaluation import aggregate, trial
+from drilldiag.evaluation.records import StoredTrial
 from drilldiag.evaluation.scenarios import all_runs, run_key
 from drilldiag.evaluation.spec import load_spec
 
@@ -41,7 +42,8 @@ def _plain(value):
 
 def tables(payloads: list[dict]) -> dict:
     """Every table of aggregate.summarize as records (the outcome tables too), floats exact."""
-    summary = aggregate.summarize([{**p, "seconds": 0.0} for p in payloads], load_spec(SPEC).detection_target)
+    trials = [StoredTrial.from_payload({**p, "seconds": 0.0}) for p in payloads]
+    summary = aggregate.summarize(trials, load_spec(SPEC).detection_target)
     records = {stem: t.to_dict(orient="records") for stem, t in summary.items()}
     return json.loads(json.dumps(records, default=_plain, allow_nan=True))
 

@@ -9,6 +9,8 @@ import math
 import pytest
 from golden_record import GOLDEN, record
 
+from drilldiag.evaluation.records import StoredTrial
+
 pytestmark = pytest.mark.slow
 
 
@@ -54,3 +56,12 @@ def test_every_trial_result_is_the_golden_one(recomputed, golden):
 
 def test_every_table_is_the_golden_one(recomputed, golden):
     assert same(recomputed["tables"], golden["tables"], "tables") == []
+
+
+def test_result_files_written_before_the_records_read_back_unchanged(golden):
+    # golden/evaluation.json holds the results as f82c439 stored them in runs/<key>.json
+    for stored in golden["trials"]:
+        trial = StoredTrial.from_payload({**stored, "seconds": 1.0})
+        assert same(trial.result.to_dict(), stored["result"]) == []
+        names = {d.variant.name for d in trial.result.detection} | {r.run.name for r in trial.result.runs}
+        assert names == set(stored["result"]["detection"]) | set(stored["result"]["runs"])

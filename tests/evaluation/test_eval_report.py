@@ -11,6 +11,7 @@ from drilldiag.detection.events import EventRules, build_events
 from drilldiag.detection.thresholds import WeibullFit
 from drilldiag.errors import CalibrationError
 from drilldiag.evaluation import aggregate, metrics, trial
+from drilldiag.evaluation.records import StoredTrial, TrialResult
 from drilldiag.evaluation.report import write_report
 from drilldiag.evaluation.scenarios import all_runs, run_key
 from drilldiag.evaluation.spec import load_spec
@@ -79,7 +80,7 @@ class FakeDiagnoser:
         )
 
 
-def fake_execute(run: dict) -> dict:
+def fake_execute(run: dict) -> TrialResult:
     log = SimpleNamespace(time_s=np.arange(0.0, run["duration_s"], 1 / RATE_HZ), sample_period_s=1 / RATE_HZ)
     truth = []
     if run["incident"] is not None:
@@ -92,9 +93,7 @@ def fake_execute(run: dict) -> dict:
 @pytest.fixture(scope="module")
 def summary():
     spec = load_spec("small")
-    payloads = [
-        {"key": run_key(r), "run": r, "result": fake_execute(r), "seconds": 1.0} for r in all_runs(spec)
-    ]
+    payloads = [StoredTrial(run_key(r), r, fake_execute(r), 1.0) for r in all_runs(spec)]
     return spec, payloads, aggregate.summarize(payloads, spec.detection_target)
 
 
@@ -112,11 +111,12 @@ def test_full_runs_and_detection_variants_follow_the_synthetic_truth(summary):
 def test_false_alarms_pool_h0_logs_and_predictions_use_the_papers_formula(summary):
     _, payloads, tables = summary
     fa = tables["false_alarms"].set_index("variant")
-    h0 = [p for p in payloads if p["run"]["kind"] == "h0"]
+    h0 = [p for p in payloads if p.kind == "h0"]
     for name in ("t/weibull/N150/1e-06", "gaussian/weibull/N150/1e-04"):
-        counts = [p["result"]["detection"][name]["false_alarms"] for p in h0]
-        assert fa.loc[name, "false_alarms"] == sum(c["false_alarms"] for c in counts)
-        assert fa.loc[name, "monitored_hours"] == pytest.approx(sum(c["monitored_s"] for c in counts) / 3600)
+        counts = [d.false_alarms for p in h0 for d in p.result.detection if d.variant.name == name]
+        assert len(counts) == len(h0)
+        assert fa.loc[name, "false_alarms"] == sum(c.false_alarms for c in counts)
+        assert fa.loc[name, "monitored_hours"] == pytest.approx(sum(c.monitored_s for c in counts) / 3600)
     assert fa.loc["t/weibull/N150/1e-06", "predicted_paper_per_hour"] == pytest.approx(1e-6 * 36000 / 150)
     assert (
         fa.loc["gaussian/weibull/N150/1e-06", "false_alarms"]
@@ -155,9 +155,10 @@ def test_a_window_whose_thresholds_fail_is_noted_and_the_others_are_scored():
     run = {**all_runs(load_spec("small"))[0], "windows": [50, 150]}
     log = SimpleNamespace(time_s=np.arange(0.0, run["duration_s"], 1 / RATE_HZ), sample_period_s=1 / RATE_HZ)
     out = trial.diagnose_and_score(run, log, [], lambda settings: Failing(run, settings))
-    assert [n for n in out["notices"] if "N_D=50" in n and "above zero" in n]
-    assert any("/N150/" in k for k in out["detection"]) and not any("/N50/" in k for k in out["detection"])
-    assert set(out["runs"]) == {"t/likelihood"}
+    assert [n for n in out.notices if "N_D=50" in n and "above zero" in n]
+    names = [d.variant.name for d in out.detection]
+    assert any("/N150/" in k for k in names) and not any("/N50/" in k for k in names)
+    assert {r.run.name for r in out.runs} == {"t/likelihood"}
 
 
 def test_roc_at_factor_one_is_the_operating_point(summary):
