@@ -10,7 +10,7 @@ parses those names; files written before it existed (format 3 of scenarios.RESUL
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from drilldiag.errors import ConfigError
 from drilldiag.evaluation.metrics import FalseAlarmCount, Incident, IncidentOutcome
@@ -21,9 +21,12 @@ from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES
 DIAGNOSER_EVENTS = " (Diagnoser events)"
 
 
-@dataclass(frozen=True)
-class FullRun:
-    """A full Diagnoser run of the evaluation: a detector with an isolation rule, stored as "t/likelihood"."""
+class FullRun(NamedTuple):
+    """A full Diagnoser run of the evaluation: a detector with an isolation rule, stored as "t/likelihood".
+
+    A named pair, so that a run description's ``[detector, isolation]`` lists and the spec's pairs are
+    the same value.
+    """
 
     detector: str
     isolation: str

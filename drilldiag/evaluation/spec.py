@@ -17,12 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from drilldiag.errors import ConfigError, DrilldiagError
+from drilldiag.evaluation.records import FullRun
 from drilldiag.pipeline.settings import DiagnoserSettings
-from drilldiag.vocabulary import INCIDENT_TYPES
+from drilldiag.vocabulary import DETECTORS, INCIDENT_TYPES, THRESHOLD_METHODS
 
 BUNDLED = ("small", "full")
-DETECTORS = ("t", "gaussian", "univariate")
-ISOLATIONS = ("likelihood", "paper")
 
 
 @dataclass(frozen=True)
@@ -91,7 +90,7 @@ class EvaluationSpec:
     incident_log: IncidentLogLayout
     h0: H0Plan
     settings: DiagnoserSettings
-    runs: tuple[tuple[str, str], ...]
+    runs: tuple[FullRun, ...]
     detectors: tuple[str, ...]
     threshold_methods: tuple[str, ...]
     windows: tuple[int, ...]
@@ -141,16 +140,13 @@ def _choices(table: dict, key: str, allowed: tuple[str, ...], where: str) -> tup
     return tuple(values)
 
 
-def _runs(table: dict, where: str) -> tuple[tuple[str, str], ...]:
+def _runs(table: dict, where: str) -> tuple[FullRun, ...]:
     out = []
     for name in _require(table, "runs", where):
-        detector, _, isolation = str(name).partition("/")
-        if detector not in DETECTORS or isolation not in ISOLATIONS:
-            raise ConfigError(
-                f"{where}: key 'runs' entries are detector/isolation, detector one of {', '.join(DETECTORS)} "
-                f"and isolation one of {', '.join(ISOLATIONS)}; got {name!r}"
-            )
-        out.append((detector, isolation))
+        try:
+            out.append(FullRun.parse(name))
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: key 'runs': {exc}") from exc
     if not out:
         raise ConfigError(f"{where}: key 'runs' needs at least one detector/isolation pair")
     return tuple(out)
@@ -228,7 +224,7 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
         settings=settings,
         runs=_runs(variants, where_v),
         detectors=_choices(variants, "detectors", DETECTORS, where_v),
-        threshold_methods=_choices(variants, "threshold_methods", ("weibull", "rate"), where_v),
+        threshold_methods=_choices(variants, "threshold_methods", THRESHOLD_METHODS, where_v),
         windows=windows,
         p_fas=p_fas,
         detection_only_window_localization=variants.get("detection_only_window_localization"),

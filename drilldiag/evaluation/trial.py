@@ -1,4 +1,4 @@
-"""One evaluation run: simulate its log, diagnose it, score every variant.
+"""One evaluation run: simulate its log, diagnose it, score every variant (a records.TrialResult).
 
 The simulation is done once per log, and so is the fit of the models (Diagnoser.calibrate_windows: only
 the detection thresholds depend on N_D); all diagnoses of the log share one front end
@@ -126,6 +126,21 @@ def normalised_statistic(diagnosis: Diagnosis, calibration, detector: str, p_fa:
 
 
 @dataclass(frozen=True)
+class ScoringContext:
+    """What every score of one log shares: its truth, sample times and rate, calibration interval and
+    the spec's settle time."""
+
+    truth: list[metrics.Incident]
+    t: np.ndarray
+    fs: float
+    interval: tuple[float, float]
+    settle_s: float
+
+    def grace_s(self, window: int) -> float:
+        return metrics.grace_period_s(window, self.fs, self.settle_s)
+
+
+@dataclass(frozen=True)
 class TraceScore:
     """What :func:`score_trace` reads from one normalised statistic (see records.DetectionResult)."""
 
@@ -135,14 +150,9 @@ class TraceScore:
     roc: RocCounts | None
 
 
-def _roc_counts(
-    t: np.ndarray,
-    r: np.ndarray,
-    truth: list[metrics.Incident],
-    calibration: tuple[float, float],
-    grace_s: float,
-    rules: EventRules,
-) -> RocCounts:
+def _roc_counts(r: np.ndarray, log: ScoringContext, grace_s: float, rules: EventRules) -> RocCounts:
+    """Alarms outside the excluded intervals, and incidents detected, at each level of ROC_FACTORS."""
+    t, truth, calibration = log.t, log.truth, log.interval
     levels = np.asarray(ROC_FACTORS)
     in_cal = (t >= calibration[0]) & (t <= calibration[1])
     r_test = r.copy()
@@ -161,15 +171,9 @@ def _roc_counts(
     )
 
 
-def score_trace(
-    t: np.ndarray,
-    r: np.ndarray,
-    truth: list[metrics.Incident],
-    calibration: tuple[float, float],
-    grace_s: float,
-    with_roc: bool,
-) -> TraceScore:
+def score_trace(r: np.ndarray, log: ScoringContext, grace_s: float, with_roc: bool) -> TraceScore:
     """Detection, delay and false alarms of a normalised statistic r = g/h (module docstring)."""
+    t, truth, calibration = log.t, log.truth, log.interval
     rules = EventRules()
     starts = t[metrics.alarm_starts(t, r, 1.0, rules)]
     events = [Event("alarm", None, float(s), float(s), None, "") for s in starts]
@@ -188,25 +192,19 @@ def score_trace(
         outcomes=tuple(outcomes),
         false_alarms=metrics.count_false_alarms(events, truth, grace_s, t, monitoring, calibration),
         extremal_index=theta,
-        roc=_roc_counts(t, r, truth, calibration, grace_s, rules) if with_roc else None,
+        roc=_roc_counts(r, log, grace_s, rules) if with_roc else None,
     )
 
 
-def score_run(
-    run: FullRun,
-    diagnosis: Diagnosis,
-    truth: list[metrics.Incident],
-    calibration: tuple[float, float],
-    grace_s: float,
-) -> FullRunResult:
+def score_run(run: FullRun, diagnosis: Diagnosis, log: ScoringContext, grace_s: float) -> FullRunResult:
     """Every metrics rule on the Diagnoser's own events."""
-    events = diagnosis.events
+    events, truth = diagnosis.events, log.truth
     return FullRunResult(
         run=run,
         events=tuple(events),
         outcomes=tuple(metrics.score_incident(i, events, grace_s) for i in truth),
         false_alarms=metrics.count_false_alarms(
-            events, truth, grace_s, diagnosis.time_s, diagnosis.monitoring, calibration
+            events, truth, grace_s, diagnosis.time_s, diagnosis.monitoring, log.interval
         ),
     )
 
@@ -274,21 +272,6 @@ def _rate_calibration(
         return None
 
 
-@dataclass(frozen=True)
-class _LogContext:
-    """What every score of one log shares: its truth, sample times and rate, calibration interval and
-    the spec's settle time."""
-
-    truth: list[metrics.Incident]
-    t: np.ndarray
-    fs: float
-    interval: tuple[float, float]
-    settle_s: float
-
-    def grace_s(self, window: int) -> float:
-        return metrics.grace_period_s(window, self.fs, self.settle_s)
-
-
 def _detection_variants(run: dict, window: int, calibrations: dict) -> list[tuple[DetectionVariant, Any]]:
     """Detector × threshold method (× P_FA for Weibull thresholds) at one N_D, with each one's calibration."""
     return [
@@ -300,7 +283,7 @@ def _detection_variants(run: dict, window: int, calibrations: dict) -> list[tupl
 
 
 def _score_variant(
-    variant: DetectionVariant, calibration, diagnosis: Diagnosis, base: DiagnoserSettings, log: _LogContext
+    variant: DetectionVariant, calibration, diagnosis: Diagnosis, base: DiagnoserSettings, log: ScoringContext
 ) -> DetectionResult:
     """Score one detection variant's statistic; the base point (base N_D and P_FA) gets ROC counts."""
     r = normalised_statistic(diagnosis, calibration, variant.detector, variant.p_fa)
@@ -308,12 +291,7 @@ def _score_variant(
         variant.method == "rate" or variant.p_fa == base.p_fa_detection
     )
     scored = score_trace(
-        log.t,
-        r,
-        log.truth,
-        log.interval,
-        log.grace_s(variant.window),
-        with_roc=is_base and variant.method == "weibull",
+        r, log, log.grace_s(variant.window), with_roc=is_base and variant.method == "weibull"
     )
     if variant.method == "rate":
         predicted_paper = predicted_clustered = base.target_false_alarms_per_hour
@@ -342,14 +320,14 @@ def diagnose_and_score(
     its diagnoses share one front end.
     """
     interval = (float(run["calibration"][0]), float(run["calibration"][1]))
-    context = _LogContext(truth, log.time_s, 1.0 / log.sample_period_s, interval, run["settle_s"])
+    context = ScoringContext(truth, log.time_s, 1.0 / log.sample_period_s, interval, run["settle_s"])
     base = DiagnoserSettings(**run["settings"])
     notices: list[str] = []
     weibull = _weibull_calibrations(diagnoser, base, log, interval, list(run["windows"]), notices)
     if base.window_detection not in weibull:
         return TrialResult(context.fs, tuple(truth), notices=tuple(notices))
     rate = _rate_calibration(run, diagnoser, base, log, interval, notices)
-    full = [FullRun(d, i) for d, i in run["runs"]]
+    full = [FullRun(*r) for r in run["runs"]]
     others = [w for w in weibull if w != base.window_detection]
     pairs = [
         (weibull[base.window_detection], replace(base, detector=f.detector, isolation=f.isolation))
@@ -363,8 +341,7 @@ def diagnose_and_score(
     }
     base_grace = context.grace_s(base.window_detection)
     runs = tuple(
-        score_run(f, diagnosis, truth, interval, base_grace)
-        for f, diagnosis in zip(full, diagnoses, strict=False)
+        score_run(f, diagnosis, context, base_grace) for f, diagnosis in zip(full, diagnoses, strict=False)
     )
     detection = []
     for window, diagnosis in by_window.items():

@@ -1,0 +1,219 @@
+"""The evaluation report's PNG plots, each drawn from the tables of aggregate.summarize.
+
+Every plot is a matplotlib Figure of its own, without pyplot: no backend is chosen and no global
+figure state is kept, so importing this module changes nothing for a caller that plots too.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from drilldiag.evaluation.records import FullRun
+from drilldiag.evaluation.text import DETECTOR_NAMES
+from drilldiag.vocabulary import INCIDENT_TYPES
+
+COLOURS = {"t": "tab:blue", "gaussian": "tab:orange", "univariate": "tab:green"}
+
+
+def _save(fig: Figure, path: Path, images: list[Path], legend_from=None, legend_columns: int = 6) -> None:
+    """Write the figure; with ``legend_from`` (an axes) its legend goes below all panels."""
+    if legend_from is None:
+        fig.tight_layout()
+    else:
+        handles, labels = legend_from.get_legend_handles_labels()
+        fig.legend(
+            handles,
+            labels,
+            loc="lower center",
+            ncol=min(len(labels), legend_columns),
+            fontsize=7,
+            frameon=False,
+        )
+        fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.savefig(path, dpi=110)
+    images.append(path)
+
+
+def _units(tables: dict[str, pd.DataFrame]) -> pd.Series:
+    return tables["detection_outcomes"].groupby("type")["magnitude_unit"].first()
+
+
+def _types(frame: pd.DataFrame) -> list[str]:
+    return [t for t in INCIDENT_TYPES if t in set(frame["type"])]
+
+
+def _magnitude_axis(ax, magnitudes: np.ndarray, label: str) -> None:
+    """Log axis labelled at the simulated magnitudes only (minor-tick labels collide on short ranges)."""
+    ax.set_xscale("log")
+    ax.set_xticks(magnitudes, [f"{m:g}" for m in magnitudes], fontsize=8)
+    ax.minorticks_off()
+    ax.set_xlabel(label)
+
+
+#: Line style of each isolation rule's full-run curve.
+RUN_STYLES = {"likelihood": "s--", "paper": "^:"}
+
+
+def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Path]) -> None:
+    det = tables["detection"]
+    det = det[det["method"] == "weibull"]
+    runs = tables.get("run_detection", pd.DataFrame())
+    types, units = _types(det), _units(tables)
+    fig = Figure(figsize=(3.1 * len(types), 3.6))
+    axes = fig.subplots(1, len(types), squeeze=False)
+    for ax, kind in zip(axes[0], types, strict=True):
+        for detector, d in det[det["type"] == kind].groupby("detector", sort=False):
+            ax.plot(
+                d["magnitude"], d["p_d"], "o-", color=COLOURS.get(detector), label=DETECTOR_NAMES[detector]
+            )
+        for name, d in runs[runs["type"] == kind].groupby("variant", sort=False) if not runs.empty else []:
+            run = FullRun.parse(name)
+            ax.plot(
+                d["magnitude"],
+                d["p_d"],
+                RUN_STYLES.get(run.isolation, "s--"),
+                ms=4,
+                color=COLOURS.get(run.detector),
+                alpha=0.6,
+                label=f"Diagnoser events, {name}",
+            )
+        ax.axhline(0.9, color="grey", lw=0.8, ls="--")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_title(kind.replace("_", " "), fontsize=10)
+        _magnitude_axis(
+            ax,
+            np.sort(det.loc[det["type"] == kind, "magnitude"].unique()),
+            f"magnitude ({units.get(kind, '')})",
+        )
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("probability of detection")
+    _save(fig, path, images, legend_from=axes[0][0], legend_columns=6)
+
+
+def _tick_label(row) -> str:
+    """A false-alarm table row as an axis label in lines: a statistic's → detector, threshold method; a
+    full run's own events → detector, isolation rule, "Diagnoser"."""
+    if row.source == "statistic":
+        return f"{row.detector}\n{row.method}"
+    run = FullRun.parse(row.variant)
+    return f"{run.detector}\n{run.isolation}\nDiagnoser"
+
+
+def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    fig = Figure(figsize=(7.5, 3.8))
+    ax = fig.subplots()
+    x = np.arange(len(fa))
+    floor = 1e-4
+    measured = fa["measured_per_hour"].clip(lower=floor).to_numpy()
+    low = fa["measured_low_95"].clip(lower=floor).to_numpy()
+    high = fa["measured_high_95"].to_numpy()
+    ax.errorbar(
+        x,
+        measured,
+        yerr=[measured - low, high - measured],
+        fmt="o",
+        color="black",
+        capsize=4,
+        label="measured (95 % interval)",
+    )
+    ax.scatter(
+        x - 0.18,
+        fa["predicted_paper_per_hour"].clip(lower=floor),
+        marker="v",
+        color="tab:red",
+        label="paper: P_FA·f_s·3600/N_D (rate: target)",
+    )
+    ax.scatter(
+        x + 0.18,
+        fa["predicted_clustered_per_hour"].clip(lower=floor),
+        marker="^",
+        color="tab:purple",
+        label="cluster-corrected: θ·P_FA·f_s·3600 (rate: target)",
+    )
+    ax.set_yscale("log")
+    ax.set_xticks(x, [_tick_label(row) for row in fa.itertuples()], fontsize=8)
+    ax.set_ylabel("false alarms per hour")
+    ax.grid(alpha=0.3, which="both", axis="y")
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(f"incident-free logs, {fa['monitored_hours'].max():.1f} monitored hours", fontsize=9)
+    _save(fig, path, images)
+
+
+def plot_roc(roc: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    fig = Figure(figsize=(5.6, 4.0))
+    ax = fig.subplots()
+    for name, curve in roc.groupby("variant", sort=False):
+        detector = curve["detector"].iloc[0]
+        curve = curve.sort_values("factor")
+        rate = curve["false_alarms_per_hour"].clip(lower=1e-2)
+        ax.plot(
+            rate, curve["p_d_all"], "-", color=COLOURS.get(detector), label=DETECTOR_NAMES.get(detector, name)
+        )
+        at_h = int((curve["factor"] - 1.0).abs().argmin())
+        ax.plot(rate.iloc[at_h], curve["p_d_all"].iloc[at_h], "o", color=COLOURS.get(detector))
+    ax.set_xscale("log")
+    ax.set_xlabel("measured false alarms per hour (incident-free logs; 0 drawn at 0.01)")
+    ax.set_ylabel("P_D, all incidents")
+    ax.set_title("threshold = factor × calibrated Weibull h (dot: factor 1)", fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    _save(fig, path, images)
+
+
+def plot_confusion(confusion: pd.DataFrame, variant: str, path: Path, images: list[Path]) -> None:
+    sub = confusion[confusion["variant"] == variant].set_index("true_type").drop(columns="variant")
+    counts = sub.to_numpy(dtype=float)
+    share = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)
+    fig = Figure(figsize=(6.4, 3.6))
+    ax = fig.subplots()
+    ax.imshow(share, cmap="Blues", vmin=0, vmax=1)
+    for (i, j), c in np.ndenumerate(counts):
+        ax.text(j, i, f"{int(c)}", ha="center", va="center", color="white" if share[i, j] > 0.6 else "black")
+    ax.set_xticks(range(sub.shape[1]), [c.replace("_", "\n") for c in sub.columns], fontsize=8)
+    ax.set_yticks(range(sub.shape[0]), [c.replace("_", " ") for c in sub.index], fontsize=8)
+    ax.set_xlabel("diagnosed type (first event in the incident's window)")
+    ax.set_ylabel("true type")
+    ax.set_title(f"type confusion, run {variant}", fontsize=9)
+    _save(fig, path, images)
+
+
+def plot_detectability(grid: pd.DataFrame, magnitudes: dict, path: Path, images: list[Path]) -> None:
+    """Smallest detected magnitude against N_D: colour = P_FA, line style = detector; the grid's
+    smallest magnitude is drawn where P_D ≥ 0.9 already there, nothing where it is never reached."""
+    types = _types(grid)
+    fig = Figure(figsize=(3.1 * len(types), 3.6))
+    axes = fig.subplots(1, len(types), squeeze=False)
+    styles = {"t": "o-", "gaussian": "s--", "univariate": "^:"}
+    p_fas = sorted(grid["p_fa"].unique())
+    viridis = matplotlib.colormaps["viridis"]
+    colours = dict(zip(p_fas, viridis(np.linspace(0.1, 0.85, len(p_fas))), strict=True))
+    windows = np.sort(grid["window"].unique())
+    for ax, kind in zip(axes[0], types, strict=True):
+        sub = grid[grid["type"] == kind]
+        for (detector, p_fa), line in sub.groupby(["detector", "p_fa"]):
+            line = line.sort_values("window")
+            ax.plot(
+                line["window"],
+                line["smallest_detectable"],
+                styles.get(detector, "o-"),
+                color=colours[p_fa],
+                ms=4,
+                label=f"{detector}, P_FA {p_fa:.0e}",
+            )
+        ax.set_xscale("log")
+        ax.set_xticks(windows, [str(int(w)) for w in windows], fontsize=8)
+        ax.set_yscale("log")
+        ticks = magnitudes[kind]
+        ax.set_yticks(ticks, [f"{m:g}" for m in ticks], fontsize=8)
+        ax.set_ylim(ticks[0] / 1.2, ticks[-1] * 1.2)
+        ax.minorticks_off()
+        ax.set_title(kind.replace("_", " "), fontsize=10)
+        ax.set_xlabel("N_D (samples)")
+        ax.grid(alpha=0.3, which="both")
+        ax.set_ylabel(f"smallest with P_D ≥ 0.9 ({sub['unit'].iloc[0]})", fontsize=8)
+    _save(fig, path, images, legend_from=axes[0][0], legend_columns=9)
