@@ -18,9 +18,12 @@ from pathlib import Path
 from drilldiag.errors import DrilldiagError
 from drilldiag.evaluation import aggregate, runner, trial
 from drilldiag.evaluation.records import StoredTrial
-from drilldiag.evaluation.report import write_report
+from drilldiag.evaluation.report import ReportMeta, write_report
 from drilldiag.evaluation.scenarios import h0_runs, incident_runs, interleave
 from drilldiag.evaluation.spec import load_spec
+
+#: The cost of the last invocation that executed runs, in the results folder.
+LAST_INVOCATION = "last_invocation.json"
 
 
 class EvaluationError(DrilldiagError):
@@ -57,57 +60,70 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _run_or_reuse(args: argparse.Namespace, runs: list[dict], results: Path, started: float) -> list[dict]:
+    """The stored payloads of every run: the finished ones only with ``--report-only``; otherwise the
+    missing ones are executed first and what that cost goes to ``last_invocation.json``."""
+    if args.report_only:
+        return runner.finished(runs, results)
+    reused = sum(runner.result_path(results, r).exists() for r in runs)
+    progress = None if args.quiet else sys.stderr
+    payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
+    # What `make evaluate` costs is read from here by later --report-only reports too.
+    timing = {
+        "executed_runs": len(payloads) - reused,
+        "reused_runs": reused,
+        "wall_minutes": (time.monotonic() - started) / 60.0,
+        "workers": args.workers,
+        "code": _code_version(),
+        "finished": time.strftime("%Y-%m-%d %H:%M %Z"),
+    }
+    if timing["executed_runs"]:
+        (results / LAST_INVOCATION).write_text(json.dumps(timing, indent=1), encoding="utf-8")
+    return payloads
+
+
+def _report_path(args: argparse.Namespace, spec_name: str, results: Path) -> Path:
+    if args.report is not None:
+        return args.report
+    if spec_name == "full":
+        return Path("docs") / "evaluation.md"
+    return results / "evaluation.md"
+
+
+def _meta(
+    args: argparse.Namespace, trials: list[StoredTrial], planned: int, results: Path, started: float
+) -> ReportMeta:
+    last = results / LAST_INVOCATION
+    return ReportMeta(
+        runs=len(trials),
+        planned_runs=planned,
+        incident_runs=sum(t.kind == "incident" for t in trials),
+        h0_runs=sum(t.kind == "h0" for t in trials),
+        simulated_hours=sum(t.run["duration_s"] for t in trials) / 3600.0,
+        wall_minutes=(time.monotonic() - started) / 60.0,
+        compute_minutes=sum(t.seconds for t in trials) / 60.0,
+        workers=args.workers,
+        results=str(results),
+        code=_code_version(),
+        report_only=args.report_only,
+        last_invocation=json.loads(last.read_text(encoding="utf-8")) if last.exists() else None,
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)
     results = args.results or Path("results") / "evaluation" / spec.name
     h0, incidents = h0_runs(spec), incident_runs(spec)
     runs = interleave(h0 if args.only != "incident" else [], incidents if args.only != "h0" else [])
     started = time.monotonic()
-    timing_path = results / "last_invocation.json"
-    if args.report_only:
-        payloads = runner.finished(runs, results)
-    else:
-        reused = sum(runner.result_path(results, r).exists() for r in runs)
-        progress = None if args.quiet else sys.stderr
-        payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
-        # What `make evaluate` costs is read from here by later --report-only reports too.
-        timing = {
-            "executed_runs": len(payloads) - reused,
-            "reused_runs": reused,
-            "wall_minutes": (time.monotonic() - started) / 60.0,
-            "workers": args.workers,
-            "code": _code_version(),
-            "finished": time.strftime("%Y-%m-%d %H:%M %Z"),
-        }
-        if timing["executed_runs"]:
-            timing_path.write_text(json.dumps(timing, indent=1), encoding="utf-8")
+    payloads = _run_or_reuse(args, runs, results, started)
     if not payloads:
         raise EvaluationError(f"{results}: no finished runs of spec '{spec.name}' to report on")
     trials = [StoredTrial.from_payload(p) for p in payloads]
     tables = aggregate.summarize(trials, spec.detection_target)
     aggregate.write_tables(tables, results / "tables")
-    if args.report is not None:
-        report = args.report
-    elif spec.name == "full":
-        report = Path("docs") / "evaluation.md"
-    else:
-        report = results / "evaluation.md"
-    meta = {
-        "runs": len(payloads),
-        "planned_runs": len(runs),
-        "incident_runs": sum(t.kind == "incident" for t in trials),
-        "h0_runs": sum(t.kind == "h0" for t in trials),
-        "simulated_hours": sum(t.run["duration_s"] for t in trials) / 3600.0,
-        "wall_minutes": (time.monotonic() - started) / 60.0,
-        "compute_minutes": sum(t.seconds for t in trials) / 60.0,
-        "workers": args.workers,
-        "results": str(results),
-        "code": _code_version(),
-        "report_only": args.report_only,
-        "last_invocation": json.loads(timing_path.read_text(encoding="utf-8"))
-        if timing_path.exists()
-        else None,
-    }
+    report = _report_path(args, spec.name, results)
+    meta = _meta(args, trials, len(runs), results, started)
     images = write_report(tables, spec, meta, report, report.parent / "img")
     print(
         f"evaluate: {len(payloads)} runs; tables in {results / 'tables'}; "

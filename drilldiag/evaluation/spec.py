@@ -152,11 +152,7 @@ def _runs(table: dict, where: str) -> tuple[FullRun, ...]:
     return tuple(out)
 
 
-def parse_spec(doc: dict, source: str) -> EvaluationSpec:
-    """Build and validate a spec from a parsed TOML document; errors name ``source`` and the key."""
-    seeds = _require(doc, "seeds", source)
-    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
-        raise ConfigError(f"{source}: key 'seeds' must be a non-empty list of integers, got {seeds!r}")
+def _operating_points(doc: dict, source: str) -> tuple[OperatingPoint, ...]:
     points = []
     for i, p in enumerate(_require(doc, "operating_points", source)):
         where = f"{source} [[operating_points]] #{i + 1}"
@@ -169,6 +165,10 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
                 ),
             )
         )
+    return tuple(points)
+
+
+def _incident_grids(doc: dict, source: str) -> tuple[IncidentGrid, ...]:
     grids = []
     for i, g in enumerate(_require(doc, "incidents", source)):
         where = f"{source} [[incidents]] #{i + 1}"
@@ -179,6 +179,10 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
         grids.append(
             IncidentGrid(kind, positions, _numbers(_require(g, "magnitudes", where), "magnitudes", where))
         )
+    return tuple(grids)
+
+
+def _incident_log(doc: dict, source: str) -> IncidentLogLayout:
     where = f"{source} [incident_log]"
     log = _require(doc, "incident_log", source)
     layout = IncidentLogLayout(
@@ -188,6 +192,10 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
     )
     if not layout.calibration_s < layout.onset_s:
         raise ConfigError(f"{where}: 'calibration_s' must end before 'onset_s'")
+    return layout
+
+
+def _h0_plan(doc: dict, source: str) -> H0Plan:
     where = f"{source} [h0]"
     h0 = _require(doc, "h0", source)
     plan = H0Plan(
@@ -200,25 +208,44 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
     )
     if plan.hours > 0 and plan.calibration_s >= plan.log_hours * 3600:
         raise ConfigError(f"{where}: 'calibration_s' must be shorter than 'log_hours'")
-    metrics = doc.get("metrics", {})
-    settings = _settings(doc.get("settings", {}), f"{source} [settings]")
-    variants, where_v = _require(doc, "variants", source), f"{source} [variants]"
-    grid, where_g = doc.get("detectability", {}), f"{source} [detectability]"
+    return plan
+
+
+def _detectability_grid(
+    doc: dict, source: str, settings: DiagnoserSettings
+) -> tuple[tuple[int, ...], tuple[float, ...]]:
+    """N_D × P_FA of [detectability]: the base N_D among them, every pair valid Diagnoser settings."""
+    grid, where = doc.get("detectability", {}), f"{source} [detectability]"
     windows = tuple(int(w) for w in grid.get("windows", [settings.window_detection]))
     if settings.window_detection not in windows:
         raise ConfigError(
-            f"{where_g}: key 'windows' must include the base N_D, window_detection = "
+            f"{where}: key 'windows' must include the base N_D, window_detection = "
             f"{settings.window_detection} of [settings] (the full runs are made there)"
         )
-    p_fas = _numbers(grid.get("p_fa", [settings.p_fa_detection]), "p_fa", where_g)
+    p_fas = _numbers(grid.get("p_fa", [settings.p_fa_detection]), "p_fa", where)
     for window, p_fa in itertools.product(windows, p_fas):
-        _settings({**settings.to_dict(), "window_detection": window, "p_fa_detection": p_fa}, where_g)
+        _settings({**settings.to_dict(), "window_detection": window, "p_fa_detection": p_fa}, where)
+    return windows, p_fas
+
+
+def parse_spec(doc: dict, source: str) -> EvaluationSpec:
+    """Build and validate a spec from a parsed TOML document; errors name ``source`` and the key."""
+    seeds = _require(doc, "seeds", source)
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
+        raise ConfigError(f"{source}: key 'seeds' must be a non-empty list of integers, got {seeds!r}")
+    # validated in the order of the file's tables, so the first error reported is the first in the file
+    points, grids = _operating_points(doc, source), _incident_grids(doc, source)
+    layout, plan = _incident_log(doc, source), _h0_plan(doc, source)
+    metrics, where_m = doc.get("metrics", {}), f"{source} [metrics]"
+    settings = _settings(doc.get("settings", {}), f"{source} [settings]")
+    variants, where_v = _require(doc, "variants", source), f"{source} [variants]"
+    windows, p_fas = _detectability_grid(doc, source, settings)
     return EvaluationSpec(
         name=str(doc.get("name", Path(source).stem)),
         seeds=tuple(seeds),
         noise_scales=_numbers(_require(doc, "noise_scales", source), "noise_scales", source),
-        operating_points=tuple(points),
-        incidents=tuple(grids),
+        operating_points=points,
+        incidents=grids,
         incident_log=layout,
         h0=plan,
         settings=settings,
@@ -228,10 +255,8 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
         windows=windows,
         p_fas=p_fas,
         detection_only_window_localization=variants.get("detection_only_window_localization"),
-        settle_s=_number(metrics.get("settle_s", 30.0), "settle_s", f"{source} [metrics]", positive=False),
-        detection_target=_number(
-            metrics.get("detection_target", 0.9), "detection_target", f"{source} [metrics]"
-        ),
+        settle_s=_number(metrics.get("settle_s", 30.0), "settle_s", where_m, positive=False),
+        detection_target=_number(metrics.get("detection_target", 0.9), "detection_target", where_m),
     )
 
 

@@ -12,7 +12,7 @@ from drilldiag.detection.thresholds import WeibullFit
 from drilldiag.errors import CalibrationError
 from drilldiag.evaluation import aggregate, metrics, trial
 from drilldiag.evaluation.records import StoredTrial, TrialResult
-from drilldiag.evaluation.report import write_report
+from drilldiag.evaluation.report import ReportMeta, write_report
 from drilldiag.evaluation.scenarios import all_runs, run_key
 from drilldiag.evaluation.spec import load_spec
 from drilldiag.pipeline.results import Diagnosis
@@ -174,17 +174,17 @@ def test_roc_at_factor_one_is_the_operating_point(summary):
 
 def test_report_writes_markdown_and_pngs(summary, tmp_path):
     spec, payloads, tables = summary
-    meta = {
-        "runs": len(payloads),
-        "planned_runs": len(payloads) + 1,
-        "incident_runs": 3,
-        "h0_runs": 1,
-        "simulated_hours": 1.0,
-        "wall_minutes": 0.1,
-        "compute_minutes": 0.2,
-        "workers": 2,
-        "results": "x",
-    }
+    meta = ReportMeta(
+        runs=len(payloads),
+        planned_runs=len(payloads) + 1,
+        incident_runs=3,
+        h0_runs=1,
+        simulated_hours=1.0,
+        wall_minutes=0.1,
+        compute_minutes=0.2,
+        workers=2,
+        results="x",
+    )
     images = write_report(tables, spec, meta, tmp_path / "evaluation.md", tmp_path / "img")
     text = (tmp_path / "evaluation.md").read_text()
     assert "## The paper's claims on our data" in text and "Partial evaluation" in text
