@@ -17,6 +17,7 @@ from drilldiag.evaluation.records import FullRun
 from drilldiag.evaluation.text import DETECTOR_NAMES
 from drilldiag.vocabulary import INCIDENT_TYPES
 
+#: One colour per detector in every plot.
 COLOURS = {"t": "tab:blue", "gaussian": "tab:orange", "univariate": "tab:green"}
 
 
@@ -60,6 +61,7 @@ RUN_STYLES = {"likelihood": "s--", "paper": "^:"}
 
 
 def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Path]) -> None:
+    """P_D against magnitude, a panel per incident type: detection variants and full runs' own events."""
     det = tables["detection"]
     det = det[det["method"] == "weibull"]
     runs = tables.get("run_detection", pd.DataFrame())
@@ -105,6 +107,7 @@ def _tick_label(row) -> str:
 
 
 def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    """Measured false alarms per hour (95 % interval) beside the two predictions, per base variant."""
     fig = Figure(figsize=(7.5, 3.8))
     ax = fig.subplots()
     x = np.arange(len(fa))
@@ -145,6 +148,7 @@ def plot_false_alarms(fa: pd.DataFrame, path: Path, images: list[Path]) -> None:
 
 
 def plot_roc(roc: pd.DataFrame, path: Path, images: list[Path]) -> None:
+    """P_D over all incidents against the measured false-alarm rate as the threshold is scaled."""
     fig = Figure(figsize=(5.6, 4.0))
     ax = fig.subplots()
     for name, curve in roc.groupby("variant", sort=False):
@@ -166,6 +170,7 @@ def plot_roc(roc: pd.DataFrame, path: Path, images: list[Path]) -> None:
 
 
 def plot_confusion(confusion: pd.DataFrame, variant: str, path: Path, images: list[Path]) -> None:
+    """True type against the first event's type for one full run, shaded by row share."""
     sub = confusion[confusion["variant"] == variant].set_index("true_type").drop(columns="variant")
     counts = sub.to_numpy(dtype=float)
     share = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1)

@@ -24,8 +24,8 @@ DIAGNOSER_EVENTS = " (Diagnoser events)"
 class FullRun(NamedTuple):
     """A full Diagnoser run of the evaluation: a detector with an isolation rule, stored as "t/likelihood".
 
-    A named pair, so that a run description's ``[detector, isolation]`` lists and the spec's pairs are
-    the same value.
+    A named pair: it compares and unpacks as the (detector, isolation) pair that the spec held before,
+    and a run description stores it as the list ``[detector, isolation]``.
     """
 
     detector: str

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 
+#: The detectors as the report's plots and sentences name them.
 DETECTOR_NAMES = {
     "t": "t-GLRT (whitened)",
     "gaussian": "Gaussian GLRT (raw)",
@@ -31,6 +32,7 @@ def number(x, digits: int = 3) -> str:
 
 
 def markdown_table(frame: pd.DataFrame) -> str:
+    """A markdown table of ``frame``, strings as they are and numbers through :func:`number`."""
     if frame.empty:
         return "_(no data)_\n"
     head = "| " + " | ".join(str(c) for c in frame.columns) + " |"

@@ -149,6 +149,10 @@ class TraceScore:
     extremal_index: float
     roc: RocCounts | None
 
+    def fields(self) -> tuple:
+        """The values in the order records.DetectionResult takes them after its variant and predictions."""
+        return self.outcomes, self.false_alarms, self.extremal_index, self.roc
+
 
 def _roc_counts(r: np.ndarray, log: ScoringContext, grace_s: float, rules: EventRules) -> RocCounts:
     """Alarms outside the excluded intervals, and incidents detected, at each level of ROC_FACTORS."""
@@ -298,16 +302,7 @@ def _score_variant(
     else:
         predicted_paper = metrics.predicted_rate_paper(variant.p_fa, log.fs, variant.window)
         predicted_clustered = metrics.predicted_rate_clustered(variant.p_fa, log.fs, scored.extremal_index)
-    return DetectionResult(
-        variant=variant,
-        base=is_base,
-        predicted_paper=predicted_paper,
-        predicted_clustered=predicted_clustered,
-        outcomes=scored.outcomes,
-        false_alarms=scored.false_alarms,
-        extremal_index=scored.extremal_index,
-        roc=scored.roc,
-    )
+    return DetectionResult(variant, is_base, predicted_paper, predicted_clustered, *scored.fields())
 
 
 def diagnose_and_score(
