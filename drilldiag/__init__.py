@@ -1,6 +1,6 @@
 """drilldiag: diagnosis of downhole drilling incidents from MPD logs (Willersrud et al.).
 
-The public entry points (DESIGN §3.4 and the pipeline), imported on first use so that
+The public entry points (docs/contracts.md §4 and the pipeline), imported on first use so that
 ``import drilldiag.logs`` stays light:
 
 - ``glrt_t``, ``glrt_gaussian``: windowed GLRT statistics (eq. 14-15, Gaussian baseline);

@@ -80,8 +80,9 @@ def main(names: list[str]) -> None:
         "",
         "Simulated stand-ins for the paper's flow-loop cases (the rig data are not public), made by",
         "`drilldiag simulate NAME.scenario.toml -o NAME.csv` (or `.parquet`) and rebuilt with",
-        "`.venv/bin/python sample_data/build_samples.py`. Each log has `NAME.truth.json` (DESIGN §3.2) and",
-        "starts with 600 s incident-free for calibration. Physics and plots: `docs/simulator.md`.",
+        "`.venv/bin/python sample_data/build_samples.py`. Each log has `NAME.truth.json`",
+        "(docs/contracts.md §2) and starts with 600 s incident-free for calibration. Physics and plots:",
+        "`docs/simulator.md`.",
         "",
     ]
     lines += [f"- **{c.file}** — {c.title}. {c.story}" for c in every]

@@ -1,4 +1,4 @@
-"""`drilldiag diagnose LOG --calibration START:END [--well WELL.toml] [--json OUT]` (DESIGN §3.3)."""
+"""`drilldiag diagnose LOG --calibration START:END [--well WELL.toml] [--json OUT]` (docs/contracts.md §3)."""
 
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 Rules (documented for operators):
 
 * An event is a maximal stretch of samples where the detection statistic exceeds its threshold while
-  monitoring is on (DESIGN §3.3). Two stretches separated by less than ``merge_gap_s`` (30 s) are one
+  monitoring is on (docs/contracts.md §3). Two stretches separated by less than ``merge_gap_s`` (30 s) are one
   event: a small incident's statistic can dip under its threshold for a few seconds — the whitening
   leaves only (1 − Σaᵢ) of a persistent change after its onset — and that does not end the incident.
 * An event is confirmed only when one unbroken exceedance lasts ``confirm_s`` (the paper's "consecutive

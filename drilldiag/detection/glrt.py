@@ -1,6 +1,6 @@
 """Windowed GLRT statistics for a change in the mean of Θ (eq. 14-15), t and Gaussian, exact.
 
-Window convention (DESIGN §3.4): x is (n, p) in time order, k = 0..n−1; the candidate change times at
+Window convention (docs/contracts.md §4): x is (n, p) in time order, k = 0..n−1; the candidate change times at
 sample k are max(0, k−N+1) ≤ j ≤ k−Ñ (N = ``window``, Ñ = ``min_window``), and g[k] = NaN where that
 range is empty. An optional ``valid`` mask (n,) restarts the windows: no window contains a sample where
 ``valid`` is False (or where x has a NaN), and g is NaN there. This is how pump stops suppress detection

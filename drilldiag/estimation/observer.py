@@ -89,9 +89,11 @@ PUMP_CHANGE_FRACTION = 0.01
 class ObserverSettings:
     """Tuning of the adaptive observer, each gain chosen from a time constant (seconds).
 
-    state_time_s: τ_x, double pole of the pressure/flow-state error dynamics (K_x of eq. 7a:
-        k₁ = 2/τ_x, k₂ = 1/τ_x²). 1 s: an order faster than the friction adaptation, slow enough that a
-        0.05 bar pressure noise gives about 1 L/min of noise on q̂_bit (C_d k₂ σ τ_x-filtered).
+    state_time_s: τ_x, the pole −1/τ_x of the pressure/flow-state error dynamics (K_x of eq. 7a): a
+        triple pole for the drillstring (k₁ = 3/τ_x, k₂ = 3/τ_x², k₃ = 1/τ_x³ on p̂_p, q̂_bit and the
+        bias b̂) and a double pole for the annulus (c₁ = 2/τ_x, c₂ = 1/τ_x² on p̂_c and q̂_loss). 1 s: an
+        order faster than the friction adaptation, slow enough that a 0.05 bar pressure noise gives
+        about 1 L/min of noise on q̂_bit (C_d k₂ σ τ_x-filtered).
     parameter_time_s: τ_θ, time constant of every parameter's convergence (Λ of eq. 7b). 3 s: the
         paper's detection window is 15 s (150 samples), so an incident's step in θ is followed within a
         fraction of it, while the noise on θ̂ averages over 2τ_θ/dt = 60 samples.

@@ -1,4 +1,4 @@
-"""Canonical log columns of DESIGN §3.1 (a fixed contract: other tools read it)."""
+"""Canonical log columns of docs/contracts.md §1 (a fixed contract: other tools read it)."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ from drilldiag.logs import columns
 
 @dataclass(frozen=True)
 class Log:
-    """A log in canonical columns (DESIGN §3.1) on a uniform time grid.
+    """A log in canonical columns (docs/contracts.md §1) on a uniform time grid.
 
     ``frame`` holds the canonical columns first, then every ``ref_`` and unknown column untouched.
     ``segments`` are the [start, stop) row ranges of contiguous usable data: a long NaN gap splits the

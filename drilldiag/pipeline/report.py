@@ -1,4 +1,4 @@
-"""Diagnosis output for people and for other tools: the events table and the DESIGN §3.3 JSON."""
+"""Diagnosis output for people and for other tools: the events table and the docs/contracts.md §3 JSON."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def events_table(events: tuple[Event, ...]) -> str:
 
 
 def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
-    """DESIGN §3.3: events, settings, thresholds — plus what reproduces the run."""
+    """docs/contracts.md §3: events, settings, thresholds — plus what reproduces the run."""
     return {
         "events": [e.to_dict() for e in diagnosis.events],
         "settings": {

@@ -1,6 +1,6 @@
 """Result objects of the Diagnoser: the contract between the core, the CLI and the dashboard.
 
-Event JSON keys follow DESIGN §3.3 exactly; extra keys are allowed, these keep their meaning.
+Event JSON keys follow docs/contracts.md §3 exactly; extra keys are allowed, these keep their meaning.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pandas as pd
 
 @dataclass(frozen=True)
 class Event:
-    """A maximal stretch with the detection statistic above its threshold (DESIGN §3.3)."""
+    """A maximal stretch with the detection statistic above its threshold (docs/contracts.md §3)."""
 
     type: str
     position: int | None

@@ -14,7 +14,7 @@ Build a scenario in code (the evaluation generates thousands this way)::
         noise=NoiseSettings(scale=1.0),
         seed=3,
     )
-    result = simulate(scenario, progress=True)      # result.frame (DESIGN §3.1 + ref_ columns), result.truth
+    result = simulate(scenario, progress=True)      # .frame (docs/contracts.md §1 + ref_ columns), .truth
     write_log(result, "loss.csv")                   # loss.csv + loss.truth.json
 
 Variations are ``dataclasses.replace(scenario, seed=4)`` or ``replace(scenario.incidents[0], position=2)``.

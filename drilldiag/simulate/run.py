@@ -1,4 +1,4 @@
-"""simulate(): scenario in, log frame (DESIGN §3.1 columns plus ``ref_`` truth) and truth dict out."""
+"""simulate(): scenario in, log frame (docs/contracts.md §1 columns plus ``ref_`` truth) and truth out."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from drilldiag.well import GRAVITY_M_S2, PA_PER_BAR, WellConfig, load_well
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """``frame``: the log; ``truth``: the DESIGN §3.2 dict; ``scenario``: what produced them."""
+    """``frame``: the log; ``truth``: the docs/contracts.md §2 dict; ``scenario``: what produced them."""
 
     frame: pd.DataFrame
     truth: dict
@@ -224,7 +224,7 @@ def _frame(
 
 
 def truth(scenario: Scenario, placed: tuple[PlacedIncident, ...]) -> dict:
-    """The DESIGN §3.2 truth dict, plus the distance from the bit of each incident."""
+    """The docs/contracts.md §2 truth dict, plus the distance from the bit of each incident."""
     return {
         "calibration": [0.0, float(min(scenario.calibration_s, scenario.duration_s))],
         "incidents": [

@@ -1,4 +1,4 @@
-"""`drilldiag diagnose`: DESIGN §3.3 JSON, the human table, and plain errors with exit status 2."""
+"""`drilldiag diagnose`: docs/contracts.md §3 JSON, the human table, and plain errors with exit status 2."""
 
 import json
 
