@@ -1,8 +1,13 @@
 """Saving and reloading calibrations (JSON) and diagnoses (Parquet + JSON) for later sessions.
 
-Dataclasses are written as {"__dataclass__": "module:Class", field: value, ...}, numpy arrays as
-{"__ndarray__": nested list, "dtype": ...}, tuples as {"__tuple__": [...]}. Only classes inside the
-``drilldiag`` package are rebuilt, so a calibration file cannot import arbitrary code.
+A saved file is {"format_version": FORMAT_VERSION, "content": ...}. Inside, dataclasses are written as
+{"__dataclass__": "module:Class", field: value, ...}, numpy arrays as {"__ndarray__": nested list,
+"dtype": ...}, tuples as {"__tuple__": [...]}. Only classes inside the ``drilldiag`` package are rebuilt,
+so a calibration file cannot import arbitrary code.
+
+Versions: 1 is the bare content without the envelope (drilldiag up to commit f82c439); 2 adds the
+envelope. A class that has moved since a file was written is found through :data:`MOVED_CLASSES`, so
+that a calibration saved by an older drilldiag still loads; a file of an unknown version is refused.
 """
 
 from __future__ import annotations
@@ -14,8 +19,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from drilldiag.errors import DrilldiagError
+from drilldiag.pipeline.diagnoser import Calibration
+from drilldiag.pipeline.results import Diagnosis
+
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+#: "module:Class" an older file names → where that class lives now.
+MOVED_CLASSES: dict[str, str] = {}
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -52,7 +65,8 @@ def from_jsonable(obj: Any) -> Any:
     if "__float__" in obj:
         return float(obj["__float__"])
     if "__dataclass__" in obj:
-        module, _, name = obj["__dataclass__"].partition(":")
+        qualified = MOVED_CLASSES.get(obj["__dataclass__"], obj["__dataclass__"])
+        module, _, name = qualified.partition(":")
         if not module.startswith("drilldiag."):
             raise DrilldiagError(f"refusing to rebuild {obj['__dataclass__']!r}: not a drilldiag class")
         cls: Any = importlib.import_module(module)
@@ -64,34 +78,50 @@ def from_jsonable(obj: Any) -> Any:
 
 
 def save_json(obj: Any, path: str | Path) -> None:
-    Path(path).write_text(json.dumps(to_jsonable(obj)), encoding="utf-8")
+    envelope = {"format_version": FORMAT_VERSION, "content": to_jsonable(obj)}
+    Path(path).write_text(json.dumps(envelope), encoding="utf-8")
 
 
 def load_json(path: str | Path) -> Any:
     try:
-        return from_jsonable(json.loads(Path(path).read_text(encoding="utf-8")))
-    except (OSError, ValueError, TypeError, AttributeError, ImportError) as exc:
+        saved = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise DrilldiagError(f"{path}: not a readable drilldiag file ({exc})") from None
+    content = _content(saved, path)
+    try:
+        return from_jsonable(content)
+    except (ValueError, TypeError, AttributeError, ImportError) as exc:
         raise DrilldiagError(f"{path}: not a readable drilldiag file ({exc})") from None
 
 
-def save_calibration(calibration: Any, path: str | Path) -> None:
+def _content(saved: Any, path: str | Path) -> Any:
+    """The saved object of a version 2 envelope, or the whole of a version 1 file."""
+    if not (isinstance(saved, dict) and "format_version" in saved):
+        return saved
+    version = saved["format_version"]
+    if version not in READABLE_VERSIONS or "content" not in saved:
+        raise DrilldiagError(
+            f"{path}: saved in file format version {version!r}, which this drilldiag cannot read "
+            f"(it reads versions {', '.join(map(str, READABLE_VERSIONS))}); save it again with this version"
+        )
+    return saved["content"]
+
+
+def save_calibration(calibration: Calibration, path: str | Path) -> None:
     """Write a Calibration as JSON (reload with :func:`load_calibration`)."""
     save_json(calibration, path)
 
 
-def load_calibration(path: str | Path) -> Any:
-    from drilldiag.pipeline.diagnoser import Calibration
-
+def load_calibration(path: str | Path) -> Calibration:
+    """Read a Calibration written by :func:`save_calibration` (this version or an older one)."""
     obj = load_json(path)
     if not isinstance(obj, Calibration):
         raise DrilldiagError(f"{path}: not a drilldiag calibration file")
     return obj
 
 
-def save_diagnosis(diagnosis: Any, path: str | Path) -> tuple[Path, Path]:
+def save_diagnosis(diagnosis: Diagnosis, path: str | Path) -> tuple[Path, Path]:
     """Per-sample arrays to PATH.parquet, events/thresholds/settings to PATH.json (PATH without suffix)."""
-    import pandas as pd
-
     base = Path(path)
     frame = pd.concat(
         [
@@ -125,11 +155,7 @@ def save_diagnosis(diagnosis: Any, path: str | Path) -> tuple[Path, Path]:
     return table, meta
 
 
-def load_diagnosis(path: str | Path) -> Any:
-    import pandas as pd
-
-    from drilldiag.pipeline.results import Diagnosis
-
+def load_diagnosis(path: str | Path) -> Diagnosis:
     base = Path(path)
     meta = load_json(base.with_suffix(".json"))
     try:

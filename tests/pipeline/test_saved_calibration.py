@@ -1,0 +1,56 @@
+"""Saved calibrations load across versions: a file written by the code of commit f82c439 (before the
+pipeline was split into stage modules and the friction laws moved) diagnoses like a fresh calibration.
+
+golden/calibration_f82c439.json was written at f82c439 by
+``save_calibration(Diagnoser(load_well(), DiagnoserSettings()).calibrate(washout, (0, 600)), path)``
+with washout = ``read_log("sample_data/washout.csv", well=load_well())``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from drilldiag import Calibration, Diagnoser, DiagnoserSettings, load_well, read_log
+from drilldiag.errors import DrilldiagError
+from drilldiag.pipeline.serialize import FORMAT_VERSION, load_calibration, save_calibration
+
+HERE = Path(__file__).parent
+OLD_FILE = HERE / "golden" / "calibration_f82c439.json"
+WASHOUT = HERE.parents[1] / "sample_data" / "washout.csv"
+
+
+@pytest.fixture(scope="module")
+def washout():
+    well = load_well()
+    diagnoser = Diagnoser(well, DiagnoserSettings())
+    log = read_log(WASHOUT, well=well)
+    return diagnoser, log, diagnoser.calibrate(log, (0.0, 600.0))
+
+
+def test_a_calibration_saved_before_the_split_diagnoses_like_a_fresh_one(washout):
+    diagnoser, log, fresh = washout
+    old = load_calibration(OLD_FILE)
+    assert isinstance(old, Calibration)
+    assert old.thresholds == fresh.thresholds
+    assert old.h0_band == fresh.h0_band
+    events = diagnoser.run(log, old).events
+    assert events == diagnoser.run(log, fresh).events
+    assert [(e.type, e.position) for e in events] == [("washout", 3)]
+
+
+def test_a_saved_calibration_names_its_format_version_and_reloads(washout, tmp_path):
+    _, _, fresh = washout
+    path = tmp_path / "cal.json"
+    save_calibration(fresh, path)
+    assert json.loads(path.read_text())["format_version"] == FORMAT_VERSION
+    assert load_calibration(path).thresholds == fresh.thresholds
+
+
+def test_an_unknown_format_version_is_refused_by_name(tmp_path):
+    path = tmp_path / "future.json"
+    path.write_text(json.dumps({"format_version": 99, "content": {}}))
+    with pytest.raises(DrilldiagError, match=r"future\.json: saved in file format version 99"):
+        load_calibration(path)
