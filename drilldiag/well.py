@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -20,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from drilldiag.errors import ConfigError
+from drilldiag.tomlfile import parse_toml, read_toml
 
 GRAVITY_M_S2 = 9.80665
 PA_PER_BAR = 1.0e5
@@ -136,18 +136,9 @@ def load_well(path: str | Path | None = None) -> WellConfig:
     """Read and validate a well TOML file; ``None`` gives the bundled flow loop."""
     if path is None:
         ref = resources.files("drilldiag").joinpath("data", DEFAULT_WELL)
-        text, source = ref.read_text(encoding="utf-8"), f"<bundled {DEFAULT_WELL}>"
-    else:
-        source = str(path)
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ConfigError(f"{source}: cannot read well file ({exc.strerror or exc})") from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML ({exc})") from None
-    return _build(raw, source)
+        source = f"<bundled {DEFAULT_WELL}>"
+        return _build(parse_toml(ref.read_text(encoding="utf-8"), source, "well file"), source)
+    return _build(read_toml(path, "well file"), str(path))
 
 
 class _Reader:

@@ -19,13 +19,13 @@ otherwise the values are taken as already in the target's unit.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from drilldiag.errors import ConfigError
 from drilldiag.logs import units
+from drilldiag.tomlfile import read_toml
 
 
 @dataclass(frozen=True)
@@ -53,14 +53,7 @@ class Mapping:
 
 def load_mapping(path: str | Path) -> Mapping:
     """Read and check a mapping TOML file; errors name the file and the key."""
-    source = str(path)
-    try:
-        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{source}: cannot read mapping file ({exc.strerror or exc})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{source}: not a valid TOML mapping file ({exc})") from None
-    return parse_mapping(raw, source)
+    return parse_mapping(read_toml(path, "mapping file"), str(path))
 
 
 def parse_mapping(raw: dict[str, Any], source: str = "<mapping>") -> Mapping:

@@ -35,13 +35,13 @@ from __future__ import annotations
 
 import itertools
 import math
-import tomllib
 from collections.abc import Iterable, Sequence
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from drilldiag.errors import ConfigError
+from drilldiag.tomlfile import read_toml
 from drilldiag.vocabulary import INCIDENT_TYPES, MAGNITUDE_UNITS
 
 
@@ -220,14 +220,7 @@ def validate(scenario: Scenario, source: str) -> None:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file (layout in this module's docstring)."""
-    source = str(path)
-    try:
-        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{source}: cannot read scenario file ({exc.strerror or exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML ({exc})") from None
-    return scenario_from_dict(raw, source)
+    return scenario_from_dict(read_toml(path, "scenario file"), str(path))
 
 
 def scenario_from_dict(raw: dict[str, Any], source: str = "<scenario>") -> Scenario:
