@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drilldiag.errors import CalibrationError
+from drilldiag.masks import true_runs
 
 Segments = tuple[tuple[int, int], ...]
 
@@ -98,7 +99,7 @@ class WhiteningFilter:
         out = np.full_like(x, np.nan)
         for s, e in _segments(segments, len(x)):
             for c in range(x.shape[1]):
-                for a, b in _finite_runs(x[s:e, c]):
+                for a, b in true_runs(np.isfinite(x[s:e, c])):
                     out[s + a : s + b, c] = self._filter_run(x[s + a : s + b, c], c)
         return out
 
@@ -160,18 +161,11 @@ def _segments(segments: Segments | None, n: int) -> Segments:
     return tuple((int(s), int(e)) for s, e in segments)
 
 
-def _finite_runs(v: np.ndarray) -> list[tuple[int, int]]:
-    """[start, stop) of each run of finite values."""
-    finite = np.concatenate(([False], np.isfinite(v), [False]))
-    edges = np.flatnonzero(np.diff(finite.astype(int)))
-    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
-
-
 def _regression_rows(chunks: list[np.ndarray], order: int) -> tuple[np.ndarray, np.ndarray]:
     """AutoReg's regression: x(k) on [1, x(k−1), …, x(k−order)] within each finite run."""
     targets, designs = [], []
     for v in chunks:
-        for a, b in _finite_runs(v):
+        for a, b in true_runs(np.isfinite(v)):
             run = v[a:b]
             if len(run) <= order:
                 continue

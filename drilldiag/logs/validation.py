@@ -28,6 +28,7 @@ import pandas as pd
 
 from drilldiag.errors import LogError
 from drilldiag.logs import columns
+from drilldiag.masks import true_runs
 
 MIN_PRESSURE_BAR = -1.0
 CHOKE_TOLERANCE_PCT = 0.5
@@ -298,14 +299,13 @@ def bridge_and_split(
     missing = ~np.isfinite(values).all(axis=1)
     n = len(frame)
     t = frame[columns.TIME].to_numpy(dtype=float)
-    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    missing_runs = true_runs(missing)
     short = [
         (a, b)
-        for a, b in zip(starts, stops, strict=True)
+        for a, b in missing_runs
         if a > 0 and b < n and (b - a) * period <= MAX_BRIDGE_S + 1e-9 * period
     ]
-    long = [(a, b) for a, b in zip(starts, stops, strict=True) if (a, b) not in set(short)]
+    long = [(a, b) for a, b in missing_runs if (a, b) not in set(short)]
 
     def describe(gaps: list[tuple[int, int]]) -> str:
         parts = []
@@ -333,10 +333,7 @@ def bridge_and_split(
             f"interpolation and flagged as bridged: {describe(short)}"
         )
     kept = ~missing | bridged
-    edges = np.diff(np.concatenate([[0], kept.astype(np.int8), [0]]))
-    segments = tuple(
-        zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist(), strict=True)
-    )
+    segments = true_runs(kept)
     if not segments:
         raise LogError(f"{file}: no row has all of {', '.join(measured)}; nothing usable")
     if long:
