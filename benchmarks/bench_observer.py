@@ -7,12 +7,18 @@ holds, adaptation, initial solve) is exercised.
 
 from __future__ import annotations
 
+import sys
 import time
+from pathlib import Path
 
-from drilldiag.estimation.friction import physics_friction_model
 from drilldiag.estimation.observer import AdaptiveObserver
-from drilldiag.hydraulics.model import Noise, Operation, nominal_theta, simulate_model2
+from drilldiag.friction_laws import physics_friction_model
+from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.well import load_well
+
+# The integrator of the observer's own model is test code (tests/model2.py).
+sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
+from model2 import Noise, Operation, simulate_model2
 
 DURATION_S = 3600.0
 

@@ -74,7 +74,7 @@ import pandas as pd
 from scipy.linalg import expm
 
 from drilldiag.errors import ConfigError
-from drilldiag.estimation.friction import FrictionModel
+from drilldiag.friction_laws import FrictionModel, physics_friction_model
 from drilldiag.hydraulics.model import ScalarChoke, ScaledWell, nominal_theta, scaled_well
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
@@ -178,14 +178,6 @@ class Estimates:
     n_annulus: int
     settings: ObserverSettings = field(default_factory=ObserverSettings)
 
-    def theta_D(self) -> np.ndarray:
-        """(n, 4) Θ_D of eq. 4: [θ̂_d, θ̂_b, θ̂_a, Δq̂]."""
-        return self.frame[["theta_d", "theta_b", "theta_a", "dq_hat"]].to_numpy(dtype=float)
-
-    def theta_I(self) -> np.ndarray:
-        """(n, N) Θ_I of eq. 4: [θ̂_a,1 … θ̂_a,N]."""
-        return self.frame[[f"theta_a{i}" for i in range(1, self.n_annulus + 1)]].to_numpy(dtype=float)
-
 
 def _state_transition(sw: ScaledWell, settings: ObserverSettings, dt: float) -> tuple[list, list]:
     """Exact discretisation (Φ, Γ) of the linear state filter (see the module docstring).
@@ -237,8 +229,6 @@ class AdaptiveObserver:
         friction: FrictionModel | None = None,
         initial_theta: np.ndarray | None = None,
     ) -> None:
-        from drilldiag.estimation.friction import physics_friction_model
-
         self.well = well
         self.settings = settings or ObserverSettings()
         self.friction = friction or physics_friction_model(well)

@@ -25,10 +25,11 @@ from scipy import linalg
 from drilldiag.detection import glrt, isolation, signatures, thresholds
 from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.errors import CalibrationError
-from drilldiag.estimation.friction import FrictionModel, fit_friction_model
+from drilldiag.estimation.friction import fit_friction_model
 from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
 from drilldiag.estimation.tdist import MultivariateT, fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
+from drilldiag.friction_laws import FrictionModel
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate

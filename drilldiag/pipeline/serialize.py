@@ -28,7 +28,10 @@ from drilldiag.pipeline.results import Diagnosis
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 #: "module:Class" an older file names → where that class lives now.
-MOVED_CLASSES: dict[str, str] = {}
+MOVED_CLASSES = {
+    "drilldiag.estimation.friction:FrictionCharacteristic": "drilldiag.friction_laws:FrictionCharacteristic",
+    "drilldiag.estimation.friction:FrictionModel": "drilldiag.friction_laws:FrictionModel",
+}
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -6,16 +6,13 @@ import math
 
 import numpy as np
 import pytest
+from model2 import Operation, simulate_model2
 
 from drilldiag.errors import CalibrationError
-from drilldiag.estimation.friction import (
-    REFERENCE_FLOW_LPM,
-    FrictionCharacteristic,
-    FrictionModel,
-    fit_friction_model,
-    physics_friction_model,
-)
-from drilldiag.hydraulics.model import Operation, Theta, nominal_theta, simulate_model2
+from drilldiag.estimation.friction import fit_friction_model
+from drilldiag.friction_laws import FrictionCharacteristic, FrictionModel, physics_friction_model
+from drilldiag.hydraulics.model import Theta, nominal_theta
+from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 from drilldiag.well import load_well
 
 

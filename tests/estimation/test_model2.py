@@ -4,16 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from model2 import Noise, Operation, simulate_model2
 
-from drilldiag.estimation.friction import physics_friction_model
-from drilldiag.hydraulics.model import (
-    Noise,
-    Operation,
-    ScalarChoke,
-    nominal_theta,
-    scaled_well,
-    simulate_model2,
-)
+from drilldiag.friction_laws import physics_friction_model
+from drilldiag.hydraulics.model import ScalarChoke, nominal_theta, scaled_well
 from drilldiag.well import load_well
 
 

@@ -7,16 +7,18 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from model2 import Noise, Operation, simulate_model2
 
 from drilldiag.errors import ConfigError
-from drilldiag.estimation.friction import fit_friction_model, physics_friction_model
+from drilldiag.estimation.friction import fit_friction_model
 from drilldiag.estimation.observer import (
     AdaptiveObserver,
     ObserverSettings,
     _state_transition,
     estimate_columns,
 )
-from drilldiag.hydraulics.model import Noise, Operation, nominal_theta, scaled_well, simulate_model2
+from drilldiag.friction_laws import physics_friction_model
+from drilldiag.hydraulics.model import nominal_theta, scaled_well
 from drilldiag.well import load_well
 
 THETA_COLUMNS = ["theta_c", "theta_d", "theta_b", "theta_a", "theta_a1", "theta_a2", "theta_a3", "theta_a4"]
@@ -179,6 +181,16 @@ def test_each_segment_restarts(well, friction):
     )
 
 
+def theta_D(est) -> np.ndarray:
+    """(n, 4) Θ_D of eq. 4: [θ̂_d, θ̂_b, θ̂_a, Δq̂]."""
+    return est.frame[["theta_d", "theta_b", "theta_a", "dq_hat"]].to_numpy(dtype=float)
+
+
+def theta_I(est) -> np.ndarray:
+    """(n, N) Θ_I of eq. 4: [θ̂_a,1 … θ̂_a,N]."""
+    return est.frame[[f"theta_a{i}" for i in range(1, est.n_annulus + 1)]].to_numpy(dtype=float)
+
+
 def test_estimates_columns_and_vectors(well, friction):
     est = AdaptiveObserver(well, None, friction).run(_steady_log(well, friction, 800.0, duration=3.0))
     assert list(est.frame.columns) == [
@@ -191,9 +203,9 @@ def test_estimates_columns_and_vectors(well, friction):
         "dq_hat",
         "adapting",
     ]
-    assert est.theta_D().shape == (len(est.frame), 4)
-    assert np.array_equal(est.theta_D()[:, 3], est.frame.dq_hat)
-    assert est.theta_I().shape == (len(est.frame), 4)
+    assert theta_D(est).shape == (len(est.frame), 4)
+    assert np.array_equal(theta_D(est)[:, 3], est.frame.dq_hat)
+    assert theta_I(est).shape == (len(est.frame), 4)
     assert est.frame.adapting.dtype == bool
 
 

@@ -1,9 +1,10 @@
 """A short log of the observer's own model (2) with a known loss, shared by the pipeline tests."""
 
 import pytest
+from model2 import Noise, Operation, simulate_model2
 
-from drilldiag.estimation.friction import physics_friction_model
-from drilldiag.hydraulics.model import Noise, Operation, nominal_theta, simulate_model2
+from drilldiag.friction_laws import physics_friction_model
+from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.well import load_well
