@@ -2,9 +2,8 @@
 
 Each module ``drilldiag/commands/<name>.py`` exposes ``add_arguments(parser)`` and ``run(args) -> int``.
 Only the chosen subcommand's module is imported (the dashboard's imports are heavy), so ``--help`` lists
-every subcommand from the table below. A subcommand whose module does not exist yet says so and exits 2.
-A :class:`~drilldiag.errors.DrilldiagError` is printed as ``error: <message>`` (exit 2), never as a
-traceback; Ctrl-C exits 130.
+every subcommand from the table below. A :class:`~drilldiag.errors.DrilldiagError` is printed as
+``error: <message>`` (exit 2), never as a traceback; Ctrl-C exits 130.
 """
 
 from __future__ import annotations
@@ -25,18 +24,11 @@ SUBCOMMANDS = {
     "app": "serve the dashboard (default http://127.0.0.1:8050)",
     "validate": "read and check a log file: notices, rows, duration, segments, channels",
 }
-NOT_BUILT = 2
 
 
-def _command_module(name: str) -> ModuleType | None:
-    """The subcommand's module, or None when it does not exist yet (a broken module still raises)."""
-    module_name = f"drilldiag.commands.{name}"
-    try:
-        return importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name == module_name:
-            return None
-        raise
+def _command_module(name: str) -> ModuleType:
+    """The subcommand's module (imported only when chosen)."""
+    return importlib.import_module(f"drilldiag.commands.{name}")
 
 
 def _package_version() -> str:
@@ -59,10 +51,7 @@ def build_parser(chosen: str | None = None) -> tuple[argparse.ArgumentParser, Mo
         subparser = sub.add_parser(name, help=summary, description=summary)
         if name == chosen:
             module = _command_module(name)
-            if module is not None:
-                module.add_arguments(subparser)
-            else:
-                subparser.description = f"{summary} (not built yet)"
+            module.add_arguments(subparser)
     return parser, module
 
 
@@ -71,11 +60,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     chosen = next((a for a in argv if not a.startswith("-")), None)
     try:
         parser, module = build_parser(chosen if chosen in SUBCOMMANDS else None)
-        # A subcommand not built yet accepts any arguments, so that it can say so instead of a usage error.
-        args = parser.parse_args(argv) if module is not None else parser.parse_known_args(argv)[0]
-        if module is None:
-            print(f"drilldiag {args.command}: not built yet", file=sys.stderr)
-            return NOT_BUILT
+        args = parser.parse_args(argv)
+        assert module is not None  # parse_args exits unless a subcommand was chosen
         return int(module.run(args) or 0)
     except DrilldiagError as exc:
         print(f"error: {exc}", file=sys.stderr)

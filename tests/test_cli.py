@@ -1,4 +1,4 @@
-"""The drilldiag command: subcommands listed, missing ones say so, user errors are one line, exit 2."""
+"""The drilldiag command: subcommands listed, user errors are one line, exit 2."""
 
 from __future__ import annotations
 
@@ -24,12 +24,6 @@ def test_help_lists_every_subcommand(capsys):
 def test_console_script_help_runs_in_a_fresh_interpreter():
     done = subprocess.run([sys.executable, "-m", "drilldiag.cli", "--help"], capture_output=True, text=True)
     assert done.returncode == 0 and "validate" in done.stdout and not done.stderr
-
-
-def test_a_subcommand_not_built_yet_says_so(monkeypatch, capsys):
-    monkeypatch.setattr(cli, "_command_module", lambda name: None)
-    assert cli.main(["simulate", "--anything"]) == cli.NOT_BUILT
-    assert "drilldiag simulate: not built yet" in capsys.readouterr().err
 
 
 def _fake_module(run):
@@ -63,7 +57,7 @@ def test_arguments_reach_the_module(monkeypatch):
     assert seen == {"command": "app", "x": "7"}
 
 
-def test_a_broken_command_module_is_not_hidden_as_not_built(monkeypatch):
+def test_a_broken_command_module_is_not_hidden(monkeypatch):
     def broken(name):
         raise ModuleNotFoundError("No module named 'missing_dependency'", name="missing_dependency")
 
