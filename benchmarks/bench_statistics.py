@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from drilldiag.detection.glrt import TGlrtStream, glrt_t
+from drilldiag.detection.glrt import GlrtStream, glrt_t, t_statistic
 from drilldiag.estimation.tdist import fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
 
@@ -44,7 +44,7 @@ def main() -> None:
             f"t-GLRT exact, p={p}, n={n}, N={window}: {t:.2f} s ({t / n * 1e3:.3f} ms/sample); "
             f"vectorised-log bound (1 core): {bound:.2f} s"
         )
-    stream = TGlrtStream(mu0, S, 4.0, 400, 10)
+    stream = GlrtStream(t_statistic(mu0, S, 4.0), 400, 10)
     for row in x[:400]:
         stream.push(row)
     m = 2000

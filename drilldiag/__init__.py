@@ -21,10 +21,10 @@ _EXPORTS = {
     "read_log": "drilldiag.logs",
     "load_well": "drilldiag.well",
     "Diagnoser": "drilldiag.pipeline.diagnoser",
-    "Calibration": "drilldiag.pipeline.diagnoser",
+    "Calibration": "drilldiag.pipeline.calibration",
     "DiagnoserSettings": "drilldiag.pipeline.settings",
     "Diagnosis": "drilldiag.pipeline.results",
-    "Event": "drilldiag.pipeline.results",
+    "Event": "drilldiag.detection.events",
 }
 __all__ = sorted(_EXPORTS)
 

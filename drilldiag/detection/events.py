@@ -22,12 +22,30 @@ Rules (documented for operators):
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from drilldiag.pipeline.results import Event
 from drilldiag.vocabulary import MAGNITUDE_UNITS
+
+
+@dataclass(frozen=True)
+class Event:
+    """A maximal stretch with the detection statistic above its threshold (docs/contracts.md §3)."""
+
+    type: str
+    position: int | None
+    start_s: float
+    end_s: float
+    magnitude: float | None
+    magnitude_unit: str
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def to_dict(self) -> dict:
+        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,9 @@ without breaking causality.
 - ``glrt_gaussian``: max_j (k−j+1)/2 · (μ̂₁−μ₀)ᵀ cov⁻¹ (μ̂₁−μ₀), the known-covariance Gaussian GLRT.
 - ``glrt_univariate``: one Gaussian GLRT per column, (n, p).
 
-The ``*_with_start`` variants also return start[k] = the maximising j (−1 where g is NaN), so that the
-caller can form μ̂₁ = mean(x[start..k]) for isolation.
+Each is a :class:`Statistic` (``t_statistic``, ``gaussian_statistic``, ``univariate_statistic``).
+:func:`glrt` also returns start[k] = the maximising j (−1 where g is NaN), so that the caller can form
+μ̂₁ = mean(x[start..k]) for isolation; :class:`GlrtStream` gives the same pair one sample at a time.
 
 How it is computed. Samples are transformed once, yᵢ = Lᵀ(Θᵢ−μ₀) with L the Cholesky factor of S⁻¹, so
 every quadratic form is a squared norm. Each sample k sees the N most recent rows (zero-padded before
@@ -29,6 +30,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -191,25 +193,76 @@ def _whitener(mu0: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         raise DrilldiagError("GLRT: the scale / covariance matrix is not positive definite") from exc
 
 
-def _t_block(window: int) -> int:
-    return max(1, _BLOCK_ELEMENTS // (window * window))
+@dataclass(frozen=True)
+class Statistic:
+    """One GLRT's null hypothesis: μ₀, the transform of a sample to unit covariance and the kernel.
+
+    Build it with :func:`t_statistic`, :func:`gaussian_statistic` or :func:`univariate_statistic`
+    (validated there); :func:`glrt` runs it over a whole array, :class:`GlrtStream` one sample at a time.
+    """
+
+    mu0: np.ndarray
+    #: Lᵀ with L Lᵀ = S⁻¹ (multivariate statistics) or None (the univariate one, scaled per column).
+    lt: np.ndarray | None
+    scale: np.ndarray | None
+    kernel: Kernel
+    #: The t kernel's work per sample grows with N² (every window start against every row), the
+    #: Gaussian ones' with N: blocks of samples are sized to keep a block's work about the same.
+    work_per_window_squared: bool = False
+
+    @property
+    def p(self) -> int:
+        return len(self.mu0)
+
+    def rows(self, x: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """Transformed samples (n, p); rows that are not ``ok`` are 0."""
+        if self.lt is not None:
+            return np.where(ok[:, None], x - self.mu0, 0.0) @ self.lt.T
+        return np.where(ok[:, None], (x - self.mu0) / self.scale, 0.0)
+
+    def row(self, r: np.ndarray) -> np.ndarray:
+        """One transformed sample (p,) (the streaming form of :meth:`rows`)."""
+        if self.lt is not None:
+            return self.lt @ (r - self.mu0)
+        return (r - self.mu0) / self.scale
+
+    def block(self, window: int) -> int:
+        """Samples per batch block (see ``_BLOCK_ELEMENTS``)."""
+        return max(1, _BLOCK_ELEMENTS // (window * window if self.work_per_window_squared else window))
 
 
-def glrt_t_with_start(
+def t_statistic(mu0: np.ndarray, S: np.ndarray, nu: float) -> Statistic:
+    """Eq. 14 for a multivariate t law (μ₀, S, ν), μ̂₁ the window mean (eq. 15)."""
+    kernel = _t_kernel(nu)
+    mu0, lt = _whitener(mu0, S)
+    return Statistic(mu0, lt, None, kernel, work_per_window_squared=True)
+
+
+def gaussian_statistic(mu0: np.ndarray, cov: np.ndarray) -> Statistic:
+    """The known-covariance multivariate Gaussian GLRT."""
+    mu0, lt = _whitener(mu0, cov)
+    return Statistic(mu0, lt, None, _gaussian_kernel)
+
+
+def univariate_statistic(mu0: np.ndarray, var: np.ndarray) -> Statistic:
+    """One Gaussian GLRT per column, variances ``var``."""
+    mu0, scale = _univariate_scale(mu0, var)
+    return Statistic(mu0, None, scale, _univariate_kernel)
+
+
+def glrt(
+    statistic: Statistic,
     x: np.ndarray,
-    mu0: np.ndarray,
-    S: np.ndarray,
-    nu: float,
     window: int,
     min_window: int = 0,
     valid: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 14 t-GLRT g (n,) and the maximising window start j (n,), −1 where g is NaN."""
+    """g and the maximising window start j (−1 where g is NaN) of every sample: (n,) each, or (n, p)
+    each for the univariate statistic. The window convention is the module docstring's."""
     window, min_window = _settings(window, min_window)
-    mu0, lt = _whitener(mu0, S)
-    x, ok = _rows(x, len(mu0), valid)
-    y = np.where(ok[:, None], x - mu0, 0.0) @ lt.T
-    return _run_batch(y, ok, _t_kernel(nu), window, min_window, _t_block(window))
+    x, ok = _rows(x, statistic.p, valid)
+    y = statistic.rows(x, ok)
+    return _run_batch(y, ok, statistic.kernel, window, min_window, statistic.block(window))
 
 
 def glrt_t(
@@ -221,24 +274,8 @@ def glrt_t(
     min_window: int = 0,
     valid: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Eq. 14 t-GLRT (n,); see :func:`glrt_t_with_start`."""
-    return glrt_t_with_start(x, mu0, S, nu, window, min_window, valid)[0]
-
-
-def glrt_gaussian_with_start(
-    x: np.ndarray,
-    mu0: np.ndarray,
-    cov: np.ndarray,
-    window: int,
-    min_window: int = 0,
-    valid: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Gaussian GLRT g (n,) with known covariance, and the maximising window start (n,)."""
-    window, min_window = _settings(window, min_window)
-    mu0, lt = _whitener(mu0, cov)
-    x, ok = _rows(x, len(mu0), valid)
-    y = np.where(ok[:, None], x - mu0, 0.0) @ lt.T
-    return _run_batch(y, ok, _gaussian_kernel, window, min_window, max(1, _BLOCK_ELEMENTS // window))
+    """Eq. 14 t-GLRT (n,) (docs/contracts.md §4); :func:`glrt` with :func:`t_statistic` also gives j*."""
+    return glrt(t_statistic(mu0, S, nu), x, window, min_window, valid)[0]
 
 
 def glrt_gaussian(
@@ -249,24 +286,8 @@ def glrt_gaussian(
     min_window: int = 0,
     valid: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Gaussian GLRT (n,); see :func:`glrt_gaussian_with_start`."""
-    return glrt_gaussian_with_start(x, mu0, cov, window, min_window, valid)[0]
-
-
-def glrt_univariate_with_start(
-    x: np.ndarray,
-    mu0: np.ndarray,
-    var: np.ndarray,
-    window: int,
-    min_window: int = 0,
-    valid: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """One Gaussian GLRT per column: g (n, p) and start (n, p)."""
-    window, min_window = _settings(window, min_window)
-    mu0, scale = _univariate_scale(mu0, var)
-    x, ok = _rows(x, len(mu0), valid)
-    y = np.where(ok[:, None], (x - mu0) / scale, 0.0)
-    return _run_batch(y, ok, _univariate_kernel, window, min_window, max(1, _BLOCK_ELEMENTS // window))
+    """Gaussian GLRT (n,) with known covariance (docs/contracts.md §4)."""
+    return glrt(gaussian_statistic(mu0, cov), x, window, min_window, valid)[0]
 
 
 def glrt_univariate(
@@ -277,8 +298,8 @@ def glrt_univariate(
     min_window: int = 0,
     valid: np.ndarray | None = None,
 ) -> np.ndarray:
-    """One Gaussian GLRT per column (n, p); see :func:`glrt_univariate_with_start`."""
-    return glrt_univariate_with_start(x, mu0, var, window, min_window, valid)[0]
+    """One Gaussian GLRT per column (n, p)."""
+    return glrt(univariate_statistic(mu0, var), x, window, min_window, valid)[0]
 
 
 def _univariate_scale(mu0: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -292,18 +313,11 @@ def _univariate_scale(mu0: np.ndarray, var: np.ndarray) -> tuple[np.ndarray, np.
 # ---------------------------------------------------------------------------------------------- streaming
 
 
-class _GlrtStream:
+class GlrtStream:
     """Ring buffer of the N latest transformed samples; push(row) gives the batch (g, start)."""
 
-    def __init__(
-        self,
-        transform: Callable[[np.ndarray], np.ndarray],
-        p: int,
-        kernel: Kernel,
-        window: int,
-        min_window: int,
-    ) -> None:
-        self._transform, self._p, self._kernel = transform, p, kernel
+    def __init__(self, statistic: Statistic, window: int, min_window: int = 0) -> None:
+        self._transform, self._p, self._kernel = statistic.row, statistic.p, statistic.kernel
         self._window, self._min_window = _settings(window, min_window)
         self.reset()
 
@@ -314,7 +328,7 @@ class _GlrtStream:
         self._k = 0
 
     def push(self, row: np.ndarray, valid: bool = True) -> tuple[float | np.ndarray, int | np.ndarray]:
-        """Add sample k (p,) and return (g[k], start[k]) exactly as the batch function would."""
+        """Add sample k (p,) and return (g[k], start[k]) exactly as :func:`glrt` would."""
         row = np.asarray(row, dtype=float).ravel()
         ok = bool(valid) and bool(np.isfinite(row).all())
         self._buffer[:-1] = self._buffer[1:]
@@ -327,27 +341,3 @@ class _GlrtStream:
         if g.ndim == 1:
             return float(g[0]), int(start[0])
         return g[0], start[0]
-
-
-class TGlrtStream(_GlrtStream):
-    """Streaming eq. 14 t-GLRT: ``push(row) -> (g, start)``, memory O(N·p)."""
-
-    def __init__(self, mu0: np.ndarray, S: np.ndarray, nu: float, window: int, min_window: int = 0) -> None:
-        mu0, lt = _whitener(mu0, S)
-        super().__init__(lambda r: lt @ (r - mu0), len(mu0), _t_kernel(nu), window, min_window)
-
-
-class GaussianGlrtStream(_GlrtStream):
-    """Streaming Gaussian GLRT: ``push(row) -> (g, start)``."""
-
-    def __init__(self, mu0: np.ndarray, cov: np.ndarray, window: int, min_window: int = 0) -> None:
-        mu0, lt = _whitener(mu0, cov)
-        super().__init__(lambda r: lt @ (r - mu0), len(mu0), _gaussian_kernel, window, min_window)
-
-
-class UnivariateGlrtStream(_GlrtStream):
-    """Streaming per-column Gaussian GLRT: ``push(row) -> (g (p,), start (p,))``."""
-
-    def __init__(self, mu0: np.ndarray, var: np.ndarray, window: int, min_window: int = 0) -> None:
-        mu0, scale = _univariate_scale(mu0, var)
-        super().__init__(lambda r: (r - mu0) / scale, len(mu0), _univariate_kernel, window, min_window)

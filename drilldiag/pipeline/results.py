@@ -1,33 +1,20 @@
 """Result objects of the Diagnoser: the contract between the core, the CLI and the dashboard.
 
-Event JSON keys follow docs/contracts.md §3 exactly; extra keys are allowed, these keep their meaning.
+:class:`Event` is built by :mod:`drilldiag.detection.events` and is one of these results (imported from
+here by the CLI and the dashboard). Event JSON keys follow docs/contracts.md §3 exactly; extra keys are
+allowed, these keep their meaning.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
+from drilldiag.detection.events import Event
 
-@dataclass(frozen=True)
-class Event:
-    """A maximal stretch with the detection statistic above its threshold (docs/contracts.md §3)."""
-
-    type: str
-    position: int | None
-    start_s: float
-    end_s: float
-    magnitude: float | None
-    magnitude_unit: str
-
-    @property
-    def duration_s(self) -> float:
-        return self.end_s - self.start_s
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+__all__ = ["Diagnosis", "Event"]
 
 
 @dataclass(frozen=True)

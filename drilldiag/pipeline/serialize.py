@@ -22,13 +22,16 @@ import numpy as np
 import pandas as pd
 
 from drilldiag.errors import DrilldiagError
-from drilldiag.pipeline.diagnoser import Calibration
+from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.results import Diagnosis
 
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 #: "module:Class" an older file names → where that class lives now.
 MOVED_CLASSES = {
+    "drilldiag.pipeline.diagnoser:Calibration": "drilldiag.pipeline.calibration:Calibration",
+    "drilldiag.pipeline.diagnoser:GaussianFit": "drilldiag.pipeline.statistics:GaussianFit",
+    "drilldiag.pipeline.results:Event": "drilldiag.detection.events:Event",
     "drilldiag.estimation.friction:FrictionCharacteristic": "drilldiag.friction_laws:FrictionCharacteristic",
     "drilldiag.estimation.friction:FrictionModel": "drilldiag.friction_laws:FrictionModel",
 }

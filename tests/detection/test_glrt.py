@@ -105,7 +105,7 @@ def blocks(request, monkeypatch):
 def test_t_glrt_matches_reference(p, window, min_window, masked, blocks):
     x, mu0, S = _case(p, seed=p + window)
     valid = _mask(len(x)) if masked else None
-    g, start = glrt.glrt_t_with_start(x, mu0, S, 4.0, window, min_window, valid=valid)
+    g, start = glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, window, min_window, valid=valid)
     g_ref, start_ref = reference_t(x, mu0, S, 4.0, window, min_window, valid)
     assert np.array_equal(np.isnan(g), np.isnan(g_ref))
     _close(g, g_ref)
@@ -127,7 +127,7 @@ def test_t_glrt_takes_negative_values_and_keeps_them():
 def test_gaussian_glrt_matches_reference(p, window, min_window, masked, blocks):
     x, mu0, S = _case(p, seed=10 + p)
     valid = _mask(len(x)) if masked else None
-    g, start = glrt.glrt_gaussian_with_start(x, mu0, S, window, min_window, valid=valid)
+    g, start = glrt.glrt(glrt.gaussian_statistic(mu0, S), x, window, min_window, valid=valid)
     g_ref, start_ref = reference_gaussian(x, mu0, S, window, min_window, valid)
     _close(g, g_ref)
     assert np.array_equal(start, start_ref)
@@ -138,7 +138,7 @@ def test_univariate_glrt_is_one_gaussian_glrt_per_column(masked, blocks):
     x, mu0, S = _case(3, seed=5)
     var = np.diag(S)
     valid = _mask(len(x)) if masked else None
-    g, start = glrt.glrt_univariate_with_start(x, mu0, var, 9, 2, valid=valid)
+    g, start = glrt.glrt(glrt.univariate_statistic(mu0, var), x, 9, 2, valid=valid)
     assert g.shape == start.shape == x.shape
     for c in range(3):
         g_ref, s_ref = reference_gaussian(x[:, [c]], mu0[[c]], var[[c], None], 9, 2, valid)
@@ -161,7 +161,7 @@ def test_nan_rows_are_invalid_samples():
 
 def test_first_samples_and_empty_ranges_are_nan():
     x, mu0, S = _case(2, seed=9)
-    g, start = glrt.glrt_t_with_start(x, mu0, S, 4.0, window=10, min_window=4)
+    g, start = glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, window=10, min_window=4)
     assert np.isnan(g[:4]).all() and (start[:4] == -1).all()
     assert np.isfinite(g[4:]).all()
     assert (start[4:] <= np.arange(4, len(x)) - 4).all()
@@ -181,12 +181,12 @@ def test_streams_give_the_batch_numbers(window, min_window):
     x, mu0, S = _case(3, n=90, seed=12)
     valid = _mask(len(x), seed=3)
     pairs = [
-        (glrt.TGlrtStream(mu0, S, 4.0, window, min_window),
-         glrt.glrt_t_with_start(x, mu0, S, 4.0, window, min_window, valid=valid)),
-        (glrt.GaussianGlrtStream(mu0, S, window, min_window),
-         glrt.glrt_gaussian_with_start(x, mu0, S, window, min_window, valid=valid)),
-        (glrt.UnivariateGlrtStream(mu0, np.diag(S), window, min_window),
-         glrt.glrt_univariate_with_start(x, mu0, np.diag(S), window, min_window, valid=valid)),
+        (glrt.GlrtStream(glrt.t_statistic(mu0, S, 4.0), window, min_window),
+         glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, window, min_window, valid=valid)),
+        (glrt.GlrtStream(glrt.gaussian_statistic(mu0, S), window, min_window),
+         glrt.glrt(glrt.gaussian_statistic(mu0, S), x, window, min_window, valid=valid)),
+        (glrt.GlrtStream(glrt.univariate_statistic(mu0, np.diag(S)), window, min_window),
+         glrt.glrt(glrt.univariate_statistic(mu0, np.diag(S)), x, window, min_window, valid=valid)),
     ]  # fmt: skip
     for stream, (g, start) in pairs:
         g_s, start_s = _stream_all(stream, x, valid)
@@ -230,7 +230,7 @@ def test_bad_degrees_of_freedom_are_refused(nu):
     with pytest.raises(DrilldiagError, match="nu"):
         glrt.glrt_t(x, mu0, S, nu, 10)
     with pytest.raises(DrilldiagError, match="nu"):
-        glrt.TGlrtStream(mu0, S, nu, 10)
+        glrt.GlrtStream(glrt.t_statistic(mu0, S, nu), 10)
 
 
 def test_empty_input_gives_empty_output():
@@ -243,7 +243,7 @@ def test_t_glrt_stays_exact_across_a_large_step():
     # hundreds of scale units sits inside the window.
     x, mu0, S = _case(3, n=60, seed=14)
     x[30:] += 300.0
-    g, start = glrt.glrt_t_with_start(x, mu0, S, 4.0, 20, 1)
+    g, start = glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, 20, 1)
     g_ref, start_ref = reference_t(x, mu0, S, 4.0, 20, 1)
     _close(g, g_ref)
     assert np.array_equal(start, start_ref)

@@ -1,0 +1,180 @@
+"""Stages 1-4 of the diagnosis: from log rows to the residual channels the GLRTs read.
+
+1. the adaptive observer (eq. 5-7) gives Θ_D = [θ̂_d, θ̂_b, θ̂_a, Δq̂] and Θ_I = [θ̂_a,1..θ̂_a,N] (eq. 4),
+   the "raw" channels, in the order of :func:`channel_names`;
+2. the rig state from the pump flows and the observer's condition (8) (:mod:`.rigstate`);
+3. residuals against the H0 reference that follows the operating point (:mod:`.reference`);
+4. white-filtering fitted on H0, each monitored stretch with a fresh warm start.
+
+:func:`run_front_end` does it for a whole log and :class:`FrontEndStream` one sample at a time, with the
+same numbers; both read the fitted models as a :class:`FrontEndModels`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
+from drilldiag.estimation.whitening import WhiteningFilter
+from drilldiag.friction_laws import FrictionModel
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.masks import true_runs
+from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
+from drilldiag.well import WellConfig
+
+#: Θ_D of eq. 4, the detection channels, in the order of every residual and whitened array.
+DETECTION_CHANNELS = ("theta_d", "theta_b", "theta_a", "dq_hat")
+#: Index of Δq̂ among the channels (the reference treats it as a flow, the others as friction).
+FLOW_CHANNEL = 3
+
+
+def channel_names(n_annulus: int) -> list[str]:
+    """Θ_D then Θ_I (eq. 4), the order of every residual and whitened array."""
+    return [*DETECTION_CHANNELS, *(f"theta_a{i}" for i in range(1, n_annulus + 1))]
+
+
+def raw_channels(estimates: pd.DataFrame, n_annulus: int) -> np.ndarray:
+    """(n, 4 + N) the channels of every row of the observer's estimates."""
+    return estimates[channel_names(n_annulus)].to_numpy(dtype=float)
+
+
+def raw_row(estimate: Mapping[str, float], n_annulus: int) -> np.ndarray:
+    """(4 + N,) the channels of one observer step."""
+    return np.array([float(estimate[c]) for c in channel_names(n_annulus)])
+
+
+def observer_ok(adapting: np.ndarray | bool, raw: np.ndarray) -> np.ndarray:
+    """The observer's condition for the rig state: adapting (condition (8) holds) and every channel
+    finite; for rows (n,) or one sample (a scalar)."""
+    return np.asarray(adapting, dtype=bool) & np.all(np.isfinite(raw), axis=-1)
+
+
+@dataclass(frozen=True)
+class FrontEndModels:
+    """What stages 1-4 read from a calibration."""
+
+    friction: FrictionModel
+    observer_settings: ObserverSettings
+    rig: rigstate.RigStateSettings
+    reference: ReferenceModel
+    reference_settings: ReferenceSettings
+    whitening_detection: WhiteningFilter
+    whitening_localization: WhiteningFilter
+
+
+@dataclass(frozen=True)
+class FrontEndTrace:
+    """Per-sample results of stages 1-4 over a log."""
+
+    estimates: pd.DataFrame
+    raw: np.ndarray
+    q_p: np.ndarray
+    state: np.ndarray
+    residual: np.ndarray
+    noise: np.ndarray
+    whitened: np.ndarray
+    valid: np.ndarray  # every residual channel finite: the samples the GLRTs may read
+
+
+def observe(
+    well: WellConfig, log: Log, observer: AdaptiveObserver, rig: rigstate.RigStateSettings
+) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, np.ndarray]:
+    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample."""
+    estimates = observer.run(log).frame
+    raw = raw_channels(estimates, well.n_annulus)
+    q_p = log.column(columns.PUMP_FLOW)
+    ok = observer_ok(estimates["adapting"].to_numpy(dtype=bool), raw)
+    state = rigstate.classify(q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW))
+    return estimates, raw, q_p, state
+
+
+def track(
+    raw: np.ndarray,
+    q_p: np.ndarray,
+    state: np.ndarray,
+    model: ReferenceModel,
+    settings: ReferenceSettings,
+    dt: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Stage 3: residuals (n, c) and the noise ratio in force at each sample (n, c)."""
+    tracker = ReferenceTracker(model, settings, dt)
+    residual = np.empty_like(raw)
+    noise = np.empty_like(raw)
+    for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
+        residual[k] = tracker.push(r, float(q), str(s))
+        noise[k] = tracker.noise
+    return residual, noise
+
+
+def whiten(residual: np.ndarray, detection: WhiteningFilter, localization: WhiteningFilter) -> np.ndarray:
+    """Stage 4: Θ_D and Θ_I residuals whitened, each monitored stretch with a fresh warm start."""
+    segments = true_runs(np.all(np.isfinite(residual), axis=1))
+    n_d = len(DETECTION_CHANNELS)
+    return np.hstack(
+        [detection.apply(residual[:, :n_d], segments), localization.apply(residual[:, n_d:], segments)]
+    )
+
+
+def run_front_end(well: WellConfig, log: Log, models: FrontEndModels) -> FrontEndTrace:
+    """Stages 1-4 over a whole log."""
+    observer = AdaptiveObserver(well, models.observer_settings, models.friction)
+    estimates, raw, q_p, state = observe(well, log, observer, models.rig)
+    residual, noise = track(raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s)
+    whitened = whiten(residual, models.whitening_detection, models.whitening_localization)
+    valid = np.all(np.isfinite(residual), axis=1)
+    return FrontEndTrace(estimates, raw, q_p, state, residual, noise, whitened, valid)
+
+
+@dataclass(frozen=True)
+class FrontEndStep:
+    """One sample through stages 1-4: rig state, residual, whitened residual, noise ratio, pump flow."""
+
+    state: str
+    residual: np.ndarray
+    whitened: np.ndarray
+    noise: np.ndarray
+    q_p: float
+    valid: bool
+
+
+class FrontEndStream:
+    """Stages 1-4 one sample at a time (the numbers of :func:`run_front_end`); a time gap longer than
+    two sample periods restarts the observer."""
+
+    def __init__(self, well: WellConfig, models: FrontEndModels, sample_period_s: float) -> None:
+        self.well, self.dt = well, sample_period_s
+        self._observer = AdaptiveObserver(well, models.observer_settings, models.friction)
+        self._rig = rigstate.RigStateMachine(models.rig, sample_period_s)
+        self._tracker = ReferenceTracker(models.reference, models.reference_settings, sample_period_s)
+        self._white_d = models.whitening_detection.stream()
+        self._white_i = models.whitening_localization.stream()
+        self._last_t = math.nan
+        self._was_valid = False
+
+    def push(self, sample: Mapping[str, float]) -> FrontEndStep:
+        t = float(sample[columns.TIME])
+        if math.isfinite(self._last_t) and t - self._last_t > 2.0 * self.dt:
+            self._observer.reset()
+        self._last_t = t
+        est = self._observer.step(sample)
+        raw = raw_row(est, self.well.n_annulus)
+        q_p = float(sample[columns.PUMP_FLOW])
+        ok = bool(observer_ok(est["adapting"], raw))
+        state = self._rig.push(q_p, ok, float(sample.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)))
+        x = self._tracker.push(raw, q_p, state)
+        valid = bool(np.all(np.isfinite(x)))
+        if valid and not self._was_valid:
+            # A new monitored stretch: the batch form whitens each finite run with a fresh warm start.
+            self._white_d.reset()
+            self._white_i.reset()
+        self._was_valid = valid
+        n_d = len(DETECTION_CHANNELS)
+        w = np.concatenate([self._white_d.push(x[:n_d]), self._white_i.push(x[n_d:])])
+        return FrontEndStep(state, x, w, self._tracker.noise, q_p, valid)

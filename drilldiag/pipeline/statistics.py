@@ -1,0 +1,128 @@
+"""Stage 5 of the diagnosis: the GLRT traces over the residual channels.
+
+Detection reads Θ_D over the window N_D, localization Θ_I over N_I (eq. 14-15 and 20):
+
+* ``det_t`` / ``loc_t``: the multivariate-t GLRT on the whitened residuals (the paper's detector);
+* ``det_gauss`` / ``loc_gauss``: the multivariate Gaussian GLRT on the non-whitened residuals (the
+  paper's comparison), with :class:`GaussianFit`;
+* ``det_uni``: one Gaussian GLRT per Θ_D channel.
+
+:func:`traces` computes them over a log (localization only where asked: it is subject to prior
+detection), :class:`StatisticsStream` one sample at a time, with the same numbers
+(:mod:`drilldiag.detection.glrt`: one kernel for both).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from drilldiag.detection import glrt
+from drilldiag.estimation.tdist import MultivariateT
+from drilldiag.masks import true_runs
+from drilldiag.pipeline.front_end import DETECTION_CHANNELS
+
+#: The statistics that read the whitened residuals; the others read the non-whitened ones.
+WHITENED = ("det_t", "loc_t")
+
+
+@dataclass(frozen=True)
+class GaussianFit:
+    """Mean and covariance of the non-whitened residuals under H0 (the Gaussian baselines)."""
+
+    mean: np.ndarray
+    cov: np.ndarray
+
+
+def detection_glrts(t: MultivariateT, gauss: GaussianFit) -> dict[str, glrt.Statistic]:
+    """det_t, det_gauss and det_uni from the H0 fits of the Θ_D residuals."""
+    return {
+        "det_t": glrt.t_statistic(t.mu, t.S, t.nu),
+        "det_gauss": glrt.gaussian_statistic(gauss.mean, gauss.cov),
+        "det_uni": glrt.univariate_statistic(gauss.mean, np.diag(gauss.cov)),
+    }
+
+
+def localization_glrts(t: MultivariateT, gauss: GaussianFit) -> dict[str, glrt.Statistic]:
+    """loc_t and loc_gauss from the H0 fits of the Θ_I residuals."""
+    return {
+        "loc_t": glrt.t_statistic(t.mu, t.S, t.nu),
+        "loc_gauss": glrt.gaussian_statistic(gauss.mean, gauss.cov),
+    }
+
+
+def traces(
+    statistics: Mapping[str, glrt.Statistic],
+    whitened: np.ndarray,
+    residual: np.ndarray,
+    valid: np.ndarray,
+    window: int,
+    min_window: int,
+    mask: np.ndarray | None = None,
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Each statistic's trace g and its best window start over the rows (NaN and −1 where none).
+
+    ``whitened``, ``residual``: the channels the statistics read (Θ_D or Θ_I columns). With ``mask``
+    they are computed only there, exactly (each stretch with ``window`` − 1 samples of history), and are
+    NaN elsewhere: the N_I = 400 t-GLRT is the costliest stage and is needed only while alarmed.
+    """
+    g, start = {}, {}
+    for name, statistic in statistics.items():
+        x = whitened if name in WHITENED else residual
+
+        def kernel(a: int, b: int, ok: np.ndarray, statistic=statistic, x=x):
+            return glrt.glrt(statistic, x[a:b], window, min_window, ok)
+
+        g[name], start[name] = _where(kernel, valid, window, mask)
+    return g, start
+
+
+def _where(
+    kernel: Callable[[int, int, np.ndarray], tuple[np.ndarray, np.ndarray]],
+    valid: np.ndarray,
+    window: int,
+    mask: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run ``kernel(a, b, valid[a:b])`` over the stretches of ``mask`` (all samples when None)."""
+    n = len(valid)
+    if mask is None:
+        return kernel(0, n, valid)
+    g, start = np.full(n, np.nan), np.full(n, -1, dtype=int)
+    for a, b in true_runs(mask):
+        lo = max(0, a - window + 1)
+        gs, ss = kernel(lo, b, valid[lo:b])
+        g[a:b] = gs[a - lo :]
+        start[a:b] = np.where(ss[a - lo :] >= 0, ss[a - lo :] + lo, -1)
+    return g, start
+
+
+def window_lengths(starts: Mapping[str, np.ndarray | int], k: int) -> dict[str, np.ndarray]:
+    """Samples in each statistic's best window at sample k (0 where it has none)."""
+    return {name: np.where(np.asarray(st) >= 0, k - np.asarray(st) + 1, 0) for name, st in starts.items()}
+
+
+class StatisticsStream:
+    """Every statistic one sample at a time: ``push(residual, whitened, valid) -> (g, start)`` per name."""
+
+    def __init__(
+        self,
+        detection: Mapping[str, glrt.Statistic],
+        localization: Mapping[str, glrt.Statistic],
+        window_detection: int,
+        window_localization: int,
+        min_window: int,
+    ) -> None:
+        self._streams = {
+            **{name: glrt.GlrtStream(s, window_detection, min_window) for name, s in detection.items()},
+            **{name: glrt.GlrtStream(s, window_localization, min_window) for name, s in localization.items()},
+        }
+
+    def push(self, residual: np.ndarray, whitened: np.ndarray, valid: bool) -> tuple[dict, dict]:
+        n_d = len(DETECTION_CHANNELS)
+        g, start = {}, {}
+        for name, stream in self._streams.items():
+            x = whitened if name in WHITENED else residual
+            g[name], start[name] = stream.push(x[:n_d] if name.startswith("det") else x[n_d:], valid)
+        return g, start
