@@ -1,6 +1,6 @@
 """drilldiag: diagnosis of downhole drilling incidents from MPD logs (Willersrud et al.).
 
-The public entry points (DESIGN §3.4 and the pipeline), imported on first use so that
+The public entry points (docs/contracts.md §4 and the pipeline), imported on first use so that
 ``import drilldiag.logs`` stays light:
 
 - ``glrt_t``, ``glrt_gaussian``: windowed GLRT statistics (eq. 14-15, Gaussian baseline);
@@ -21,10 +21,10 @@ _EXPORTS = {
     "read_log": "drilldiag.logs",
     "load_well": "drilldiag.well",
     "Diagnoser": "drilldiag.pipeline.diagnoser",
-    "Calibration": "drilldiag.pipeline.diagnoser",
+    "Calibration": "drilldiag.pipeline.calibration",
     "DiagnoserSettings": "drilldiag.pipeline.settings",
     "Diagnosis": "drilldiag.pipeline.results",
-    "Event": "drilldiag.pipeline.results",
+    "Event": "drilldiag.detection.events",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -3,7 +3,7 @@
 Rules (documented for operators):
 
 * An event is a maximal stretch of samples where the detection statistic exceeds its threshold while
-  monitoring is on (DESIGN §3.3). Two stretches separated by less than ``merge_gap_s`` (30 s) are one
+  monitoring is on (docs/contracts.md §3). Two stretches separated by less than ``merge_gap_s`` (30 s) are one
   event: a small incident's statistic can dip under its threshold for a few seconds — the whitening
   leaves only (1 − Σaᵢ) of a persistent change after its onset — and that does not end the incident.
 * An event is confirmed only when one unbroken exceedance lasts ``confirm_s`` (the paper's "consecutive
@@ -22,12 +22,30 @@ Rules (documented for operators):
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from drilldiag.pipeline.results import Event
 from drilldiag.vocabulary import MAGNITUDE_UNITS
+
+
+@dataclass(frozen=True)
+class Event:
+    """A maximal stretch with the detection statistic above its threshold (docs/contracts.md §3)."""
+
+    type: str
+    position: int | None
+    start_s: float
+    end_s: float
+    magnitude: float | None
+    magnitude_unit: str
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def to_dict(self) -> dict:
+        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -74,7 +74,7 @@ import pandas as pd
 from scipy.linalg import expm
 
 from drilldiag.errors import ConfigError
-from drilldiag.estimation.friction import FrictionModel
+from drilldiag.friction_laws import FrictionModel, physics_friction_model
 from drilldiag.hydraulics.model import ScalarChoke, ScaledWell, nominal_theta, scaled_well
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
@@ -89,9 +89,11 @@ PUMP_CHANGE_FRACTION = 0.01
 class ObserverSettings:
     """Tuning of the adaptive observer, each gain chosen from a time constant (seconds).
 
-    state_time_s: τ_x, double pole of the pressure/flow-state error dynamics (K_x of eq. 7a:
-        k₁ = 2/τ_x, k₂ = 1/τ_x²). 1 s: an order faster than the friction adaptation, slow enough that a
-        0.05 bar pressure noise gives about 1 L/min of noise on q̂_bit (C_d k₂ σ τ_x-filtered).
+    state_time_s: τ_x, the pole −1/τ_x of the pressure/flow-state error dynamics (K_x of eq. 7a): a
+        triple pole for the drillstring (k₁ = 3/τ_x, k₂ = 3/τ_x², k₃ = 1/τ_x³ on p̂_p, q̂_bit and the
+        bias b̂) and a double pole for the annulus (c₁ = 2/τ_x, c₂ = 1/τ_x² on p̂_c and q̂_loss). 1 s: an
+        order faster than the friction adaptation, slow enough that a 0.05 bar pressure noise gives
+        about 1 L/min of noise on q̂_bit (C_d k₂ σ τ_x-filtered).
     parameter_time_s: τ_θ, time constant of every parameter's convergence (Λ of eq. 7b). 3 s: the
         paper's detection window is 15 s (150 samples), so an incident's step in θ is followed within a
         fraction of it, while the noise on θ̂ averages over 2τ_θ/dt = 60 samples.
@@ -176,14 +178,6 @@ class Estimates:
     n_annulus: int
     settings: ObserverSettings = field(default_factory=ObserverSettings)
 
-    def theta_D(self) -> np.ndarray:
-        """(n, 4) Θ_D of eq. 4: [θ̂_d, θ̂_b, θ̂_a, Δq̂]."""
-        return self.frame[["theta_d", "theta_b", "theta_a", "dq_hat"]].to_numpy(dtype=float)
-
-    def theta_I(self) -> np.ndarray:
-        """(n, N) Θ_I of eq. 4: [θ̂_a,1 … θ̂_a,N]."""
-        return self.frame[[f"theta_a{i}" for i in range(1, self.n_annulus + 1)]].to_numpy(dtype=float)
-
 
 def _state_transition(sw: ScaledWell, settings: ObserverSettings, dt: float) -> tuple[list, list]:
     """Exact discretisation (Φ, Γ) of the linear state filter (see the module docstring).
@@ -235,8 +229,6 @@ class AdaptiveObserver:
         friction: FrictionModel | None = None,
         initial_theta: np.ndarray | None = None,
     ) -> None:
-        from drilldiag.estimation.friction import physics_friction_model
-
         self.well = well
         self.settings = settings or ObserverSettings()
         self.friction = friction or physics_friction_model(well)
