@@ -2,7 +2,7 @@
 
 Steps, in order (each rule is in :mod:`drilldiag.logs.validation`, its thresholds in docs/log_formats.md):
 
-1. parse the file by extension (.csv, .parquet, .las) into a raw table;
+1. parse the file by extension (.csv, .parquet, .las, .xml for WITSML 1.4.1) into a raw table;
 2. rename channels with the mapping file, if any (canonical names are also matched case-insensitively);
 3. required columns present, and as many annulus pressures as the well has sensors;
 4. numbers in every measured column (time may be ISO-8601 text), units converted to bar, L/min, %, s;
@@ -53,7 +53,11 @@ def read_log(
     mapping = mapping or Mapping()
     if not isinstance(well, WellConfig):
         well = load_well(well)
-    table = read_table(data, name, delimiter=mapping.delimiter, decimal=mapping.decimal)
+    try:
+        table = read_table(data, name, delimiter=mapping.delimiter, decimal=mapping.decimal)
+    finally:
+        if not isinstance(data, bytes):
+            data.close()
     frame, declared, notices = _rename(table, mapping)
     validation.check_columns(list(frame.columns), well.n_annulus, name, well.source)
 
@@ -102,11 +106,13 @@ def write_log(log: Log | pd.DataFrame, path: str | Path) -> Path:
     return path
 
 
-def _load(source: Source, name: str | None) -> tuple[bytes, str]:
+def _load(source: Source, name: str | None) -> tuple[bytes | BinaryIO, str]:
+    """The file's bytes and display name; a WITSML file on disk stays a stream (parsed incrementally)."""
     if isinstance(source, str | Path):
         shown = name or str(source)
-        format_of(shown)
         try:
+            if format_of(shown) == ".xml":
+                return open(source, "rb"), shown  # read_log closes it once parsed
             return Path(source).read_bytes(), shown
         except OSError as exc:
             raise LogError(f"{shown}: cannot read the file ({exc.strerror or exc})") from None

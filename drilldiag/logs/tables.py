@@ -1,4 +1,4 @@
-"""Raw tables from CSV, Parquet and LAS 2.0 files, before any renaming or validation.
+"""Raw tables from CSV, Parquet, LAS 2.0 and WITSML 1.4.1 files, before any renaming or validation.
 
 Each reader returns a :class:`RawTable`: the file's columns as found (numbers where a column is all
 numbers), the units the file itself states (LAS curve headers), and how a user counts rows in that format.
@@ -12,12 +12,14 @@ import io
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import BinaryIO
 
 import pandas as pd
 
 from drilldiag.errors import LogError
+from drilldiag.logs.witsml import read_witsml
 
-FORMATS = (".csv", ".parquet", ".las")
+FORMATS = (".csv", ".parquet", ".las", ".xml")
 _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _OTHER_DELIMITERS = {";": "semicolon", "\t": "tab", "|": "vertical bar"}
 
@@ -28,7 +30,7 @@ class RawTable:
 
     frame: pd.DataFrame
     name: str
-    row_style: str  # "csv": data row k is line k+1; "plain": row k; "las": row k of the ~A section
+    row_style: str  # "csv": data row k is line k+1; "plain": row k; "las" / "witsml": row k of the data
     file_units: dict[str, str] = field(default_factory=dict)
 
     def row(self, i: int) -> str:
@@ -37,6 +39,8 @@ class RawTable:
             return f"row {i + 1} (line {i + 2} of the file)"
         if self.row_style == "las":
             return f"row {i + 1} of the ~A data section"
+        if self.row_style == "witsml":
+            return f"data row {i + 1} of <logData>"
         return f"row {i + 1}"
 
 
@@ -49,9 +53,12 @@ def format_of(name: str) -> str:
     return suffix
 
 
-def read_table(data: bytes, name: str, *, delimiter: str = ",", decimal: str = ".") -> RawTable:
-    """Parse ``data`` according to the extension of ``name``."""
+def read_table(data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decimal: str = ".") -> RawTable:
+    """Parse ``data`` according to the extension of ``name``; a WITSML file may come as a binary stream."""
     suffix = format_of(name)
+    if suffix == ".xml":
+        frame, file_units = read_witsml(data, name)
+        return RawTable(frame, name, "witsml", file_units)
     if not data.strip():
         raise LogError(f"{name}: the file is empty")
     if suffix == ".parquet":

@@ -49,6 +49,7 @@ FLOW_TO_LPM: dict[str, Linear] = {
     "gpm": Linear(LPM_PER_US_GALLON_PER_MIN),
     "gal/min": Linear(LPM_PER_US_GALLON_PER_MIN),
     "usgpm": Linear(LPM_PER_US_GALLON_PER_MIN),
+    "galus/min": Linear(LPM_PER_US_GALLON_PER_MIN),  # WITSML's symbol
     "bbl/min": Linear(LPM_PER_BARREL_PER_MIN),
     "bpm": Linear(LPM_PER_BARREL_PER_MIN),
     "m3/s": Linear(60_000.0),
@@ -71,6 +72,7 @@ TIME_TO_S: dict[str, Linear] = {
     "min": Linear(60.0),
     "h": Linear(3600.0),
     "hr": Linear(3600.0),
+    "d": Linear(86400.0),
 }
 TIMESTAMP_UNITS = ("iso8601", "datetime")
 
