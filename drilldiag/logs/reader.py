@@ -136,7 +136,7 @@ def _load(source: Source, name: str | None) -> tuple[bytes | BinaryIO, str]:
 
 def _rename(table: RawTable, mapping: Mapping) -> tuple[pd.DataFrame, dict[str, str], list[str]]:
     """Apply the mapping; returns (frame, {canonical column: unit to convert from}, notices)."""
-    frame, name, notices = table.frame, table.name, []
+    frame, name, notices = table.frame, table.name, list(table.notices)
     present = list(frame.columns)
     folded = {c.lower(): c for c in present}
     renames: dict[str, str] = {}
@@ -166,6 +166,14 @@ def _rename(table: RawTable, mapping: Mapping) -> tuple[pd.DataFrame, dict[str, 
         notices.append(f"{name}: column '{original}' read as '{target}'")
         if original in table.file_units:
             declared[target] = table.file_units[original]
+    index = table.time_index
+    if index and columns.TIME not in (*present, *renames.values()) and index not in renames:
+        # The file says which curve is its time (a LAS or WITSML index): no mapping needed for it.
+        renames[index] = columns.TIME
+        unit = table.file_units.get(index)
+        if unit:
+            declared[columns.TIME] = unit
+        notices.append(f"{name}: index curve '{index}' ({unit or 'no unit: seconds'}) read as {columns.TIME}")
     for target, unit in declared.items():
         check_unit(target, unit, f"{name}: unit of '{target}'", LogError)
     return frame.rename(columns=renames), declared, notices

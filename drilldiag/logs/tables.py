@@ -32,6 +32,9 @@ class RawTable:
     name: str
     row_style: str  # "csv": data row k is line k+1; "plain": row k; "las" / "witsml": row k of the data
     file_units: dict[str, str] = field(default_factory=dict)
+    #: The column the file declares as its time index (a LAS or WITSML index curve), if any.
+    time_index: str | None = None
+    notices: tuple[str, ...] = ()
 
     def row(self, i: int) -> str:
         """Plain words for 0-based data row i (rows are numbered from 1 as in a spreadsheet)."""
@@ -58,7 +61,7 @@ def read_table(data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decim
     suffix = format_of(name)
     if suffix == ".xml":
         frame, file_units = read_witsml(data, name)
-        return RawTable(frame, name, "witsml", file_units)
+        return RawTable(frame, name, "witsml", file_units, time_index=str(frame.columns[0]))
     if not data.strip():
         raise LogError(f"{name}: the file is empty")
     if suffix == ".parquet":
@@ -67,8 +70,8 @@ def read_table(data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decim
     if suffix == ".las":
         from drilldiag.logs.las import read_las
 
-        frame, file_units = read_las(text, name)
-        return RawTable(frame, name, "las", file_units)
+        las = read_las(text, name)
+        return RawTable(las.frame, name, "las", las.file_units, las.time_index, las.notices)
     return RawTable(_read_csv(text, name, delimiter, decimal), name, "csv")
 
 
