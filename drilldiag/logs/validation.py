@@ -15,7 +15,8 @@ Thresholds (module constants, documented in docs/log_formats.md):
   limit and that are kept as measured with a notice that counts them;
 * sampling is regular when every step is within ``JITTER_FRACTION`` of the period (the median step,
   snapped to a round logger period within ``SNAP_FRACTION``), otherwise the log is resampled onto it;
-* NaN gaps of at most ``MAX_BRIDGE_S`` are bridged linearly, longer ones split the log into segments.
+* NaN gaps of at most ``MAX_BRIDGE_S`` (or ``MAX_BRIDGE_PERIODS`` sample periods, whichever is longer) are
+  bridged linearly, longer ones split the log into segments.
 """
 
 from __future__ import annotations
@@ -38,6 +39,9 @@ CORIOLIS_TOLERANCE_FRACTION = 0.10
 JITTER_FRACTION = 0.01
 SNAP_FRACTION = 0.02
 MAX_BRIDGE_S = 2.0
+#: Slow logs (1-10 s a sample) bridge up to this many periods: a single missing sample at 10 s logging is
+#: 10 s, and splitting the log there would restart the observer for nothing.
+MAX_BRIDGE_PERIODS = 3
 #: Values beyond these cannot be bar or L/min on any rig: the unit is wrong (psi, kPa, Pa, mL/min ...).
 MAX_SURFACE_PRESSURE_BAR = 1035.0  # 15 000 psi, the highest-rated surface MPD equipment
 MAX_DOWNHOLE_PRESSURE_BAR = 2070.0  # 30 000 psi
@@ -287,14 +291,20 @@ def resample(
     return out, notice
 
 
+def bridge_limit_s(period: float) -> float:
+    """Longest gap bridged: 2 s, or three sample periods for a log slower than one sample per 0.67 s."""
+    return max(MAX_BRIDGE_S, MAX_BRIDGE_PERIODS * period)
+
+
 def bridge_and_split(
     frame: pd.DataFrame, measured: Sequence[str], period: float, file: str
 ) -> tuple[pd.DataFrame, np.ndarray, tuple[tuple[int, int], ...], list[str]]:
-    """Bridge NaN gaps of at most MAX_BRIDGE_S linearly; longer gaps (and gaps at either end) split.
+    """Bridge NaN gaps up to :func:`bridge_limit_s` linearly; longer gaps (and gaps at either end) split.
 
     Returns (frame, bridged rows, segments as [start, stop) row ranges, notices). A row is missing when any
     measured column is NaN there; its length is the number of missing rows times the period.
     """
+    limit_s = bridge_limit_s(period)
     values = frame[list(measured)].to_numpy(dtype=float)
     missing = ~np.isfinite(values).all(axis=1)
     n = len(frame)
@@ -303,7 +313,7 @@ def bridge_and_split(
     short = [
         (a, b)
         for a, b in missing_runs
-        if a > 0 and b < n and (b - a) * period <= MAX_BRIDGE_S + 1e-9 * period
+        if a > 0 and b < n and (b - a) * period <= limit_s + 1e-9 * period
     ]
     long = [(a, b) for a, b in missing_runs if (a, b) not in set(short)]
 
@@ -329,7 +339,7 @@ def bridge_and_split(
                 out[column] = column_values
         frame = out
         notices.append(
-            f"{file}: {len(short)} short gap(s) of at most {MAX_BRIDGE_S:g} s bridged by linear "
+            f"{file}: {len(short)} short gap(s) of at most {limit_s:g} s bridged by linear "
             f"interpolation and flagged as bridged: {describe(short)}"
         )
     kept = ~missing | bridged
@@ -338,7 +348,7 @@ def bridge_and_split(
         raise LogError(f"{file}: no row has all of {', '.join(measured)}; nothing usable")
     if long:
         notices.append(
-            f"{file}: {len(long)} gap(s) longer than {MAX_BRIDGE_S:g} s (or at the log's ends) left as NaN; "
+            f"{file}: {len(long)} gap(s) longer than {limit_s:g} s (or at the log's ends) left as NaN; "
             f"the log is used as {len(segments)} separate segment(s): {describe(long)}"
         )
     return frame, bridged, segments, notices

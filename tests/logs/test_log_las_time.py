@@ -118,3 +118,15 @@ def test_index_that_is_not_time_is_left_to_the_mapping(tmp_path, frame):
     text = las_text(frame, index="COUNT.", index_values=list(range(N)))
     with pytest.raises(LogError, match="time_s"):
         _read(tmp_path, text)
+
+
+@pytest.mark.parametrize(
+    ("period_s", "missing_rows", "bridged"), [(10.0, 3, True), (10.0, 4, False), (1.0, 3, True)]
+)
+def test_slow_logs_bridge_up_to_three_periods(tmp_log, period_s, missing_rows, bridged):
+    """2 s, or three sample periods where that is longer (docs/log_formats.md, Gaps and segments)."""
+    frame = canonical_frame(n=60, period_s=period_s)
+    frame.loc[20 : 20 + missing_rows - 1, "p_c_bar"] = np.nan
+    log = read_log(tmp_log(frame))
+    assert bool(log.bridged[20 : 20 + missing_rows].all()) is bridged
+    assert len(log.segments) == (1 if bridged else 2)
