@@ -35,6 +35,8 @@ class ChannelMap:
     target: str
     source: str
     unit: str | None = None
+    #: The meter's span in L/min, for a flow read in percent of span (a paddle meter).
+    span_lpm: float | None = None
 
 
 @dataclass(frozen=True)
@@ -90,25 +92,50 @@ def _channel(target: str, spec: Any, source: str) -> ChannelMap:
     if isinstance(spec, str):
         name, unit = spec, None
     elif isinstance(spec, dict):
-        extra = set(spec) - {"from", "unit"}
+        extra = set(spec) - {"from", "unit", "span_lpm"}
         if extra:
             raise ConfigError(
-                f"{source}: key '{key}' has unknown field(s) {sorted(extra)}; use 'from', 'unit'"
+                f"{source}: key '{key}' has unknown field(s) {sorted(extra)}; use 'from', 'unit', 'span_lpm'"
             )
         name, unit = spec.get("from", target), spec.get("unit")
+        span = _span(spec.get("span_lpm"), target, unit, f"{source}: key '{key}.span_lpm'")
     else:
         raise ConfigError(f"{source}: key '{key}' must be a channel name or {{ from = ..., unit = ... }}")
+    if isinstance(spec, str):
+        span = None
     if not isinstance(name, str) or not name.strip():
         raise ConfigError(f"{source}: key '{key}.from' must be a channel name, got {name!r}")
     if unit is not None:
-        check_unit(target, unit, f"{source}: key '{key}.unit'", ConfigError)
-    return ChannelMap(target=target, source=name.strip(), unit=unit)
+        check_unit(target, unit, f"{source}: key '{key}.unit'", ConfigError, span)
+    return ChannelMap(target=target, source=name.strip(), unit=unit, span_lpm=span)
 
 
-def check_unit(target: str, unit: Any, where: str, error: type[Exception]) -> None:
-    """Raise ``error`` unless ``unit`` is a known unit for the target column."""
+def _span(value: Any, target: str, unit: Any, where: str) -> float | None:
+    """A meter span: a positive number of L/min, only for a flow read in percent."""
+    if value is None:
+        return None
+    if not target.endswith("_lpm") or not (isinstance(unit, str) and units.is_percent(unit)):
+        raise ConfigError(f'{where} applies only to a flow read in percent of span (unit = "%")')
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ConfigError(f"{where} must be the meter's span in L/min, a positive number, got {value!r}")
+    return float(value)
+
+
+def check_unit(
+    target: str, unit: Any, where: str, error: type[Exception], span_lpm: float | None = None
+) -> None:
+    """Raise ``error`` unless ``unit`` is a known unit for the target column (a flow in percent of span
+    only with the meter's span)."""
     if not isinstance(unit, str):
         raise error(f"{where} must be text, got {unit!r}")
+    if target.endswith("_lpm") and units.is_percent(unit):
+        if span_lpm is None:
+            raise error(
+                f"{where}: '{target}' is read in percent of the meter's span, which is no flow until the "
+                "span is known; give it in the mapping: "
+                f'{target} = {{ from = ..., unit = "%", span_lpm = ... }}'
+            )
+        return
     if units.quantity_of(target) is None:
         raise error(
             f"{where}: '{target}' has no unit suffix (_bar, _lpm, _pct, time_s), so a unit cannot apply"

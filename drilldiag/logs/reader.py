@@ -62,7 +62,7 @@ def read_log(
     validation.check_columns(list(frame.columns), well.n_annulus, name, well.source)
 
     measured = [c for c in columns.canonical(well.n_annulus) if c in frame]
-    notices += _to_internal_units(frame, measured, declared, table)
+    notices += _to_internal_units(frame, measured, declared, table, mapping)
     time = frame[columns.TIME].to_numpy(dtype=float)
     validation.check_time(time, name, table.row)
     notices += validation.check_physical(frame, well.n_annulus, name, table.row)
@@ -175,12 +175,13 @@ def _rename(table: RawTable, mapping: Mapping) -> tuple[pd.DataFrame, dict[str, 
             declared[columns.TIME] = unit
         notices.append(f"{name}: index curve '{index}' ({unit or 'no unit: seconds'}) read as {columns.TIME}")
     for target, unit in declared.items():
-        check_unit(target, unit, f"{name}: unit of '{target}'", LogError)
+        span = mapping.targets[target].span_lpm if target in mapping.targets else None
+        check_unit(target, unit, f"{name}: unit of '{target}'", LogError, span)
     return frame.rename(columns=renames), declared, notices
 
 
 def _to_internal_units(
-    frame: pd.DataFrame, measured: list[str], declared: dict[str, str], table: RawTable
+    frame: pd.DataFrame, measured: list[str], declared: dict[str, str], table: RawTable, mapping: Mapping
 ) -> list[str]:
     """Measured columns become floats in bar, L/min, %, s (in place); returns notices of conversions."""
     notices = []
@@ -196,6 +197,9 @@ def _to_internal_units(
             continue
         values = validation.to_numbers(series, column, table.name, table.row)
         conversion = units.conversion(column, unit) if unit else None
+        if unit and column.endswith("_lpm") and units.is_percent(unit):
+            span = mapping.targets[column].span_lpm  # check_unit made sure the mapping gives it
+            conversion, unit = units.Linear(span / 100.0), f"% of a {span:g} L/min span"
         if conversion is not None and conversion != units.Linear(1.0):
             values = conversion.apply(values)
             notices.append(f"{table.name}: {column} converted from {unit}")

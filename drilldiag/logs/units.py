@@ -98,6 +98,14 @@ def quantity_of(column: str) -> tuple[str, dict[str, Linear]] | None:
     return None
 
 
+#: A flow read as percent of its meter's span (a paddle meter's flow-out): L/min only with the span.
+PERCENT_UNITS = ("%", "pct", "percent")
+
+
+def is_percent(unit: str) -> bool:
+    return normalize(unit) in PERCENT_UNITS
+
+
 def is_timestamp(unit: str) -> bool:
     return normalize(unit) in TIMESTAMP_UNITS
 

@@ -130,3 +130,25 @@ def test_slow_logs_bridge_up_to_three_periods(tmp_log, period_s, missing_rows, b
     log = read_log(tmp_log(frame))
     assert bool(log.bridged[20 : 20 + missing_rows].all()) is bridged
     assert len(log.segments) == (1 if bridged else 2)
+
+
+def test_flow_out_in_percent_of_span_needs_the_span(tmp_log):
+    """A paddle meter's flow-out in % of span is no flow until the mapping gives the span."""
+    from drilldiag.errors import ConfigError
+    from drilldiag.logs.mapping import parse_mapping
+
+    frame = canonical_frame(n=50)
+    percent = frame.assign(q_c_lpm=frame["q_c_lpm"] / 4000.0 * 100.0).rename(columns={"q_c_lpm": "FLOWOUT"})
+    path = tmp_log(percent)
+    with pytest.raises(
+        ConfigError, match=r"'q_c_lpm' is read in percent of the meter's span.*span_lpm = \.\.\."
+    ):
+        parse_mapping({"columns": {"q_c_lpm": {"from": "FLOWOUT", "unit": "%"}}}, "rig.toml")
+    spec = {"from": "FLOWOUT", "unit": "%", "span_lpm": 4000}
+    log = read_log(path, mapping=parse_mapping({"columns": {"q_c_lpm": spec}}, "rig.toml"))
+    np.testing.assert_allclose(log.frame["q_c_lpm"], frame["q_c_lpm"], rtol=1e-12)
+    assert any("q_c_lpm converted from % of a 4000 L/min span" in n for n in log.notices)
+    with pytest.raises(ConfigError, match="applies only to a flow read in percent"):
+        parse_mapping({"columns": {"q_c_lpm": {"from": "FLOWOUT", "unit": "gpm", "span_lpm": 4000}}}, "r")
+    with pytest.raises(ConfigError, match="positive number"):
+        parse_mapping({"columns": {"q_c_lpm": {"from": "FLOWOUT", "unit": "%", "span_lpm": -1}}}, "r")
