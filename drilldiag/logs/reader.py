@@ -77,6 +77,7 @@ def read_log(
     frame = frame[measured + [c for c in frame.columns if c not in measured]]
 
     period, regular = validation.regular_period(time)
+    validation.check_sample_period(period, name)
     if not regular:
         frame, notice = validation.resample(frame, measured, period, name)
         notices.append(notice)

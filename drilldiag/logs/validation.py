@@ -39,6 +39,9 @@ CORIOLIS_TOLERANCE_FRACTION = 0.10
 JITTER_FRACTION = 0.01
 SNAP_FRACTION = 0.02
 MAX_BRIDGE_S = 2.0
+#: Slowest sampling accepted: twice a 10 s logger's period (mud-pulse telemetry sends one value every
+#: 5-20 s); anything slower is more likely a time column in ms read as s than a log to diagnose.
+MAX_SAMPLE_PERIOD_S = 20.0
 #: Slow logs (1-10 s a sample) bridge up to this many periods: a single missing sample at 10 s logging is
 #: 10 s, and splitting the log there would restart the observer for nothing.
 MAX_BRIDGE_PERIODS = 3
@@ -147,6 +150,17 @@ def check_time(t: np.ndarray, file: str, row: RowName) -> None:
         raise LogError(
             f"{file}: time goes backwards in column {columns.TIME} at {_listing(back, row)} "
             "(each earlier than the row before); sort the file or fix the clock"
+        )
+
+
+def check_sample_period(period: float, file: str) -> None:
+    """A log sampled more slowly than MAX_SAMPLE_PERIOD_S cannot show the hydraulics (their time constants
+    are seconds); the commonest cause is a time column in milliseconds read as seconds."""
+    if period > MAX_SAMPLE_PERIOD_S:
+        raise LogError(
+            f"{file}: rows are {period:g} s apart; the hydraulics change within seconds and drilldiag "
+            f"diagnoses logs sampled every {MAX_SAMPLE_PERIOD_S:g} s or faster. If column {columns.TIME} is "
+            'in milliseconds, say so in a mapping file: time_s = { from = "...", unit = "ms" }'
         )
 
 
@@ -263,12 +277,16 @@ def resample(
     so that the gap rules below bridge or split them like any other gap.
     """
     t = frame[columns.TIME].to_numpy(dtype=float)
-    n_grid = int(np.floor((t[-1] - t[0]) / period + 1e-9)) + 1
-    if n_grid > max(20 * len(t), 1_000_000):
+    with np.errstate(over="ignore"):  # a float first: a wild last time stamp gives inf, not an int overflow
+        grid_steps = (t[-1] - t[0]) / period
+    if not grid_steps < max(20 * len(t), 1_000_000):
+        widest = int(np.argmax(np.diff(t)))
         raise LogError(
             f"{file}: sampling is too irregular to put on one grid: median step {period:g} s over "
-            f"{t[-1] - t[0]:g} s would give {n_grid} samples from {len(t)} rows"
+            f"{t[-1] - t[0]:g} s would give {grid_steps + 1:.3g} samples from {len(t)} rows (the widest step "
+            f"is from t = {t[widest]:g} s to {t[widest + 1]:g} s)"
         )
+    n_grid = int(np.floor(grid_steps + 1e-9)) + 1
     grid = t[0] + period * np.arange(n_grid)
     right = np.clip(np.searchsorted(t, grid, side="left"), 1, len(t) - 1)
     nearest = np.where(np.abs(t[right - 1] - grid) <= np.abs(t[right] - grid), right - 1, right)

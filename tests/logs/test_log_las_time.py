@@ -152,3 +152,19 @@ def test_flow_out_in_percent_of_span_needs_the_span(tmp_log):
         parse_mapping({"columns": {"q_c_lpm": {"from": "FLOWOUT", "unit": "gpm", "span_lpm": 4000}}}, "r")
     with pytest.raises(ConfigError, match="positive number"):
         parse_mapping({"columns": {"q_c_lpm": {"from": "FLOWOUT", "unit": "%", "span_lpm": -1}}}, "r")
+
+
+def test_time_in_milliseconds_read_as_seconds_is_refused(tmp_log):
+    frame = canonical_frame(n=50)
+    frame["time_s"] *= 1000.0  # a 10 Hz log's time in ms, declared as nothing (seconds)
+    with pytest.raises(LogError, match=r"rows are 100 s apart.*sampled every 20 s or faster.*unit = \"ms\""):
+        read_log(tmp_log(frame))
+    frame["time_s"] /= 5.0  # 20 s: the slowest accepted
+    assert read_log(tmp_log(frame)).sample_period_s == 20.0
+
+
+def test_wild_last_time_stamp_is_a_plain_error(tmp_log):
+    frame = canonical_frame(n=100)
+    frame.loc[99, "time_s"] = 1e308
+    with pytest.raises(LogError, match=r"too irregular.*widest step is from t = 9\.8 s to 1e\+308 s"):
+        read_log(tmp_log(frame))
