@@ -329,9 +329,7 @@ def bridge_and_split(
     t = frame[columns.TIME].to_numpy(dtype=float)
     missing_runs = true_runs(missing)
     short = [
-        (a, b)
-        for a, b in missing_runs
-        if a > 0 and b < n and (b - a) * period <= limit_s + 1e-9 * period
+        (a, b) for a, b in missing_runs if a > 0 and b < n and (b - a) * period <= limit_s + 1e-9 * period
     ]
     long = [(a, b) for a, b in missing_runs if (a, b) not in set(short)]
 
