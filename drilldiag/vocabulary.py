@@ -44,11 +44,15 @@ TYPE_LABELS: dict[str, str] = {
     "pack_off": "pack-off",
 }
 UNIT_LABELS: dict[str, str] = {"lpm": "L/min", "fraction": "of nozzle area", "bar": "bar", "": ""}
+#: The detectors as reports, plots and the dashboard name them.
 DETECTOR_LABELS: dict[str, str] = {
-    "t": "multivariate t-GLRT (whitened)",
-    "gaussian": "Gaussian GLRT (baseline)",
-    "univariate": "univariate Gaussian GLRTs",
+    "t": "t-GLRT (whitened)",
+    "gaussian": "Gaussian GLRT (raw)",
+    "univariate": "univariate Gaussian",
 }
+#: The statistic each detector alarms on: the key of its threshold in a calibration, and (with "g_")
+#: its column in a diagnosis's statistics; the univariate detector has one per channel ("det_uni_<channel>").
+DETECTION_STATISTICS: dict[str, str] = {"t": "det_t", "gaussian": "det_gauss", "univariate": "det_uni"}
 
 
 def type_label(kind: str) -> str:

@@ -10,7 +10,8 @@ import pandas as pd
 
 from drilldiag.evaluation import aggregate, metrics
 from drilldiag.evaluation.records import FullRun
-from drilldiag.evaluation.text import DETECTOR_NAMES, number
+from drilldiag.evaluation.text import number
+from drilldiag.vocabulary import DETECTOR_LABELS
 
 #: Two detectors' P_D closer than this are called a tie.
 TIE = 0.02
@@ -19,7 +20,7 @@ TIE = 0.02
 def _who(row) -> str:
     """Whose false alarms a row of the false-alarm table counts."""
     if row.source == "statistic":
-        return DETECTOR_NAMES[row.detector] + " (its statistic)"
+        return DETECTOR_LABELS[row.detector] + " (its statistic)"
     return f"the Diagnoser's own events ({FullRun.parse(row.variant).name})"
 
 
@@ -66,7 +67,7 @@ def _equal_rate_claims(eq: pd.DataFrame) -> list[str]:
     """Is the t-GLRT superior to the Gaussian baselines at equal measured false-alarm rate?"""
     lines = []
     for rate, sub in eq.groupby("rate_at_most") if not eq.empty else []:
-        parts = ", ".join(f"{DETECTOR_NAMES[r.detector]} {number(r.p_d_all)}" for r in sub.itertuples())
+        parts = ", ".join(f"{DETECTOR_LABELS[r.detector]} {number(r.p_d_all)}" for r in sub.itertuples())
         t_row, others = sub[sub["detector"] == "t"], sub[sub["detector"] != "t"]
         if t_row.empty or others.empty or not others["p_d_all"].notna().any():
             continue

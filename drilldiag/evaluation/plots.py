@@ -14,8 +14,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from drilldiag.evaluation.records import FullRun
-from drilldiag.evaluation.text import DETECTOR_NAMES
-from drilldiag.vocabulary import INCIDENT_TYPES
+from drilldiag.vocabulary import DETECTOR_LABELS, INCIDENT_TYPES
 
 #: One colour per detector in every plot.
 COLOURS = {"t": "tab:blue", "gaussian": "tab:orange", "univariate": "tab:green"}
@@ -71,7 +70,7 @@ def plot_detection(tables: dict[str, pd.DataFrame], path: Path, images: list[Pat
     for ax, kind in zip(axes[0], types, strict=True):
         for detector, d in det[det["type"] == kind].groupby("detector", sort=False):
             ax.plot(
-                d["magnitude"], d["p_d"], "o-", color=COLOURS.get(detector), label=DETECTOR_NAMES[detector]
+                d["magnitude"], d["p_d"], "o-", color=COLOURS.get(detector), label=DETECTOR_LABELS[detector]
             )
         for name, d in runs[runs["type"] == kind].groupby("variant", sort=False) if not runs.empty else []:
             run = FullRun.parse(name)
@@ -156,7 +155,11 @@ def plot_roc(roc: pd.DataFrame, path: Path, images: list[Path]) -> None:
         curve = curve.sort_values("factor")
         rate = curve["false_alarms_per_hour"].clip(lower=1e-2)
         ax.plot(
-            rate, curve["p_d_all"], "-", color=COLOURS.get(detector), label=DETECTOR_NAMES.get(detector, name)
+            rate,
+            curve["p_d_all"],
+            "-",
+            color=COLOURS.get(detector),
+            label=DETECTOR_LABELS.get(detector, name),
         )
         at_h = int((curve["factor"] - 1.0).abs().argmin())
         ax.plot(rate.iloc[at_h], curve["p_d_all"].iloc[at_h], "o", color=COLOURS.get(detector))

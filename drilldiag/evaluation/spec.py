@@ -10,7 +10,6 @@ and the detection variants (detector × threshold method); ``[detectability]`` t
 from __future__ import annotations
 
 import itertools
-import tomllib
 from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
@@ -19,6 +18,7 @@ from typing import Any
 from drilldiag.errors import ConfigError, DrilldiagError
 from drilldiag.evaluation.records import FullRun
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.tomlfile import parse_toml, read_toml
 from drilldiag.vocabulary import DETECTORS, INCIDENT_TYPES, THRESHOLD_METHODS
 
 BUNDLED = ("small", "full")
@@ -265,14 +265,9 @@ def load_spec(name_or_path: str | Path | None = None) -> EvaluationSpec:
     name_or_path = name_or_path or "full"
     if str(name_or_path) in BUNDLED:
         ref = resources.files("drilldiag.evaluation") / "specs" / f"{name_or_path}.toml"
-        text, source = ref.read_text(encoding="utf-8"), f"bundled spec '{name_or_path}'"
-    else:
-        path = Path(name_or_path)
-        if not path.is_file():
-            raise ConfigError(f"evaluation spec {path}: no such file (bundled specs: {', '.join(BUNDLED)})")
-        text, source = path.read_text(encoding="utf-8"), str(path)
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML ({exc})") from exc
-    return parse_spec(doc, source)
+        source = f"bundled spec '{name_or_path}'"
+        return parse_spec(parse_toml(ref.read_text(encoding="utf-8"), source, "evaluation spec"), source)
+    path = Path(name_or_path)
+    if not path.is_file():
+        raise ConfigError(f"evaluation spec {path}: no such file (bundled specs: {', '.join(BUNDLED)})")
+    return parse_spec(read_toml(path, "evaluation spec"), str(path))

@@ -7,13 +7,6 @@ import math
 import numpy as np
 import pandas as pd
 
-#: The detectors as the report's plots and sentences name them.
-DETECTOR_NAMES = {
-    "t": "t-GLRT (whitened)",
-    "gaussian": "Gaussian GLRT (raw)",
-    "univariate": "univariate Gaussian",
-}
-
 
 def number(x, digits: int = 3) -> str:
     """A table cell or a number in a sentence: "–" for none or NaN, powers of ten when very small or large."""

@@ -44,6 +44,7 @@ from drilldiag.logs.reader import read_log
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.simulate.scenario import Incident, NoiseSettings, Scenario
+from drilldiag.vocabulary import DETECTION_STATISTICS
 
 #: Choke set-point moves ramp over this time (the MPD operator types a new set-point; the controller
 #: then follows at its own speed).
@@ -51,9 +52,6 @@ CHOKE_MOVE_RAMP_S = 10.0
 #: The quantile of g over the calibration interval at which the extremal index θ is estimated: the
 #: threshold itself is (nearly) never reached there, so θ is taken from the upper tail that is.
 EXTREMAL_INDEX_QUANTILE = 0.99
-#: Statistic (Diagnosis.statistics column, Calibration threshold key) of the multivariate detectors.
-STATISTIC = {"t": "det_t", "gaussian": "det_gauss"}
-UNIVARIATE_PREFIX = "det_uni_"
 
 
 def _breakpoints(start: float, changes: list[dict], value_key: str, ramp_of) -> tuple:
@@ -113,12 +111,13 @@ def normalised_statistic(diagnosis: Diagnosis, calibration, detector: str, p_fa:
         return calibration.thresholds[key] if p_fa is None else calibration.weibull[key].threshold(p_fa)
 
     if detector == "univariate":
-        keys = [k for k in calibration.thresholds if k.startswith(UNIVARIATE_PREFIX)]
+        prefix = DETECTION_STATISTICS["univariate"] + "_"
+        keys = [k for k in calibration.thresholds if k.startswith(prefix)]
         ratio = np.column_stack([stats[f"g_{k}"].to_numpy(dtype=float) / limit(k) for k in keys])
         all_nan = np.all(np.isnan(ratio), axis=1)
         r = np.where(all_nan, np.nan, np.nanmax(np.where(np.isnan(ratio), -np.inf, ratio), axis=1))
     else:
-        key = STATISTIC[detector]
+        key = DETECTION_STATISTICS[detector]
         r = stats[f"g_{key}"].to_numpy(dtype=float) / limit(key)
     r = r.copy()
     r[~np.asarray(diagnosis.monitoring, dtype=bool)] = np.nan

@@ -22,7 +22,7 @@ from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.front_end import DETECTION_CHANNELS, FLOW_CHANNEL, FrontEndTrace
 from drilldiag.pipeline.statistics import window_lengths
-from drilldiag.vocabulary import LOCALIZED_TYPES, REFERENCE_FLOW_LPM
+from drilldiag.vocabulary import DETECTION_STATISTICS, LOCALIZED_TYPES, REFERENCE_FLOW_LPM
 from drilldiag.well import WellConfig
 
 STEP_RESPONSE_LENGTH = 8
@@ -96,7 +96,7 @@ class Judge:
     @property
     def detection_name(self) -> str:
         """The statistic the chosen detector alarms on: det_t, det_gauss or det_uni (one per channel)."""
-        return {"t": "det_t", "gaussian": "det_gauss", "univariate": "det_uni"}[self.s.detector]
+        return DETECTION_STATISTICS[self.s.detector]
 
     @property
     def localization_name(self) -> str:

@@ -16,6 +16,7 @@ from drilldiag.evaluation.report import ReportMeta, write_report
 from drilldiag.evaluation.scenarios import all_runs, run_key
 from drilldiag.evaluation.spec import load_spec
 from drilldiag.pipeline.results import Diagnosis
+from drilldiag.vocabulary import DETECTION_STATISTICS
 
 RATE_HZ = 10.0
 CHANNELS = ("theta_d", "theta_b", "theta_a", "dq_hat")
@@ -60,7 +61,8 @@ class FakeDiagnoser:
 
         stats = {f"g_{k}": trace(n) for k, n in NOISE.items()}
         stats.update({f"g_det_uni_{c}": trace(1.3) for c in CHANNELS})
-        key = trial.STATISTIC.get(self.settings.detector, "det_t")
+        detector = self.settings.detector
+        key = "det_t" if detector == "univariate" else DETECTION_STATISTICS[detector]
         alarm = stats[f"g_{key}"] > calibration.thresholds[key]
         kind = incident["type"] if incident else "washout"
         types = np.where(alarm, kind, "")
