@@ -25,7 +25,7 @@ $(STAMP): pyproject.toml
 	[ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); $(APT) update -qq && \
 	  $(APT) install -y -qq python3-venv && $(PYTHON) -m venv $(VENV); }
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -e '.[app,evaluate,test]'
 	touch $(STAMP)
 
 # Debian's chromium + chromium-driver serve the browser tests (a test tool's own browser download

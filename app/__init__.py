@@ -1,4 +1,7 @@
-"""drilldiag dashboard: ``create_app()`` builds the Dash app (review, tuning and schematic views)."""
+"""drilldiag dashboard: ``create_app()`` builds the Dash app (review, tuning and schematic views).
+
+Installed as ``drilldiag_app`` (the folder is app/ in the repository; the ``app`` extra holds its
+dependencies: ``pip install 'drilldiag[app]'``)."""
 
 from __future__ import annotations
 
@@ -9,9 +12,8 @@ import dash
 import diskcache
 from dash import DiskcacheManager
 
-from app.callbacks import register_callbacks
-from app.engine import Core, Engine
-from app.layout import build_layout
+from .engine import Core, Engine
+from .views.page import build_layout, register_callbacks
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_SAMPLE_DIR = REPO_ROOT / "sample_data"

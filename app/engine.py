@@ -5,7 +5,8 @@ Only ids and settings travel to the browser; the logs and diagnoses stay here, i
 and the core's code, so every worker process (and the background-callback processes) shares them and
 two sessions never mix: a session only ever holds the keys of what it asked for.
 
-``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods.
+``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods. The
+callbacks reach the core only through :class:`Engine`.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import diskcache
 import numpy as np
 
 import drilldiag
-from drilldiag.errors import DrilldiagError, LogError
+from drilldiag.errors import CalibrationError, DrilldiagError, LogError
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -44,13 +45,17 @@ class Core(Protocol):
 
     def diagnose(
         self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
-    ) -> tuple[Diagnosis, dict[str, tuple[float, float]] | None]: ...
+    ) -> tuple[Diagnosis, dict[str, tuple[float, float]]]:
+        """The diagnosis and the calibration's ``h0_band`` record {estimate column: (mean, σ) under H0}."""
+        ...
 
     def fit_weibull(self, g: np.ndarray) -> Any:
         """An object with scale α, shape β, threshold(p) and sf(h) (eq. 23-25)."""
         ...
 
-    def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Sorted positive g and their plotting positions on the Weibull scale, ln(−ln(1 − F))."""
+        ...
 
     def false_alarm_rates(
         self, p_fa: float, sample_rate_hz: float, window: int, g_h0: np.ndarray, h: float
@@ -72,12 +77,12 @@ class DrilldiagCore:
 
     def diagnose(
         self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
-    ) -> tuple[Diagnosis, dict[str, tuple[float, float]] | None]:
+    ) -> tuple[Diagnosis, dict[str, tuple[float, float]]]:
         from drilldiag.pipeline.diagnoser import Diagnoser
 
         diagnoser = Diagnoser(self.well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
-        return diagnoser.run(log, calibration), _calibration_band(calibration)
+        return diagnoser.run(log, calibration), calibration.h0_band
 
     def fit_weibull(self, g: np.ndarray) -> Any:
         from drilldiag.detection.thresholds import fit_weibull
@@ -85,11 +90,11 @@ class DrilldiagCore:
         return fit_weibull(g)
 
     def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Sorted g and plotting positions F (the core gives ln g and ln(−ln(1−F)))."""
+        """Sorted g (the core gives ln g; the plot's log axis wants g) and the core's ln(−ln(1−F))."""
         from drilldiag.detection.thresholds import probability_plot
 
         plot = probability_plot(g)
-        return np.exp(plot.x), -np.expm1(-np.exp(plot.y))
+        return np.exp(plot.x), plot.y
 
     def false_alarm_rates(
         self, p_fa: float, sample_rate_hz: float, window: int, g_h0: np.ndarray, h: float
@@ -107,27 +112,17 @@ class DrilldiagCore:
         return float(empirical_exceedance(g, h))
 
 
-def _calibration_band(calibration: Any, spread: float = 3.0) -> dict[str, tuple[float, float]] | None:
-    """H0 band mean ± 3σ of each estimate from the Calibration's ``h0_band`` {column: (mean, σ)}."""
-    band = getattr(calibration, "h0_band", None)
-    if not band:
-        return None
-    return {k: (mean - spread * sd, mean + spread * sd) for k, (mean, sd) in band.items()}
-
-
-def band_from_interval(
-    diagnosis: Diagnosis, interval_s: tuple[float, float], spread: float = 3.0
-) -> dict[str, tuple[float, float]]:
-    """H0 band mean ± 3σ of each estimate over the calibration interval (used when the core gives none)."""
-    inside = (diagnosis.time_s >= interval_s[0]) & (diagnosis.time_s < interval_s[1])
-    band = {}
-    for col in diagnosis.estimates.columns:
-        values = diagnosis.estimates[col].to_numpy(float)[inside]
-        values = values[np.isfinite(values)]
-        if values.size > 1:
-            mean, sd = float(values.mean()), float(values.std(ddof=1))
-            band[col] = (mean - spread * sd, mean + spread * sd)
-    return band
+def check_calibration_interval(log: Log, interval_s: tuple[float, float]) -> tuple[float, float]:
+    """The H0 interval as floats, by the rule Diagnoser.calibrate applies: start ≥ the first sample, end
+    after start and at most one sample period past the last sample."""
+    start_s, end_s = (float(v) for v in interval_s)
+    t = log.time_s
+    if not (end_s > start_s and start_s >= t[0] - 1e-9 and end_s <= t[-1] + log.sample_period_s + 1e-9):
+        raise CalibrationError(
+            f"calibration interval {start_s:g}-{end_s:g} s must lie inside the log "
+            f"({t[0]:g}-{t[-1] + log.sample_period_s:g} s) with start before end"
+        )
+    return start_s, end_s
 
 
 @dataclass(frozen=True)
@@ -157,14 +152,20 @@ class RunResult:
     interval_s: tuple[float, float]
     settings: DiagnoserSettings
     diagnosis: Diagnosis
-    band: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: The calibration's record {estimate column: (mean, σ) under H0}; figures draw the band from it.
+    h0_band: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
-def core_fingerprint() -> str:
-    """Identity of the installed core code: a cached diagnosis from other code is never served."""
-    root = Path(drilldiag.__file__).parent
-    files = sorted(root.rglob("*.py")) + sorted(root.rglob("*.toml"))
-    return _digest(*(f"{p.relative_to(root)}:{p.stat().st_size}:{p.stat().st_mtime_ns}" for p in files))
+def code_fingerprint() -> str:
+    """Identity of the installed core and dashboard code (the cached RunResult is the dashboard's type):
+    a cached diagnosis from other code is never served."""
+    parts = []
+    for root in (Path(drilldiag.__file__).parent, Path(__file__).parent):
+        files = sorted(root.rglob("*.py")) + sorted(root.rglob("*.toml"))
+        parts += [
+            f"{root.name}/{p.relative_to(root)}:{p.stat().st_size}:{p.stat().st_mtime_ns}" for p in files
+        ]
+    return _digest(*parts)
 
 
 def _digest(*parts: bytes | str) -> str:
@@ -204,7 +205,7 @@ class Engine:
         self.core = core or DrilldiagCore(self.well)
         self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
         self._memory = _Memory()
-        self._code = core_fingerprint()
+        self._code = code_fingerprint()
 
     # -- logs ------------------------------------------------------------------------------------------
     def cases(self) -> list[Case]:
@@ -304,17 +305,12 @@ class Engine:
             return key
         progress("Reading the log")
         log = self.log(log_id)
-        t = log.time_s
-        if not (t[0] <= interval_s[0] < interval_s[1] <= t[-1]):
-            raise DrilldiagError(
-                f"calibration interval {interval_s[0]:g}-{interval_s[1]:g} s must lie inside the log "
-                f"({t[0]:g}-{t[-1]:g} s) with start before end"
-            )
+        # The one call site of the interval rule: swap for drilldiag.pipeline.calibration's
+        # check_calibration_interval when the core has it.
+        check_calibration_interval(log, interval_s)
         progress("Calibrating on the H0 interval and running the diagnosis")
-        diagnosis, band = self.core.diagnose(log, interval_s, settings)
-        if band is None:
-            band = band_from_interval(diagnosis, interval_s)
-        self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, band))
+        diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
+        self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band)))
         return key
 
     def warm(self, settings: DiagnoserSettings | None = None) -> list[str]:
@@ -356,3 +352,15 @@ class Engine:
             return WeibullFits(fit_in(result.interval_s), fit_in(h1_interval_s))
 
         return self._memory.get(f"weibull:{key}:{column}:{h1_interval_s}", fit)
+
+    # -- threshold tuning (eq. 23-25): the core's helpers, for the tuning read-outs -------------------
+    def probability_plot(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.core.probability_plot(g)
+
+    def false_alarm_rates(
+        self, p_fa: float, sample_rate_hz: float, window: int, g_h0: np.ndarray, h: float
+    ) -> tuple[float, float | None]:
+        return self.core.false_alarm_rates(p_fa, sample_rate_hz, window, g_h0, h)
+
+    def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
+        return self.core.empirical_exceedance(g, h)

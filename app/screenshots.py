@@ -1,6 +1,6 @@
 """Screenshots of each view for the docs, over the real core and a bundled case, in headless Chromium.
 
-    .venv/bin/python -m app.screenshots docs/img [CASE]     (default case: washout)
+    .venv/bin/python -m drilldiag_app.screenshots docs/img [CASE]     (default case: washout)
 
 Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png and dashboard_schematic.png.
 Needs the test extras (selenium) and Debian's chromium + chromium-driver (``make browser``).
@@ -51,7 +51,10 @@ def main(argv: list[str]) -> int:
     from selenium.webdriver.common.by import By
     from werkzeug.serving import make_server
 
-    from app import create_app
+    from . import create_app
+    from .views.schematic.ids import SchematicIds
+    from .views.settings.ids import SettingsIds
+    from .views.tuning.ids import TuningIds
 
     out = Path(argv[0] if argv else "docs/img")
     case = argv[1] if len(argv) > 1 else "washout"
@@ -69,17 +72,17 @@ def main(argv: list[str]) -> int:
         _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".case button"), pause=3)
         driver.save_screenshot(str(out / "dashboard_landing.png"))
         driver.get(f"{url}?log={case}")
-        _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, "run-status").text, pause=4)
+        _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, SettingsIds.RUN_STATUS).text, pause=4)
         driver.save_screenshot(str(out / "dashboard_review.png"))
         rows = driver.find_elements(By.CSS_SELECTOR, ".event-row")
         if rows:
             rows[0].click()
             time.sleep(3)
         tab("Tuning")
-        _wait(lambda: driver.find_elements(By.ID, "ro-h"), pause=4)
+        _wait(lambda: driver.find_elements(By.ID, TuningIds.READOUT_H), pause=4)
         driver.save_screenshot(str(out / "dashboard_tuning.png"))
         tab("Schematic")
-        _wait(lambda: "Time" in driver.find_element(By.ID, "schematic-time").text, pause=3)
+        _wait(lambda: "Time" in driver.find_element(By.ID, SchematicIds.TIME_TEXT).text, pause=3)
         driver.save_screenshot(str(out / "dashboard_schematic.png"))
     finally:
         driver.quit()

@@ -1,8 +1,9 @@
-"""Names, units and colours shared by every view, so an event type looks the same everywhere."""
+"""Colours shared by every view, and the display vocabulary of drilldiag.vocabulary set as headings, so an
+event type looks and reads the same in every view, in the CLI and in the report."""
 
 from __future__ import annotations
 
-import math
+from drilldiag.vocabulary import DETECTORS, type_label
 
 #: Okabe-Ito colours (readable with the common colour-vision deficiencies), one per incident type.
 EVENT_COLOURS: dict[str, str] = {
@@ -12,19 +13,30 @@ EVENT_COLOURS: dict[str, str] = {
     "bit_plugging": "#CC79A7",
     "pack_off": "#D55E00",
 }
-EVENT_NAMES: dict[str, str] = {
-    "lost_circulation": "Lost circulation",
-    "washout": "Drillstring washout",
-    "gas_influx": "Gas influx",
-    "bit_plugging": "Bit plugging",
-    "pack_off": "Pack-off",
-}
 UNKNOWN_EVENT_COLOUR = "#7F7F7F"
 MEASURED_COLOUR = "#555555"
 ESTIMATED_COLOUR = "#0072B2"
 BAND_COLOUR = "rgba(0, 114, 178, 0.15)"
 NOT_MONITORING_COLOUR = "rgba(120, 120, 120, 0.12)"
-UNIT_NAMES: dict[str, str] = {"lpm": "L/min", "bar": "bar", "": ""}
+#: The detectors the dashboard offers: the univariate one has a statistic per channel, which the review
+#: and tuning plots do not draw.
+DASHBOARD_DETECTORS: tuple[str, ...] = tuple(d for d in DETECTORS if d != "univariate")
+#: Short names of the drawn detectors' statistics, for legends and the tuning view's choice.
+GLRT_NAMES: dict[str, str] = {"t": "t-GLRT", "gaussian": "Gaussian GLRT"}
+#: Column suffix of each drawn detector's statistic in Diagnosis.statistics (g_det_t, g_loc_gauss, ...).
+STATISTIC_SUFFIXES: dict[str, str] = {"t": "t", "gaussian": "gauss"}
+#: The isolation rules of drilldiag.vocabulary as the settings panel names them.
+ISOLATION_NAMES: dict[str, str] = {"likelihood": "likelihood", "paper": "paper eq. 19"}
+
+
+def statistic_column(stage: str, detector: str) -> str:
+    """The Diagnosis.statistics column of a stage ("det" or "loc") and a drawn detector: g_det_t, ..."""
+    return f"g_{stage}_{STATISTIC_SUFFIXES[detector]}"
+
+
+def heading(text: str) -> str:
+    """A vocabulary label as the start of a sentence or a table cell ("Lost circulation")."""
+    return text[:1].upper() + text[1:]
 
 
 def event_colour(kind: str) -> str:
@@ -32,23 +44,4 @@ def event_colour(kind: str) -> str:
 
 
 def event_name(kind: str) -> str:
-    return EVENT_NAMES.get(kind, kind.replace("_", " ").capitalize() or "Unclassified")
-
-
-def unit_name(unit: str) -> str:
-    return UNIT_NAMES.get(unit, unit)
-
-
-def magnitude(value: float | None, unit: str) -> str:
-    """An event's magnitude with its unit; fractions (e.g. of the bit's nozzle area) as percent."""
-    if value is None or not math.isfinite(value):
-        return "-"
-    if unit == "fraction":
-        return f"{100 * value:.3g} %"
-    return f"{value:.3g} {unit_name(unit)}".strip()
-
-
-def clock(seconds: float) -> str:
-    """hh:mm:ss since the log's start, the way an operator reads a time on the rig."""
-    s = max(0, round(seconds))
-    return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+    return heading(type_label(kind))

@@ -22,10 +22,10 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from drilldiag_app import create_app
+from drilldiag_app.figures import review
+from drilldiag_app.screenshots import chromium_driver
 
-from app import create_app
-from app.figures import review
-from app.screenshots import chromium_driver
 from drilldiag.logs import columns
 from drilldiag.pipeline.settings import DiagnoserSettings
 
@@ -121,7 +121,7 @@ def main() -> None:
         start = time.perf_counter()
         figs = [
             review.measured_figure(log, result.diagnosis),
-            review.parameters_figure(log, result.diagnosis, result.band),
+            review.parameters_figure(log, result.diagnosis, result.h0_band),
             review.statistics_figure(result.diagnosis),
         ]
         builds.append(time.perf_counter() - start)

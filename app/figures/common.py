@@ -11,9 +11,11 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 import plotly.graph_objects as go
 
-from app import style
-from app.downsample import DEFAULT_POINTS, downsample
+from drilldiag.masks import true_runs
 from drilldiag.pipeline.results import Event
+
+from .. import style
+from ..downsample import DEFAULT_POINTS, downsample
 
 SECONDS_PER_MINUTE = 60.0
 TIME_AXIS_TITLE = "Time since log start [min]"
@@ -95,17 +97,10 @@ def event_shapes(events: Iterable[Event]) -> list[dict]:
     ]
 
 
-def runs_of(mask: np.ndarray) -> list[tuple[int, int]]:
-    """[start, stop) index ranges where a boolean mask is True."""
-    padded = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
-    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
-    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
-
-
 def not_monitoring_shapes(time_s: np.ndarray, monitoring: np.ndarray) -> list[dict]:
     """Grey bands where detection was suppressed (pump stopped, observer condition (8) not met, ...)."""
     shapes = []
-    for a, b in runs_of(~np.asarray(monitoring, dtype=bool)):
+    for a, b in true_runs(~np.asarray(monitoring, dtype=bool)):
         shapes.append(
             {
                 "type": "rect",

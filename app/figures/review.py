@@ -7,8 +7,13 @@ import pandas as pd
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from app import style
-from app.figures.common import (
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.results import Diagnosis
+from drilldiag.vocabulary import unit_label
+
+from .. import style
+from .common import (
     TIME_AXIS_TITLE,
     cursor_shape,
     event_legend,
@@ -19,9 +24,6 @@ from app.figures.common import (
     not_monitoring_shapes,
     time_layout,
 )
-from drilldiag.logs import columns
-from drilldiag.logs.log import Log
-from drilldiag.pipeline.results import Diagnosis
 
 #: (measured column, estimate column, row title): Fig. 7, measured against the observer's estimate.
 MEASURED_ROWS = (
@@ -39,12 +41,12 @@ PARAMETER_ROWS = (
     (("theta_c",), "Choke coefficient θ_c [-]"),
 )
 SEGMENT_COLOURS = ("#332288", "#88CCEE", "#44AA99", "#117733", "#999933", "#DDCC77", "#882255", "#AA4499")
-#: (statistic column, label, dash): g(k) traces of Figs. 11-17.
-STATISTIC_ROWS = (
-    ("Detection g_D(k) [-]", (("g_det_t", "t-GLRT"), ("g_det_gauss", "Gaussian GLRT"))),
-    ("Localization g_I(k) [-]", (("g_loc_t", "t-GLRT"), ("g_loc_gauss", "Gaussian GLRT"))),
-)
-STATISTIC_STYLE = {"t-GLRT": ("#000000", None), "Gaussian GLRT": ("#999999", "dot")}
+#: (row title, stage): g(k) of Figs. 11-17, one trace per drawn detector (style.DASHBOARD_DETECTORS).
+STATISTIC_ROWS = (("Detection g_D(k) [-]", "det"), ("Localization g_I(k) [-]", "loc"))
+#: Per detector: (statistic colour, dash, threshold colour).
+STATISTIC_STYLE = {"t": ("#000000", None, "#CC0000"), "gaussian": ("#999999", "dot", "#E88")}
+#: The drawn H0 band: mean ± this many standard deviations of the Calibration's h0_band record.
+H0_BAND_SIGMAS = 3.0
 ROW_HEIGHT = 150
 #: Words naming an incident in a ``ref_`` column (ref_q_loss_lpm, ref_q_washout_lpm, ref_packoff_dp_bar, ...).
 INCIDENT_WORDS = ("loss", "washout", "gas", "influx", "plug", "bit_area", "packoff", "pack_off")
@@ -53,8 +55,17 @@ REFERENCE_COLOURS = ("#D55E00", "#CC79A7", "#009E73", "#E69F00")
 ROW_GAP_PX = 60  # room for a row's time tick labels and the next row's title
 
 
-def _spacing(n_rows: int) -> float:
-    return min(0.3, ROW_GAP_PX / (ROW_HEIGHT * n_rows))
+def _stacked(titles: list[str]) -> go.Figure:
+    """One row per title on a shared time axis, the rows spaced for their tick labels and titles."""
+    n_rows = len(titles)
+    return make_subplots(
+        figure=new_figure(),
+        rows=n_rows,
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=min(0.3, ROW_GAP_PX / (ROW_HEIGHT * n_rows)),
+        subplot_titles=titles,
+    )
 
 
 def _finish(
@@ -81,14 +92,7 @@ def measured_figure(
     cursor_s: float | None = None,
 ) -> go.Figure:
     """Fig. 7: each measured channel against the adaptive observer's estimate, events shaded."""
-    fig = make_subplots(
-        figure=new_figure(),
-        rows=len(MEASURED_ROWS),
-        cols=1,
-        shared_xaxes=True,
-        vertical_spacing=_spacing(len(MEASURED_ROWS)),
-        subplot_titles=[title for _, _, title in MEASURED_ROWS],
-    )
+    fig = _stacked([title for _, _, title in MEASURED_ROWS])
     t = log.time_s
     for row, (measured, estimate, title) in enumerate(MEASURED_ROWS, start=1):
         first = row == 1
@@ -147,7 +151,7 @@ def incident_references(log: Log) -> dict[str, tuple[str, ...]]:
         if not np.isfinite(values).any() or np.nanmax(values) == np.nanmin(values):
             continue
         unit = col.rsplit("_", 1)[-1]
-        groups.setdefault(style.unit_name(REFERENCE_UNITS.get(unit, unit)), []).append(col)
+        groups.setdefault(unit_label(REFERENCE_UNITS.get(unit, unit)), []).append(col)
     return {unit: tuple(cols) for unit, cols in groups.items()}
 
 
@@ -161,13 +165,14 @@ def _segment_columns(diagnosis: Diagnosis) -> list[str]:
 def parameters_figure(
     log: Log,
     diagnosis: Diagnosis,
-    band: dict[str, tuple[float, float]],
+    h0_band: dict[str, tuple[float, float]],
     x_range_s: tuple[float, float] | None = None,
     cursor_s: float | None = None,
 ) -> go.Figure:
     """Fig. 8: parameter estimates θ̂ with their H0 band; Fig. 9: ``ref_`` channels as "actual incident".
 
-    ``band`` maps an estimate column to its (low, high) range under H0 (the calibration interval).
+    ``h0_band`` is the Calibration's record {estimate column: (mean, σ) under H0}; the band drawn is
+    mean ± H0_BAND_SIGMAS·σ.
     """
     rows: list[tuple[tuple[str, ...], str]] = [
         (cols, title) for cols, title in PARAMETER_ROWS if cols[0] in diagnosis.estimates
@@ -177,14 +182,7 @@ def parameters_figure(
         rows.insert(3, (tuple(segments), "Annulus segment friction θ_a,i [bar @ 1000 L/min]"))
     for unit, refs in incident_references(log).items():
         rows.append((refs, f"Actual incident (reference, not used by the diagnosis) [{unit}]"))
-    fig = make_subplots(
-        figure=new_figure(),
-        rows=len(rows),
-        cols=1,
-        shared_xaxes=True,
-        vertical_spacing=_spacing(len(rows)),
-        subplot_titles=[title for _, title in rows],
-    )
+    fig = _stacked([title for _, title in rows])
     t = diagnosis.time_s
     bands: list[dict] = []
     for row, (cols, title) in enumerate(rows, start=1):
@@ -212,11 +210,16 @@ def parameters_figure(
                 row=row,
                 col=1,
             )
-            if col in band:
+            if col in h0_band:
+                mean, sd = h0_band[col]
                 single = len(cols) == 1
                 bands.append(
                     band_shape(
-                        row, *band[col], style.BAND_COLOUR if single else colour, 1 if single else 0.12
+                        row,
+                        mean - H0_BAND_SIGMAS * sd,
+                        mean + H0_BAND_SIGMAS * sd,
+                        style.BAND_COLOUR if single else colour,
+                        1 if single else 0.12,
                     )
                 )
         unit = title[title.rfind("[") :] if "[" in title else ""
@@ -224,33 +227,24 @@ def parameters_figure(
     return _finish(fig, diagnosis, len(rows), x_range_s, cursor_s, tuple(bands))
 
 
-def _threshold_for(thresholds: dict[str, float], column: str) -> float | None:
-    """h for a statistic column g_det_t etc., keyed by the column or without its g_ (det_t)."""
-    for key in (column, column.removeprefix("g_")):
-        if key in thresholds:
-            return thresholds[key]
-    return None
+def threshold_for(thresholds: dict[str, float], column: str) -> float | None:
+    """h of a statistic column (g_det_t, ...): the core keys its thresholds without the g_ (det_t)."""
+    return thresholds.get(column.removeprefix("g_"))
 
 
 def statistics_figure(
     diagnosis: Diagnosis, x_range_s: tuple[float, float] | None = None, cursor_s: float | None = None
 ) -> go.Figure:
     """Figs. 11-17: g(k) for detection and for localization against their thresholds h, t and Gaussian."""
-    fig = make_subplots(
-        figure=new_figure(),
-        rows=len(STATISTIC_ROWS),
-        cols=1,
-        shared_xaxes=True,
-        vertical_spacing=_spacing(len(STATISTIC_ROWS)),
-        subplot_titles=[title for title, _ in STATISTIC_ROWS],
-    )
+    fig = _stacked([title for title, _ in STATISTIC_ROWS])
     t = diagnosis.time_s
     span = [minutes(float(t[0])), minutes(float(t[-1]))]
-    for row, (title, traces) in enumerate(STATISTIC_ROWS, start=1):
-        for column, label in traces:
+    for row, (title, stage) in enumerate(STATISTIC_ROWS, start=1):
+        for detector in style.DASHBOARD_DETECTORS:
+            column, label = style.statistic_column(stage, detector), style.GLRT_NAMES[detector]
             if column not in diagnosis.statistics:
                 continue
-            colour, dash = STATISTIC_STYLE[label]
+            colour, dash, threshold_colour = STATISTIC_STYLE[detector]
             fig.add_trace(
                 line(
                     t,
@@ -265,7 +259,7 @@ def statistics_figure(
                 row=row,
                 col=1,
             )
-            h = _threshold_for(diagnosis.thresholds, column)
+            h = threshold_for(diagnosis.thresholds, column)
             if h is not None:
                 fig.add_trace(
                     go.Scatter(
@@ -273,11 +267,7 @@ def statistics_figure(
                         y=[h, h],
                         mode="lines",
                         name=f"Threshold h ({label})",
-                        line={
-                            "color": "#CC0000" if label == "t-GLRT" else "#E88",
-                            "width": 1.5,
-                            "dash": "dash",
-                        },
+                        line={"color": threshold_colour, "width": 1.5, "dash": "dash"},
                         legendgroup=f"h-{label}",
                         showlegend=row == 1,
                         hovertemplate=f"threshold h = {h:.4g}<extra>{label}</extra>",

@@ -12,9 +12,11 @@ from dataclasses import dataclass
 
 import plotly.graph_objects as go
 
-from app import style
-from app.figures.common import new_figure
+from drilldiag.vocabulary import format_magnitude
 from drilldiag.well import WellConfig
+
+from .. import style
+from .common import new_figure
 
 PIPE_Y = 1.0
 ANNULUS_Y = 0.0
@@ -42,7 +44,7 @@ class SchematicState:
         if self.position:
             text += f" at position {self.position}"
         if self.magnitude is not None:
-            text += f", magnitude {style.magnitude(self.magnitude, self.magnitude_unit)}"
+            text += f", magnitude {format_magnitude(self.magnitude, self.magnitude_unit)}"
         return text
 
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import plotly.graph_objects as go
 
-from app.figures.common import line, minutes, new_figure, time_layout
+from .common import line, minutes, new_figure, time_layout
 
 H0_COLOUR = "#0072B2"
 H1_COLOUR = "#D55E00"
@@ -22,10 +22,11 @@ TAIL_KEPT = 100
 
 @dataclass(frozen=True)
 class ProbabilityPoints:
-    """Sorted g values and their plotting positions F (empirical CDF) for one interval."""
+    """Sorted g values and their plotting positions on the Weibull scale, y = ln(−ln(1 − F)), as the core's
+    probability plot gives them (F the empirical CDF), for one interval."""
 
     g: np.ndarray
-    F: np.ndarray
+    y: np.ndarray
     label: str
 
 
@@ -38,6 +39,7 @@ class FittedLine:
 
 
 def weibull_y(F: np.ndarray | float) -> np.ndarray:
+    """A probability on the Weibull axis (for the tick marks; the samples arrive on that scale)."""
     return np.log(-np.log1p(-np.asarray(F, dtype=float)))
 
 
@@ -48,7 +50,7 @@ def thin(points: ProbabilityPoints) -> ProbabilityPoints:
         return points
     body = np.linspace(0, n - TAIL_KEPT - 1, MAX_MARKERS - TAIL_KEPT).astype(int)
     keep = np.unique(np.concatenate([body, np.arange(n - TAIL_KEPT, n)]))
-    return ProbabilityPoints(points.g[keep], points.F[keep], points.label)
+    return ProbabilityPoints(points.g[keep], points.y[keep], points.label)
 
 
 def threshold_line_vertical(h: float) -> dict:
@@ -92,14 +94,14 @@ def weibull_figure(
         lo, hi = min(lo, h), max(hi, h)
     grid = np.geomspace(lo / 1.5, hi * 1.5, 60)
     # The y range follows the samples, so a fitted line extrapolated far below them cannot squash them.
-    y_data = np.concatenate([weibull_y(p.F) for p, _ in samples] + [np.array([-1.0, 1.0])])
+    y_data = np.concatenate([p.y for p, _ in samples] + [np.array([-1.0, 1.0])])
     y_range = [float(np.min(y_data)) - 0.3, float(np.max(y_data)) + 0.3]
     for (points, fit), colour in zip(samples, colours, strict=False):
         shown = thin(points)
         fig.add_trace(
             go.Scatter(
                 x=shown.g,
-                y=weibull_y(shown.F),
+                y=shown.y,
                 mode="markers",
                 name=f"{points.label}: samples",
                 marker={"color": colour, "size": 5, "opacity": 0.6},

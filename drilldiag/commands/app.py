@@ -6,6 +6,12 @@ import argparse
 import threading
 from pathlib import Path
 
+from drilldiag.errors import DrilldiagError
+
+#: What the dashboard needs beyond the core: the `app` extra of pyproject.toml, and the package itself.
+APP_EXTRA_MODULES = ("dash", "plotly", "diskcache", "multiprocess", "psutil", "drilldiag_app")
+INSTALL_HINT = "pip install 'drilldiag[app]' (or make run, from the repository)"
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
@@ -31,10 +37,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    # Dash is imported here, not at module level: the core and the other commands never need it.
-    from app import create_app
+def load_dashboard():
+    """``drilldiag_app.create_app``; without the `app` extra, a DrilldiagError that says what to install
+    (the CLI prints it and exits 2)."""
+    # Imported here, not at module level: the core and the other commands never need Dash.
+    try:
+        from drilldiag_app import create_app
+    except ModuleNotFoundError as exc:
+        if (exc.name or "").split(".")[0] not in APP_EXTRA_MODULES:
+            raise
+        raise DrilldiagError(
+            f"the dashboard needs packages that are not installed (no module named '{exc.name}'): "
+            f"{INSTALL_HINT}"
+        ) from None
+    return create_app
 
+
+def run(args: argparse.Namespace) -> int:
+    create_app = load_dashboard()
     app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir)
     if not args.no_warm:
         # Cached per (log, interval, settings) on disk: after the first start, warming is instant.

@@ -156,12 +156,15 @@ class FakeCore:
             g[f"g_{stage}_t"] = _moving_glrt(z, window)
             g[f"g_{stage}_gauss"] = 1.3 * g[f"g_{stage}_t"]
         statistics = pd.DataFrame(g)
+        # Keyed as the core keys Calibration.thresholds: the statistic's column without its g_.
         thresholds = {}
         for col in statistics:
             p_fa = settings.p_fa_detection if "_det_" in col else settings.p_fa_localization
-            thresholds[col] = self.fit_weibull(statistics[col].to_numpy()[h0]).threshold(p_fa)
-        key = "g_det_t" if settings.detector == "t" else "g_det_gauss"
-        alarm = np.nan_to_num(statistics[key].to_numpy()) > thresholds[key]
+            thresholds[col.removeprefix("g_")] = self.fit_weibull(statistics[col].to_numpy()[h0]).threshold(
+                p_fa
+            )
+        key = "det_t" if settings.detector == "t" else "det_gauss"
+        alarm = np.nan_to_num(statistics[f"g_{key}"].to_numpy()) > thresholds[key]
         events, kinds, positions = [], np.full(t.size, "", dtype=object), np.zeros(t.size, int)
         padded = np.concatenate([[False], alarm, [False]]).astype(int)
         edges = np.flatnonzero(np.diff(padded))
@@ -182,7 +185,12 @@ class FakeCore:
             rig_state=np.full(t.size, "drilling", dtype=object),
             events=tuple(events),
             settings=settings.to_dict(),
-        ), None
+        ), self._h0_band(estimates, h0)
+
+    @staticmethod
+    def _h0_band(estimates: pd.DataFrame, h0: np.ndarray) -> dict[str, tuple[float, float]]:
+        """Calibration.h0_band as the core records it: (mean, σ) of each estimate over the H0 rows."""
+        return {c: (float(np.nanmean(v[h0])), float(np.nanstd(v[h0]))) for c, v in estimates.items()}
 
     def fit_weibull(self, g: np.ndarray) -> FakeWeibull:
         g = g[np.isfinite(g) & (g > 0)]
@@ -190,8 +198,10 @@ class FakeCore:
         return FakeWeibull(float(scale), float(shape))
 
     def probability_plot(self, g: np.ndarray):
+        """Sorted g and ln(−ln(1 − F)), as the core's probability plot gives them."""
         g = np.sort(g[np.isfinite(g) & (g > 0)])
-        return g, (np.arange(1, g.size + 1) - 0.3) / (g.size + 0.4)
+        F = (np.arange(1, g.size + 1) - 0.3) / (g.size + 0.4)
+        return g, np.log(-np.log1p(-F))
 
     def false_alarm_rates(self, p_fa: float, sample_rate_hz: float, window: int, g_h0, h: float):
         return p_fa * sample_rate_hz * 3600.0 / window, None

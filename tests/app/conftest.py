@@ -12,19 +12,13 @@ import json
 import os
 import shutil
 import socket
-import sys
 import tempfile
 from pathlib import Path
 
 import pytest
-
-# The repository root first: an editable install made before app/__init__.py existed maps `app` as a
-# namespace package, which would hide create_app.
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-
 from app_fakes import FakeCore, write_sample_dir
 
-from app import create_app
+from drilldiag_app import create_app
 
 CHROMIUM = os.environ.get("DRILLDIAG_CHROMIUM", "/usr/bin/chromium")
 CHROMEDRIVER = os.environ.get("DRILLDIAG_CHROMEDRIVER", "/usr/bin/chromedriver")

@@ -161,8 +161,7 @@ def test_dragging_the_strip_sets_the_calibration_interval_and_the_link(dash_duo,
 
 def test_a_long_diagnosis_shows_progress_and_can_be_cancelled(dash_duo, sample_dir, tmp_path, free_port):
     from app_fakes import FakeCore
-
-    from app import create_app
+    from drilldiag_app import create_app
 
     app = create_app(sample_dir, tmp_path / "slow-cache", core=FakeCore(delay_s=60.0))
     _start(dash_duo, app, free_port, "/?log=loss_demo&cal=0:600")

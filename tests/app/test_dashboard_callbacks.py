@@ -5,8 +5,8 @@ from __future__ import annotations
 import base64
 
 import pytest
+from drilldiag_app.views.settings import parsing
 
-from app import callbacks
 from drilldiag.errors import LogError
 from drilldiag.pipeline.settings import DiagnoserSettings
 
@@ -59,11 +59,11 @@ def test_a_broken_upload_shows_the_readers_words_not_a_traceback(call):
 
 
 def test_the_upload_limit_is_enforced_on_the_server(monkeypatch):
-    monkeypatch.setattr(callbacks, "UPLOAD_LIMIT_BYTES", 100)
+    monkeypatch.setattr(parsing, "UPLOAD_LIMIT_BYTES", 100)
     with pytest.raises(LogError, match="upload limit is 10 MB"):
-        callbacks.decode_upload(_data_url(b"x" * 200), "big.csv")
+        parsing.decode_upload(_data_url(b"x" * 200), "big.csv")
     with pytest.raises(LogError, match="damaged"):
-        callbacks.decode_upload("no comma here", "odd.csv")
+        parsing.decode_upload("no comma here", "odd.csv")
 
 
 def test_a_good_upload_becomes_a_log_choice(call, sample_dir):
@@ -89,7 +89,7 @@ def test_review_figures_build_then_patch_on_zoom(call, run_data):
     assert patch["__dash_patch_update"] == "__dash_patch_update"
     ranges = [op for op in patch["operations"] if op["location"] == ["layout", "xaxis", "range"]]
     assert ranges[0]["params"]["value"] == [1100.0 / 60, 1600.0 / 60]
-    assert "00:18:20 to 00:26:40" in zoomed["review-range"]["children"]
+    assert "0:18:20 to 0:26:40" in zoomed["review-range"]["children"]
 
 
 def test_navigation_ignores_autosize_and_follows_zoom(call, run_data):

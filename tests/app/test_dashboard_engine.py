@@ -8,11 +8,13 @@ import dataclasses
 import numpy as np
 import pytest
 from app_fakes import FakeCore, FakeWeibull, synthetic_frame
+from drilldiag_app.engine import Engine
+from drilldiag_app.urlstate import ViewState, parse_query
+from drilldiag_app.views.review.navigation import NO_ZOOM, event_window, range_from_relayout
+from drilldiag_app.views.schematic.state import schematic_state
+from drilldiag_app.views.settings.parsing import parse_settings
+from drilldiag_app.views.tuning.readouts import readouts
 
-from app.engine import Engine
-from app.tuning import readouts
-from app.urlstate import ViewState, parse_query
-from app.views import NO_ZOOM, event_window, parse_settings, range_from_relayout, schematic_state
 from drilldiag.errors import ConfigError, DrilldiagError, LogError
 from drilldiag.pipeline.results import Event
 from drilldiag.pipeline.settings import DiagnoserSettings

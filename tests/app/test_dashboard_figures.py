@@ -7,14 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 from app_fakes import INCIDENT, FakeCore, synthetic_frame
+from drilldiag_app import style
+from drilldiag_app.downsample import downsample, minmax_indices
+from drilldiag_app.figures import review, schematic, tuning
+from drilldiag_app.figures.common import CURSOR_SHAPE
 
-from app import style
-from app.downsample import downsample, minmax_indices
-from app.engine import band_from_interval
-from app.figures import review, schematic, tuning
-from app.figures.common import CURSOR_SHAPE, runs_of
+from drilldiag.masks import true_runs
 from drilldiag.pipeline.settings import DiagnoserSettings
-from drilldiag.vocabulary import INCIDENT_TYPES
+from drilldiag.vocabulary import INCIDENT_TYPES, format_clock, format_magnitude
 from drilldiag.well import load_well
 
 
@@ -25,6 +25,13 @@ def case():
     log = core.read_log(frame.to_csv(index=False).encode(), "demo.csv")
     diagnosis, _ = core.diagnose(log, (0.0, 600.0), DiagnoserSettings())
     return log, diagnosis
+
+
+@pytest.fixture(scope="module")
+def h0_band(case):
+    """The stand-in calibration's h0_band record {column: (mean, σ)} over 0-600 s, as the core gives it."""
+    log, _ = case
+    return FakeCore().diagnose(log, (0.0, 600.0), DiagnoserSettings())[1]
 
 
 def test_minmax_downsampling_keeps_every_bucket_extreme():
@@ -51,11 +58,19 @@ def test_downsampling_respects_the_visible_range_and_keeps_gaps():
 
 
 def test_event_colours_cover_every_incident_type_and_differ():
-    assert set(style.EVENT_COLOURS) == set(INCIDENT_TYPES) == set(style.EVENT_NAMES)
+    assert set(style.EVENT_COLOURS) == set(INCIDENT_TYPES)
+    assert [style.event_name(k) for k in INCIDENT_TYPES] == [
+        "Lost circulation",
+        "Drillstring washout",
+        "Gas influx",
+        "Bit plugging",
+        "Pack-off",
+    ]
     assert len(set(style.EVENT_COLOURS.values())) == len(INCIDENT_TYPES)
-    assert style.clock(3725.4) == "01:02:05"
-    assert style.magnitude(0.399, "fraction") == "39.9 %" and style.magnitude(120.0, "lpm") == "120 L/min"
-    assert style.magnitude(None, "lpm") == "-" and style.magnitude(3.0, "bar") == "3 bar"
+    assert format_clock(3725.4) == "1:02:05"
+    assert format_magnitude(0.399, "fraction") == "40 % of nozzle area"
+    assert format_magnitude(120.0, "lpm") == "120 L/min" and format_magnitude(1000.0, "lpm") == "1000 L/min"
+    assert format_magnitude(None, "lpm") == "-" and format_magnitude(3.0, "bar") == "3 bar"
 
 
 def test_measured_figure_pairs_each_channel_with_its_estimate(case):
@@ -88,29 +103,30 @@ def test_statistics_figure_draws_each_threshold_at_its_value(case):
     thresholds = {t.name: t for t in fig.data if (t.name or "").startswith("Threshold")}
     assert {"Threshold h (t-GLRT)", "Threshold h (Gaussian GLRT)"} <= set(thresholds)
     det_t = next(t for t in fig.data if t.name == "Threshold h (t-GLRT)" and t.yaxis == "y")
-    assert det_t.y == (diagnosis.thresholds["g_det_t"],) * 2
+    assert det_t.y == (diagnosis.thresholds["det_t"],) * 2
     loc_t = next(t for t in fig.data if t.name == "Threshold h (t-GLRT)" and t.yaxis == "y2")
-    assert loc_t.y[0] == diagnosis.thresholds["g_loc_t"]
+    assert loc_t.y[0] == diagnosis.thresholds["loc_t"]
     assert fig.layout.yaxis.type == "log"
 
 
-def test_threshold_lookup_accepts_the_core_keys_without_g_prefix():
-    assert review._threshold_for({"det_t": 3.0}, "g_det_t") == 3.0
-    assert review._threshold_for({"g_loc_gauss": 4.0}, "g_loc_gauss") == 4.0
-    assert review._threshold_for({}, "g_det_t") is None
+def test_threshold_lookup_takes_the_core_keys_without_g_prefix():
+    assert review.threshold_for({"det_t": 3.0}, "g_det_t") == 3.0
+    assert review.threshold_for({"loc_gauss": 4.0}, "g_loc_gauss") == 4.0
+    assert review.threshold_for({"g_det_t": 3.0}, "g_det_t") is None, "only the core's keys"
+    assert review.threshold_for({}, "g_det_t") is None
 
 
-def test_parameters_figure_has_h0_bands_and_the_actual_incident(case):
+def test_parameters_figure_has_h0_bands_and_the_actual_incident(case, h0_band):
     log, diagnosis = case
-    band = band_from_interval(diagnosis, (0.0, 600.0))
-    fig = review.parameters_figure(log, diagnosis, band)
+    fig = review.parameters_figure(log, diagnosis, h0_band)
     names = {t.name for t in fig.data}
     assert {"θ̂_a,1", "θ̂_a,4", "Actual q loss"} <= names
     titles = [a.text for a in fig.layout.annotations]
     assert titles[-1] == "Actual incident (reference, not used by the diagnosis) [L/min]"
     bands = [s for s in fig.layout.shapes if s.yref not in (None, "paper")]
     theta_d = next(s for s in bands if s.yref == "y")
-    lo, hi = band["theta_d"]
+    mean, sd = h0_band["theta_d"]
+    lo, hi = mean - 3 * sd, mean + 3 * sd
     assert (theta_d.y0, theta_d.y1) == pytest.approx((lo, hi))
     values = diagnosis.estimates["theta_d"].to_numpy()[:6000]
     assert lo == pytest.approx(values.mean() - 3 * values.std(ddof=1))
@@ -129,8 +145,8 @@ def test_only_varying_incident_references_are_drawn(case):
 
 
 def test_runs_of_finds_true_stretches():
-    assert runs_of(np.array([0, 1, 1, 0, 1], bool)) == [(1, 3), (4, 5)]
-    assert runs_of(np.zeros(3, bool)) == []
+    assert list(true_runs(np.array([0, 1, 1, 0, 1], bool))) == [(1, 3), (4, 5)]
+    assert list(true_runs(np.zeros(3, bool))) == []
 
 
 def test_schematic_highlights_the_located_segment_in_the_type_colour():
@@ -166,7 +182,7 @@ def test_weibull_plot_puts_a_weibull_sample_on_its_fitted_line():
     alpha, beta = 2.0, 1.5
     g = np.sort(alpha * rng.weibull(beta, 5000))
     F = (np.arange(1, g.size + 1) - 0.5) / g.size
-    points = tuning.ProbabilityPoints(g, F, "H0")
+    points = tuning.ProbabilityPoints(g, tuning.weibull_y(F), "H0")
     fig = tuning.weibull_figure([(points, tuning.FittedLine(alpha, beta))], h=5.0, statistic_label="g")
     markers, fitted = fig.data
     assert len(markers.x) <= tuning.MAX_MARKERS and markers.x[-1] == g[-1], "the upper tail is kept"

@@ -14,15 +14,18 @@ from typing import Any
 
 import numpy as np
 
-from app.figures.tuning import FittedLine, ProbabilityPoints
+from ... import style
+from ...figures.tuning import FittedLine, ProbabilityPoints
 
 HOURS_PER_YEAR = 8766.0  # 365.25 days of continuous monitoring
-#: Statistics the tuning view can tune: (column, label, which window sets it).
-STATISTICS = {
-    "g_det_t": ("Detection, t-GLRT", "window_detection"),
-    "g_det_gauss": ("Detection, Gaussian GLRT", "window_detection"),
-    "g_loc_t": ("Localization, t-GLRT", "window_localization"),
-    "g_loc_gauss": ("Localization, Gaussian GLRT", "window_localization"),
+#: Statistics the tuning view can tune: column -> (label, which window sets it).
+STATISTICS: dict[str, tuple[str, str]] = {
+    style.statistic_column(stage, detector): (f"{stage_name}, {style.GLRT_NAMES[detector]}", window)
+    for stage, stage_name, window in (
+        ("det", "Detection", "window_detection"),
+        ("loc", "Localization", "window_localization"),
+    )
+    for detector in style.DASHBOARD_DETECTORS
 }
 YEAR_ASSUMPTION = "continuous monitoring, 8,766 h a year"
 PER_WINDOW_ASSUMPTION = "paper's assumption: one independent trial per window of N samples"
@@ -67,8 +70,9 @@ def fitted_line(fit: Any) -> FittedLine | None:
 
 
 def probability_points(core: Any, g: np.ndarray, label: str) -> ProbabilityPoints:
-    x, F = core.probability_plot(g) if g.size else (np.empty(0), np.empty(0))
-    return ProbabilityPoints(np.asarray(x, float), np.asarray(F, float), label)
+    """``core``: the Engine (or anything with the Core's probability_plot)."""
+    x, y = core.probability_plot(g) if g.size else (np.empty(0), np.empty(0))
+    return ProbabilityPoints(np.asarray(x, float), np.asarray(y, float), label)
 
 
 def readouts(
@@ -83,7 +87,10 @@ def readouts(
     p_fa: float | None = None,
     p_d: float | None = None,
 ) -> Readouts:
-    """Read-outs for a chosen P_FA (or, with an H1 fit, a chosen P_D); exactly one of them is given."""
+    """Read-outs for a chosen P_FA (or, with an H1 fit, a chosen P_D); exactly one of them is given.
+
+    ``core``: the Engine (or anything with the Core's false_alarm_rates and empirical_exceedance).
+    """
     if (p_fa is None) == (p_d is None):
         raise ValueError("give exactly one of p_fa and p_d")
     if p_d is not None:

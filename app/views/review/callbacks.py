@@ -1,0 +1,181 @@
+"""The review view's callbacks: a new run fills the events table (and sets the other views' starting
+points), zoom and event rows move every plot, and the plots are built, or patched on zoom."""
+
+from __future__ import annotations
+
+import math
+
+from dash import Dash, Input, Output, Patch, State, ctx, no_update
+
+from drilldiag.vocabulary import format_clock
+
+from ... import style
+from ...engine import Engine
+from ...figures import review
+from ...figures.common import SECONDS_PER_MINUTE
+from ..feedback import only_triggered_by
+from ..ids import PageIds
+from ..schematic.ids import SchematicIds
+from ..tuning.ids import TuningIds
+from .ids import ReviewIds
+from .layout import events_table
+from .navigation import NO_ZOOM, event_window, range_from_relayout
+
+
+def _data_patch(fig, x_range_s) -> Patch:
+    """Only the re-downsampled trace data and the x range: shapes and styling stay in the browser."""
+    patch = Patch()
+    for i, trace in enumerate(fig.data):
+        patch["data"][i]["x"] = trace.x
+        patch["data"][i]["y"] = trace.y
+    # Plotly writes autorange=True back into the layout after the first draw; a range alone is ignored.
+    patch["layout"]["xaxis"]["autorange"] = x_range_s is None
+    if x_range_s is not None:
+        patch["layout"]["xaxis"]["range"] = [x / SECONDS_PER_MINUTE for x in x_range_s]
+    return patch
+
+
+def register(app: Dash, engine: Engine) -> None:
+    @app.callback(
+        output={
+            "table": Output(ReviewIds.EVENTS_TABLE, "children"),
+            "time_min": Output(SchematicIds.TIME_SLIDER, "min"),
+            "time_max": Output(SchematicIds.TIME_SLIDER, "max"),
+            "time_marks": Output(SchematicIds.TIME_SLIDER, "marks"),
+            "time": Output(SchematicIds.TIME_SLIDER, "value"),
+            "h1_start": Output(TuningIds.H1_START, "value"),
+            "h1_end": Output(TuningIds.H1_END, "value"),
+            "log_p_fa": Output(TuningIds.P_FA_SLIDER, "value"),
+        },
+        inputs={"run_data": Input(PageIds.RUN, "data")},
+    )
+    def new_run(run_data):
+        """The events table of a new run; the schematic's time range starts at its first event, which is
+        also the tuning view's first H1 interval, and the P_FA slider starts at the run's P_FA,D."""
+        if not run_data:
+            return {
+                "table": [],
+                "time_min": 0,
+                "time_max": 1,
+                "time_marks": {},
+                "time": 0,
+                "h1_start": None,
+                "h1_end": None,
+                "log_p_fa": no_update,
+            }
+        result = engine.result(run_data["key"])
+        d = result.diagnosis
+        t0, t1 = float(d.time_s[0]), float(d.time_s[-1])
+        first = d.events[0] if d.events else None
+        return {
+            "table": events_table(d.events, engine.well.segment_bounds_m),
+            "time_min": t0,
+            "time_max": t1,
+            "time_marks": {
+                round(e.start_s): {"label": "▲", "style": {"color": style.event_colour(e.type)}}
+                for e in d.events
+            },
+            "time": first.start_s if first else t0,
+            "h1_start": first.start_s if first else None,
+            "h1_end": first.end_s if first else None,
+            "log_p_fa": math.log10(result.settings.p_fa_detection),
+        }
+
+    @app.callback(
+        Output(PageIds.X_RANGE, "data"),
+        inputs={
+            "relayouts": {g: Input(g, "relayoutData") for g in ReviewIds.GRAPHS},
+            "rows": Input(ReviewIds.EVENT_ROW_ALL, "n_clicks"),
+            "reset": Input(ReviewIds.RESET_ZOOM, "n_clicks"),
+            "run_data": Input(PageIds.RUN, "data"),
+        },
+        prevent_initial_call=True,
+    )
+    def navigate(relayouts, rows, reset, run_data):
+        """Zoom on any review plot, an event row or the reset button sets the range all plots show."""
+        trigger = ctx.triggered_id
+        if trigger in (PageIds.RUN, ReviewIds.RESET_ZOOM):
+            return None
+        if isinstance(trigger, dict):
+            if not ctx.triggered[0]["value"] or not run_data:
+                return no_update
+            d = engine.result(run_data["key"]).diagnosis
+            return list(event_window(d.events[trigger["index"]], (float(d.time_s[0]), float(d.time_s[-1]))))
+        x_range = range_from_relayout(relayouts[trigger])
+        return no_update if x_range is NO_ZOOM else (None if x_range is None else list(x_range))
+
+    @app.callback(
+        output={
+            "time": Output(SchematicIds.TIME_SLIDER, "value", allow_duplicate=True),
+            "h1_start": Output(TuningIds.H1_START, "value", allow_duplicate=True),
+            "h1_end": Output(TuningIds.H1_END, "value", allow_duplicate=True),
+            "row_classes": Output(ReviewIds.EVENT_ROW_ALL, "className"),
+        },
+        inputs={"clicks": Input(ReviewIds.EVENT_ROW_ALL, "n_clicks")},
+        state={"run_data": State(PageIds.RUN, "data")},
+        prevent_initial_call=True,
+    )
+    def select_event(clicks, run_data):
+        """An event row also moves the schematic's time and makes the event the tuning view's H1."""
+        trigger = ctx.triggered_id
+        if not isinstance(trigger, dict) or not ctx.triggered[0]["value"] or not run_data:
+            return {
+                "time": no_update,
+                "h1_start": no_update,
+                "h1_end": no_update,
+                "row_classes": [no_update] * len(clicks),
+            }
+        e = engine.result(run_data["key"]).diagnosis.events[trigger["index"]]
+        return {
+            "time": e.start_s + e.duration_s / 2,
+            "h1_start": e.start_s,
+            "h1_end": e.end_s,
+            "row_classes": [
+                "event-row selected" if i == trigger["index"] else "event-row" for i in range(len(clicks))
+            ],
+        }
+
+    @app.callback(
+        output={
+            "figures": {g: Output(g, "figure") for g in ReviewIds.GRAPHS},
+            "range_text": Output(ReviewIds.RANGE_TEXT, "children"),
+            "drawn": Output(PageIds.DRAWN, "data"),
+        },
+        inputs={"run_data": Input(PageIds.RUN, "data"), "x_range": Input(PageIds.X_RANGE, "data")},
+    )
+    def review_figures(run_data, x_range):
+        """Full figures for a new run (with the run key as "drawn"); re-downsampled data on zoom."""
+        if not run_data:
+            return {
+                "figures": {g: no_update for g in ReviewIds.GRAPHS},
+                "range_text": "Run a diagnosis to see its review.",
+                "drawn": None,
+            }
+        result = engine.result(run_data["key"])
+        log = engine.log(result.log_id)
+        rng = tuple(x_range) if x_range else None
+        figures = {
+            ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),
+            ReviewIds.PARAMETERS: review.parameters_figure(log, result.diagnosis, result.h0_band, rng),
+            ReviewIds.STATISTICS: review.statistics_figure(result.diagnosis, rng),
+        }
+        shown = rng or (float(log.time_s[0]), float(log.time_s[-1]))
+        text = f"Showing {format_clock(shown[0])} to {format_clock(shown[1])} (h:mm:ss)."
+        if only_triggered_by(f"{PageIds.X_RANGE}.data"):
+            patches = {g: _data_patch(f, rng) for g, f in figures.items()}
+            return {"figures": patches, "range_text": text, "drawn": no_update}
+        for f in figures.values():
+            f.update_layout(uirevision=run_data["key"])
+        return {"figures": figures, "range_text": text, "drawn": run_data["key"]}
+
+    @app.callback(
+        Output(SchematicIds.TIME_SLIDER, "value", allow_duplicate=True),
+        inputs={"clicks": {g: Input(g, "clickData") for g in ReviewIds.GRAPHS}},
+        prevent_initial_call=True,
+    )
+    def click_time(clicks):
+        """A click in any review plot sets the schematic's time (and so the plots' cursor)."""
+        click = clicks[ctx.triggered_id]
+        if not click or not click.get("points"):
+            return no_update
+        return float(click["points"][0]["x"]) * SECONDS_PER_MINUTE

@@ -1,0 +1,25 @@
+"""Ids of the review view."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from dash import ALL
+
+
+class ReviewIds:
+    EVENTS_TABLE = "events-table"
+    RESET_ZOOM = "reset-zoom"
+    RANGE_TEXT = "review-range"
+    MEASURED = "fig-measured"
+    PARAMETERS = "fig-params"
+    STATISTICS = "fig-stats"
+    #: The three time-series plots, in the order the review callbacks return them.
+    GRAPHS = (MEASURED, PARAMETERS, STATISTICS)
+    EVENT_ROW = "event-row"
+    #: Every row of the events table, as a callback input or output.
+    EVENT_ROW_ALL: ClassVar[dict] = {"type": EVENT_ROW, "index": ALL}
+
+    @staticmethod
+    def event_row(index: int) -> dict:
+        return {"type": ReviewIds.EVENT_ROW, "index": index}

@@ -1,0 +1,1 @@
+"""The Schematic tab: the loop unrolled, with the incident isolated at the slider's time."""

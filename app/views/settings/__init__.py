@@ -1,0 +1,2 @@
+"""The data-and-settings panel beside every tab: the log on show, its calibration interval, the detection
+settings, and the diagnosis run."""

@@ -1,0 +1,213 @@
+"""The panel's callbacks: which log is on show (link, landing card, upload or dropdown), the link that
+reproduces the view, the H0 interval strip, and the diagnosis run in a background process."""
+
+from __future__ import annotations
+
+from dash import Dash, Input, Output, State, ctx, no_update
+
+from drilldiag.errors import DrilldiagError
+
+from ...engine import UPLOAD_PREFIX, Engine
+from ...figures import review
+from ...figures.common import SECONDS_PER_MINUTE
+from ...urlstate import ViewState, parse_query
+from ..feedback import plain_error
+from ..ids import PageIds, Tab
+from ..landing.ids import LandingIds
+from .ids import SETTING_CONTROLS, TEXT_SETTINGS, SettingsIds
+from .parsing import decode_upload, parse_settings
+
+BACKGROUND_POLL_MS = 250
+
+
+def _interval(start, end) -> tuple[float, float] | None:
+    return (float(start), float(end)) if start is not None and end is not None else None
+
+
+def _setting_inputs() -> dict[str, Input]:
+    return {name: Input(control, "value") for name, control in SETTING_CONTROLS.items()}
+
+
+def register(app: Dash, engine: Engine, background_manager) -> None:
+    unchanged_settings = {name: no_update for name in SETTING_CONTROLS}
+
+    @app.callback(
+        output={
+            "log": Output(SettingsIds.LOG, "value"),
+            "options": Output(SettingsIds.LOG, "options"),
+            "start": Output(SettingsIds.CAL_START, "value"),
+            "end": Output(SettingsIds.CAL_END, "value"),
+            "settings": {
+                name: Output(control, "value", allow_duplicate=True)
+                for name, control in SETTING_CONTROLS.items()
+            },
+            "message": Output(SettingsIds.DATA_MESSAGE, "children"),
+            "message_class": Output(SettingsIds.DATA_MESSAGE, "className"),
+            "upload": Output(SettingsIds.UPLOAD, "contents"),
+            "tab": Output(PageIds.TABS, "value"),
+        },
+        inputs={
+            "search": Input(PageIds.URL, "search"),
+            "opened": Input(LandingIds.OPEN_CASE_ALL, "n_clicks"),
+            "contents": Input(SettingsIds.UPLOAD, "contents"),
+            "chosen": Input(SettingsIds.LOG, "value"),
+        },
+        state={
+            "filename": State(SettingsIds.UPLOAD, "filename"),
+            "options": State(SettingsIds.LOG, "options"),
+        },
+        prevent_initial_call="initial_duplicate",
+    )
+    def select_log(search, opened, contents, chosen, filename, options):
+        """The log on show: from the link, a landing card, an upload or the dropdown."""
+        bundled = [{"label": c.title, "value": c.name} for c in engine.cases()]
+        uploaded = [o for o in (options or []) if str(o["value"]).startswith(UPLOAD_PREFIX)]
+        settings = dict(unchanged_settings)
+        trigger = ctx.triggered_id
+        cal, tab, log_id, message, kind = (None, None), no_update, chosen, "", ""
+        try:
+            if trigger == SettingsIds.UPLOAD:
+                if not contents:
+                    return no_update
+                log_id, log = engine.add_upload(filename, decode_upload(contents, filename))
+                uploaded = [o for o in uploaded if o["value"] != log_id]
+                uploaded.append({"label": engine.label(log_id), "value": log_id})
+                message, kind = " ".join(("Loaded.", *log.notices)), "ok"
+                tab = Tab.REVIEW
+            elif isinstance(trigger, dict):
+                if not any(opened):
+                    return no_update
+                log_id, tab = trigger["name"], Tab.REVIEW
+            elif trigger == PageIds.URL or trigger is None:
+                view = parse_query(search)
+                log_id = view.log
+                for name, value in (view.settings or {}).items():
+                    settings[name] = f"{value:g}" if name in TEXT_SETTINGS else value
+                if log_id:
+                    cal, tab = view.calibration_s or (None, None), Tab.REVIEW
+            if log_id and cal == (None, None):
+                cal = engine.default_interval(log_id)
+            if log_id and trigger in (SettingsIds.LOG, PageIds.URL, None):
+                notices = engine.log(log_id).notices
+                message, kind = (" ".join(notices), "ok") if notices else (message, kind)
+        except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
+            return {
+                "log": no_update,
+                "options": bundled + uploaded,
+                "start": no_update,
+                "end": no_update,
+                "settings": settings,
+                "message": plain_error(exc),
+                "message_class": "message error",
+                "upload": None,
+                "tab": no_update,
+            }
+        # Without a log nothing else changes, so no diagnosis is started for an empty page.
+        unchanged = not log_id
+        return {
+            "log": no_update if unchanged else log_id,
+            "options": bundled + uploaded,
+            "start": no_update if unchanged else cal[0],
+            "end": no_update if unchanged else cal[1],
+            "settings": settings,
+            "message": message,
+            "message_class": f"message {kind}",
+            "upload": None if trigger == SettingsIds.UPLOAD else no_update,
+            "tab": tab,
+        }
+
+    @app.callback(
+        Output(PageIds.QUERY, "data"),
+        inputs={
+            "log_id": Input(SettingsIds.LOG, "value"),
+            "start": Input(SettingsIds.CAL_START, "value"),
+            "end": Input(SettingsIds.CAL_END, "value"),
+            "settings": _setting_inputs(),
+        },
+    )
+    def query(log_id, start, end, settings):
+        return ViewState(log_id, _interval(start, end), settings).to_query()
+
+    # replaceState changes the address bar without a popstate, so the Location never loops back.
+    app.clientside_callback(
+        "function(q) { if (q !== null && q !== undefined && window.location.search !== q) {"
+        " window.history.replaceState(null, '', window.location.pathname + q); } return q; }",
+        Output(PageIds.QUERY, "modified_timestamp"),
+        Input(PageIds.QUERY, "data"),
+    )
+
+    @app.callback(
+        Output(SettingsIds.OVERVIEW, "figure"),
+        Input(SettingsIds.LOG, "value"),
+        Input(SettingsIds.CAL_START, "value"),
+        Input(SettingsIds.CAL_END, "value"),
+    )
+    def overview(log_id, start, end):
+        if not log_id:
+            return review.overview_figure_empty()
+        try:
+            log = engine.log(log_id)
+        except DrilldiagError:
+            return review.overview_figure_empty()
+        return review.overview_figure(log, _interval(start, end))
+
+    @app.callback(
+        output={
+            "start": Output(SettingsIds.CAL_START, "value", allow_duplicate=True),
+            "end": Output(SettingsIds.CAL_END, "value", allow_duplicate=True),
+        },
+        inputs={"selected": Input(SettingsIds.OVERVIEW, "selectedData")},
+        prevent_initial_call=True,
+    )
+    def drag_interval(selected):
+        x = ((selected or {}).get("range") or {}).get("x")
+        if not x:
+            return no_update
+        return {
+            "start": round(min(x) * SECONDS_PER_MINUTE, 1),
+            "end": round(max(x) * SECONDS_PER_MINUTE, 1),
+        }
+
+    @app.callback(
+        output={
+            "run": Output(PageIds.RUN, "data"),
+            "status": Output(SettingsIds.RUN_STATUS, "children"),
+            "status_class": Output(SettingsIds.RUN_STATUS, "className"),
+        },
+        inputs={
+            "clicked": Input(SettingsIds.RUN_BUTTON, "n_clicks"),
+            "log_id": Input(SettingsIds.LOG, "value"),
+            "start": Input(SettingsIds.CAL_START, "value"),
+            "end": Input(SettingsIds.CAL_END, "value"),
+            "settings": _setting_inputs(),
+        },
+        background=True,
+        manager=background_manager,
+        running=[
+            (Output(SettingsIds.RUN_BUTTON, "disabled"), True, False),
+            (Output(SettingsIds.CANCEL_BUTTON, "disabled"), False, True),
+        ],
+        progress=[Output(SettingsIds.RUN_PROGRESS, "children")],
+        cancel=[Input(SettingsIds.CANCEL_BUTTON, "n_clicks")],
+        interval=BACKGROUND_POLL_MS,
+        prevent_initial_call=True,
+    )
+    def run(set_progress, clicked, log_id, start, end, settings):
+        """Diagnose off the request thread; the result stays on the server, its key goes to the browser."""
+        interval = _interval(start, end)
+        if not log_id or interval is None:
+            return {"run": no_update, "status": "", "status_class": "message"}
+        try:
+            key = engine.run(
+                log_id, interval, parse_settings(**settings), progress=lambda s: set_progress((s,))
+            )
+        except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
+            set_progress(("",))
+            return {"run": None, "status": plain_error(exc), "status_class": "message error"}
+        set_progress(("",))
+        n = len(engine.result(key).diagnosis.events)
+        return {
+            "run": {"key": key, "log": log_id},
+            "status": f"Diagnosis ready: {n} event{'s' * (n != 1)}.",
+            "status_class": "message ok",
+        }
