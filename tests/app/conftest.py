@@ -2,7 +2,8 @@
 browserless callback caller, and Debian's chromium + chromedriver for dash_duo (offline).
 
 Browser tests are marked ``browser``. Where chromium is missing they are skipped locally, but under CI
-(env CI=true) they fail: a missing install step must not hide behind a skip.
+(any truthy CI: true, 1, yes, on, in any case) they fail: a missing install step must not hide behind a
+skip.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import pytest
 from app_fakes import FakeCore, write_sample_dir
-
+from browser_policy import missing_browser_outcome
 from drilldiag_app import create_app
 
 CHROMIUM = os.environ.get("DRILLDIAG_CHROMIUM", "/usr/bin/chromium")
@@ -47,7 +48,7 @@ def pytest_runtest_setup(item):
     if item.get_closest_marker("browser") is None or browser_available():
         return
     message = f"needs {CHROMIUM} and {CHROMEDRIVER} (make browser: apt-get install chromium chromium-driver)"
-    if os.environ.get("CI", "").lower() == "true":
+    if missing_browser_outcome(os.environ.get("CI")) == "fail":
         pytest.fail(f"browser test cannot run under CI: {message}", pytrace=False)
     pytest.skip(message)
 
