@@ -23,8 +23,9 @@ import diskcache
 import numpy as np
 
 import drilldiag
-from drilldiag.errors import CalibrationError, DrilldiagError, LogError
+from drilldiag.errors import DrilldiagError, LogError
 from drilldiag.logs.log import Log
+from drilldiag.pipeline.calibration import check_calibration_interval
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.well import WellConfig, load_well
@@ -110,19 +111,6 @@ class DrilldiagCore:
         from drilldiag.detection.thresholds import empirical_exceedance
 
         return float(empirical_exceedance(g, h))
-
-
-def check_calibration_interval(log: Log, interval_s: tuple[float, float]) -> tuple[float, float]:
-    """The H0 interval as floats, by the rule Diagnoser.calibrate applies: start ≥ the first sample, end
-    after start and at most one sample period past the last sample."""
-    start_s, end_s = (float(v) for v in interval_s)
-    t = log.time_s
-    if not (end_s > start_s and start_s >= t[0] - 1e-9 and end_s <= t[-1] + log.sample_period_s + 1e-9):
-        raise CalibrationError(
-            f"calibration interval {start_s:g}-{end_s:g} s must lie inside the log "
-            f"({t[0]:g}-{t[-1] + log.sample_period_s:g} s) with start before end"
-        )
-    return start_s, end_s
 
 
 @dataclass(frozen=True)
@@ -305,9 +293,7 @@ class Engine:
             return key
         progress("Reading the log")
         log = self.log(log_id)
-        # The one call site of the interval rule: swap for drilldiag.pipeline.calibration's
-        # check_calibration_interval when the core has it.
-        check_calibration_interval(log, interval_s)
+        check_calibration_interval(log, interval_s)  # the core's rule, before the slow part starts
         progress("Calibrating on the H0 interval and running the diagnosis")
         diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
         self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band)))

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 from types import ModuleType
 
+from drilldiag.commands.extras import needs_extra
 from drilldiag.errors import DrilldiagError
 
 SUBCOMMANDS = {
@@ -27,8 +28,9 @@ SUBCOMMANDS = {
 
 
 def _command_module(name: str) -> ModuleType:
-    """The subcommand's module (imported only when chosen)."""
-    return importlib.import_module(f"drilldiag.commands.{name}")
+    """The subcommand's module (imported only when chosen; a missing extra is a plain error)."""
+    with needs_extra(name):
+        return importlib.import_module(f"drilldiag.commands.{name}")
 
 
 def _package_version() -> str:

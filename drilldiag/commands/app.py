@@ -6,11 +6,7 @@ import argparse
 import threading
 from pathlib import Path
 
-from drilldiag.errors import DrilldiagError
-
-#: What the dashboard needs beyond the core: the `app` extra of pyproject.toml, and the package itself.
-APP_EXTRA_MODULES = ("dash", "plotly", "diskcache", "multiprocess", "psutil", "drilldiag_app")
-INSTALL_HINT = "pip install 'drilldiag[app]' (or make run, from the repository)"
+from drilldiag.commands.extras import needs_extra
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,15 +37,8 @@ def load_dashboard():
     """``drilldiag_app.create_app``; without the `app` extra, a DrilldiagError that says what to install
     (the CLI prints it and exits 2)."""
     # Imported here, not at module level: the core and the other commands never need Dash.
-    try:
+    with needs_extra("app"):
         from drilldiag_app import create_app
-    except ModuleNotFoundError as exc:
-        if (exc.name or "").split(".")[0] not in APP_EXTRA_MODULES:
-            raise
-        raise DrilldiagError(
-            f"the dashboard needs packages that are not installed (no module named '{exc.name}'): "
-            f"{INSTALL_HINT}"
-        ) from None
     return create_app
 
 

@@ -58,7 +58,7 @@ def test_two_sessions_on_different_logs_get_their_own_results(engine):
 def test_bad_uploads_and_intervals_raise_plain_errors(engine):
     with pytest.raises(LogError, match=r"bad\.csv: required column 'time_s' is missing"):
         engine.add_upload("bad.csv", b"a,b\n1,2\n")
-    with pytest.raises(DrilldiagError, match="must lie inside the log"):
+    with pytest.raises(DrilldiagError, match=r"calibration interval 600\.0:100\.0 s is empty"):
         engine.run("loss_demo", (600.0, 100.0), DiagnoserSettings())
     with pytest.raises(DrilldiagError, match="run it again"):
         engine.result("no-such-key")
