@@ -84,6 +84,16 @@ def test_a_move_of_more_than_1_percent_at_least_10_lpm_over_30_s_starts_the_sequ
     assert expected_s - 1.5 <= delay_s <= expected_s + 1.5  # the 1 s smoothing delays by ~0.5 s
 
 
+def test_a_creep_of_less_than_1_percent_per_30_s_is_watched_until_it_is_5_percent_away():
+    """The window is 30 s: 0.4 L/min/s at 1500 L/min moves 12 L/min in 30 s (under 1 %, 15 L/min) — but
+    24 L/min in 60 s — so monitoring goes on until the flow is 5 % (75 L/min) from the reference's,
+    after 187.5 s."""
+    q, onset = _creep(1500.0, 0.4, creep_s=240.0)
+    st = _states(q)
+    left = _first(st, rigstate.PUMP_RAMP, after=onset)
+    assert 183.0 <= (left - onset) * DT <= 190.0
+
+
 def test_a_flow_5_percent_from_the_last_reference_starts_the_sequence():
     """method.md: "... or a flow more than 5 % from the flow of the last reference": a creep of
     0.2 L/min/s at 1000 L/min never moves 10 L/min in 30 s (6 L/min) but is 50 L/min away after 250 s."""
