@@ -377,3 +377,26 @@ def test_validate_command_prints_the_handling_and_segments(tmp_log, log_frame, c
     out = capsys.readouterr().out
     assert "segments  2: 0-9.9 s, 13-29.9 s" in out
     assert "longer than 2 s" in out
+
+
+@pytest.mark.parametrize("cell", ["", "NA", "nan"])
+def test_empty_na_and_nan_cells_are_missing_values(tmp_path, log_frame, cell):
+    """log_formats.md, Formats: "Empty cells, `NA`, `nan` are missing values" (then bridged as a gap)."""
+    frame = log_frame()
+    frame[columns.CHOKE_FLOW] = frame[columns.CHOKE_FLOW].map("{:.6f}".format)
+    frame.loc[50:52, columns.CHOKE_FLOW] = cell
+    path = tmp_path / "na.csv"
+    frame.to_csv(path, index=False)
+    log = read_log(path)
+    np.testing.assert_array_equal(np.flatnonzero(log.bridged), [50, 51, 52])
+
+
+def test_a_parquet_datetime_time_column_is_taken_as_timestamps(tmp_log, log_frame):
+    """log_formats.md, Formats: in Parquet "a datetime `time_s` column is taken as timestamps"."""
+    frame = log_frame()
+    frame[columns.TIME] = pd.Timestamp("2026-05-01T12:00:00Z") + pd.to_timedelta(
+        frame[columns.TIME], unit="s"
+    )
+    log = read_log(tmp_log(frame, name="stamped.parquet"))
+    np.testing.assert_allclose(log.time_s, 0.1 * np.arange(200), atol=1e-9)
+    assert log.sample_period_s == 0.1

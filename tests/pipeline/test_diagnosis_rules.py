@@ -38,13 +38,12 @@ def _operation(loss_lpm: float = 0.0) -> Operation:
     )
 
 
-def _incident_log(well, loss_log, theta, seed: int) -> Log:
-    """The shared log before ONSET_S, then 200 s simulated from steady state with θ changed."""
+def _incident_log(well, loss_log, theta, seed: int, loss_lpm: float = 0.0) -> Log:
+    """The shared log before ONSET_S, then 200 s simulated from steady state with θ (and a loss) changed."""
     head = loss_log.slice_time(WATCH_FROM_S, ONSET_S).frame
     tail = simulate_model2(
-        well, physics_friction_model(well), theta, _operation(), 200.0, noise=NOISE, seed=seed
-    )
-    tail = tail.frame.copy()
+        well, physics_friction_model(well), theta, _operation(loss_lpm), 200.0, noise=NOISE, seed=seed
+    ).frame.copy()
     tail["time_s"] += ONSET_S
     frame = pd.concat([head, tail], ignore_index=True)
     n = len(frame)
@@ -86,6 +85,7 @@ def test_the_documented_defaults():
         "weibull",
     )
     assert s.p_fa_detection == 1e-6
+    assert s.min_window == 0  # method.md, Known limits: "min_window (Ñ) defaults to 0 as in the paper"
 
 
 # ---------------------------------------------------------------------------- isolation every 0.5 s
@@ -167,8 +167,8 @@ def test_localization_is_computed_only_while_alarmed(diagnosis):
 def incident(well, loss_log, calibrated):
     base = nominal_theta(well)
 
-    def diagnose(theta, seed: int):
-        (event,) = _run(calibrated, _incident_log(well, loss_log, theta, seed)).events
+    def diagnose(theta, seed: int, loss_lpm: float = 0.0):
+        (event,) = _run(calibrated, _incident_log(well, loss_log, theta, seed, loss_lpm)).events
         return event
 
     return base, diagnose
@@ -204,6 +204,15 @@ def test_a_pack_off_is_sized_as_the_extra_annulus_loss_in_bar(incident):
     assert event.type == "pack_off" and event.magnitude_unit == "bar" and event.position == 2
     assert ONSET_S <= event.start_s <= ONSET_S + 2.0
     assert event.magnitude == pytest.approx(0.5 * (PUMP_LPM / 1000.0) ** 2, rel=0.02)
+
+
+def test_a_gas_influx_is_sized_as_the_gain_in_flow(incident):
+    """method.md, Magnitudes: gas influx "+Δq̂ change" in L/min (eq. 3): 80 L/min entering at the bit."""
+    base, diagnose = incident
+    event = diagnose(base, seed=14, loss_lpm=-80.0)
+    assert event.type == "gas_influx" and event.magnitude_unit == "lpm" and event.position is None
+    assert ONSET_S <= event.start_s <= ONSET_S + 2.0
+    assert event.magnitude == pytest.approx(80.0, rel=0.03)
 
 
 # ------------------------------------------------------------------- fresh incident-free data

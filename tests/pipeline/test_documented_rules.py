@@ -8,6 +8,8 @@ their default settings, as the Diagnoser builds them. docs/testing.md lists whic
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -162,6 +164,30 @@ def _shifted(model: ReferenceModel, q: float, channel: int, shift: float) -> np.
     raw = np.array(model.prediction(q))
     raw[channel] += shift
     return raw
+
+
+def test_friction_residuals_are_in_pressure_terms_at_the_current_flow():
+    """method.md: "Friction residuals are taken in pressure terms at the current flow, relative to the
+    calibration friction (transmitter noise divided by f(q) then has the same spread at every pump rate)":
+    a 0.03 bar error on the θ_b difference reads, at any flow q, as θ_b off by 0.03/(q/1000)² bar at
+    1000 L/min, and as the same residual 0.03 / (θ̄_b·(q̄/1000)²) = 0.03/(4·1.44) at every flow."""
+    model = dataclasses.replace(_model(sigma=10.0), q_bar=1200.0, dq_per_q=-0.002)
+    for q in (600.0, 1200.0, 2000.0):
+        tracker = ReferenceTracker(model, ReferenceSettings(), DT)
+        x = tracker.push(_shifted(model, q, 1, 0.03 / (q / 1000.0) ** 2), q, rigstate.CIRCULATING)
+        assert x[1] == pytest.approx(0.03 / (4.0 * 1.44), rel=1e-12)
+        assert x[3] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_the_flow_residual_follows_a_part_proportional_to_the_pump_flow():
+    """reference.py 2: "the flow change has a part proportional to the flow ... μ_Δq = c·q_p": with
+    c = −0.002, Δq̂ = −4 L/min is H0 at 2000 L/min; 12 L/min less is a residual of −12/q̄."""
+    model = dataclasses.replace(_model(sigma=10.0), q_bar=1200.0, dq_per_q=-0.002)
+    tracker = ReferenceTracker(model, ReferenceSettings(), DT)
+    raw = np.array(model.theta_bar)
+    raw[3] = -4.0 - 12.0
+    x = tracker.push(raw, 2000.0, rigstate.CIRCULATING)
+    assert x[3] == pytest.approx(-12.0 / 1200.0, rel=1e-12)
 
 
 @pytest.mark.parametrize(("q", "bar", "rejected"), [(1000.0, 0.09, 0), (1000.0, 0.11, 1), (1500.0, 0.09, 0)])
