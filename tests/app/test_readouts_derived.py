@@ -10,17 +10,17 @@ h has extremal index 20/80 = 1/4.
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
 import pytest
+from drilldiag_app.engine import DrilldiagCore
+from drilldiag_app.figures import tuning as tuning_figures
+from drilldiag_app.views.tuning.layout import readout_table
+from drilldiag_app.views.tuning.readouts import readouts
 
-from app.engine import DrilldiagCore, band_from_interval
-from app.figures import tuning as tuning_figures
-from app.tuning import readouts
-from app.views import readout_table
 from drilldiag.detection.thresholds import WeibullFit
+from drilldiag.pipeline.calibration import h0_band
 from drilldiag.well import load_well
 
 P_FA = math.exp(-8.0)  # 3.3546e-4
@@ -104,16 +104,17 @@ def test_no_clusters_when_h0_never_exceeds_h(core, fits):
     assert "never exceeded" in _cells(readout_table(r))["ro-fahc"]
 
 
-def test_h0_band_is_mean_plus_minus_three_sample_deviations_of_the_calibration_interval():
-    """Values alternating 1 and 3 over the 600 s calibration interval: mean 2, sample deviation
-    √(n/(n−1)) with n = 6000; values after the interval (100) do not count."""
-    t = np.arange(9000) * 0.1
+def test_h0_band_is_the_mean_and_deviation_of_the_h0_samples():
+    """The calibration's band record (its one owner): values alternating 1 and 3 on the H0 samples give
+    mean 2 and deviation 1 exactly; samples outside H0 (100) and NaN do not count."""
     theta = np.where(np.arange(9000) % 2 == 0, 1.0, 3.0)
     theta[6000:] = 100.0
-    diagnosis = SimpleNamespace(time_s=t, estimates=pd.DataFrame({"theta_d": theta}))
-    lo, hi = band_from_interval(diagnosis, (0.0, 600.0))["theta_d"]
-    spread = 3 * math.sqrt(6000 / 5999)
-    assert (lo, hi) == pytest.approx((2 - spread, 2 + spread), rel=1e-12)
+    theta[10] = np.nan
+    theta[11] = np.nan  # one 1 and one 3 missing: still mean 2, deviation 1
+    in_h0 = np.arange(9000) < 6000
+    band = h0_band(pd.DataFrame({"time_s": np.arange(9000) * 0.1, "theta_d": theta}), in_h0)
+    assert set(band) == {"theta_d"}
+    assert band["theta_d"] == pytest.approx((2.0, 1.0), rel=1e-12)
 
 
 def test_the_weibull_plot_line_crosses_zero_at_the_scale_and_beta_at_e_times_the_scale():
@@ -121,7 +122,8 @@ def test_the_weibull_plot_line_crosses_zero_at_the_scale_and_beta_at_e_times_the
     g = e·α."""
     alpha, beta = 2.0, 1.5
     g = np.geomspace(0.1, 20.0, 50)
-    points = tuning_figures.ProbabilityPoints(g, (np.arange(1, 51) - 0.5) / 50, "H0")
+    plotting_position = (np.arange(1, 51) - 0.5) / 50
+    points = tuning_figures.ProbabilityPoints(g, np.log(-np.log1p(-plotting_position)), "H0")
     fig = tuning_figures.weibull_figure([(points, tuning_figures.FittedLine(alpha, beta))], 5.0, "g")
     line = next(t for t in fig.data if t.mode == "lines")
     ln_x, y = np.log(np.asarray(line.x)), np.asarray(line.y)

@@ -321,10 +321,11 @@ def test_a_grid_under_a_million_samples_is_resampled(tmp_log, log_frame):
 # ----------------------------------------------------------------------------------- gaps and segments
 
 
-@pytest.mark.parametrize(("period", "bridged_rows"), [(0.1, 20), (0.5, 4), (1.0, 2)])
+@pytest.mark.parametrize(("period", "bridged_rows"), [(0.1, 20), (0.5, 4), (1.0, 3), (2.0, 3)])
 def test_gaps_of_up_to_two_seconds_are_bridged_longer_ones_split(tmp_log, log_frame, period, bridged_rows):
-    """log_formats.md: "NaN gap of at most 2.0 s: bridged linearly, rows flagged in Log.bridged"; "longer
-    than 2.0 s ... left as NaN; Log.segments excludes it". A gap's length is its missing rows × period."""
+    """log_formats.md: "NaN gap of at most 2.0 s [or three sample periods where that is longer]: bridged
+    linearly, rows flagged in Log.bridged"; "longer ... left as NaN; Log.segments excludes it". A gap's
+    length is its missing rows × period: 2 s at 10 and 2 Hz, three periods at 1 s and 2 s logging."""
     frame = log_frame(n=300, period_s=period)
     frame.loc[100 : 100 + bridged_rows - 1, columns.BIT_PRESSURE] = np.nan
     log = read_log(tmp_log(frame))
@@ -334,7 +335,7 @@ def test_gaps_of_up_to_two_seconds_are_bridged_longer_ones_split(tmp_log, log_fr
     line = before + (after - before) * np.arange(1, bridged_rows + 1) / (bridged_rows + 1)
     np.testing.assert_allclose(log.column(columns.BIT_PRESSURE)[100 : 100 + bridged_rows], line, rtol=1e-12)
 
-    frame.loc[100 + bridged_rows, columns.BIT_PRESSURE] = np.nan  # one more row: longer than 2 s
+    frame.loc[100 + bridged_rows, columns.BIT_PRESSURE] = np.nan  # one more row: longer than the limit
     log = read_log(tmp_log(frame, name="split.csv"))
     assert log.segments == ((0, 100), (101 + bridged_rows, 300))
     assert not log.bridged.any()

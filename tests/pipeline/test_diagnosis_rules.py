@@ -19,10 +19,11 @@ import dataclasses
 import numpy as np
 import pandas as pd
 import pytest
+from model2 import Noise, Operation, simulate_model2
 
 from drilldiag.detection import isolation
-from drilldiag.estimation.friction import physics_friction_model
-from drilldiag.hydraulics.model import Noise, Operation, nominal_theta, simulate_model2
+from drilldiag.friction_laws import physics_friction_model
+from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.settings import DiagnoserSettings
 
