@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import canonical_frame
 
 from drilldiag.errors import LogError
 from drilldiag.logs import read_log
@@ -24,9 +23,9 @@ CURVES = (
 )
 
 
-@pytest.fixture(scope="module")
-def frame() -> pd.DataFrame:
-    return canonical_frame(n=N, period_s=PERIOD_S)
+@pytest.fixture
+def frame(log_frame) -> pd.DataFrame:
+    return log_frame(n=N, period_s=PERIOD_S)
 
 
 def las_text(
@@ -123,21 +122,21 @@ def test_index_that_is_not_time_is_left_to_the_mapping(tmp_path, frame):
 @pytest.mark.parametrize(
     ("period_s", "missing_rows", "bridged"), [(10.0, 3, True), (10.0, 4, False), (1.0, 3, True)]
 )
-def test_slow_logs_bridge_up_to_three_periods(tmp_log, period_s, missing_rows, bridged):
+def test_slow_logs_bridge_up_to_three_periods(tmp_log, log_frame, period_s, missing_rows, bridged):
     """2 s, or three sample periods where that is longer (docs/log_formats.md, Gaps and segments)."""
-    frame = canonical_frame(n=60, period_s=period_s)
+    frame = log_frame(n=60, period_s=period_s)
     frame.loc[20 : 20 + missing_rows - 1, "p_c_bar"] = np.nan
     log = read_log(tmp_log(frame))
     assert bool(log.bridged[20 : 20 + missing_rows].all()) is bridged
     assert len(log.segments) == (1 if bridged else 2)
 
 
-def test_flow_out_in_percent_of_span_needs_the_span(tmp_log):
+def test_flow_out_in_percent_of_span_needs_the_span(tmp_log, log_frame):
     """A paddle meter's flow-out in % of span is no flow until the mapping gives the span."""
     from drilldiag.errors import ConfigError
     from drilldiag.logs.mapping import parse_mapping
 
-    frame = canonical_frame(n=50)
+    frame = log_frame(n=50)
     percent = frame.assign(q_c_lpm=frame["q_c_lpm"] / 4000.0 * 100.0).rename(columns={"q_c_lpm": "FLOWOUT"})
     path = tmp_log(percent)
     with pytest.raises(
@@ -154,8 +153,8 @@ def test_flow_out_in_percent_of_span_needs_the_span(tmp_log):
         parse_mapping({"columns": {"q_c_lpm": {"from": "FLOWOUT", "unit": "%", "span_lpm": -1}}}, "r")
 
 
-def test_time_in_milliseconds_read_as_seconds_is_refused(tmp_log):
-    frame = canonical_frame(n=50)
+def test_time_in_milliseconds_read_as_seconds_is_refused(tmp_log, log_frame):
+    frame = log_frame(n=50)
     frame["time_s"] *= 1000.0  # a 10 Hz log's time in ms, declared as nothing (seconds)
     with pytest.raises(LogError, match=r"rows are 100 s apart.*sampled every 20 s or faster.*unit = \"ms\""):
         read_log(tmp_log(frame))
@@ -163,8 +162,8 @@ def test_time_in_milliseconds_read_as_seconds_is_refused(tmp_log):
     assert read_log(tmp_log(frame)).sample_period_s == 20.0
 
 
-def test_wild_last_time_stamp_is_a_plain_error(tmp_log):
-    frame = canonical_frame(n=100)
+def test_wild_last_time_stamp_is_a_plain_error(tmp_log, log_frame):
+    frame = log_frame(n=100)
     frame.loc[99, "time_s"] = 1e308
     with pytest.raises(LogError, match=r"too irregular.*widest step is from t = 9\.8 s to 1e\+308 s"):
         read_log(tmp_log(frame))

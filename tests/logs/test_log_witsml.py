@@ -18,10 +18,8 @@ PERIOD_S = 1.0
 
 
 @pytest.fixture
-def canonical():
-    from conftest import canonical_frame
-
-    return canonical_frame(n=N, period_s=PERIOD_S)
+def canonical(log_frame):
+    return log_frame(n=N, period_s=PERIOD_S)
 
 
 def _names_only_mapping(names: dict[str, str]):

@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from reference_models import flat_reference_model
 
 from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.pipeline import rigstate
@@ -139,18 +140,9 @@ def test_a_back_pressure_pump_step_is_treated_like_a_rig_pump_change():
 
 
 def _model(sigma: float = 1e-9) -> ReferenceModel:
-    """θ̄ = (θ_d, θ_b, θ_a, Δq, θ_a1) in bar at 1000 L/min; calibrated at q̄ = 1000 L/min, f(q) = (q/1000)²;
-    a negligible H0 spread so that only the fixed guards count (the noise allowance has its own test in
-    test_rigstate_reference.py)."""
-    return ReferenceModel(
-        theta_bar=(2.0, 4.0, 0.6, -2.0, 0.15),
-        flow_channel=3,
-        q_bar=1000.0,
-        dq_per_q=-0.002,
-        friction_exponent=2.0,
-        short_sigma=(sigma,) * 5,
-        step_spread=(1.0,) * 5,
-    )
+    """A negligible H0 spread by default, so that only the fixed guards count (the noise allowance has its
+    own test in test_rigstate_reference.py)."""
+    return flat_reference_model(sigma)
 
 
 def _re_reference(tracker: ReferenceTracker, raw: np.ndarray, q: float, seconds: float = 30.0) -> np.ndarray:

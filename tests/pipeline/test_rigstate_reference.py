@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from reference_models import flat_reference_model
 
 from drilldiag.detection.events import ReportingFloors
 from drilldiag.detection.isolation import Candidate, isolate_window_mean
@@ -43,15 +44,7 @@ def test_pumps_off_below_the_flow_floor_and_a_steady_pump_is_never_a_ramp():
 
 
 def _model():
-    return ReferenceModel(
-        theta_bar=(2.0, 4.0, 0.6, -2.0, 0.15),
-        flow_channel=3,
-        q_bar=1000.0,
-        dq_per_q=-0.002,
-        friction_exponent=2.0,
-        short_sigma=(1e-3,) * 5,
-        step_spread=(1.0,) * 5,
-    )
+    return flat_reference_model(1e-3)
 
 
 def _feed(tracker, raw, q, state, n):

@@ -35,7 +35,7 @@ def settings_panel() -> html.Aside:
                         "Drop a log here or ",
                         html.A("choose a file"),
                         html.Br(),
-                        html.Small(f"CSV, Parquet or LAS, up to {UPLOAD_LIMIT_MB} MB"),
+                        html.Small(f"CSV, Parquet, LAS or WITSML (.xml), up to {UPLOAD_LIMIT_MB} MB"),
                     ]
                 ),
             ),
