@@ -27,6 +27,22 @@ M3S_PER_LPM = 1.0 / 60000.0
 
 DEFAULT_WELL = "flow_loop.toml"
 
+#: (low, high) of values a well or flow loop can have, per key ending: a value outside is a unit slip
+#: (diameters in mm, lengths in ft, density in g/cm³, ...) long before it is a well. Pipes from coiled
+#: tubing (20 mm) to a 36" conductor (0.91 m); wells to 20 km; muds 500-2500 kg/m³ (oil-based light to
+#: heavy barite); viscosities from a light brine to a thick mud; bulk moduli of liquids with pipe
+#: compliance (0.1-10 GPa); nozzle areas of one small jet to a wide-open valve set.
+PLAUSIBLE: dict[str, tuple[float, float, str]] = {
+    "diameter_m": (0.02, 1.0, "m"),
+    "length_m": (10.0, 20_000.0, "m"),
+    "density_kg_m3": (500.0, 2500.0, "kg/m³"),
+    "viscosity_pa_s": (1e-4, 1.0, "Pa·s"),
+    "bulk_modulus_bar": (1e3, 1e5, "bar"),
+    "roughness_m": (0.0, 0.01, "m"),
+    "nozzle_area_m2": (1e-5, 1e-2, "m²"),
+    "discharge_coefficient": (0.5, 1.0, ""),
+}
+
 
 @dataclass(frozen=True)
 class Conduit:
@@ -163,6 +179,7 @@ class _Reader:
             raise ConfigError(f"{self.source}: key '{key}' must be positive, got {value!r}")
         if nonnegative and value < 0:
             raise ConfigError(f"{self.source}: key '{key}' must not be negative, got {value!r}")
+        _check_plausible(key, float(value), self.source)
         return float(value)
 
     def numbers(self, key: str) -> tuple[float, ...]:
@@ -182,6 +199,20 @@ class _Reader:
         except ConfigError:
             return None
         return self.number(key, positive=True)
+
+
+def _check_plausible(key: str, value: float, source: str) -> None:
+    """A value no well has (a pipe-in-hole annulus may have inner diameter 0: a plain pipe) is refused."""
+    ending = next((e for e in PLAUSIBLE if key.endswith(e)), None)
+    if ending is None or (key == "annulus.inner_diameter_m" and value == 0.0):
+        return
+    low, high, unit = PLAUSIBLE[ending]
+    if not low <= value <= high:
+        raise ConfigError(
+            f"{source}: the well is implausible: key '{key}' = {value:g} lies outside "
+            f"{f'{low:g}-{high:g} {unit}'.strip()} for any well or flow loop; the unit is in the key's name "
+            "(a diameter in mm, a length in ft or a density in g/cm³ would do this)"
+        )
 
 
 def _conduit(r: _Reader, table: str, area: float, diameter: float) -> Conduit:

@@ -142,3 +142,23 @@ def test_unreadable_and_invalid_files(tmp_path):
     with pytest.raises(ConfigError, match=r"bad\.toml: not valid TOML"):
         load_well(tmp_path / "bad.toml")
     assert issubclass(ConfigError, DrilldiagError)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "shown"),
+    [
+        ("drillstring.inner_diameter_m", 124.0, "0.02-1 m"),  # in mm
+        ("annulus.outer_diameter_m", 155.0, "0.02-1 m"),
+        ("drillstring.length_m", 45_932.0, "10-20000 m"),  # 14 000 m in ft
+        ("fluid.density_kg_m3", 1.2, "500-2500 kg/m³"),  # in g/cm³
+        ("bit.discharge_coefficient", 95.0, "0.5-1 for"),  # in percent
+    ],
+)
+def test_a_well_in_the_wrong_units_is_called_implausible(tmp_path, key, value, shown):
+    """A value no well has is a unit slip: the error says the well is implausible and names the key."""
+    path = _write(tmp_path, _edited(**{key.replace(".", "__"): value}))
+    message = rf"well\.toml: the well is implausible: key '{key}' = {value:g} lies outside "
+    with pytest.raises(ConfigError, match=message):
+        load_well(path)
+    with pytest.raises(ConfigError, match=shown):
+        load_well(path)

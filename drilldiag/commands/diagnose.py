@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
+from drilldiag.commands.output import output_path, write_text
 from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
 from drilldiag.pipeline.diagnoser import Diagnoser
@@ -72,6 +72,7 @@ def settings_from_args(args: argparse.Namespace) -> DiagnoserSettings:
 def run(args: argparse.Namespace) -> int:
     interval = parse_interval(args.calibration)
     settings = settings_from_args(args)
+    json_path = output_path(args.json, "--json") if args.json else None
     well = load_well(args.well)
     log = read_log(args.log, mapping=args.mapping, well=well)
     for notice in log.notices:
@@ -80,8 +81,8 @@ def run(args: argparse.Namespace) -> int:
     calibration = diagnoser.calibrate(log, interval)
     diagnosis = diagnoser.run(log, calibration)
     print(events_table(diagnosis.events))
-    if args.json:
+    if json_path is not None:
         payload = diagnosis_json(diagnosis, calibration, log)
-        Path(args.json).write_text(json.dumps(payload, indent=2), encoding="utf-8")
-        print(f"wrote {args.json}", file=sys.stderr)
+        write_text(json_path, json.dumps(payload, indent=2), "--json")
+        print(f"wrote {json_path}", file=sys.stderr)
     return 0

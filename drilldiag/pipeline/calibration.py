@@ -109,6 +109,20 @@ def check_calibration_interval(log: Log, interval: Sequence[float]) -> tuple[flo
     return start_s, end_s
 
 
+def check_windows_fit(log: Log, interval: Sequence[float], windows: dict[str, int]) -> None:
+    """Every GLRT window must fit in the calibration interval: its H0 statistics are what set the
+    threshold. Checked before any stage runs, so that a mistyped window is an error, not an hour's run."""
+    start_s, end_s = interval
+    rows = int(np.count_nonzero((log.time_s >= start_s) & (log.time_s <= end_s)))
+    for name, n in windows.items():
+        if n > rows:
+            raise CalibrationError(
+                f"{log.source}: setting '{name}' = {n} samples ({n * log.sample_period_s:g} s) is longer "
+                f"than the calibration interval {start_s:g}:{end_s:g} s ({rows} samples): a window must fit "
+                "in the incident-free data that calibrates its threshold"
+            )
+
+
 def calibrate_windows(
     well: WellConfig,
     log: Log,
@@ -125,6 +139,11 @@ def calibrate_windows(
     objects), so that a run over several of them computes their front end once.
     """
     start_s, end_s = check_calibration_interval(log, interval)
+    longest = {
+        "window_detection": max(int(w) for w in windows),
+        "window_localization": settings.window_localization,
+    }
+    check_windows_fit(log, (start_s, end_s), longest)
     t = log.time_s
     per_window = [replace(settings, window_detection=int(w)) for w in windows]
     head = log.slice_time(t[0], end_s)

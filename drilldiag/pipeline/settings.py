@@ -8,6 +8,11 @@ from typing import Literal
 from drilldiag.errors import ConfigError
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 
+#: Longest GLRT window. The exact statistic (eq. 14) evaluates N(N+1)/2 window terms per sample: at
+#: N = 2000 that is 25 times the cost of the paper's N_I = 400, about 40 minutes per hour of 10 Hz log
+#: on one core here; a longer window would not finish in a working session.
+MAX_WINDOW_SAMPLES = 2000
+
 Detector = Literal["t", "gaussian", "univariate"]
 IsolationRule = Literal["likelihood", "paper"]
 ThresholdMethod = Literal["weibull", "rate"]
@@ -45,8 +50,11 @@ class DiagnoserSettings:
     def __post_init__(self) -> None:
         for name in ("window_detection", "window_localization"):
             value = getattr(self, name)
-            if not isinstance(value, int) or value < 2:
-                raise ConfigError(f"setting '{name}' must be a whole number of samples >= 2, got {value!r}")
+            if not isinstance(value, int) or isinstance(value, bool) or not 2 <= value <= MAX_WINDOW_SAMPLES:
+                raise ConfigError(
+                    f"setting '{name}' must be a whole number of samples from 2 to {MAX_WINDOW_SAMPLES}, "
+                    f"got {value!r}"
+                )
         if not 0 <= self.min_window < min(self.window_detection, self.window_localization):
             raise ConfigError(
                 f"setting 'min_window' must be >= 0 and below both windows, got {self.min_window!r}"
