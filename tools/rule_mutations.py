@@ -1,14 +1,14 @@
 """Break each documented rule in the code, one at a time, and check that its guarding test fails.
 
-    .venv/bin/python tools/rule_mutations.py            # every mutation (about 5 CPU-minutes)
+    .venv/bin/python tools/rule_mutations.py            # every mutation (about 8 CPU-minutes)
     .venv/bin/python tools/rule_mutations.py P1 L4      # only these
     .venv/bin/python tools/rule_mutations.py --list     # the table, without running anything
 
 Each mutation replaces one exact snippet of a source file (it must occur exactly once, so a moved or
 renamed constant makes the tool say so instead of testing nothing), runs the guarding tests with
 ``pytest -x -n 0``, and writes the file back however the run ends. A mutation is *caught* when the tests
-fail. docs/testing.md holds the resulting table; when code moves (issue 11), update the file and snippet
-here, not the tests.
+fail. docs/testing.md holds the resulting table; when code moves, update the file and snippet here, not
+the tests.
 """
 
 from __future__ import annotations
@@ -21,14 +21,20 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PYTEST_OPTIONS = ("-x", "-q", "-n", "0", "-p", "no:cacheprovider")
 LOGS = "tests/logs/test_log_format_rules.py"
+LAS_TIME = "tests/logs/test_log_las_time.py"
+WITSML_TESTS = "tests/logs/test_log_witsml.py"
 RULES = "tests/pipeline/test_documented_rules.py"
 DIAG = "tests/pipeline/test_diagnosis_rules.py"
 APP = "tests/app/test_readouts_derived.py"
 VALIDATION = "drilldiag/logs/validation.py"
+WITSML = "drilldiag/logs/witsml.py"
 DIAGNOSER = "drilldiag/pipeline/diagnoser.py"
+DECISION = "drilldiag/pipeline/decision.py"
+CALIBRATION = "drilldiag/pipeline/calibration.py"
 EVENTS = "drilldiag/detection/events.py"
 RIG = "drilldiag/pipeline/rigstate.py"
 REFERENCE = "drilldiag/pipeline/reference.py"
+READOUTS = "app/views/tuning/readouts.py"
 
 
 @dataclass(frozen=True)
@@ -62,7 +68,7 @@ MUTATIONS = (
       "CHOKE_TOLERANCE_PCT = 0.5", "CHOKE_TOLERANCE_PCT = 0.3",
       f"{LOGS}::test_choke_opening_within_half_a_point_of_0_100_is_kept_as_measured"),
     m("L5", "grid over 20x rows and a million samples: refused as too irregular", VALIDATION,
-      "if n_grid > max(20 * len(t), 1_000_000):", "if False:",
+      "if not grid_steps < max(20 * len(t), 1_000_000):", "if False:",
       f"{LOGS}::test_a_log_whose_grid_would_exceed_a_million_samples_is_refused_as_too_irregular"),
     m("L5b", "... and not below a million samples", VALIDATION,
       "max(20 * len(t), 1_000_000)", "max(20 * len(t), 500_000)",
@@ -112,32 +118,58 @@ MUTATIONS = (
     m("L19", "NaN gaps of at most 2.0 s bridged, longer split", VALIDATION,
       "MAX_BRIDGE_S = 2.0", "MAX_BRIDGE_S = 3.0",
       f"{LOGS}::test_gaps_of_up_to_two_seconds_are_bridged_longer_ones_split"),
+    m("L19b", "... or three sample periods where that is longer (slow logs)", VALIDATION,
+      "MAX_BRIDGE_PERIODS = 3", "MAX_BRIDGE_PERIODS = 2",
+      f"{LAS_TIME}::test_slow_logs_bridge_up_to_three_periods",
+      f"{LOGS}::test_gaps_of_up_to_two_seconds_are_bridged_longer_ones_split"),
     m("L20", "a row is missing when any measured channel is NaN", VALIDATION,
       "missing = ~np.isfinite(values).all(axis=1)", "missing = ~np.isfinite(values).any(axis=1)",
       f"{LOGS}::test_a_row_is_missing_when_any_measured_channel_is_nan"),
     m("L21", "empty cells, NA, nan are missing values (Formats)", "drilldiag/logs/tables.py",
       "low_memory=False,", "low_memory=False, keep_default_na=False,",
       f"{LOGS}::test_empty_na_and_nan_cells_are_missing_values"),
+    m("L22", "a log sampled more slowly than every 20 s: refused (MAX_SAMPLE_PERIOD_S)", VALIDATION,
+      "MAX_SAMPLE_PERIOD_S = 20.0", "MAX_SAMPLE_PERIOD_S = 200.0",
+      f"{LAS_TIME}::test_time_in_milliseconds_read_as_seconds_is_refused"),
+    m("L22b", "... and a 20 s log accepted", VALIDATION,
+      "MAX_SAMPLE_PERIOD_S = 20.0", "MAX_SAMPLE_PERIOD_S = 10.0",
+      f"{LAS_TIME}::test_time_in_milliseconds_read_as_seconds_is_refused"),
+    m("L23", "WITSML: each curve's own <nullValue> is a missing value (Formats)", WITSML,
+      "nulls = {header.null_value, header.curve_nulls.get(mnemonic)} - {None}",
+      "nulls = {header.null_value} - {None}",
+      f"{WITSML_TESTS}::test_null_values_of_the_log_and_of_a_curve_are_missing"),
+    m("L23b", "WITSML: the log's <nullValue> is a missing value (Formats)", WITSML,
+      "header.null_value = text or None", "header.null_value = None",
+      f"{WITSML_TESTS}::test_null_values_of_the_log_and_of_a_curve_are_missing"),
+    m("L24", "LAS 3.0 with a delimiter other than SPACE: refused (Formats)", "drilldiag/logs/las.py",
+      'if delimiter != "SPACE":', "if False:",
+      f"{LAS_TIME}::test_las3_with_commas_is_refused"),
+    m("L25", "WITSML: a document type declaration is refused (Formats, hostile XML)", WITSML,
+      "forbid_dtd=True", "forbid_dtd=False",
+      f"{WITSML_TESTS}::test_a_document_type_declaration_is_refused_even_without_entities"),
+    m("L25b", "WITSML: entities are refused (billion laughs; Formats, hostile XML)", WITSML,
+      "forbid_dtd=True", "forbid_dtd=False, forbid_entities=False",
+      f"{WITSML_TESTS}::test_hostile_xml_is_refused_before_expansion"),
     # ------------------------------------------------------------------ docs/method.md
-    m("P1", "types re-decided every 0.5 s of an alarm", DIAGNOSER,
+    m("P1", "types re-decided every 0.5 s of an alarm", DECISION,
       "ISOLATION_PERIOD_S = 0.5", "ISOLATION_PERIOD_S = 5.0",
       f"{DIAG}::test_types_are_re_decided_every_half_second_of_an_alarm"),
-    m("P2", "a position is reported only when it beats the next by 3 nats", DIAGNOSER,
+    m("P2", "a position is reported only when it beats the next by 3 nats", DECISION,
       "LOCALIZATION_MARGIN_NATS = 3.0", "LOCALIZATION_MARGIN_NATS = 0.0",
       f"{DIAG}::test_a_position_within_3_nats_of_the_next_is_not_reported"),
-    m("P2b", "... and is reported beyond 3 nats", DIAGNOSER,
+    m("P2b", "... and is reported beyond 3 nats", DECISION,
       "LOCALIZATION_MARGIN_NATS = 3.0", "LOCALIZATION_MARGIN_NATS = 5.0",
       f"{DIAG}::test_a_position_more_than_3_nats_ahead_is_reported"),
     m("P3", "a position needs at least a third of the event's samples", EVENTS,
       "min_located_share: float = 1.0 / 3.0", "min_located_share: float = 0.01",
       f"{RULES}::test_a_position_is_reported_on_at_least_a_third_of_the_events_samples"),
-    m("P4", "washout magnitude q_p (1 - sqrt(θ̂_b/θ_b0))", DIAGNOSER,
+    m("P4", "washout magnitude q_p (1 - sqrt(θ̂_b/θ_b0))", DECISION,
       "return float(q_p * (1.0 - np.sqrt(", "return 2 * float(q_p * (1.0 - np.sqrt(",
       f"{DIAG}::test_a_washout_is_sized_as_the_leak"),
-    m("P5", "bit plugging magnitude 1 - (θ_b0/θ̂_b)^½", DIAGNOSER,
+    m("P5", "bit plugging magnitude 1 - (θ_b0/θ̂_b)^½", DECISION,
       "return float(1.0 - 1.0 / np.sqrt(", "return 2 * float(1.0 - 1.0 / np.sqrt(",
       f"{DIAG}::test_a_plugging_is_sized_as_the_plugged_nozzle_area"),
-    m("P6", "pack-off magnitude Δθ̂_a·f_a(q_p) in bar", DIAGNOSER,
+    m("P6", "pack-off magnitude Δθ̂_a·f_a(q_p) in bar", DECISION,
       "return float(mean_change[2] / phi", "return 2 * float(mean_change[2] / phi",
       f"{DIAG}::test_a_pack_off_is_sized_as_the_extra_annulus_loss_in_bar"),
     m("P7", "stretches less than 30 s apart merge", EVENTS,
@@ -224,11 +256,11 @@ MUTATIONS = (
     m("P29b", "the flow residual scales with the pump flow, μ_Δq = c·q_p (reference)", REFERENCE,
       "mu[self.flow_channel] = self.dq_per_q * q_p", "mu[self.flow_channel] = self.dq_per_q * self.q_bar",
       f"{RULES}::test_the_flow_residual_follows_a_part_proportional_to_the_pump_flow"),
-    m("P30", "lost circulation magnitude −Δq̂ (Magnitudes)", DIAGNOSER,
+    m("P30", "lost circulation magnitude −Δq̂ (Magnitudes)", DECISION,
       "return float(-mean_change[FLOW_CHANNEL] * ref.q_bar)",
       "return 2 * float(-mean_change[FLOW_CHANNEL] * ref.q_bar)",
       "tests/pipeline/test_diagnoser.py::test_known_loss_is_detected_typed_located_and_sized"),
-    m("P31", "gas influx magnitude +Δq̂ (Magnitudes)", DIAGNOSER,
+    m("P31", "gas influx magnitude +Δq̂ (Magnitudes)", DECISION,
       "return float(mean_change[FLOW_CHANNEL] * ref.q_bar)",
       "return 2 * float(mean_change[FLOW_CHANNEL] * ref.q_bar)",
       f"{DIAG}::test_a_gas_influx_is_sized_as_the_gain_in_flow"),
@@ -239,7 +271,7 @@ MUTATIONS = (
       f"{DIAG}::test_a_plugging_is_sized_as_the_plugged_nozzle_area",
       f"{DIAG}::test_a_washout_is_sized_as_the_leak"),
     # ------------------------------------------------------------------ dashboard read-outs
-    m("A1", "clustered false-alarm rate θ·P_FA·f_s·3600 (tuning read-outs)", "app/tuning.py",
+    m("A1", "clustered false-alarm rate θ·P_FA·f_s·3600 (tuning read-outs)", READOUTS,
       "false_alarms_per_hour_clustered=clustered,",
       "false_alarms_per_hour_clustered=None if clustered is None else 10 * clustered,",
       f"{APP}::test_clustered_false_alarm_rate_uses_the_extremal_index_of_h0"),
@@ -253,13 +285,20 @@ MUTATIONS = (
     m("A2", "per-window false-alarm rate P_FA·f_s·3600/N", "drilldiag/detection/thresholds.py",
       "per_window=per_sample_hour / window,", "per_window=per_sample_hour / window * 10,",
       f"{APP}::test_false_alarms_per_hour_the_papers_way"),
-    m("A3", "a year of continuous monitoring, 8766 h", "app/tuning.py",
+    m("A3", "a year of continuous monitoring, 8766 h", READOUTS,
       "HOURS_PER_YEAR = 8766.0", "HOURS_PER_YEAR = 8760.0",
       f"{APP}::test_false_alarms_per_hour_the_papers_way"),
-    m("A4", "H0 band mean ± 3σ", "app/engine.py",
-      "diagnosis: Diagnosis, interval_s: tuple[float, float], spread: float = 3.0",
-      "diagnosis: Diagnosis, interval_s: tuple[float, float], spread: float = 2.0",
-      f"{APP}::test_h0_band_is_mean_plus_minus_three_sample_deviations_of_the_calibration_interval"),
+    m("A4", "H0 band mean ± 3σ: σ of the estimates under H0 (the calibration's h0_band record)",
+      CALIBRATION,
+      "band[c] = (float(np.nanmean(h0_values)), float(np.nanstd(h0_values)))",
+      "band[c] = (float(np.nanmean(h0_values)), float(1.5 * np.nanstd(h0_values)))",
+      f"{APP}::test_h0_band_is_the_mean_and_deviation_of_the_h0_samples"),
+    m("A4b", "... drawn as mean ± 3σ in the review's parameter figure", "app/figures/review.py",
+      "H0_BAND_SIGMAS = 3.0", "H0_BAND_SIGMAS = 2.0",
+      "tests/app/test_dashboard_figures.py::test_parameters_figure_has_h0_bands_and_the_actual_incident"),
+    m("A4c", "... over the H0 samples of the calibration interval only", CALIBRATION,
+      "estimates[c].to_numpy(dtype=float)[in_h0]", "estimates[c].to_numpy(dtype=float)",
+      f"{APP}::test_h0_band_is_the_mean_and_deviation_of_the_h0_samples"),
 )  # fmt: skip
 
 

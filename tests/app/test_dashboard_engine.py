@@ -1,19 +1,17 @@
-"""The engine seam: bundled cases, uploads, the disk cache per (log, interval, settings), session isolation,
-and the tuning read-outs (eq. 24-25)."""
+"""The engine seam: bundled cases, uploads, the disk cache per (log, interval, settings), session isolation
+(the tuning read-outs are checked on the real core in test_readouts_derived.py)."""
 
 from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 import pytest
-from app_fakes import FakeCore, FakeWeibull, synthetic_frame
+from app_fakes import FakeCore, synthetic_frame
 from drilldiag_app.engine import Engine
 from drilldiag_app.urlstate import ViewState, parse_query
 from drilldiag_app.views.review.navigation import NO_ZOOM, event_window, range_from_relayout
 from drilldiag_app.views.schematic.state import schematic_state
 from drilldiag_app.views.settings.parsing import parse_settings
-from drilldiag_app.views.tuning.readouts import readouts
 
 from drilldiag.errors import ConfigError, DrilldiagError, LogError
 from drilldiag.pipeline.results import Event
@@ -104,20 +102,6 @@ def test_schematic_state_follows_events_and_is_normal_outside(engine):
     inside = schematic_state(d, (e.start_s + e.end_s) / 2)
     assert (inside.kind, inside.position, inside.magnitude) == (e.type, e.position, e.magnitude)
     assert schematic_state(d, 100.0).kind is None
-
-
-def test_readouts_follow_eq_24_and_25():
-    h0, h1 = FakeWeibull(2.0, 1.2), FakeWeibull(40.0, 3.0)
-    g_h0 = np.linspace(0.01, 20, 1000)
-    r = readouts(FakeCore(), h0, h1, g_h0, 300, 10.0, 150, p_fa=1e-6)
-    assert r.h == pytest.approx(2.0 * np.log(1e6) ** (1 / 1.2))
-    assert r.p_d == pytest.approx(np.exp(-((r.h / 40.0) ** 3.0)))
-    assert r.p_m == pytest.approx(1 - r.p_d)
-    assert r.false_alarms_per_hour == pytest.approx(1e-6 * 10 * 3600 / 150)
-    assert r.false_alarms_per_year == pytest.approx(r.false_alarms_per_hour * 8766)
-    assert r.empirical_exceedance == pytest.approx(np.mean(g_h0 > r.h))
-    by_pd = readouts(FakeCore(), h0, h1, g_h0, 300, 10.0, 150, p_d=r.p_d)
-    assert by_pd.h == pytest.approx(r.h) and by_pd.p_fa == pytest.approx(1e-6)
 
 
 def test_warming_diagnoses_each_bundled_case_once(engine, fake_core):

@@ -133,6 +133,16 @@ def test_hostile_xml_is_refused_before_expansion(document, tmp_path):
     assert "root:" not in str(caught.value)
 
 
+def test_a_document_type_declaration_is_refused_even_without_entities(canonical):
+    """docs/log_formats.md: the parser forbids document type declarations, not only entities; a valid
+    WITSML log that carries a plain <!DOCTYPE logs> (nothing to expand) is refused all the same."""
+    doc = witsml_document(canonical.head(5), {}, {})
+    assert read_witsml(doc.encode(), "plain.xml")[0].shape[0] == 5, "the log reads without the DOCTYPE"
+    declared = doc.replace("?>\n", "?>\n<!DOCTYPE logs>\n", 1)
+    with pytest.raises(LogError, match=r"doctype\.xml: refused: the XML declares dtd content"):
+        read_witsml(declared.encode(), "doctype.xml")
+
+
 @pytest.mark.parametrize("data", [b"", b"   \n", b"TIME,SPPA\n0,1\n"], ids=["empty", "blank", "csv"])
 def test_empty_or_not_xml(data):
     with pytest.raises(LogError, match=r"x\.xml: the file is empty or is not XML"):

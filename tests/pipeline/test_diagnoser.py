@@ -32,6 +32,8 @@ def test_known_loss_is_detected_typed_located_and_sized(diagnosis):
 
 
 def test_before_the_loss_the_statistic_stays_mostly_below_threshold(diagnosis):
+    """In-sample (mostly the calibration's own 0-600 s): the only passing check of the exceedance rate; its
+    fresh-data twin in test_diagnosis_rules.py is a strict xfail (docs/testing.md, superseded assertions)."""
     t = diagnosis.time_s
     h0 = (t > 100) & (t < LOSS_START_S) & diagnosis.monitoring
     g = diagnosis.statistics["g_det_t"].to_numpy()[h0]

@@ -2,7 +2,7 @@
 localization only while alarmed, the magnitude physics, the documented defaults, and no false alarm on
 fresh incident-free data.
 
-The magnitudes are checked on the observer's own model (hydraulics.simulate_model2) with an incident
+The magnitudes are checked on the observer's own model (simulate_model2 of tests/model2.py) with an incident
 made by changing θ at a known time: the log is the loss-free head of the shared log (conftest.py) with
 a tail simulated from steady state at the changed θ. The truth is derived from the change, not from
 drilldiag's formulas: a plugging of area fraction a multiplies θ_b by 1/(1 − a)² (orifice, θ_b ∝ 1/A²);
