@@ -9,22 +9,30 @@ import sys
 from drilldiag.commands.output import output_path, write_text
 from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
+from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json, events_table
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 from drilldiag.well import load_well
 
+#: The --calibration value that asks for the automatic choice (drilldiag.pipeline.auto_interval).
+AUTO = "auto"
 
-def parse_interval(text: str) -> tuple[float, float]:
-    """'START:END' in seconds → (start, end)."""
+
+def parse_interval(text: str) -> tuple[float, float] | None:
+    """'START:END' in seconds → (start, end); 'auto' → None (chosen from the log)."""
+    if text.strip().lower() == AUTO:
+        return None
     start, sep, end = text.partition(":")
     try:
         if not sep:
             raise ValueError
         a, b = float(start), float(end)
     except ValueError:
-        raise ConfigError(f"--calibration must be START:END in seconds (e.g. 0:600), got {text!r}") from None
+        raise ConfigError(
+            f"--calibration must be START:END in seconds (e.g. 0:600) or {AUTO}, got {text!r}"
+        ) from None
     if not b > a:
         raise ConfigError(f"--calibration END must be after START, got {text!r}")
     return a, b
@@ -36,8 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--calibration",
         required=True,
-        metavar="START:END",
-        help="incident-free (H0) interval in seconds, e.g. 0:600",
+        metavar="START:END|auto",
+        help="incident-free (H0) interval in seconds, e.g. 0:600; auto: the first 10 minutes of steady "
+        "circulation (the choice is printed)",
     )
     parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
     parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
@@ -78,11 +87,21 @@ def run(args: argparse.Namespace) -> int:
     for notice in log.notices:
         print(f"note: {notice}", file=sys.stderr)
     diagnoser = Diagnoser(well, settings)
+    chosen = None
+    if interval is None:
+        chosen = choose_calibration_interval(log, settings, diagnoser.rig_settings)
+        interval = (chosen.start_s, chosen.end_s)
+        print(
+            f"note: calibration interval {chosen.start_s:g}:{chosen.end_s:g} s, {chosen.reason}",
+            file=sys.stderr,
+        )
     calibration = diagnoser.calibrate(log, interval)
     diagnosis = diagnoser.run(log, calibration)
     print(events_table(diagnosis.events))
     if json_path is not None:
         payload = diagnosis_json(diagnosis, calibration, log)
+        if chosen is not None:
+            payload["settings"]["calibration_chosen"] = f"{AUTO}: {chosen.reason}"
         write_text(json_path, json.dumps(payload, indent=2), "--json")
         print(f"wrote {json_path}", file=sys.stderr)
     return 0
