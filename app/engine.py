@@ -23,18 +23,16 @@ import diskcache
 import numpy as np
 
 import drilldiag
-from drilldiag.errors import DrilldiagError, LogError
+from drilldiag.errors import CalibrationError, DrilldiagError, LogError
 from drilldiag.logs.log import Log
+from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.calibration import check_calibration_interval
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.well import WellConfig, load_well
 
 UPLOAD_PREFIX = "upload:"
-LOG_SUFFIXES = (".csv", ".parquet", ".las")
-#: Default H0 interval when a log has no truth file: its first quarter, at most 10 minutes.
-DEFAULT_CALIBRATION_FRACTION = 0.25
-DEFAULT_CALIBRATION_MAX_S = 600.0
+LOG_SUFFIXES = (".csv", ".parquet", ".las", ".xml")
 MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
 
@@ -111,6 +109,22 @@ class DrilldiagCore:
         from drilldiag.detection.thresholds import empirical_exceedance
 
         return float(empirical_exceedance(g, h))
+
+
+@dataclass(frozen=True)
+class DefaultInterval:
+    """The calibration interval a log opens with (None: none could be chosen) and where it comes from:
+    the truth file, or the automatic rule's words (drilldiag.pipeline.auto_interval), shown in the page."""
+
+    start_s: float | None
+    end_s: float | None
+    source: str
+    automatic: bool
+
+    def describe(self) -> str:
+        if self.start_s is None:
+            return f"No calibration interval chosen: {self.source}"
+        return f"Calibration interval {self.start_s:g}-{self.end_s:g} s: {self.source}."
 
 
 @dataclass(frozen=True)
@@ -255,19 +269,22 @@ class Engine:
             return f"Uploaded: {stored[0]}" if stored else "Uploaded log"
         return self._case(log_id).title
 
-    def default_interval(self, log_id: str) -> tuple[float, float]:
-        """The truth file's calibration interval, else the log's first quarter (at most 10 min)."""
+    def default_interval(self, log_id: str) -> DefaultInterval:
+        """The truth file's calibration interval, else the core's automatic choice (the first 10 minutes
+        of steady circulation), else none, with the reason, so that the page says what it shows."""
         if not log_id.startswith(UPLOAD_PREFIX):
             truth = (self.sample_dir / self._case(log_id).file).with_suffix(".truth.json")
             if truth.is_file():
                 try:
                     start, end = json.loads(truth.read_text(encoding="utf-8"))["calibration"]
-                    return float(start), float(end)
+                    return DefaultInterval(float(start), float(end), "the truth file's", automatic=False)
                 except (ValueError, KeyError, TypeError):
                     pass
-        t = self.log(log_id).time_s
-        span = min((t[-1] - t[0]) * DEFAULT_CALIBRATION_FRACTION, DEFAULT_CALIBRATION_MAX_S)
-        return float(t[0]), float(t[0] + span)
+        try:
+            chosen = choose_calibration_interval(self.log(log_id), DiagnoserSettings())
+        except CalibrationError as exc:
+            return DefaultInterval(None, None, str(exc), automatic=True)
+        return DefaultInterval(chosen.start_s, chosen.end_s, chosen.reason, automatic=True)
 
     # -- diagnoses -------------------------------------------------------------------------------------
     def run_key(self, log_id: str, interval_s: tuple[float, float], settings: DiagnoserSettings) -> str:
@@ -306,8 +323,12 @@ class Engine:
         """
         problems = []
         for case in self.cases():
+            interval = self.default_interval(case.name)
+            if interval.start_s is None:
+                problems.append(f"{case.name}: {interval.source}")
+                continue
             try:
-                self.run(case.name, self.default_interval(case.name), settings or DiagnoserSettings())
+                self.run(case.name, (interval.start_s, interval.end_s), settings or DiagnoserSettings())
             except DrilldiagError as exc:
                 problems.append(f"{case.name}: {exc}")
         return problems

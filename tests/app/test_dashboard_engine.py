@@ -26,7 +26,8 @@ def engine(sample_dir, tmp_path, fake_core):
 def test_cases_come_from_the_index_with_their_story(engine):
     (case,) = engine.cases()
     assert case.name == "loss_demo" and "120 L/min" in case.story
-    assert engine.default_interval("loss_demo") == (0.0, 600.0)
+    interval = engine.default_interval("loss_demo")
+    assert (interval.start_s, interval.end_s) == (0.0, 600.0) and not interval.automatic
     with pytest.raises(LogError, match="no bundled log named 'nope'"):
         engine.log("nope")
 
@@ -107,7 +108,7 @@ def test_schematic_state_follows_events_and_is_normal_outside(engine):
 def test_warming_diagnoses_each_bundled_case_once(engine, fake_core):
     assert engine.warm() == []
     assert fake_core.diagnoses == 1
-    engine.run("loss_demo", engine.default_interval("loss_demo"), DiagnoserSettings())
+    engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
     assert fake_core.diagnoses == 1, "the demo's first click finds the warmed result"
 
 
@@ -126,3 +127,19 @@ def test_app_command_arguments():
         "x",
         False,
     )
+
+
+def test_an_upload_opens_with_the_automatic_interval_and_says_so(engine):
+    """No truth file: the core's rule (the first 10 minutes of steady circulation; the synthetic log pumps
+    steadily from its first row, so after the 30 s settling and 30 s re-referencing), never a silent
+    first quarter; a log too short to calibrate gets no interval and the reason."""
+    upload_id, _ = engine.add_upload("mine.csv", synthetic_frame(1800.0, seed=7).to_csv(index=False).encode())
+    interval = engine.default_interval(upload_id)
+    assert (interval.start_s, interval.end_s) == pytest.approx((60.0, 660.0)) and interval.automatic
+    assert interval.describe().startswith(
+        "Calibration interval 60-660 s: the first 600 s of steady circulation"
+    )
+    short_id, _ = engine.add_upload("short.csv", synthetic_frame(150.0, seed=8).to_csv(index=False).encode())
+    none = engine.default_interval(short_id)
+    assert none.start_s is None and none.end_s is None
+    assert none.describe().startswith("No calibration interval chosen: ") and "long enough" in none.source

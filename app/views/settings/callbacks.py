@@ -86,7 +86,11 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
                 if log_id:
                     cal, tab = view.calibration_s or (None, None), Tab.REVIEW
             if log_id and cal == (None, None):
-                cal = engine.default_interval(log_id)
+                default = engine.default_interval(log_id)
+                cal = (default.start_s, default.end_s)
+                if default.automatic:  # the page says what it took as incident-free, never silently
+                    message = " ".join(m for m in (message, default.describe()) if m)
+                    kind = kind or "ok"
             if log_id and trigger in (SettingsIds.LOG, PageIds.URL, None):
                 notices = engine.log(log_id).notices
                 message, kind = (" ".join(notices), "ok") if notices else (message, kind)
