@@ -3,7 +3,7 @@ event type looks and reads the same in every view, in the CLI and in the report.
 
 from __future__ import annotations
 
-from drilldiag.vocabulary import DETECTORS, type_label
+from drilldiag.vocabulary import DETECTION_STATISTICS, DETECTORS, type_label
 
 #: Okabe-Ito colours (readable with the common colour-vision deficiencies), one per incident type.
 EVENT_COLOURS: dict[str, str] = {
@@ -23,15 +23,14 @@ NOT_MONITORING_COLOUR = "rgba(120, 120, 120, 0.12)"
 DASHBOARD_DETECTORS: tuple[str, ...] = tuple(d for d in DETECTORS if d != "univariate")
 #: Short names of the drawn detectors' statistics, for legends and the tuning view's choice.
 GLRT_NAMES: dict[str, str] = {"t": "t-GLRT", "gaussian": "Gaussian GLRT"}
-#: Column suffix of each drawn detector's statistic in Diagnosis.statistics (g_det_t, g_loc_gauss, ...).
-STATISTIC_SUFFIXES: dict[str, str] = {"t": "t", "gaussian": "gauss"}
 #: The isolation rules of drilldiag.vocabulary as the settings panel names them.
 ISOLATION_NAMES: dict[str, str] = {"likelihood": "likelihood", "paper": "paper eq. 19"}
 
 
 def statistic_column(stage: str, detector: str) -> str:
     """The Diagnosis.statistics column of a stage ("det" or "loc") and a drawn detector: g_det_t, ..."""
-    return f"g_{stage}_{STATISTIC_SUFFIXES[detector]}"
+    suffix = DETECTION_STATISTICS[detector].removeprefix("det_")  # det_t -> t, det_gauss -> gauss
+    return f"g_{stage}_{suffix}"
 
 
 def heading(text: str) -> str:

@@ -90,7 +90,7 @@ def parse_mapping(raw: dict[str, Any], source: str = "<mapping>") -> Mapping:
 def _channel(target: str, spec: Any, source: str) -> ChannelMap:
     key = f"columns.{target}"
     if isinstance(spec, str):
-        name, unit = spec, None
+        name, unit, span = spec, None, None
     elif isinstance(spec, dict):
         extra = set(spec) - {"from", "unit", "span_lpm"}
         if extra:
@@ -101,8 +101,6 @@ def _channel(target: str, spec: Any, source: str) -> ChannelMap:
         span = _span(spec.get("span_lpm"), target, unit, f"{source}: key '{key}.span_lpm'")
     else:
         raise ConfigError(f"{source}: key '{key}' must be a channel name or {{ from = ..., unit = ... }}")
-    if isinstance(spec, str):
-        span = None
     if not isinstance(name, str) or not name.strip():
         raise ConfigError(f"{source}: key '{key}.from' must be a channel name, got {name!r}")
     if unit is not None:

@@ -99,7 +99,7 @@ def quantity_of(column: str) -> tuple[str, dict[str, Linear]] | None:
 
 
 #: A flow read as percent of its meter's span (a paddle meter's flow-out): L/min only with the span.
-PERCENT_UNITS = ("%", "pct", "percent")
+PERCENT_UNITS = tuple(name for name, c in OPENING_TO_PCT.items() if c == Linear(1.0))
 
 
 def is_percent(unit: str) -> bool:

@@ -2,12 +2,12 @@
 
 The rule: the first stretch of steady circulation — rig state ``circulating`` from the pump flows alone
 (pumps on, no ramp, past its settling and re-referencing; :mod:`.rigstate`), inside one segment of the
-log — that holds at least the samples a calibration needs (``MIN_CALIBRATION_SAMPLES`` and two
-localization windows); the interval is its first ``AUTO_CALIBRATION_S`` (the paper's and the bundled
-cases' 10 minutes), or all of it when it is shorter. The first stretch, because a diagnosis can only
-report what comes after its calibration; steady circulation, because that is what H0 describes. It
-cannot know that the stretch is incident-free: the CLI says which interval it chose, so that the user can
-check it and give another with ``--calibration START:END``.
+log — that holds at least the samples a calibration needs (:func:`.calibration.samples_needed`); the
+interval is its first ``AUTO_CALIBRATION_S`` (the paper's and the bundled cases' 10 minutes), or all of
+it when it is shorter. The first stretch, because a diagnosis can only report what comes after its
+calibration; steady circulation, because that is what H0 describes. It cannot know that the stretch is
+incident-free: the CLI and the dashboard say which interval they chose, so that the user can check it
+and give another with ``--calibration START:END``.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
-from drilldiag.pipeline.calibration import MIN_CALIBRATION_SAMPLES
+from drilldiag.pipeline.calibration import samples_needed
 from drilldiag.pipeline.settings import DiagnoserSettings
 
 #: Length of an automatic calibration interval when the steady stretch is longer.
@@ -53,7 +53,7 @@ def choose_calibration_interval(
     in_segment = np.zeros(len(log), dtype=bool)
     for a, b in log.segments:
         in_segment[a:b] = True
-    needed = max(MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization)
+    needed = samples_needed(settings)
     stretches = true_runs((state == rigstate.CIRCULATING) & in_segment)
     long_enough = [(a, b) for a, b in stretches if b - a >= needed]
     t = log.time_s

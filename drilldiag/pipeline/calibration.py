@@ -109,6 +109,12 @@ def check_calibration_interval(log: Log, interval: Sequence[float]) -> tuple[flo
     return start_s, end_s
 
 
+def samples_needed(settings: DiagnoserSettings) -> int:
+    """Fewest samples of steady circulation a calibration accepts: MIN_CALIBRATION_SAMPLES, and two
+    localization windows."""
+    return max(MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization)
+
+
 def check_windows_fit(log: Log, interval: Sequence[float], windows: dict[str, int]) -> None:
     """Every GLRT window must fit in the calibration interval: its H0 statistics are what set the
     threshold. Checked before any stage runs, so that a mistyped window is an error, not an hour's run."""
@@ -153,7 +159,7 @@ def calibrate_windows(
     )
     in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
     n_h0 = int(in_h0.sum())
-    needed = max(MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization)
+    needed = samples_needed(settings)
     if n_h0 < needed:
         raise CalibrationError(
             f"{log.source}: calibration interval {start_s:g}:{end_s:g} s holds {n_h0} samples of steady "
