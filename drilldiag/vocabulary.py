@@ -74,6 +74,16 @@ def format_magnitude(value: float | None, unit: str) -> str:
     return f"{number} {unit_label(unit)}".strip()
 
 
+def format_duration(seconds: float) -> str:
+    """A length of time as a person says it: "35 s", "4 min 10 s", "2 h 05 min"."""
+    s = max(0, round(seconds))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60} s" if s % 60 else f"{s // 60} min"
+    return f"{s // 3600} h {s // 60 % 60:02d} min"
+
+
 def format_clock(seconds: float) -> str:
     """h:mm:ss since the log's start, the way an operator reads a time on the rig."""
     s = max(0, round(seconds))

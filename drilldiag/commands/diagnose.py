@@ -98,6 +98,10 @@ def run(args: argparse.Namespace) -> int:
     calibration = diagnoser.calibrate(log, interval)
     diagnosis = diagnoser.run(log, calibration)
     print(events_table(diagnosis.events))
+    for note in diagnosis.notes:
+        print(f"note: {note}", file=sys.stderr)
+    for warning in diagnosis.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
     if json_path is not None:
         payload = diagnosis_json(diagnosis, calibration, log)
         if chosen is not None:

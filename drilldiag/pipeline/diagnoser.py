@@ -19,15 +19,17 @@ common, and :meth:`Diagnoser.stream` hands the same stage objects to :class:`.st
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 import pandas as pd
 
 from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.estimation.observer import ObserverSettings
+from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.account import detector_exceeds, monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, with_run_settings
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
 from drilldiag.pipeline.front_end import DETECTION_CHANNELS, FrontEndTrace, run_front_end
@@ -36,6 +38,7 @@ from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.statistics import detection_glrts, localization_glrts, traces
 from drilldiag.pipeline.stream import DiagnosisStream
+from drilldiag.pipeline.well_fit import check_well_fit
 from drilldiag.well import WellConfig
 
 
@@ -148,8 +151,31 @@ class Diagnoser:
             starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(judge, fe, stats, starts, alarmed)
-            out.append(_diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors))
+            diagnosis = _diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors)
+            out.append(self._with_account(log, cal, diagnosis))
         return out
+
+    def _with_account(self, log: Log, cal: Calibration, diagnosis: Diagnosis) -> Diagnosis:
+        """The diagnosis with its notes (:mod:`.account`) and the well-fit warnings (:mod:`.well_fit`)."""
+        d = diagnosis
+        exceeds = detector_exceeds(d.statistics, d.thresholds, cal.settings.detector, DETECTION_CHANNELS)
+        notes = (
+            monitoring_note(d.time_s, d.rig_state),
+            unreported_note(
+                d.time_s,
+                exceeds,
+                d.monitoring,
+                d.alarm,
+                d.events,
+                cal.settings.detector,
+                self.event_rules.confirm_s,
+            ),
+        )
+        start, end = cal.interval
+        h0 = d.monitoring & (d.time_s >= start) & (d.time_s <= end)
+        flows = (log.column(columns.PUMP_FLOW), log.column(columns.BACKPRESSURE_PUMP_FLOW))
+        fit = check_well_fit(self.well, d.estimates, flows, h0, self.observer_settings.theta_floor_bar)
+        return replace(d, notes=tuple(n for n in notes if n), warnings=fit.warnings())
 
     def stream(self, calibration: Calibration) -> DiagnosisStream:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict
 
 from drilldiag.logs.log import Log
+from drilldiag.pipeline.account import monitored_fraction
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
@@ -43,8 +44,8 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
         },
         "thresholds": dict(diagnosis.thresholds),
         "log": log.source,
-        "notices": list(log.notices),
-        "monitored_fraction": float(diagnosis.monitoring.mean()) if len(diagnosis.monitoring) else 0.0,
+        "notices": [*log.notices, *diagnosis.notes, *(f"warning: {w}" for w in diagnosis.warnings)],
+        "monitored_fraction": monitored_fraction(diagnosis.rig_state),
     }
 
 

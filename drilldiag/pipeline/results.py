@@ -27,6 +27,8 @@ class Diagnosis:
     ``isolated_type`` is "" where there is no alarm; ``position`` is 0 where none is located.
     ``monitoring`` is False where detection is suppressed (observer condition (8) failed, pump stopped,
     re-referencing after an operational change); ``rig_state`` names why.
+    ``notes`` say what the run watched and why it reported what it did (:mod:`.account`); ``warnings``
+    say what is wrong with its inputs, e.g. a well file that does not fit the log (:mod:`.well_fit`).
     """
 
     time_s: np.ndarray
@@ -40,3 +42,5 @@ class Diagnosis:
     rig_state: np.ndarray
     events: tuple[Event, ...]
     settings: dict = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()

@@ -18,7 +18,7 @@ from ..ids import PageIds
 from ..schematic.ids import SchematicIds
 from ..tuning.ids import TuningIds
 from .ids import ReviewIds
-from .layout import events_table
+from .layout import diagnosis_remarks, events_table
 from .navigation import NO_ZOOM, event_window, range_from_relayout
 
 
@@ -68,7 +68,10 @@ def register(app: Dash, engine: Engine) -> None:
         t0, t1 = float(d.time_s[0]), float(d.time_s[-1])
         first = d.events[0] if d.events else None
         return {
-            "table": events_table(d.events, engine.well.segment_bounds_m),
+            "table": [
+                events_table(d.events, engine.well.segment_bounds_m),
+                *diagnosis_remarks(d.warnings, d.notes),
+            ],
             "time_min": t0,
             "time_max": t1,
             "time_marks": {

@@ -41,9 +41,17 @@ def position_text(event: Event, segment_bounds_m) -> str:
     return f"{event.position} ({a:g}-{b:g} m from the bit)"
 
 
+def diagnosis_remarks(warnings: tuple[str, ...], notes: tuple[str, ...]) -> list[html.P]:
+    """The diagnosis's warnings (a well file that does not fit the log, ...) and its notes (monitoring
+    off, exceedances in no event), beside the events table: never a bare "no events"."""
+    return [html.P(f"Warning: {w}", className="message warning") for w in warnings] + [
+        html.P(n[:1].upper() + n[1:] + ".", className="hint") for n in notes
+    ]
+
+
 def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | html.P:
     if not events:
-        return html.P("No events: the detection statistic stayed below its threshold.", className="hint")
+        return html.P("No events.", className="hint")
     header = html.Tr([html.Th(h) for h in ("", "Type", "Position", "Start", "Duration", "Magnitude")])
     rows = [
         html.Tr(
