@@ -5,14 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from drilldiag.commands.output import output_path, write_text
+from drilldiag.commands.review import add_db_argument
 from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json, events_table
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.reviews import ReviewStore, content_hash, diagnosis_record
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 from drilldiag.well import load_well
 
@@ -51,6 +54,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
     parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
     parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
+    add_db_argument(parser, "also record the diagnosis in this review log")
     parser.add_argument("--window-detection", type=int, default=d.window_detection, metavar="N_D")
     parser.add_argument("--window-localization", type=int, default=d.window_localization, metavar="N_I")
     parser.add_argument("--min-window", type=int, default=d.min_window, metavar="N_TILDE")
@@ -82,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
     interval = parse_interval(args.calibration)
     settings = settings_from_args(args)
     json_path = output_path(args.json, "--json") if args.json else None
+    store = ReviewStore(args.db) if args.db else None
     well = load_well(args.well)
     log = read_log(args.log, mapping=args.mapping, well=well)
     for notice in log.notices:
@@ -98,6 +103,17 @@ def run(args: argparse.Namespace) -> int:
     calibration = diagnoser.calibrate(log, interval)
     diagnosis = diagnoser.run(log, calibration)
     print(events_table(diagnosis.events))
+    if store is not None:
+        record = diagnosis_record(
+            log,
+            content_hash(Path(args.log).read_bytes()),
+            Path(args.log).name,
+            well,
+            settings.to_dict(),
+            interval,
+            diagnosis,
+        )
+        print(f"recorded in {store.where} (run {store.record(record)})", file=sys.stderr)
     if json_path is not None:
         payload = diagnosis_json(diagnosis, calibration, log)
         if chosen is not None:
