@@ -12,6 +12,8 @@ import dash
 import diskcache
 from dash import DiskcacheManager
 
+from drilldiag.reviews import ReviewStore
+
 from .engine import Core, Engine
 from .views.page import build_layout, register_callbacks
 
@@ -21,14 +23,20 @@ ASSETS_DIR = REPO_ROOT / "assets"
 
 
 def create_app(
-    sample_dir: str | Path | None = None, cache_dir: str | Path | None = None, *, core: Core | None = None
+    sample_dir: str | Path | None = None,
+    cache_dir: str | Path | None = None,
+    *,
+    core: Core | None = None,
+    db_url: str | None = None,
 ) -> dash.Dash:
-    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir``.
+    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir`` and
+    recording every diagnosis in the review log at ``db_url`` (None: the user's default SQLite file).
 
     ``core`` replaces the drilldiag core (tests use a stand-in); by default the real one is used.
     """
     cache_dir = Path(cache_dir) if cache_dir else Path(tempfile.gettempdir()) / "drilldiag-dashboard"
-    engine = Engine(Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR, cache_dir, core=core)
+    sample_dir = Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR
+    engine = Engine(sample_dir, cache_dir, core=core, reviews=ReviewStore(db_url))
     manager = DiskcacheManager(diskcache.Cache(str(cache_dir / "jobs")))
     app = dash.Dash(
         __name__,

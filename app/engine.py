@@ -6,7 +6,8 @@ and the core's code, so every worker process (and the background-callback proces
 two sessions never mix: a session only ever holds the keys of what it asked for.
 
 ``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods. The
-callbacks reach the core only through :class:`Engine`.
+callbacks reach the core only through :class:`Engine`. Every diagnosis it runs or serves is recorded in
+the review log (:class:`drilldiag.reviews.ReviewStore`), where the review view's labels are kept.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.calibration import check_calibration_interval
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.reviews import EventReview, ReviewStore, content_hash, diagnosis_record
 from drilldiag.well import WellConfig, load_well
 
 UPLOAD_PREFIX = "upload:"
@@ -200,9 +202,15 @@ class Engine:
     """Bundled cases, uploaded logs and cached diagnoses, shared by all sessions through ``cache_dir``."""
 
     def __init__(
-        self, sample_dir: Path, cache_dir: Path, core: Core | None = None, well: WellConfig | None = None
+        self,
+        sample_dir: Path,
+        cache_dir: Path,
+        core: Core | None = None,
+        well: WellConfig | None = None,
+        reviews: ReviewStore | None = None,
     ):
         self.sample_dir = Path(sample_dir)
+        self.reviews = reviews or ReviewStore()
         self.well = well or load_well()
         self.core = core or DrilldiagCore(self.well)
         self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
@@ -306,15 +314,44 @@ class Engine:
     ) -> str:
         """Diagnose (or find in the cache) and return the run key."""
         key = self.run_key(log_id, interval_s, settings)
-        if f"run:{key}" in self.cache:
-            return key
-        progress("Reading the log")
-        log = self.log(log_id)
-        check_calibration_interval(log, interval_s)  # the core's rule, before the slow part starts
-        progress("Calibrating on the H0 interval and running the diagnosis")
-        diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
-        self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band)))
+        if f"run:{key}" not in self.cache:
+            progress("Reading the log")
+            log = self.log(log_id)
+            check_calibration_interval(log, interval_s)  # the core's rule, before the slow part starts
+            progress("Calibrating on the H0 interval and running the diagnosis")
+            diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
+            result = RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band))
+            self.cache.set(f"run:{key}", result)
+        self.record(key)
         return key
+
+    # -- the review log --------------------------------------------------------------------------------
+    def record(self, key: str) -> int:
+        """Record the run in the review log (once: a re-run finds its row); returns its run id there."""
+        result = self.result(key)
+        content, source, name = self._source(result.log_id)
+        log_hash = self._memory.get(
+            f"hash:{content}",
+            lambda: content_hash(source if isinstance(source, bytes) else Path(source).read_bytes()),
+        )
+        record = diagnosis_record(
+            self.log(result.log_id),
+            log_hash,
+            name,
+            self.well,
+            result.settings.to_dict(),
+            result.interval_s,
+            result.diagnosis,
+        )
+        return self.reviews.record(record)
+
+    def event_reviews(self, key: str) -> list[EventReview]:
+        """The run's events as recorded, in the diagnosis's order, with their reviews."""
+        return self.reviews.events(self.record(key))
+
+    def label_event(self, key: str, index: int, label: str, note: str, by: str) -> EventReview:
+        """A person's review of the run's event number ``index``."""
+        return self.reviews.label(self.event_reviews(key)[index].id, label, note=note, by=by)
 
     def warm(self, settings: DiagnoserSettings | None = None) -> list[str]:
         """Diagnose every bundled case with its default interval, so a demo's first click is instant.

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
+import os
+import shutil
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -10,6 +14,12 @@ import pandas as pd
 import pytest
 
 from drilldiag.logs import columns
+
+# The review log's default file (platformdirs' user data folder, under XDG_DATA_HOME) goes to a temporary
+# folder for the whole run, subprocesses included: no test writes into the user's own review log.
+_DATA_HOME = tempfile.mkdtemp(prefix="drilldiag-test-data-")
+os.environ["XDG_DATA_HOME"] = _DATA_HOME
+atexit.register(shutil.rmtree, _DATA_HOME, ignore_errors=True)
 
 
 def canonical_frame(n: int = 200, period_s: float = 0.1, n_annulus: int = 4, seed: int = 0) -> pd.DataFrame:

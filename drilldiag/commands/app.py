@@ -7,6 +7,7 @@ import threading
 from pathlib import Path
 
 from drilldiag.commands.extras import needs_extra
+from drilldiag.commands.review import add_db_argument
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="folder for cached diagnoses (default: a drilldiag-dashboard folder in /tmp)",
     )
+    add_db_argument(parser, "the review log every diagnosis is recorded in (default: the user's data folder)")
 
 
 def load_dashboard():
@@ -44,7 +46,7 @@ def load_dashboard():
 
 def run(args: argparse.Namespace) -> int:
     create_app = load_dashboard()
-    app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir)
+    app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir, db_url=args.db)
     if not args.no_warm:
         # Cached per (log, interval, settings) on disk: after the first start, warming is instant.
         threading.Thread(target=app.engine.warm, name="warm-bundled-cases", daemon=True).start()

@@ -17,6 +17,7 @@ from ..feedback import only_triggered_by
 from ..ids import PageIds
 from ..schematic.ids import SchematicIds
 from ..tuning.ids import TuningIds
+from . import labelling
 from .ids import ReviewIds
 from .layout import events_table
 from .navigation import NO_ZOOM, event_window, range_from_relayout
@@ -36,6 +37,8 @@ def _data_patch(fig, x_range_s) -> Patch:
 
 
 def register(app: Dash, engine: Engine) -> None:
+    labelling.register(app, engine)
+
     @app.callback(
         output={
             "table": Output(ReviewIds.EVENTS_TABLE, "children"),
@@ -67,8 +70,9 @@ def register(app: Dash, engine: Engine) -> None:
         d = result.diagnosis
         t0, t1 = float(d.time_s[0]), float(d.time_s[-1])
         first = d.events[0] if d.events else None
+        reviews = engine.event_reviews(run_data["key"])
         return {
-            "table": events_table(d.events, engine.well.segment_bounds_m),
+            "table": events_table(d.events, engine.well.segment_bounds_m, reviews),
             "time_min": t0,
             "time_max": t1,
             "time_marks": {

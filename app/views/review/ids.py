@@ -20,6 +20,16 @@ class ReviewIds:
     #: Every row of the events table, as a callback input or output.
     EVENT_ROW_ALL: ClassVar[dict] = {"type": EVENT_ROW, "index": ALL}
 
+    #: Each event row's review: label dropdown, note box, and the saved-by line (pattern ids by index).
+    EVENT_LABEL = "event-label"
+    EVENT_NOTE = "event-note"
+    EVENT_REVIEW_STATUS = "event-review-status"
+
     @staticmethod
     def event_row(index: int) -> dict:
         return {"type": ReviewIds.EVENT_ROW, "index": index}
+
+    @staticmethod
+    def of_event(kind: str, index) -> dict:
+        """The id of the event row ``index``'s review control ``kind`` (MATCH/ALL allowed)."""
+        return {"type": kind, "index": index}

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from dash import html
 
 from drilldiag.pipeline.results import Event
+from drilldiag.reviews import EventReview
 from drilldiag.vocabulary import format_clock, format_magnitude
 
 from ... import style
 from ..widgets import graph, legend_strip
 from .ids import ReviewIds
+from .labelling import review_cells
 
 
 def review_view() -> html.Div:
@@ -41,10 +45,16 @@ def position_text(event: Event, segment_bounds_m) -> str:
     return f"{event.position} ({a:g}-{b:g} m from the bit)"
 
 
-def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | html.P:
+def events_table(
+    events: tuple[Event, ...], segment_bounds_m, reviews: Sequence[EventReview | None] = ()
+) -> html.Table | html.P:
+    """The events with their recorded reviews (``reviews[i]`` of ``events[i]``; none: not recorded)."""
     if not events:
         return html.P("No events: the detection statistic stayed below its threshold.", className="hint")
-    header = html.Tr([html.Th(h) for h in ("", "Type", "Position", "Start", "Duration", "Magnitude")])
+    reviews = list(reviews) or [None] * len(events)
+    header = html.Tr(
+        [html.Th(h) for h in ("", "Type", "Position", "Start", "Duration", "Magnitude", "Label", "Note")]
+    )
     rows = [
         html.Tr(
             id=ReviewIds.event_row(i),
@@ -58,6 +68,7 @@ def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | ht
                 html.Td(format_clock(e.start_s)),
                 html.Td(f"{e.duration_s:.1f} s"),
                 html.Td(format_magnitude(e.magnitude, e.magnitude_unit)),
+                *review_cells(i, reviews[i]),
             ],
         )
         for i, e in enumerate(events)
