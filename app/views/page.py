@@ -9,6 +9,8 @@ from __future__ import annotations
 from dash import Dash, dcc, html
 
 from ..engine import Engine
+from .history import callbacks as history_callbacks
+from .history.layout import history_view
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
 from .review import callbacks as review_callbacks
@@ -56,6 +58,7 @@ def build_layout(engine: Engine) -> html.Div:
                                     dcc.Tab(
                                         label="Schematic", value=Tab.SCHEMATIC, children=schematic_view()
                                     ),
+                                    dcc.Tab(label="History", value=Tab.HISTORY, children=history_view()),
                                 ],
                             ),
                         ],
@@ -72,3 +75,4 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     review_callbacks.register(app, engine)
     tuning_callbacks.register(app, engine)
     schematic_callbacks.register(app, engine)
+    history_callbacks.register(app, engine)

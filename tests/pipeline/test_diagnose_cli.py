@@ -41,3 +41,26 @@ def test_bad_interval_and_short_calibration_are_plain_errors(tmp_path, loss_log,
     err = capsys.readouterr().err
     assert err.startswith("error:") and "Traceback" not in err and "loss.csv" in err
     assert main(["diagnose", str(tmp_path / "missing.csv"), "--calibration", "0:600"]) == 2
+
+
+def test_diagnose_db_records_once_and_other_settings_inherit_the_review(tmp_path, loss_log, capsys):
+    log_path = write_log(loss_log, tmp_path / "loss.csv")
+    db = f"sqlite:///{tmp_path / 'reviews.sqlite'}"
+    args = ["diagnose", str(log_path), "--calibration", "0:600", "--window-localization", "200", "--db", db]
+
+    def listed() -> list[dict]:
+        capsys.readouterr()
+        assert main(["review", "list", "--db", db, "--json"]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    assert main(args) == 0 and main(args) == 0
+    first = listed()
+    assert first and {e["log"] for e in first} == {"loss.csv"}
+    loss = next(e for e in first if e["type"] == "lost_circulation")
+    assert main(["review", "label", str(loss["id"]), "confirmed", "--by", "ana", "--db", db]) == 0
+    assert main([*args[:-2], "--window-detection", "250", "--db", db]) == 0
+    again = [e for e in listed() if e["id"] not in {f["id"] for f in first}]
+    inherited = [e for e in again if e["type"] == "lost_circulation" and e["start_s"] <= loss["end_s"]]
+    assert inherited and all(
+        e["label"] == "confirmed" and e["inherited"] and e["by"] == "ana" for e in inherited
+    )
