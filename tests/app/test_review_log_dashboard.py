@@ -12,7 +12,14 @@ from datetime import UTC, datetime
 
 import pytest
 from drilldiag_app import create_app
-from drilldiag_app.views.history.filters import UNLABELLED, choices, csv_text, rate_text, select_events
+from drilldiag_app.views.history.filters import (
+    UNLABELLED,
+    choices,
+    counted,
+    csv_text,
+    rate_text,
+    select_events,
+)
 from drilldiag_app.views.review.labelling import review_status
 
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -101,18 +108,21 @@ def test_history_filters_rate_and_export(dash_app, run_data, call):
     _save(dash_app, run_data, 0, "false_alarm", "", user="ana")
     n = len(dash_app.engine.reviews.events())
     everything = call("history-table", {"tabs.value": "history"}, ["tabs.value"])
-    assert f"{n} events of 1 logs" in everything["history-count"]["children"]
+    assert f"{counted(n, 'event')} of 1 log." in everything["history-count"]["children"]
     assert everything["history-well"]["options"] == [
         {"label": "IRIS 1400 m horizontal flow loop", "value": "IRIS 1400 m horizontal flow loop"}
     ]
     rate = everything["history-rate"]["children"]
-    assert "1 false alarms in 0.7 h" in rate and "100 % of the 1 labelled events" in rate
+    assert (
+        "1 false alarm in 0.7 h" in rate
+        and "100 % of labelled events are false alarms (1 labelled event)" in rate
+    )
     only_unlabelled = call(
         "history-table",
         {"tabs.value": "history", "history-label.value": [UNLABELLED]},
         ["history-label.value"],
     )
-    assert f"{n - 1} events" in only_unlabelled["history-count"]["children"]
+    assert f"{counted(n - 1, 'event')} of" in only_unlabelled["history-count"]["children"]
     out = call(
         "history-download",
         {"history-export.n_clicks": 1, "history-label.value": ["false_alarm"]},
@@ -169,7 +179,7 @@ def test_rate_text_and_review_status_say_what_was_measured_and_who_labelled():
     assert "no labelled events" in rate_text(FalseAlarmRate(0, 0, 0.0))
     assert rate_text(FalseAlarmRate(3, 12, 6.0)) == (
         "False-alarm rate from the labels: 0.50 per hour of reviewed log time (3 false alarms in 6.0 h); "
-        "25 % of the 12 labelled events are false alarms."
+        "25 % of labelled events are false alarms (12 labelled events)."
     )
     labelled = _event(1, label="confirmed")
     assert review_status(labelled) == "Saved: ana, 2026-12-01 13:00 UTC"

@@ -8,7 +8,7 @@ from drilldiag.reviews import false_alarm_rate
 
 from ...engine import Engine
 from ..ids import PageIds, Tab
-from .filters import choices, csv_text, rate_text, select_events
+from .filters import choices, counted, csv_text, rate_text, select_events
 from .ids import HistoryIds
 from .layout import MAX_ROWS, history_table
 
@@ -41,10 +41,10 @@ def register(app: Dash, engine: Engine) -> None:
         recorded = engine.reviews.events()
         shown = select_events(recorded, wells, types, labels, start_date, end_date)
         all_wells, _ = choices(recorded)
-        logs = len({e.log_hash for e in shown})
-        count = f"{len(shown)} events of {logs} logs" + (
-            f" (the latest {MAX_ROWS} shown)" if len(shown) > MAX_ROWS else ""
-        )
+        logs = counted(len({(e.log, e.log_hash) for e in shown}), "log")
+        count = f"{counted(len(shown), 'event')} of {logs}"
+        if len(shown) > MAX_ROWS:
+            count += f" (the latest {MAX_ROWS} shown)"
         return {
             "table": history_table(shown),
             "rate": rate_text(false_alarm_rate(shown)),

@@ -43,6 +43,11 @@ def choices(events: Iterable[EventReview]) -> tuple[list[str], list[str]]:
     return sorted({e.well for e in events}), sorted({e.type for e in events})
 
 
+def counted(n: int, thing: str) -> str:
+    """ "1 event", "2 events"."""
+    return f"{n} {thing}{'s' * (n != 1)}"
+
+
 def rate_text(rate: FalseAlarmRate) -> str:
     """The false-alarm rate as the view states it."""
     if not rate.labelled:
@@ -50,8 +55,9 @@ def rate_text(rate: FalseAlarmRate) -> str:
     per_hour = f"{rate.per_hour:.2f} per hour" if not math.isnan(rate.per_hour) else "no reviewed log time"
     return (
         f"False-alarm rate from the labels: {per_hour} of reviewed log time "
-        f"({rate.false_alarms} false alarms in {rate.reviewed_hours:.1f} h); "
-        f"{100 * rate.share:.0f} % of the {rate.labelled} labelled events are false alarms."
+        f"({counted(rate.false_alarms, 'false alarm')} in {rate.reviewed_hours:.1f} h); "
+        f"{100 * rate.share:.0f} % of labelled events are false alarms "
+        f"({counted(rate.labelled, 'labelled event')})."
     )
 
 

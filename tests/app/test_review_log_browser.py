@@ -1,0 +1,59 @@
+"""Real headless Chromium: label an event and write a note in the review view, then find it in the
+History view with its false-alarm rate; the console stays clean. Saves dashboard_history.png."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from drilldiag_app import create_app
+from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
+
+pytestmark = pytest.mark.browser
+TIMEOUT = 40
+
+
+def _wait(predicate, what: str, timeout: float = TIMEOUT):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_label_an_event_then_find_it_in_history(
+    dash_duo, sample_dir, tmp_path, fake_core, free_port, screenshot_dir
+):
+    app = create_app(
+        sample_dir, tmp_path / "cache", core=fake_core, db_url=f"sqlite:///{tmp_path / 'r.sqlite'}"
+    )
+    dash_duo.start_server(app, port=free_port)
+    driver = dash_duo.driver
+    dash_duo.wait_for_text_to_equal(".case h3", "Lost circulation in segment 2", timeout=TIMEOUT)
+    dash_duo.find_element(".case button").click()
+    dash_duo.wait_for_contains_text("#run-status", "Diagnosis ready", timeout=TIMEOUT)
+    row = dash_duo.find_element(".event-row")
+    assert "Not reviewed" in row.text
+
+    row.find_element(By.CSS_SELECTOR, ".event-label").click()
+    _wait(lambda: driver.find_elements(By.XPATH, "//*[normalize-space()='False alarm']"), "the label choices")
+    [o for o in driver.find_elements(By.XPATH, "//*[normalize-space()='False alarm']") if o.is_displayed()][
+        -1
+    ].click()
+    status = '[id*="event-review-status"]'
+    _wait(lambda: "Saved:" in dash_duo.find_element(status).text, "the label to be saved")
+    note = row.find_element(By.CSS_SELECTOR, "input.event-note, .event-note input")
+    note.send_keys("choke plugged, not a loss", Keys.ENTER)
+    _wait(lambda: app.engine.reviews.events()[0].note == "choke plugged, not a loss", "the note to be saved")
+
+    driver.save_screenshot(str(screenshot_dir / "dashboard_review_labelled.png"))
+    driver.find_element(By.XPATH, "//*[contains(@class, 'tab') and normalize-space()='History']").click()
+    _wait(lambda: "False alarm" in dash_duo.find_element("#history-table").text, "the History table")
+    table = dash_duo.find_element("#history-table").text
+    assert "choke plugged, not a loss" in table and "loss_demo.csv" in table
+    assert "1 false alarm in" in dash_duo.find_element("#history-rate").text
+    driver.save_screenshot(str(screenshot_dir / "dashboard_history_fake.png"))
+    assert [e for e in dash_duo.get_logs() if e.get("level") == "SEVERE"] == []
