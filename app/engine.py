@@ -30,7 +30,7 @@ from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.calibration import check_calibration_interval
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
-from drilldiag.reviews import EventReview, ReviewStore, content_hash, diagnosis_record
+from drilldiag.reviews import DiagnosisRecord, EventReview, ReviewStore, content_hash, diagnosis_record
 from drilldiag.well import WellConfig, load_well
 
 UPLOAD_PREFIX = "upload:"
@@ -211,6 +211,8 @@ class Engine:
     ):
         self.sample_dir = Path(sample_dir)
         self.reviews = reviews or ReviewStore()
+        #: sha256 of each log's bytes (the review log's identity of a log), by the cache's content key.
+        self._log_hashes: dict[str, str] = {}
         self.well = well or load_well()
         self.core = core or DrilldiagCore(self.well)
         self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
@@ -326,24 +328,30 @@ class Engine:
         return key
 
     # -- the review log --------------------------------------------------------------------------------
-    def record(self, key: str) -> int:
-        """Record the run in the review log (once: a re-run finds its row); returns its run id there."""
+    def _diagnosis_record(self, key: str) -> DiagnosisRecord:
         result = self.result(key)
         content, source, name = self._source(result.log_id)
-        log_hash = self._memory.get(
-            f"hash:{content}",
-            lambda: content_hash(source if isinstance(source, bytes) else Path(source).read_bytes()),
-        )
-        record = diagnosis_record(
+        if content not in self._log_hashes:
+            self._log_hashes[content] = content_hash(
+                source if isinstance(source, bytes) else source.read_bytes()
+            )
+        return diagnosis_record(
             self.log(result.log_id),
-            log_hash,
+            self._log_hashes[content],
             name,
             self.well,
             result.settings.to_dict(),
             result.interval_s,
             result.diagnosis,
         )
-        return self.reviews.record(record)
+
+    def record(self, key: str) -> int:
+        """Record the run in the review log (once: a re-run finds its row); returns its run id there."""
+        return self.reviews.record(self._diagnosis_record(key))
+
+    def reviews_for(self, key: str) -> list[dict]:
+        """The run's reviews, ``[{event_index, label, note, by, at, inherited}]`` (for its report)."""
+        return self.reviews.reviews_for(self._diagnosis_record(key))
 
     def event_reviews(self, key: str) -> list[EventReview]:
         """The run's events as recorded, in the diagnosis's order, with their reviews."""

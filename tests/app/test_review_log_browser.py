@@ -3,25 +3,14 @@ History view with its false-alarm rate; the console stays clean. Saves dashboard
 
 from __future__ import annotations
 
-import time
-
 import pytest
 from drilldiag_app import create_app
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
+from selenium.webdriver.support.ui import WebDriverWait
 
 pytestmark = pytest.mark.browser
 TIMEOUT = 40
-
-
-def _wait(predicate, what: str, timeout: float = TIMEOUT):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 def test_label_an_event_then_find_it_in_history(
@@ -39,19 +28,20 @@ def test_label_an_event_then_find_it_in_history(
     assert "Not reviewed" in row.text
 
     row.find_element(By.CSS_SELECTOR, ".event-label").click()
-    _wait(lambda: driver.find_elements(By.XPATH, "//*[normalize-space()='False alarm']"), "the label choices")
+    wait = WebDriverWait(driver, TIMEOUT)
+    wait.until(lambda d: d.find_elements(By.XPATH, "//*[normalize-space()='False alarm']"))
     [o for o in driver.find_elements(By.XPATH, "//*[normalize-space()='False alarm']") if o.is_displayed()][
         -1
     ].click()
     status = '[id*="event-review-status"]'
-    _wait(lambda: "Saved:" in dash_duo.find_element(status).text, "the label to be saved")
+    dash_duo.wait_for_contains_text(status, "Saved:", timeout=TIMEOUT)
     note = row.find_element(By.CSS_SELECTOR, "input.event-note, .event-note input")
     note.send_keys("choke plugged, not a loss", Keys.ENTER)
-    _wait(lambda: app.engine.reviews.events()[0].note == "choke plugged, not a loss", "the note to be saved")
+    wait.until(lambda _: app.engine.reviews.events()[0].note == "choke plugged, not a loss")
 
     driver.save_screenshot(str(screenshot_dir / "dashboard_review_labelled.png"))
     driver.find_element(By.XPATH, "//*[contains(@class, 'tab') and normalize-space()='History']").click()
-    _wait(lambda: "False alarm" in dash_duo.find_element("#history-table").text, "the History table")
+    dash_duo.wait_for_contains_text("#history-table", "False alarm", timeout=TIMEOUT)
     table = dash_duo.find_element("#history-table").text
     assert "choke plugged, not a loss" in table and "loss_demo.csv" in table
     assert "1 false alarm in" in dash_duo.find_element("#history-rate").text

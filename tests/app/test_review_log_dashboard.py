@@ -193,3 +193,18 @@ def test_csv_export_has_every_field_once_per_event():
     assert [r["id"] for r in rows] == ["1", "2"]
     assert {"id", "log", "well", "type", "start_s", "label", "note", "by", "at", "inherited"} <= set(rows[0])
     assert rows[1]["label"] == "confirmed" and rows[0]["label"] == ""
+
+
+def test_the_engine_gives_a_runs_reviews_for_its_report(dash_app, run_data):
+    engine = dash_app.engine
+    assert engine.reviews_for(run_data["key"]) == []
+    _save(dash_app, run_data, 0, "confirmed", "seen", user="ana")
+    (review,) = engine.reviews_for(run_data["key"])
+    assert {k: review[k] for k in ("event_index", "label", "note", "by", "inherited")} == {
+        "event_index": 0,
+        "label": "confirmed",
+        "note": "seen",
+        "by": "ana",
+        "inherited": False,
+    }
+    assert review["at"].endswith("+00:00")
