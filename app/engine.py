@@ -16,6 +16,7 @@ import json
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -26,7 +27,7 @@ import drilldiag
 from drilldiag.errors import CalibrationError, DrilldiagError, LogError
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
-from drilldiag.pipeline.calibration import check_calibration_interval
+from drilldiag.pipeline.calibration import Calibration, check_calibration_interval
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.well import WellConfig, load_well
@@ -44,8 +45,8 @@ class Core(Protocol):
 
     def diagnose(
         self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
-    ) -> tuple[Diagnosis, dict[str, tuple[float, float]]]:
-        """The diagnosis and the calibration's ``h0_band`` record {estimate column: (mean, σ) under H0}."""
+    ) -> tuple[Diagnosis, Calibration]:
+        """The diagnosis and its Calibration (figures draw its ``h0_band``, the report shows its fits)."""
         ...
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -76,12 +77,12 @@ class DrilldiagCore:
 
     def diagnose(
         self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
-    ) -> tuple[Diagnosis, dict[str, tuple[float, float]]]:
+    ) -> tuple[Diagnosis, Calibration]:
         from drilldiag.pipeline.diagnoser import Diagnoser
 
         diagnoser = Diagnoser(self.well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
-        return diagnoser.run(log, calibration), calibration.h0_band
+        return diagnoser.run(log, calibration), calibration
 
     def fit_weibull(self, g: np.ndarray) -> Any:
         from drilldiag.detection.thresholds import fit_weibull
@@ -156,6 +157,8 @@ class RunResult:
     diagnosis: Diagnosis
     #: The calibration's record {estimate column: (mean, σ) under H0}; figures draw the band from it.
     h0_band: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: The run's Calibration (interval, Weibull fits, thresholds, H0 band), for the report.
+    calibration: Calibration | None = None
 
 
 def code_fingerprint() -> str:
@@ -312,8 +315,11 @@ class Engine:
         log = self.log(log_id)
         check_calibration_interval(log, interval_s)  # the core's rule, before the slow part starts
         progress("Calibrating on the H0 interval and running the diagnosis")
-        diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
-        self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band)))
+        diagnosis, calibration = self.core.diagnose(log, interval_s, settings)
+        result = RunResult(
+            key, log_id, interval_s, settings, diagnosis, dict(calibration.h0_band), calibration
+        )
+        self.cache.set(f"run:{key}", result)
         return key
 
     def warm(self, settings: DiagnoserSettings | None = None) -> list[str]:
@@ -371,3 +377,29 @@ class Engine:
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
         return self.core.empirical_exceedance(g, h)
+
+    # -- the shareable report (app/report/) ------------------------------------------------------------
+    def report(self, key: str, reviews: list[dict] | None = None) -> tuple[str, str]:
+        """(file name, HTML) of a run's self-contained report; ``reviews`` as app.report.reviews_from_dicts
+        takes them ({"event": index, "label", "note", "by", "at"}), none: every event "not reviewed"."""
+        # Imported here: the report reuses the views' pure helpers, and the views import this module.
+        from .report import ReportInput, build_report, content_sha256, reviews_from_dicts
+
+        result = self.result(key)
+        if result.calibration is None:
+            raise DrilldiagError("that diagnosis was made before reports existed; run it again")
+        _, source, name = self._source(result.log_id)
+        data = source if isinstance(source, bytes) else source.read_bytes()
+        page = build_report(
+            ReportInput(
+                log=self.log(result.log_id),
+                log_name=name,
+                log_sha256=content_sha256(data),
+                well=self.well,
+                calibration=result.calibration,
+                diagnosis=result.diagnosis,
+                generated_at=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+                reviews=reviews_from_dicts(reviews, len(result.diagnosis.events)),
+            )
+        )
+        return f"{Path(name).stem}.report.html", page

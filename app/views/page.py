@@ -12,6 +12,7 @@ from ..engine import Engine
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
 from .review import callbacks as review_callbacks
+from .review import download as review_download
 from .review.layout import review_view
 from .schematic import callbacks as schematic_callbacks
 from .schematic.layout import schematic_view
@@ -70,5 +71,6 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     """Every view's callbacks, on ``app`` (never Dash's global registry: see docs/dashboard.md)."""
     settings_callbacks.register(app, engine, background_manager)
     review_callbacks.register(app, engine)
+    review_download.register(app, engine)
     tuning_callbacks.register(app, engine)
     schematic_callbacks.register(app, engine)

@@ -5,16 +5,20 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import dataclass
 
 from drilldiag.commands.output import output_path, write_text
 from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
-from drilldiag.pipeline.auto_interval import choose_calibration_interval
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.auto_interval import ChosenInterval, choose_calibration_interval
+from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json, events_table
+from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
-from drilldiag.well import load_well
+from drilldiag.well import WellConfig, load_well
 
 #: The --calibration value that asks for the automatic choice (drilldiag.pipeline.auto_interval).
 AUTO = "auto"
@@ -39,6 +43,12 @@ def parse_interval(text: str) -> tuple[float, float] | None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_diagnosis_arguments(parser)
+    parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
+
+
+def add_diagnosis_arguments(parser: argparse.ArgumentParser) -> None:
+    """The log, its calibration interval, well, mapping and the settings (shared with `drilldiag report`)."""
     d = DiagnoserSettings()
     parser.add_argument("log", help="log file (.csv, .parquet, .las)")
     parser.add_argument(
@@ -50,7 +60,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
     parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
-    parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
     parser.add_argument("--window-detection", type=int, default=d.window_detection, metavar="N_D")
     parser.add_argument("--window-localization", type=int, default=d.window_localization, metavar="N_I")
     parser.add_argument("--min-window", type=int, default=d.min_window, metavar="N_TILDE")
@@ -78,10 +87,37 @@ def settings_from_args(args: argparse.Namespace) -> DiagnoserSettings:
     )
 
 
+@dataclass(frozen=True)
+class Diagnosed:
+    """A log diagnosed from the command line, with what was read and learned on the way."""
+
+    log: Log
+    well: WellConfig
+    calibration: Calibration
+    diagnosis: Diagnosis
+    #: The automatic choice of the calibration interval (None when it was given).
+    chosen: ChosenInterval | None
+
+
 def run(args: argparse.Namespace) -> int:
     interval = parse_interval(args.calibration)
     settings = settings_from_args(args)
     json_path = output_path(args.json, "--json") if args.json else None
+    done = diagnose_from_args(args, interval, settings)
+    print(events_table(done.diagnosis.events))
+    if json_path is not None:
+        payload = diagnosis_json(done.diagnosis, done.calibration, done.log)
+        if done.chosen is not None:
+            payload["settings"]["calibration_chosen"] = f"{AUTO}: {done.chosen.reason}"
+        write_text(json_path, json.dumps(payload, indent=2), "--json")
+        print(f"wrote {json_path}", file=sys.stderr)
+    return 0
+
+
+def diagnose_from_args(
+    args: argparse.Namespace, interval: tuple[float, float] | None, settings: DiagnoserSettings
+) -> Diagnosed:
+    """Read the log (its notices to standard error), choose the interval if asked, calibrate and run."""
     well = load_well(args.well)
     log = read_log(args.log, mapping=args.mapping, well=well)
     for notice in log.notices:
@@ -96,12 +132,4 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     calibration = diagnoser.calibrate(log, interval)
-    diagnosis = diagnoser.run(log, calibration)
-    print(events_table(diagnosis.events))
-    if json_path is not None:
-        payload = diagnosis_json(diagnosis, calibration, log)
-        if chosen is not None:
-            payload["settings"]["calibration_chosen"] = f"{AUTO}: {chosen.reason}"
-        write_text(json_path, json.dumps(payload, indent=2), "--json")
-        print(f"wrote {json_path}", file=sys.stderr)
-    return 0
+    return Diagnosed(log, well, calibration, diagnoser.run(log, calibration), chosen)

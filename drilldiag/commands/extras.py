@@ -14,7 +14,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "evaluate": ("matplotlib",),
 }
 #: Subcommands whose module imports an extra.
-COMMAND_EXTRAS: dict[str, str] = {"app": "app", "evaluate": "evaluate"}
+COMMAND_EXTRAS: dict[str, str] = {"app": "app", "evaluate": "evaluate", "report": "app"}
 
 
 @contextmanager

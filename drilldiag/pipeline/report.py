@@ -8,22 +8,27 @@ from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
+#: The columns of the events table, as the CLI prints them (and the HTML report repeats them).
+EVENT_COLUMNS = ("type", "position", "start", "duration", "magnitude")
+
+
+def event_cells(e: Event) -> tuple[str, ...]:
+    """One event as the CLI prints it, one text per EVENT_COLUMNS: the report shows the very same texts."""
+    return (
+        type_label(e.type),
+        str(e.position) if e.position is not None else "-",
+        format_clock(e.start_s),
+        f"{e.duration_s:.0f} s",
+        format_magnitude(e.magnitude, e.magnitude_unit),
+    )
+
 
 def events_table(events: tuple[Event, ...]) -> str:
     """Plain-text table: type, position, start, duration, magnitude."""
     if not events:
         return "no incident detected"
-    header = ("type", "position", "start", "duration", "magnitude")
-    rows = [
-        (
-            type_label(e.type),
-            str(e.position) if e.position is not None else "-",
-            format_clock(e.start_s),
-            f"{e.duration_s:.0f} s",
-            format_magnitude(e.magnitude, e.magnitude_unit),
-        )
-        for e in events
-    ]
+    header = EVENT_COLUMNS
+    rows = [event_cells(e) for e in events]
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (header, *rows)]
     lines.insert(1, "  ".join("-" * w for w in widths))

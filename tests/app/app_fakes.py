@@ -88,6 +88,19 @@ class FakeWeibull:
         return float(np.exp(-((h / self.scale) ** self.shape)))
 
 
+@dataclass(frozen=True)
+class FakeCalibration:
+    """The fields of drilldiag's Calibration that the dashboard and the report read."""
+
+    settings: DiagnoserSettings
+    interval: tuple[float, float]
+    weibull: dict[str, FakeWeibull]
+    thresholds: dict[str, float]
+    h0_band: dict[str, tuple[float, float]]
+    n_h0_samples: int
+    notices: tuple[str, ...] = ()
+
+
 def _moving_glrt(z: np.ndarray, window: int) -> np.ndarray:
     """window/2 · (mean of the last `window` z)², causal; NaN before a full window."""
     c = np.concatenate([[0.0], np.cumsum(z)])
@@ -185,7 +198,16 @@ class FakeCore:
             rig_state=np.full(t.size, "drilling", dtype=object),
             events=tuple(events),
             settings=settings.to_dict(),
-        ), self._h0_band(estimates, h0)
+        ), FakeCalibration(
+            settings=settings,
+            interval=(float(interval_s[0]), float(interval_s[1])),
+            weibull={
+                c.removeprefix("g_"): self.fit_weibull(statistics[c].to_numpy()[h0]) for c in statistics
+            },
+            thresholds=thresholds,
+            h0_band=self._h0_band(estimates, h0),
+            n_h0_samples=int(h0.sum()),
+        )
 
     @staticmethod
     def _h0_band(estimates: pd.DataFrame, h0: np.ndarray) -> dict[str, tuple[float, float]]:

@@ -31,7 +31,7 @@ def case():
 def h0_band(case):
     """The stand-in calibration's h0_band record {column: (mean, σ)} over 0-600 s, as the core gives it."""
     log, _ = case
-    return FakeCore().diagnose(log, (0.0, 600.0), DiagnoserSettings())[1]
+    return FakeCore().diagnose(log, (0.0, 600.0), DiagnoserSettings())[1].h0_band
 
 
 def test_minmax_downsampling_keeps_every_bucket_extreme():

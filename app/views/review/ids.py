@@ -17,6 +17,9 @@ class ReviewIds:
     #: The three time-series plots, in the order the review callbacks return them.
     GRAPHS = (MEASURED, PARAMETERS, STATISTICS)
     EVENT_ROW = "event-row"
+    DOWNLOAD_REPORT = "download-report"
+    REPORT_FILE = "report-file"
+    REPORT_STATUS = "report-status"
     #: Every row of the events table, as a callback input or output.
     EVENT_ROW_ALL: ClassVar[dict] = {"type": EVENT_ROW, "index": ALL}
 

@@ -9,6 +9,7 @@ from drilldiag.vocabulary import format_clock, format_magnitude
 
 from ... import style
 from ..widgets import graph, legend_strip
+from .download import download_controls
 from .ids import ReviewIds
 
 
@@ -22,6 +23,7 @@ def review_view() -> html.Div:
                     html.H2("Events"),
                     html.Button("Show the whole log", id=ReviewIds.RESET_ZOOM),
                     html.Span(id=ReviewIds.RANGE_TEXT, className="hint"),
+                    download_controls(),
                 ],
             ),
             html.Div(id=ReviewIds.EVENTS_TABLE, className="events"),

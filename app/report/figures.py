@@ -1,0 +1,149 @@
+"""The report's figures: the dashboard's pure builders (app/figures/), slimmed for a file that is mailed.
+
+A figure in the page is as wide as a printed A4 column, so a trace never needs more points than the
+page has pixels across: every trace is thinned again by min-max buckets (app/downsample.py, so spikes
+survive), stored as float32, and the shapes of events outside the figure's time window are dropped.
+The points per trace shrink with the number of figures, which bounds the file whatever the log's
+length and however many events it has (docs/dashboard.md, "Report").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import plotly.graph_objects as go
+
+from drilldiag.detection.thresholds import probability_plot
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.results import Diagnosis, Event
+from drilldiag.well import WellConfig
+
+from .. import style
+from ..downsample import minmax_indices
+from ..figures import review
+from ..figures.common import minutes
+from ..figures.schematic import schematic_figure
+from ..figures.tuning import FittedLine, ProbabilityPoints, weibull_figure
+from ..views.review.navigation import event_window
+from ..views.schematic.state import schematic_state
+from ..views.tuning.readouts import samples_in
+
+#: Width of every figure: the printable width of an A4 page with 12 mm margins (186 mm at 96 px/in).
+FIGURE_WIDTH_PX = 700
+#: Tallest figure: one printed page less room for a heading.
+MAX_FIGURE_HEIGHT_PX = 900
+#: The schematic, lower than in the dashboard, so that an event's table, schematic and g(k) share a page.
+SCHEMATIC_HEIGHT_PX = 300
+#: Points per trace: at most about one min-max pair per pixel column, at least enough to read a shape.
+MAX_TRACE_POINTS = 1400
+MIN_TRACE_POINTS = 200
+#: Points shared by all traces of a report (float32 x and y, base64: about 11 bytes a point).
+POINT_BUDGET = 600_000
+#: Events drawn; the events table lists every event, and says when the figures stop.
+MAX_EVENT_FIGURES = 40
+#: Traces in a report figure, an upper bound used to share the point budget before the figures exist.
+TRACES_PER_EVENT = 30
+
+
+@dataclass(frozen=True)
+class EventFigures:
+    """The figures of one event: g against h, the estimates around it, the schematic at it."""
+
+    statistics: go.Figure
+    estimates: go.Figure
+    schematic: go.Figure
+
+
+def points_per_trace(n_event_figures: int) -> int:
+    """The point budget shared by every trace the report draws (the overview counts as one event)."""
+    share = POINT_BUDGET // (TRACES_PER_EVENT * (n_event_figures + 1))
+    return int(np.clip(share, MIN_TRACE_POINTS, MAX_TRACE_POINTS))
+
+
+def _overlaps(shape, lo_min: float, hi_min: float) -> bool:
+    """A shape on the time axis (xref "x") is kept when it reaches into the window, others always."""
+    if shape.xref != "x" or shape.x0 is None or shape.x1 is None:
+        return True
+    a, b = sorted((float(shape.x0), float(shape.x1)))
+    return b >= lo_min and a <= hi_min
+
+
+def slim(
+    fig: go.Figure,
+    max_points: int,
+    window_s: tuple[float, float] | None = None,
+    height_px: int = MAX_FIGURE_HEIGHT_PX,
+) -> go.Figure:
+    """The figure at the page's width, at most ``height_px`` tall, with each trace re-thinned to
+    ``max_points`` (float32) and, with a time window, only the shapes that reach into it."""
+    for trace in fig.data:
+        if trace.x is None or trace.y is None or len(trace.x) < 2:
+            continue
+        x, y = np.asarray(trace.x, dtype=float), np.asarray(trace.y, dtype=float)
+        keep = minmax_indices(y, max_points)
+        trace.x, trace.y = x[keep].astype(np.float32), y[keep].astype(np.float32)
+    if window_s is not None:
+        lo, hi = minutes(window_s[0]), minutes(window_s[1])
+        fig.layout.shapes = [s for s in fig.layout.shapes if _overlaps(s, lo, hi)]
+    height = min(fig.layout.height or height_px, height_px)
+    fig.update_layout(width=FIGURE_WIDTH_PX, height=height, autosize=False)
+    return fig
+
+
+def event_figures(
+    log: Log,
+    diagnosis: Diagnosis,
+    h0_band: dict[str, tuple[float, float]],
+    well: WellConfig,
+    event: Event,
+    max_points: int,
+) -> EventFigures:
+    """The review view's figures over the event's window (its duration, at least a minute, either side),
+    the time cursor at its start, and the schematic at its middle."""
+    t = diagnosis.time_s
+    window = event_window(event, (float(t[0]), float(t[-1])))
+    middle = event.start_s + event.duration_s / 2
+    return EventFigures(
+        statistics=slim(review.statistics_figure(diagnosis, window, event.start_s), max_points, window),
+        estimates=slim(
+            review.parameters_figure(log, diagnosis, h0_band, window, event.start_s), max_points, window
+        ),
+        schematic=slim(
+            schematic_figure(well, schematic_state(diagnosis, middle)), max_points, None, SCHEMATIC_HEIGHT_PX
+        ),
+    )
+
+
+def overview_figure(diagnosis: Diagnosis, max_points: int) -> go.Figure:
+    """g against h over the whole log, every event shaded (Figs. 11-17)."""
+    return slim(review.statistics_figure(diagnosis), max_points)
+
+
+def detection_column(diagnosis: Diagnosis) -> str | None:
+    """The statistics column the run alarmed on, when the dashboard draws it (not the univariate one)."""
+    detector = diagnosis.settings.get("detector", "t")
+    if detector not in style.DASHBOARD_DETECTORS:
+        return None
+    column = style.statistic_column("det", detector)
+    return column if column in diagnosis.statistics else None
+
+
+def calibration_figure(diagnosis: Diagnosis, calibration, max_points: int) -> go.Figure | None:
+    """Fig. 10 for the detection statistic: g under H0 on the Weibull scale against the calibration's
+    fit and threshold; None when there is nothing to draw."""
+    column = detection_column(diagnosis)
+    if column is None or column.removeprefix("g_") not in calibration.weibull:
+        return None
+    key = column.removeprefix("g_")
+    fit = calibration.weibull[key]
+    g = samples_in(diagnosis.time_s, diagnosis.statistics[column].to_numpy(float), calibration.interval)
+    if np.count_nonzero(g > 0) < 3:
+        return None
+    plot = probability_plot(g)  # x is ln g; the figure's log axis wants g
+    label = style.GLRT_NAMES[diagnosis.settings.get("detector", "t")]
+    points = ProbabilityPoints(np.exp(plot.x), plot.y, "H0 (calibration interval)")
+    fig = weibull_figure(
+        [(points, FittedLine(float(fit.scale), float(fit.shape)))], calibration.thresholds.get(key), label
+    )
+    return slim(fig, max_points)
