@@ -2,14 +2,15 @@
 
 A figure in the page is as wide as a printed A4 column, so a trace never needs more points than the
 page has pixels across: every trace is thinned again by min-max buckets (app/downsample.py, so spikes
-survive), stored as float32, and the shapes of events outside the figure's time window are dropped.
+survive) and stored as float32; an event's figures are built from the log and diagnosis cut to the
+event's window, so they carry only that window's samples and shapes.
 The points per trace shrink with the number of figures, which bounds the file whatever the log's
 length and however many events it has (docs/dashboard.md, "Report").
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import plotly.graph_objects as go
@@ -22,7 +23,6 @@ from drilldiag.well import WellConfig
 from .. import style
 from ..downsample import minmax_indices
 from ..figures import review
-from ..figures.common import minutes
 from ..figures.schematic import schematic_figure
 from ..figures.tuning import FittedLine, ProbabilityPoints, weibull_figure
 from ..views.review.navigation import event_window
@@ -61,34 +61,40 @@ def points_per_trace(n_event_figures: int) -> int:
     return int(np.clip(share, MIN_TRACE_POINTS, MAX_TRACE_POINTS))
 
 
-def _overlaps(shape, lo_min: float, hi_min: float) -> bool:
-    """A shape on the time axis (xref "x") is kept when it reaches into the window, others always."""
-    if shape.xref != "x" or shape.x0 is None or shape.x1 is None:
-        return True
-    a, b = sorted((float(shape.x0), float(shape.x1)))
-    return b >= lo_min and a <= hi_min
-
-
-def slim(
-    fig: go.Figure,
-    max_points: int,
-    window_s: tuple[float, float] | None = None,
-    height_px: int = MAX_FIGURE_HEIGHT_PX,
-) -> go.Figure:
-    """The figure at the page's width, at most ``height_px`` tall, with each trace re-thinned to
-    ``max_points`` (float32) and, with a time window, only the shapes that reach into it."""
+def slim(fig: go.Figure, max_points: int, height_px: int = MAX_FIGURE_HEIGHT_PX) -> go.Figure:
+    """The figure at the page's width, at most ``height_px`` tall, each trace re-thinned to
+    ``max_points`` (float32)."""
     for trace in fig.data:
         if trace.x is None or trace.y is None or len(trace.x) < 2:
             continue
         x, y = np.asarray(trace.x, dtype=float), np.asarray(trace.y, dtype=float)
         keep = minmax_indices(y, max_points)
         trace.x, trace.y = x[keep].astype(np.float32), y[keep].astype(np.float32)
-    if window_s is not None:
-        lo, hi = minutes(window_s[0]), minutes(window_s[1])
-        fig.layout.shapes = [s for s in fig.layout.shapes if _overlaps(s, lo, hi)]
     height = min(fig.layout.height or height_px, height_px)
     fig.update_layout(width=FIGURE_WIDTH_PX, height=height, autosize=False)
     return fig
+
+
+def around(log: Log, diagnosis: Diagnosis, window_s: tuple[float, float]) -> tuple[Log, Diagnosis]:
+    """The log and the diagnosis cut to a time window, with the events that reach into it: a figure of
+    the window then carries that window's samples and shapes only (and builds in a fraction of the time)."""
+    start, end = window_s
+    part = log.slice_time(start, np.nextafter(end, np.inf))
+    t = diagnosis.time_s
+    rows = slice(int(np.searchsorted(t, start, "left")), int(np.searchsorted(t, end, "right")))
+    cut = replace(
+        diagnosis,
+        time_s=t[rows],
+        estimates=diagnosis.estimates.iloc[rows].reset_index(drop=True),
+        statistics=diagnosis.statistics.iloc[rows].reset_index(drop=True),
+        alarm=diagnosis.alarm[rows],
+        isolated_type=diagnosis.isolated_type[rows],
+        position=diagnosis.position[rows],
+        monitoring=diagnosis.monitoring[rows],
+        rig_state=diagnosis.rig_state[rows],
+        events=tuple(e for e in diagnosis.events if e.end_s >= start and e.start_s <= end),
+    )
+    return part, cut
 
 
 def event_figures(
@@ -104,13 +110,12 @@ def event_figures(
     t = diagnosis.time_s
     window = event_window(event, (float(t[0]), float(t[-1])))
     middle = event.start_s + event.duration_s / 2
+    part, cut = around(log, diagnosis, window)
     return EventFigures(
-        statistics=slim(review.statistics_figure(diagnosis, window, event.start_s), max_points, window),
-        estimates=slim(
-            review.parameters_figure(log, diagnosis, h0_band, window, event.start_s), max_points, window
-        ),
+        statistics=slim(review.statistics_figure(cut, window, event.start_s), max_points),
+        estimates=slim(review.parameters_figure(part, cut, h0_band, window, event.start_s), max_points),
         schematic=slim(
-            schematic_figure(well, schematic_state(diagnosis, middle)), max_points, None, SCHEMATIC_HEIGHT_PX
+            schematic_figure(well, schematic_state(diagnosis, middle)), max_points, SCHEMATIC_HEIGHT_PX
         ),
     )
 

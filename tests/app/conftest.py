@@ -136,3 +136,15 @@ class CallbackCaller:
 @pytest.fixture
 def call(dash_app) -> CallbackCaller:
     return CallbackCaller(dash_app)
+
+
+@pytest.fixture
+def chromium():
+    """Headless Chromium (selenium, no server) for pages opened from file://, with its console log."""
+    from selenium import webdriver
+
+    options = pytest_setup_options()
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(options=options)
+    yield driver
+    driver.quit()
