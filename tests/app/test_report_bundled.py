@@ -8,6 +8,7 @@ docs/img, as report_page.png and report_print.pdf)."""
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import re
 import time
@@ -15,6 +16,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+from plotly.offline import get_plotlyjs
 
 from drilldiag import cli
 from drilldiag.pipeline.report import event_cells
@@ -68,8 +70,6 @@ def report(tmp_path_factory) -> tuple[Path, str, str]:
     """(report file, its text, the events table the command printed)."""
     out = tmp_path_factory.mktemp("report") / f"{CASE}.html"
     capture = tmp_path_factory.mktemp("stdout") / "out.txt"
-    import contextlib
-
     with capture.open("w") as f, contextlib.redirect_stdout(f):
         code = cli.main(["report", str(SAMPLE), "--calibration", "0:600", "-o", str(out)])
     assert code == 0
@@ -97,14 +97,19 @@ def test_the_report_links_no_script_style_or_font_from_elsewhere(report):
     tags = re.findall(r"<(?:script|link|img|iframe|source|object|embed)\b[^>]*>", page, re.I)
     assert not [t for t in tags if re.search(r"\b(src|href)\s*=", t, re.I)], tags
     assert not re.search(r"@import|@font-face|url\(\s*['\"]?(https?:)?//", page, re.I)
-    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page, re.I)
+    # plotly.js, inlined once, names web addresses in its code (its logo's link, map tiles never used);
+    # everything else in the file names none.
+    bundle = get_plotlyjs()
+    assert page.count(bundle) == 1
+    rest = page.replace(bundle, "")
+    assert "http://" not in rest and "https://" not in rest
 
 
 def _drawn_plots(driver) -> list[int]:
     """Per .js-plotly-plot: the number of drawn SVG paths of its traces and shapes (0: not drawn)."""
     return driver.execute_script(
         "return Array.from(document.querySelectorAll('.js-plotly-plot')).map(function (g) {"
-        "  return g.querySelectorAll('svg.main-svg .scatterlayer path, svg.main-svg .shapelayer path').length;"
+        "  return g.querySelectorAll('.main-svg .scatterlayer path, .main-svg .shapelayer path').length;"
         "});"
     )
 
