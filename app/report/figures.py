@@ -97,6 +97,12 @@ def around(log: Log, diagnosis: Diagnosis, window_s: tuple[float, float]) -> tup
     return part, cut
 
 
+def _without_axis_titles(fig: go.Figure) -> go.Figure:
+    """No y-axis titles: squeezed onto a page the rows are too low for them, and each row's own title
+    already names the estimate and its unit."""
+    return fig.update_yaxes(title_text=None)
+
+
 def event_figures(
     log: Log,
     diagnosis: Diagnosis,
@@ -113,7 +119,10 @@ def event_figures(
     part, cut = around(log, diagnosis, window)
     return EventFigures(
         statistics=slim(review.statistics_figure(cut, window, event.start_s), max_points),
-        estimates=slim(review.parameters_figure(part, cut, h0_band, window, event.start_s), max_points),
+        estimates=slim(
+            _without_axis_titles(review.parameters_figure(part, cut, h0_band, window, event.start_s)),
+            max_points,
+        ),
         schematic=slim(
             schematic_figure(well, schematic_state(diagnosis, middle)), max_points, SCHEMATIC_HEIGHT_PX
         ),

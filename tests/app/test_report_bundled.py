@@ -2,8 +2,8 @@
 CLI prints them, fetches nothing, and in headless Chromium with the network off, opened from file:// with
 no server, draws every figure without a console error; its print to PDF gives a page per event.
 
-The screenshot of the page and the PDF are saved in the screenshot folder (DRILLDIAG_SCREENSHOT_DIR, e.g.
-docs/img, as report_page.png and report_print.pdf)."""
+The screenshot of the page is saved in the screenshot folder (DRILLDIAG_SCREENSHOT_DIR, e.g. docs/img) as
+report_page.png; the PDF in the test's temporary folder."""
 
 from __future__ import annotations
 
@@ -115,7 +115,9 @@ def _drawn_plots(driver) -> list[int]:
 
 
 @pytest.mark.browser
-def test_offline_chromium_draws_every_figure_without_console_errors(report, chromium, screenshot_dir):
+def test_offline_chromium_draws_every_figure_without_console_errors(
+    report, chromium, screenshot_dir, tmp_path
+):
     path, page, _ = report
     expected = page.count('class="figure-data"')
     driver = chromium
@@ -124,7 +126,7 @@ def test_offline_chromium_draws_every_figure_without_console_errors(report, chro
         "Network.emulateNetworkConditions",
         {"offline": True, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1},
     )
-    driver.set_window_size(900, 1200)
+    driver.set_window_size(900, 1400)
     driver.get(path.as_uri())
     end = time.monotonic() + TIMEOUT_S
     while time.monotonic() < end:
@@ -145,7 +147,7 @@ def test_offline_chromium_draws_every_figure_without_console_errors(report, chro
             {"printBackground": True, "preferCSSPageSize": True, "displayHeaderFooter": False},
         )["data"]
     )
-    (screenshot_dir / "report_print.pdf").write_bytes(pdf)
+    (tmp_path / "report_print.pdf").write_bytes(pdf)
     pages = len(re.findall(rb"/Type\s*/Page[^s]", pdf))
     n_events = page.count('<section class="event"')
     assert n_events == 3 and pages >= 2 + n_events, "each event and the method start a page"
