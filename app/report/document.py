@@ -90,7 +90,7 @@ def build_report(inp: ReportInput) -> str:
     )
     body = [
         sections.header_section(inp, _version()),
-        sections.contents_section(d.events, drawn),
+        sections.contents_section(drawn),
         sections.events_section(inp, drawn, overview),
         sections.log_section(inp),
         sections.well_section(inp),

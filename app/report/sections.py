@@ -11,7 +11,6 @@ import plotly.graph_objects as go
 
 from drilldiag.detection.thresholds import empirical_exceedance
 from drilldiag.pipeline.report import EVENT_COLUMNS, event_cells
-from drilldiag.pipeline.results import Event
 from drilldiag.vocabulary import DETECTOR_LABELS, format_clock
 
 from .. import style
@@ -102,13 +101,13 @@ def header_section(inp: ReportInput, version: str) -> str:
     )
 
 
-def contents_section(events: Sequence[Event], drawn: int) -> str:
+def contents_section(drawn: int) -> str:
     items = [
         ("events", "Events and reviews"),
         ("log", "The log"),
         ("well", "The well and the settings"),
         ("calibration", "The calibration"),
-        *((f"event-{i + 1}", f"Event {i + 1}") for i in range(min(len(events), drawn))),
+        *((f"event-{i + 1}", f"Event {i + 1}") for i in range(drawn)),
         ("method", "The method"),
     ]
     links = "".join(f'<li><a href="#{a}">{esc(t)}</a></li>' for a, t in items)

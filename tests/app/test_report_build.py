@@ -124,6 +124,15 @@ def test_text_from_the_log_is_escaped_and_the_calibration_is_shown():
     assert inp.log_sha256 in page
 
 
+def test_a_log_without_events_says_so_and_draws_the_overview_and_calibration():
+    inp = _report_input(_many_losses(2400.0, every_s=600.0, lasting_s=0.0))
+    assert inp.diagnosis.events == ()
+    page = build_report(inp)
+    assert "No incident detected: the detection statistic stayed below its threshold." in page
+    assert "no incident detected;" in page and '<section class="event"' not in page
+    assert page.count('class="figure-data"') == 2
+
+
 def test_slim_keeps_each_bucket_extreme_in_float32_at_the_page_width():
     t = np.arange(0.0, 36_000.0)
     y = np.sin(t / 500.0)
