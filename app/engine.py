@@ -16,7 +16,6 @@ import json
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -387,7 +386,7 @@ class Engine:
 
         result = self.result(key)
         if result.calibration is None:
-            raise DrilldiagError("that diagnosis was made before reports existed; run it again")
+            raise DrilldiagError("that diagnosis carries no calibration to report; run it again")
         _, source, name = self._source(result.log_id)
         data = source if isinstance(source, bytes) else source.read_bytes()
         page = build_report(
@@ -398,7 +397,6 @@ class Engine:
                 well=self.well,
                 calibration=result.calibration,
                 diagnosis=result.diagnosis,
-                generated_at=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
                 reviews=reviews_from_dicts(reviews, len(result.diagnosis.events)),
             )
         )

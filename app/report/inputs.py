@@ -5,13 +5,19 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from typing import Any
 
 from drilldiag.errors import DrilldiagError
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.well import WellConfig
+
+
+def now_utc() -> str:
+    """The report's time stamp: minutes, UTC."""
+    return datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
 
 
 def content_sha256(data: bytes) -> str:
@@ -62,7 +68,7 @@ class ReportInput:
 
     ``calibration`` is the run's drilldiag.pipeline.calibration.Calibration (the report reads its
     interval, n_h0_samples, weibull, thresholds, h0_band, settings and notices). ``generated_at`` is
-    the time stamp printed in the header (UTC, ISO 8601).
+    the time stamp printed in the header (UTC; now by default).
     """
 
     log: Log
@@ -71,8 +77,8 @@ class ReportInput:
     well: WellConfig
     calibration: Any
     diagnosis: Diagnosis
-    generated_at: str
     reviews: tuple[Review, ...] = ()
+    generated_at: str = field(default_factory=now_utc)
 
     def review_of(self, event: int) -> Review | None:
         """The latest review of an event (the list is in the order they were made), None if none."""

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from datetime import UTC, datetime
 from pathlib import Path
 
 from drilldiag.commands.diagnose import (
@@ -55,7 +54,6 @@ def run(args: argparse.Namespace) -> int:
             well=done.well,
             calibration=done.calibration,
             diagnosis=done.diagnosis,
-            generated_at=datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
         )
     )
     write_text(out, page, "-o")
