@@ -25,6 +25,7 @@ SUBCOMMANDS = {
     "app": "serve the dashboard (default http://127.0.0.1:8050)",
     "validate": "read and check a log file: notices, rows, duration, segments, channels",
     "review": "the incident review log: list recorded events, label them (confirmed, false alarm, unsure)",
+    "report": "diagnose a log and write a self-contained HTML report (opens offline, prints to PDF)",
 }
 
 

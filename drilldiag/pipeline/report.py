@@ -9,23 +9,26 @@ from drilldiag.pipeline.account import monitored_fraction
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
+#: The columns of the events table, as the CLI prints them (and the HTML report repeats them).
+EVENT_COLUMNS = ("type", "position", "start", "duration", "magnitude")
+
+
+def event_cells(e: Event) -> tuple[str, ...]:
+    """One event as the CLI prints it, one text per EVENT_COLUMNS: the report shows the very same texts."""
+    return (
+        type_label(e.type),
+        str(e.position) if e.position is not None else "-",
+        format_clock(e.start_s),
+        f"{e.duration_s:.0f} s",
+        format_magnitude(e.magnitude, e.magnitude_unit),
+    )
+
 
 def events_table(events: tuple[Event, ...]) -> str:
     """Plain-text table: type, position, start, duration, magnitude."""
     if not events:
         return "no incident detected"
-    header = ("type", "position", "start", "duration", "magnitude")
-    rows = [
-        (
-            type_label(e.type),
-            str(e.position) if e.position is not None else "-",
-            format_clock(e.start_s),
-            f"{e.duration_s:.0f} s",
-            format_magnitude(e.magnitude, e.magnitude_unit),
-        )
-        for e in events
-    ]
-    return text_table(header, rows)
+    return text_table(EVENT_COLUMNS, [event_cells(e) for e in events])
 
 
 def text_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
