@@ -12,6 +12,7 @@ from drilldiag.logs import read_log
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json, events_table
+from drilldiag.pipeline.serialize import save_calibration
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 from drilldiag.well import load_well
@@ -51,6 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
     parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
     parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
+    parser.add_argument(
+        "--save-calibration", metavar="FILE", help="save the calibration (for monitor --calibration-file)"
+    )
     parser.add_argument("--window-detection", type=int, default=d.window_detection, metavar="N_D")
     parser.add_argument("--window-localization", type=int, default=d.window_localization, metavar="N_I")
     parser.add_argument("--min-window", type=int, default=d.min_window, metavar="N_TILDE")
@@ -82,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
     interval = parse_interval(args.calibration)
     settings = settings_from_args(args)
     json_path = output_path(args.json, "--json") if args.json else None
+    save_to = output_path(args.save_calibration, "--save-calibration") if args.save_calibration else None
     well = load_well(args.well)
     log = read_log(args.log, mapping=args.mapping, well=well)
     for notice in log.notices:
@@ -96,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     calibration = diagnoser.calibrate(log, interval)
+    if save_to is not None:
+        save_calibration(calibration, save_to)
+        print(f"wrote {save_to}", file=sys.stderr)
     diagnosis = diagnoser.run(log, calibration)
     print(events_table(diagnosis.events))
     if json_path is not None:

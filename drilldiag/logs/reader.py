@@ -40,12 +40,15 @@ def read_log(
     well: WellConfig | str | Path | None = None,
     *,
     name: str | None = None,
+    row_offset: int = 0,
 ) -> Log:
     """Read, map, convert and validate a log; see the module docstring for every step.
 
     ``source`` is a path, or bytes / a binary file object whose display name (with its extension, which
     decides the format) is ``name``. ``mapping`` is a :class:`Mapping` or a mapping TOML path. ``well``
-    (default: the bundled flow loop) fixes the number of annulus pressure columns.
+    (default: the bundled flow loop) fixes the number of annulus pressure columns. ``row_offset``: the
+    source is a CSV piece of a longer file, its data rows coming after ``row_offset`` others (messages
+    then name the rows of the whole file).
     """
     data, name = _load(source, name)
     if mapping is not None and not isinstance(mapping, Mapping):
@@ -54,7 +57,9 @@ def read_log(
     if not isinstance(well, WellConfig):
         well = load_well(well)
     try:
-        table = read_table(data, name, delimiter=mapping.delimiter, decimal=mapping.decimal)
+        table = read_table(
+            data, name, delimiter=mapping.delimiter, decimal=mapping.decimal, row_offset=row_offset
+        )
     finally:
         if not isinstance(data, bytes):
             data.close()

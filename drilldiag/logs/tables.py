@@ -35,9 +35,12 @@ class RawTable:
     #: The column the file declares as its time index (a LAS or WITSML index curve), if any.
     time_index: str | None = None
     notices: tuple[str, ...] = ()
+    #: Data rows of the file before this table's first (a live monitor reads a growing CSV in pieces).
+    row_offset: int = 0
 
     def row(self, i: int) -> str:
         """Plain words for 0-based data row i (rows are numbered from 1 as in a spreadsheet)."""
+        i += self.row_offset
         if self.row_style == "csv":
             return f"row {i + 1} (line {i + 2} of the file)"
         if self.row_style == "las":
@@ -56,8 +59,13 @@ def format_of(name: str) -> str:
     return suffix
 
 
-def read_table(data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decimal: str = ".") -> RawTable:
-    """Parse ``data`` according to the extension of ``name``; a WITSML file may come as a binary stream."""
+def read_table(
+    data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decimal: str = ".", row_offset: int = 0
+) -> RawTable:
+    """Parse ``data`` according to the extension of ``name``; a WITSML file may come as a binary stream.
+
+    ``row_offset``: for a CSV that is a piece of a longer file (its header, then data rows that come after
+    ``row_offset`` others), messages count rows and lines of the whole file."""
     suffix = format_of(name)
     if suffix == ".xml":
         frame, file_units = read_witsml(data, name)
@@ -72,7 +80,7 @@ def read_table(data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decim
 
         las = read_las(text, name)
         return RawTable(las.frame, name, "las", las.file_units, las.time_index, las.notices)
-    return RawTable(_read_csv(text, name, delimiter, decimal), name, "csv")
+    return RawTable(_read_csv(text, name, delimiter, decimal, row_offset), name, "csv", row_offset=row_offset)
 
 
 def _decode(data: bytes, name: str) -> str:
@@ -111,7 +119,7 @@ def _check_header(names: list[str], name: str) -> None:
         seen.add(column)
 
 
-def _read_csv(text: str, name: str, delimiter: str, decimal: str) -> pd.DataFrame:
+def _read_csv(text: str, name: str, delimiter: str, decimal: str, row_offset: int = 0) -> pd.DataFrame:
     ends_with_newline = text.endswith(("\n", "\r"))
     # Only \n and \r end a line, as for the CSV parser (str.splitlines would also split at \x1c, \x85...).
     stripped = text.rstrip(" \t\r\n")
@@ -136,7 +144,7 @@ def _read_csv(text: str, name: str, delimiter: str, decimal: str) -> pd.DataFram
     _check_header(names, name)
     if len(lines) < 2:
         raise LogError(f"{name}: the file has a header but no data rows")
-    _check_field_counts(lines, len(names), name, delimiter, ends_with_newline)
+    _check_field_counts(lines, len(names), name, delimiter, ends_with_newline, row_offset)
     try:
         frame = pd.read_csv(
             io.StringIO("\n".join(lines)),
@@ -152,7 +160,9 @@ def _read_csv(text: str, name: str, delimiter: str, decimal: str) -> pd.DataFram
     return frame
 
 
-def _check_field_counts(lines: list[str], width: int, name: str, delimiter: str, ends_clean: bool) -> None:
+def _check_field_counts(
+    lines: list[str], width: int, name: str, delimiter: str, ends_clean: bool, row_offset: int = 0
+) -> None:
     """Every data line must have the header's number of fields; a short last line means a cut-off file."""
     if '"' in "".join(lines):
         counts = [len(r) for r in csv.reader(lines, delimiter=delimiter)]
@@ -161,11 +171,12 @@ def _check_field_counts(lines: list[str], width: int, name: str, delimiter: str,
     for k, count in enumerate(counts[1:], start=2):
         if count == width:
             continue
+        line, row = k + row_offset, k - 1 + row_offset
         if k == len(lines) and count < width and not ends_clean:
             raise LogError(
-                f"{name}: the last line (line {k}, data row {k - 1}) is cut off: {count} of {width} fields; "
+                f"{name}: the last line (line {line}, data row {row}) is cut off: {count} of {width} fields; "
                 "was the file truncated while copying?"
             )
         if not lines[k - 1].strip():
-            raise LogError(f"{name}: line {k} (data row {k - 1}) is empty")
-        raise LogError(f"{name}: line {k} (data row {k - 1}) has {count} fields, the header has {width}")
+            raise LogError(f"{name}: line {line} (data row {row}) is empty")
+        raise LogError(f"{name}: line {line} (data row {row}) has {count} fields, the header has {width}")
