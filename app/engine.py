@@ -35,6 +35,8 @@ UPLOAD_PREFIX = "upload:"
 LOG_SUFFIXES = (".csv", ".parquet", ".las", ".xml")
 MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
+#: Live sessions one process keeps (the oldest is dropped beyond it): each holds a replay's stream.
+LIVE_SESSIONS = 16
 
 
 class Core(Protocol):
@@ -61,6 +63,15 @@ class Core(Protocol):
     ) -> tuple[float, float | None]: ...
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float: ...
+
+    def calibrate(self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings) -> Any:
+        """The Calibration of ``log`` on the H0 interval (for live replays)."""
+        ...
+
+    def replay(self, log: Log, calibration: Any) -> Any:
+        """A live source (drilldiag.live.replay.LogReplay) replaying ``log`` through the incremental
+        diagnosis."""
+        ...
 
 
 class DrilldiagCore:
@@ -109,6 +120,19 @@ class DrilldiagCore:
         from drilldiag.detection.thresholds import empirical_exceedance
 
         return float(empirical_exceedance(g, h))
+
+    def calibrate(self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings) -> Any:
+        from drilldiag.pipeline.diagnoser import Diagnoser
+
+        return Diagnoser(self.well, settings).calibrate(log, interval_s)
+
+    def replay(self, log: Log, calibration: Any) -> Any:
+        from drilldiag.live.incremental import LiveDiagnosis
+        from drilldiag.live.replay import LogReplay
+        from drilldiag.pipeline.diagnoser import Diagnoser
+
+        stream = Diagnoser(self.well, calibration.settings).stream(calibration)
+        return LogReplay(log, LiveDiagnosis(stream))
 
 
 @dataclass(frozen=True)
@@ -208,6 +232,7 @@ class Engine:
         self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
         self._memory = _Memory()
         self._code = code_fingerprint()
+        self._live = _Memory(LIVE_SESSIONS)
 
     # -- logs ------------------------------------------------------------------------------------------
     def cases(self) -> list[Case]:
@@ -371,3 +396,27 @@ class Engine:
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
         return self.core.empirical_exceedance(g, h)
+
+    # -- live monitoring (drilldiag.live): replays through the incremental diagnosis -------------------
+    def live_replay(self, log_id: str, settings: DiagnoserSettings | None = None) -> Any:
+        """A live source replaying the log, calibrated on its default interval (calibration cached)."""
+        settings = settings or DiagnoserSettings()
+        interval = self.default_interval(log_id)
+        if interval.start_s is None:
+            raise CalibrationError(interval.describe())
+        interval_s = (interval.start_s, interval.end_s)
+        log = self.log(log_id)
+        check_calibration_interval(log, interval_s)
+        key = f"calibration:{self.run_key(log_id, interval_s, settings)}"
+        calibration = self.cache.get(key)
+        if calibration is None:
+            calibration = self.core.calibrate(log, interval_s, settings)
+            self.cache.set(key, calibration)
+        return self.core.replay(log, calibration)
+
+    def live_session(self, key: str, make: Callable[[], Any] | None = None) -> Any:
+        """The live session ``key`` of this process, made by ``make`` when new. Sessions hold running
+        streams, so they stay in the process that serves the page (one worker, or sticky sessions)."""
+        if make is None and key not in self._live.items:
+            raise DrilldiagError("that live session is no longer on the server; press Start again")
+        return self._live.get(key, make)

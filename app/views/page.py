@@ -1,4 +1,4 @@
-"""The page: the data-and-settings panel beside four tabs (Cases, Review, Tuning, Schematic), the stores
+"""The page: the data-and-settings panel beside the tabs (Cases, Review, Tuning, Schematic, Live), the stores
 every view reads, and every view's callbacks registered on the app being built.
 
 Only ids and settings live in the browser (the ``run`` store holds a run key and a log id).
@@ -11,6 +11,8 @@ from dash import Dash, dcc, html
 from ..engine import Engine
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
+from .live import callbacks as live_callbacks
+from .live.layout import live_choices, live_view
 from .review import callbacks as review_callbacks
 from .review.layout import review_view
 from .schematic import callbacks as schematic_callbacks
@@ -56,6 +58,11 @@ def build_layout(engine: Engine) -> html.Div:
                                     dcc.Tab(
                                         label="Schematic", value=Tab.SCHEMATIC, children=schematic_view()
                                     ),
+                                    dcc.Tab(
+                                        label="Live",
+                                        value=Tab.LIVE,
+                                        children=live_view(live_choices(engine, None)),
+                                    ),
                                 ],
                             ),
                         ],
@@ -72,3 +79,4 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     review_callbacks.register(app, engine)
     tuning_callbacks.register(app, engine)
     schematic_callbacks.register(app, engine)
+    live_callbacks.register(app, engine)

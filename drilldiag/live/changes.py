@@ -71,17 +71,15 @@ class EventTracker:
         """What changed in ``events`` (the full list so far) with the log at ``now_s``."""
         out = []
         for event in events:
-            key = event.start_s
-            if key not in self._ids:
-                self._ids[key] = self.next_id
+            event_id = self._ids.get(event.start_s)
+            if event_id is None:
+                event_id = self._ids[event.start_s] = self.next_id
                 self.next_id += 1
-                self._open.add(self._ids[key])
-                out.append(self._report("start", self._ids[key], event, now_s))
+                self._open.add(event_id)
+                out.append(self._report("start", event_id, event, now_s))
+            elif event_id not in self._open:
                 continue
-            event_id = self._ids[key]
-            if event_id not in self._open:
-                continue
-            if changed(self._reported[event_id], event):
+            elif changed(self._reported[event_id], event):
                 out.append(self._report("update", event_id, event, now_s))
             if now_s - event.end_s > self.merge_gap_s:
                 self._open.discard(event_id)

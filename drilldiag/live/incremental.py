@@ -44,6 +44,12 @@ class LiveDiagnosis:
         self.tracker = EventTracker(stream.rules.merge_gap_s, first_id)
         self.last_time_s = float("nan")
 
+    @property
+    def thresholds(self) -> tuple[float, float]:
+        """h of the detection and of the localization statistic that the steps report."""
+        h = self.stream.cal.thresholds
+        return h[self.stream.detection_name], h[self.stream.localization_name]
+
     def push(self, samples: Iterable[Mapping[str, float]]) -> LiveUpdate:
         steps = tuple(self.stream.push(sample) for sample in samples)
         if not steps:

@@ -134,7 +134,8 @@ def run_front_end(well: WellConfig, log: Log, models: FrontEndModels) -> FrontEn
 
 @dataclass(frozen=True)
 class FrontEndStep:
-    """One sample through stages 1-4: rig state, residual, whitened residual, noise ratio, pump flow."""
+    """One sample through stages 1-4: rig state, residual, whitened residual, noise ratio, pump flow, and
+    the observer's estimates (one row of its Estimates frame, for live plots)."""
 
     state: str
     residual: np.ndarray
@@ -142,6 +143,7 @@ class FrontEndStep:
     noise: np.ndarray
     q_p: float
     valid: bool
+    estimate: Mapping[str, float]
 
 
 class FrontEndStream:
@@ -177,4 +179,4 @@ class FrontEndStream:
         self._was_valid = valid
         n_d = len(DETECTION_CHANNELS)
         w = np.concatenate([self._white_d.push(x[:n_d]), self._white_i.push(x[n_d:])])
-        return FrontEndStep(state, x, w, self._tracker.noise, q_p, valid)
+        return FrontEndStep(state, x, w, self._tracker.noise, q_p, valid, est)

@@ -31,7 +31,8 @@ from drilldiag.well import WellConfig
 
 @dataclass(frozen=True)
 class StreamStep:
-    """One sample's outcome: statistics, alarm, isolated type ("" none), position (0 none), magnitude."""
+    """One sample's outcome: statistics, alarm, isolated type ("" none), position (0 none), magnitude,
+    and the observer's estimates (the columns of ``Diagnosis.estimates``)."""
 
     time_s: float
     rig_state: str
@@ -41,6 +42,7 @@ class StreamStep:
     incident: str
     position: int
     magnitude: float
+    estimates: Mapping[str, float]
 
 
 class DiagnosisStream:
@@ -65,6 +67,10 @@ class DiagnosisStream:
             s.window_localization,
             s.min_window,
         )
+        # The statistics each step reports (keys of the calibration's thresholds); the univariate
+        # detector has no single statistic: the t statistic is reported beside it.
+        self.detection_name = "det_gauss" if s.detector == "gaussian" else "det_t"
+        self.localization_name = self._judge.localization_name
         tail = self._judge.tail_length
         self._residual: deque[np.ndarray] = deque(maxlen=tail)
         self._whitened: deque[np.ndarray] = deque(maxlen=tail)
@@ -92,11 +98,16 @@ class DiagnosisStream:
         self._kind.append(d.incident)
         self._position.append(d.position)
         self._magnitude.append(d.magnitude)
-        # The univariate detector has no single statistic: report the t statistic beside it.
-        det = "det_gauss" if self.cal.settings.detector == "gaussian" else "det_t"
-        loc = self._judge.localization_name
         return StreamStep(
-            t, fe.state, float(at_k[det]), float(at_k[loc]), d.alarm, d.incident, d.position, d.magnitude
+            t,
+            fe.state,
+            float(at_k[self.detection_name]),
+            float(at_k[self.localization_name]),
+            d.alarm,
+            d.incident,
+            d.position,
+            d.magnitude,
+            fe.estimate,
         )
 
     @property
