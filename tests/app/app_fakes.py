@@ -16,10 +16,14 @@ import pandas as pd
 from scipy import stats
 
 from drilldiag.errors import LogError
+from drilldiag.live.changes import EventTracker
+from drilldiag.live.incremental import LiveUpdate
+from drilldiag.live.replay import LogReplay
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.pipeline.stream import StreamStep
 
 SAMPLE_RATE_HZ = 10.0
 INCIDENT = {
@@ -192,6 +196,12 @@ class FakeCore:
         """Calibration.h0_band as the core records it: (mean, σ) of each estimate over the H0 rows."""
         return {c: (float(np.nanmean(v[h0])), float(np.nanstd(v[h0]))) for c, v in estimates.items()}
 
+    def calibrate(self, log: Log, interval_s, settings: DiagnoserSettings):
+        return ("fake calibration", tuple(interval_s))
+
+    def replay(self, log: Log, calibration) -> LogReplay:
+        return LogReplay(log, FakeLive())
+
     def fit_weibull(self, g: np.ndarray) -> FakeWeibull:
         g = g[np.isfinite(g) & (g > 0)]
         shape, _, scale = stats.weibull_min.fit(g, floc=0)
@@ -209,3 +219,38 @@ class FakeCore:
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
         g = g[np.isfinite(g)]
         return float(np.mean(g > h)) if g.size else float("nan")
+
+
+class FakeLive:
+    """The incremental diagnosis with toy numerics: alarmed inside INCIDENT, its event reported by the real
+    EventTracker as the log time passes it."""
+
+    thresholds = (10.0, 5.0)
+
+    def __init__(self) -> None:
+        self.tracker = EventTracker(30.0)
+        self.now = float("nan")
+
+    def push(self, samples) -> LiveUpdate:
+        steps = tuple(self._step(float(s[columns.TIME])) for s in samples)
+        if not steps:
+            return LiveUpdate()
+        self.now = steps[-1].time_s
+        return LiveUpdate(steps, tuple(self.tracker.changes(self._events(), self.now)))
+
+    def finish(self):
+        return tuple(self.tracker.finish(self._events(), self.now))
+
+    def _step(self, t: float) -> StreamStep:
+        inside = INCIDENT["start_s"] <= t <= INCIDENT["end_s"]
+        estimates = {"dq_hat": -120.0 if inside else 0.0, "theta_b": 10.0, "theta_a": 8.0}
+        kind, position = ("lost_circulation", 2) if inside else ("", 0)
+        magnitude = 120.0 if inside else float("nan")
+        g = (20.0, 8.0) if inside else (1.0, float("nan"))
+        return StreamStep(t, "circulating", *g, inside, kind, position, magnitude, estimates)
+
+    def _events(self) -> tuple[Event, ...]:
+        if not self.now >= INCIDENT["start_s"] + 1.0:
+            return ()
+        end = min(self.now, INCIDENT["end_s"])
+        return (Event("lost_circulation", 2, INCIDENT["start_s"], end, 120.0, "lpm"),)
