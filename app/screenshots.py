@@ -2,7 +2,8 @@
 
     .venv/bin/python -m drilldiag_app.screenshots docs/img [CASE]     (default case: washout)
 
-Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png and dashboard_schematic.png.
+Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png, dashboard_schematic.png and
+dashboard_live.png (the lost-circulation case replayed at 50× until its alarm banner shows).
 Needs the test extras (selenium) and Debian's chromium + chromium-driver (``make browser``).
 """
 
@@ -16,6 +17,7 @@ from pathlib import Path
 
 CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 WAIT_S = 600.0
+LIVE_CASE_TITLE = "Lost circulation of about 1000, 500 and 300 L/min at position 1"
 
 
 def chromium_driver(profile_prefix: str = "shots-chromium-"):
@@ -84,11 +86,28 @@ def main(argv: list[str]) -> int:
         tab("Schematic")
         _wait(lambda: "Time" in driver.find_element(By.ID, SchematicIds.TIME_TEXT).text, pause=3)
         driver.save_screenshot(str(out / "dashboard_schematic.png"))
+        tab("Live")
+        _live(driver, out)
     finally:
         driver.quit()
         server.shutdown()
     print(f"screenshots of {case} in {out}")
     return 0
+
+
+def _live(driver, out: Path, title: str = LIVE_CASE_TITLE) -> None:
+    """Replay a case at 50× in the Live view until its alarm banner shows, then take the picture."""
+    from selenium.webdriver.common.by import By
+
+    from .views.live.ids import LiveIds
+
+    driver.find_element(By.ID, LiveIds.SOURCE).click()
+    _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".dash-dropdown-option"), pause=0.5)
+    next(o for o in driver.find_elements(By.CSS_SELECTOR, ".dash-dropdown-option") if o.text == title).click()
+    driver.find_element(By.XPATH, "//label[normalize-space()='50×']").click()
+    driver.find_element(By.ID, LiveIds.START).click()
+    _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".live-banner-alarm"), pause=12)
+    driver.save_screenshot(str(out / "dashboard_live.png"))
 
 
 if __name__ == "__main__":
