@@ -166,3 +166,32 @@ def test_a_calibration_of_another_sampling_period_is_refused(tmp_log, log_frame,
         "slow.csv: rows are 0.2 s apart, the calibration was made on rows 0.1 s apart"
         in capsys.readouterr().err
     )
+
+
+def test_a_followed_file_is_a_live_source_that_restarts_when_replaced(tmp_path, log_frame, incident_batch):
+    from drilldiag.live.incremental import LogMonitor
+    from drilldiag.live.replay import FollowedFile
+    from drilldiag.pipeline.diagnoser import Diagnoser
+    from drilldiag.pipeline.serialize import load_calibration
+    from drilldiag.well import load_well
+
+    calibration = load_calibration(incident_batch[2])
+    path = tmp_path / "rig.csv"
+    frame = log_frame(n=300)
+    lines = frame.to_csv(index=False).splitlines()
+    path.write_text("\n".join(lines[:101]) + "\n")
+    monitor = LogMonitor(Diagnoser(load_well(), calibration.settings), "rig.csv", calibration=calibration)
+    source = FollowedFile(str(path), monitor)
+    assert source.thresholds is None and not source.done
+    first = source.advance(1.0, 600)
+    assert [s.time_s for s in first.steps] == list(frame.time_s[:100])
+    assert source.thresholds == tuple(calibration.thresholds[k] for k in ("det_t", "loc_t"))
+    with open(path, "a") as handle:
+        handle.write("\n".join(lines[101:201]) + "\n")
+    assert [s.time_s for s in source.advance(1.0, 600).steps] == list(frame.time_s[100:200])
+    replacement = tmp_path / "new.csv"
+    log_frame(n=50, seed=3).to_csv(replacement, index=False)
+    os.replace(replacement, path)
+    again = source.advance(1.0, 600)
+    assert [s.time_s for s in again.steps] == list(log_frame(n=50).time_s)  # from the new file's start
+    assert monitor.rows == 50
