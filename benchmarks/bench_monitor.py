@@ -2,9 +2,10 @@
 ``drilldiag monitor --follow`` (budget 0.5 s).
 
 The bundled lost-circulation log is written to a file the monitor follows (a saved calibration, so that
-it starts at once): quickly up to 50 s before the loss, then one row every 0.1 s as a 10 Hz logger writes
-them. The confirming row is found in-process, the first row after which the streaming diagnosis holds
-the event; the latency is the wall time from its write to the arrival of the monitor's start line.
+it starts at once): the rows up to 50 s before the loss at once, and once the monitor has read them (its
+"waiting for new ones" note), one row every 0.1 s as a 10 Hz logger writes them. The confirming row is
+found in-process, the first row after which the streaming diagnosis holds the event; the latency is the
+wall time from its write to the arrival of the monitor's start line.
 """
 
 from __future__ import annotations
@@ -48,10 +49,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         saved, path = Path(folder) / "calibration.json", Path(folder) / "growing.csv"
         save_calibration(calibration, saved)
-        path.write_text(lines[0] + "\n", encoding="utf-8")
+        first = next(k for k, row in enumerate(rows) if row["time_s"] >= REAL_TIME_FROM_S)
+        path.write_text("\n".join(lines[: first + 1]) + "\n", encoding="utf-8")
         command = [sys.executable, "-m", "drilldiag.cli", "monitor", str(path), "--follow"]
         command += ["--calibration-file", str(saved), "--jsonl", "-"]
-        proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         arrivals: list[tuple[float, dict]] = []
 
         def listen() -> None:
@@ -59,17 +61,19 @@ def main() -> None:
                 arrivals.append((time.perf_counter(), json.loads(line)))
 
         threading.Thread(target=listen, daemon=True).start()
+        for line in proc.stderr:  # the rows before the real-time stretch are caught up first
+            if "waiting for new ones" in line:
+                break
+        threading.Thread(target=proc.stderr.read, daemon=True).start()
         written: dict[int, float] = {}
         with open(path, "a", encoding="utf-8") as handle:
-            clock = None
-            for k, (line, row) in enumerate(zip(lines[1:], rows, strict=True)):
-                t = row["time_s"]
+            clock = time.perf_counter() - rows[first]["time_s"]
+            for k in range(first, len(rows)):
+                t = rows[k]["time_s"]
                 if t > STOP_S:
                     break
-                if t >= REAL_TIME_FROM_S:
-                    clock = clock or (time.perf_counter() - t)
-                    time.sleep(max(0.0, clock + t - time.perf_counter()))
-                handle.write(line + "\n")
+                time.sleep(max(0.0, clock + t - time.perf_counter()))
+                handle.write(lines[k + 1] + "\n")
                 handle.flush()
                 written[k] = time.perf_counter()
         time.sleep(2.0)

@@ -139,7 +139,7 @@ def _read(
 ) -> None:
     """Feed the file's new lines to the monitor until its end (or, following, until stopped)."""
     follower = FileFollower(path)
-    was_calibrated = monitor.calibrated
+    was_calibrated, caught_up = monitor.calibrated, False
     if follow:
         print(f"note: following {path} (Ctrl-C to stop)", file=sys.stderr, flush=True)
     while True:
@@ -156,6 +156,10 @@ def _read(
         if not got.lines:
             if not follow:
                 return
+            if not caught_up:
+                caught_up = True
+                note = f"note: read the {monitor.rows} rows there were; waiting for new ones"
+                print(note, file=sys.stderr, flush=True)
             time.sleep(POLL_S)
 
 
