@@ -65,7 +65,7 @@ class Core(Protocol):
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float: ...
 
     def calibrate(self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings) -> Any:
-        """The Calibration of ``log`` on the H0 interval (for live replays)."""
+        """The calibration of ``log`` on the H0 interval (for live replays), in a form that pickles."""
         ...
 
     def replay(self, log: Log, calibration: Any) -> Any:
@@ -122,15 +122,20 @@ class DrilldiagCore:
         return float(empirical_exceedance(g, h))
 
     def calibrate(self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings) -> Any:
+        """The Calibration as its saved JSON text (drilldiag.pipeline.serialize): the disk cache pickles,
+        and a Calibration holds friction laws that do not pickle."""
         from drilldiag.pipeline.diagnoser import Diagnoser
+        from drilldiag.pipeline.serialize import to_jsonable
 
-        return Diagnoser(self.well, settings).calibrate(log, interval_s)
+        return json.dumps(to_jsonable(Diagnoser(self.well, settings).calibrate(log, interval_s)))
 
     def replay(self, log: Log, calibration: Any) -> Any:
         from drilldiag.live.incremental import LiveDiagnosis
         from drilldiag.live.replay import LogReplay
         from drilldiag.pipeline.diagnoser import Diagnoser
+        from drilldiag.pipeline.serialize import from_jsonable
 
+        calibration = from_jsonable(json.loads(calibration))
         stream = Diagnoser(self.well, calibration.settings).stream(calibration)
         return LogReplay(log, LiveDiagnosis(stream))
 
