@@ -8,6 +8,7 @@ the banner, marked as acknowledged.
 
 from __future__ import annotations
 
+import threading
 from collections import deque
 from dataclasses import dataclass
 
@@ -43,6 +44,9 @@ class LiveBoard:
         self._steps: deque[StreamStep] = deque()
         self._events: dict[int, EventChange] = {}
         self._acknowledged: set[int] = set()
+        #: Held by a callback while it moves the board on and reads it: the server is threaded, and a slow
+        #: tick must not run beside the next one on the same stream.
+        self.lock = threading.Lock()
 
     def advance(self, log_seconds: float, max_rows: int) -> tuple[EventChange, ...]:
         update = self.source.advance(log_seconds, max_rows)

@@ -69,17 +69,24 @@ def register(app: Dash, engine: Engine) -> None:
                 "status": str(exc),
                 "stopped": True,
             }
-        board.advance(speed * TICK_MS / 1000.0, MAX_ROWS_PER_TICK)
-        banner, banner_class = banner_view(board.banner, board.time_s, engine.well.segment_bounds_m)
-        done = board.source.done
-        return {
-            "banner": banner,
-            "banner_class": banner_class,
-            "rig": rig_state_text(board.rig_state),
-            "status": status_text(board, speed, done),
-            "figure": live_figure(board.history(), board.source.thresholds, [c.event for c in board.events]),
-            "stopped": done,
-        }
+        if not board.lock.acquire(blocking=False):
+            return dict.fromkeys(("banner", "banner_class", "rig", "status", "figure", "stopped"), no_update)
+        try:
+            board.advance(speed * TICK_MS / 1000.0, MAX_ROWS_PER_TICK)
+            banner, banner_class = banner_view(board.banner, board.time_s, engine.well.segment_bounds_m)
+            done = board.source.done
+            return {
+                "banner": banner,
+                "banner_class": banner_class,
+                "rig": rig_state_text(board.rig_state),
+                "status": status_text(board, speed, done),
+                "figure": live_figure(
+                    board.history(), board.source.thresholds, [c.event for c in board.events]
+                ),
+                "stopped": done,
+            }
+        finally:
+            board.lock.release()
 
     @app.callback(
         output={
@@ -95,8 +102,9 @@ def register(app: Dash, engine: Engine) -> None:
             board = engine.live_session((session or {}).get("key", ""))
         except DrilldiagError:
             return {"banner": no_update, "banner_class": no_update}
-        board.acknowledge()
-        banner, banner_class = banner_view(board.banner, board.time_s, engine.well.segment_bounds_m)
+        with board.lock:
+            board.acknowledge()
+            banner, banner_class = banner_view(board.banner, board.time_s, engine.well.segment_bounds_m)
         return {"banner": banner, "banner_class": banner_class}
 
     @app.callback(
