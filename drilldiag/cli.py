@@ -26,6 +26,7 @@ SUBCOMMANDS = {
     "validate": "read and check a log file: notices, rows, duration, segments, channels",
     "review": "the incident review log: list recorded events, label them (confirmed, false alarm, unsure)",
     "report": "diagnose a log and write a self-contained HTML report (opens offline, prints to PDF)",
+    "monitor": "diagnose a log as it grows (--follow, like tail -f) and report every change of an event",
 }
 
 

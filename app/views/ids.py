@@ -24,3 +24,4 @@ class Tab:
     TUNING = "tuning"
     SCHEMATIC = "schematic"
     HISTORY = "history"
+    LIVE = "live"

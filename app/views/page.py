@@ -1,4 +1,4 @@
-"""The page: the data-and-settings panel beside four tabs (Cases, Review, Tuning, Schematic), the stores
+"""The page: the data-and-settings panel beside the tabs (Cases, Review, Tuning, Schematic, Live), the stores
 every view reads, and every view's callbacks registered on the app being built.
 
 Only ids and settings live in the browser (the ``run`` store holds a run key and a log id).
@@ -13,6 +13,8 @@ from .history import callbacks as history_callbacks
 from .history.layout import history_view
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
+from .live import callbacks as live_callbacks
+from .live.layout import live_choices, live_view
 from .review import callbacks as review_callbacks
 from .review import download as review_download
 from .review.layout import review_view
@@ -60,6 +62,11 @@ def build_layout(engine: Engine) -> html.Div:
                                         label="Schematic", value=Tab.SCHEMATIC, children=schematic_view()
                                     ),
                                     dcc.Tab(label="History", value=Tab.HISTORY, children=history_view()),
+                                    dcc.Tab(
+                                        label="Live",
+                                        value=Tab.LIVE,
+                                        children=live_view(live_choices(engine, None)),
+                                    ),
                                 ],
                             ),
                         ],
@@ -78,3 +85,4 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     tuning_callbacks.register(app, engine)
     schematic_callbacks.register(app, engine)
     history_callbacks.register(app, engine)
+    live_callbacks.register(app, engine)

@@ -18,6 +18,7 @@ from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json, events_table
 from drilldiag.pipeline.results import Diagnosis
+from drilldiag.pipeline.serialize import save_calibration
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.reviews import ReviewStore, content_hash, diagnosis_record
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
@@ -49,6 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_diagnosis_arguments(parser)
     parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
     add_db_argument(parser, "also record the diagnosis in this review log")
+    parser.add_argument(
+        "--save-calibration", metavar="FILE", help="save the calibration (for monitor --calibration-file)"
+    )
 
 
 def add_diagnosis_arguments(parser: argparse.ArgumentParser) -> None:
@@ -107,8 +111,12 @@ def run(args: argparse.Namespace) -> int:
     interval = parse_interval(args.calibration)
     settings = settings_from_args(args)
     json_path = output_path(args.json, "--json") if args.json else None
+    save_to = output_path(args.save_calibration, "--save-calibration") if args.save_calibration else None
     store = ReviewStore(args.db) if args.db else None
     done = diagnose_from_args(args, interval, settings)
+    if save_to is not None:
+        save_calibration(done.calibration, save_to)
+        print(f"wrote {save_to}", file=sys.stderr)
     print(events_table(done.diagnosis.events))
     if store is not None:
         record = diagnosis_record(
