@@ -5,14 +5,15 @@ dependencies: ``pip install 'drilldiag[app]'``)."""
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import dash
-import diskcache
-from dash import DiskcacheManager
 
 from .engine import Core, Engine
+from .server import Credentials, ServerLimits, protect
+from .server.cachedir import default_cache_dir, private_dir
+from .server.jobs import WatchedDiskcacheManager
+from .server.signed_disk import private_cache
 from .views.page import build_layout, register_callbacks
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -21,15 +22,25 @@ ASSETS_DIR = REPO_ROOT / "assets"
 
 
 def create_app(
-    sample_dir: str | Path | None = None, cache_dir: str | Path | None = None, *, core: Core | None = None
+    sample_dir: str | Path | None = None,
+    cache_dir: str | Path | None = None,
+    *,
+    core: Core | None = None,
+    credentials: Credentials | None = None,
+    limits: ServerLimits | None = None,
 ) -> dash.Dash:
-    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir``.
+    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir``
+    (default: the user's cache directory; owner-only either way).
 
     ``core`` replaces the drilldiag core (tests use a stand-in); by default the real one is used.
+    ``credentials``: Basic authentication on every route; ``limits``: upload size and diagnoses at once.
     """
-    cache_dir = Path(cache_dir) if cache_dir else Path(tempfile.gettempdir()) / "drilldiag-dashboard"
-    engine = Engine(Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR, cache_dir, core=core)
-    manager = DiskcacheManager(diskcache.Cache(str(cache_dir / "jobs")))
+    limits = limits or ServerLimits()
+    cache_dir = private_dir(Path(cache_dir) if cache_dir else default_cache_dir())
+    engine = Engine(
+        Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR, cache_dir, core=core, limits=limits
+    )
+    manager = WatchedDiskcacheManager(private_cache(cache_dir, "jobs"), limits.abandoned_after_s)
     app = dash.Dash(
         __name__,
         title="drilldiag",
@@ -39,5 +50,6 @@ def create_app(
     )
     app.layout = lambda: build_layout(engine)
     register_callbacks(app, engine, manager)
+    protect(app, credentials, limits)
     app.engine = engine
     return app

@@ -1,9 +1,10 @@
 """The one seam between the dashboard and the drilldiag core: read logs, run diagnoses, cache results.
 
-Only ids and settings travel to the browser; the logs and diagnoses stay here, in a ``diskcache`` under
-``cache_dir`` keyed by a hash of the log's bytes, the calibration interval, the settings, the well file
-and the core's code, so every worker process (and the background-callback processes) shares them and
-two sessions never mix: a session only ever holds the keys of what it asked for.
+Only ids and settings travel to the browser; the logs and diagnoses stay here, in a signed
+``diskcache`` (app/server/signed_disk.py) under the owner-only ``cache_dir``, keyed by a hash of the
+log's bytes, the calibration interval, the settings, the well file and the core's code, so every
+worker process (and the background-callback processes) shares them and two sessions never mix: a
+session only ever holds the keys of what it asked for.
 
 ``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods. The
 callbacks reach the core only through :class:`Engine`.
@@ -19,17 +20,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-import diskcache
 import numpy as np
 
 import drilldiag
 from drilldiag.errors import CalibrationError, DrilldiagError, LogError
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
-from drilldiag.pipeline.calibration import check_calibration_interval
+from drilldiag.pipeline.calibration import check_calibration_interval, check_windows_fit
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.well import WellConfig, load_well
+
+from .server.limits import DiagnosisSlots, ServerLimits
+from .server.signed_disk import private_cache
 
 UPLOAD_PREFIX = "upload:"
 LOG_SUFFIXES = (".csv", ".parquet", ".las", ".xml")
@@ -200,12 +203,22 @@ class Engine:
     """Bundled cases, uploaded logs and cached diagnoses, shared by all sessions through ``cache_dir``."""
 
     def __init__(
-        self, sample_dir: Path, cache_dir: Path, core: Core | None = None, well: WellConfig | None = None
+        self,
+        sample_dir: Path,
+        cache_dir: Path,
+        core: Core | None = None,
+        well: WellConfig | None = None,
+        limits: ServerLimits | None = None,
     ):
+        limits = limits or ServerLimits()
         self.sample_dir = Path(sample_dir)
         self.well = well or load_well()
         self.core = core or DrilldiagCore(self.well)
-        self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
+        self.cache = private_cache(Path(cache_dir), "results")
+        self.slots = DiagnosisSlots(
+            Path(cache_dir) / "slots", limits.diagnoses_per_server, limits.diagnoses_per_session
+        )
+        self.max_upload_bytes = limits.max_upload_bytes
         self._memory = _Memory()
         self._code = code_fingerprint()
 
@@ -303,16 +316,24 @@ class Engine:
         interval_s: tuple[float, float],
         settings: DiagnoserSettings,
         progress: Callable[[str], None] = lambda _: None,
+        session: str = "",
     ) -> str:
-        """Diagnose (or find in the cache) and return the run key."""
+        """Diagnose (or find in the cache) and return the run key. A new diagnosis takes one of the
+        server's slots and one of ``session``'s (ServerBusyError, a DrilldiagError, when none is free)."""
         key = self.run_key(log_id, interval_s, settings)
         if f"run:{key}" in self.cache:
             return key
         progress("Reading the log")
         log = self.log(log_id)
-        check_calibration_interval(log, interval_s)  # the core's rule, before the slow part starts
-        progress("Calibrating on the H0 interval and running the diagnosis")
-        diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
+        check_calibration_interval(log, interval_s)  # the core's rules, before the slow part starts
+        windows = {
+            "window_detection": settings.window_detection,
+            "window_localization": settings.window_localization,
+        }
+        check_windows_fit(log, interval_s, windows)
+        with self.slots.hold(session):
+            progress("Calibrating on the H0 interval and running the diagnosis")
+            diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
         self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band)))
         return key
 

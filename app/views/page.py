@@ -42,7 +42,7 @@ def build_layout(engine: Engine) -> html.Div:
             html.Div(
                 className="main",
                 children=[
-                    settings_panel(),
+                    settings_panel(engine.max_upload_bytes),
                     html.Main(
                         className="content",
                         children=[

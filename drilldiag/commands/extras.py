@@ -10,7 +10,7 @@ from drilldiag.errors import DrilldiagError
 
 #: Top-level modules of each extra (the dashboard package itself counts to `app`).
 EXTRA_MODULES: dict[str, tuple[str, ...]] = {
-    "app": ("dash", "plotly", "diskcache", "multiprocess", "psutil", "drilldiag_app"),
+    "app": ("dash", "plotly", "diskcache", "multiprocess", "psutil", "waitress", "drilldiag_app"),
     "evaluate": ("matplotlib",),
 }
 #: Subcommands whose module imports an extra.

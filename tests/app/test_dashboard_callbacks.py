@@ -58,12 +58,11 @@ def test_a_broken_upload_shows_the_readers_words_not_a_traceback(call):
     assert out["upload"]["contents"] is None, "contents are cleared so they are not re-sent"
 
 
-def test_the_upload_limit_is_enforced_on_the_server(monkeypatch):
-    monkeypatch.setattr(parsing, "UPLOAD_LIMIT_BYTES", 100)
-    with pytest.raises(LogError, match="upload limit is 10 MB"):
-        parsing.decode_upload(_data_url(b"x" * 200), "big.csv")
+def test_the_upload_limit_is_enforced_on_the_server():
+    with pytest.raises(LogError, match=r"big.csv is 2.0 MB; the upload limit is 1 MB"):
+        parsing.decode_upload(_data_url(b"x" * 2 * parsing.MEGABYTE), "big.csv", parsing.MEGABYTE)
     with pytest.raises(LogError, match="damaged"):
-        parsing.decode_upload("no comma here", "odd.csv")
+        parsing.decode_upload("no comma here", "odd.csv", parsing.MEGABYTE)
 
 
 def test_a_good_upload_becomes_a_log_choice(call, sample_dir):

@@ -10,6 +10,7 @@ from drilldiag.errors import DrilldiagError
 from ...engine import UPLOAD_PREFIX, Engine
 from ...figures import review
 from ...figures.common import SECONDS_PER_MINUTE
+from ...server.auth import session_name
 from ...urlstate import ViewState, parse_query
 from ..feedback import plain_error
 from ..ids import PageIds, Tab
@@ -69,7 +70,9 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             if trigger == SettingsIds.UPLOAD:
                 if not contents:
                     return no_update
-                log_id, log = engine.add_upload(filename, decode_upload(contents, filename))
+                log_id, log = engine.add_upload(
+                    filename, decode_upload(contents, filename, engine.max_upload_bytes)
+                )
                 uploaded = [o for o in uploaded if o["value"] != log_id]
                 uploaded.append({"label": engine.label(log_id), "value": log_id})
                 message, kind = " ".join(("Loaded.", *log.notices)), "ok"
@@ -203,7 +206,11 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             return {"run": no_update, "status": "", "status_class": "message"}
         try:
             key = engine.run(
-                log_id, interval, parse_settings(**settings), progress=lambda s: set_progress((s,))
+                log_id,
+                interval,
+                parse_settings(**settings),
+                progress=lambda s: set_progress((s,)),
+                session=session_name(ctx.headers, ctx.remote),
             )
         except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
             set_progress(("",))

@@ -10,7 +10,7 @@ from drilldiag.vocabulary import DETECTOR_LABELS, ISOLATION_RULES
 from ... import style
 from ..widgets import field, number
 from .ids import SettingsIds
-from .parsing import UPLOAD_LIMIT_BYTES, UPLOAD_LIMIT_MB
+from .parsing import MEGABYTE
 
 
 def _choices(id_: str, value: str, labels: dict[str, str]) -> dcc.RadioItems:
@@ -19,7 +19,7 @@ def _choices(id_: str, value: str, labels: dict[str, str]) -> dcc.RadioItems:
     )
 
 
-def settings_panel() -> html.Aside:
+def settings_panel(max_upload_bytes: int) -> html.Aside:
     d = DiagnoserSettings()
     return html.Aside(
         className="panel",
@@ -28,14 +28,16 @@ def settings_panel() -> html.Aside:
             dcc.Dropdown(id=SettingsIds.LOG, options=[], placeholder="Choose a bundled log", clearable=False),
             dcc.Upload(
                 id=SettingsIds.UPLOAD,
-                max_size=UPLOAD_LIMIT_BYTES,
+                max_size=max_upload_bytes,
                 className="upload",
                 children=html.Div(
                     [
                         "Drop a log here or ",
                         html.A("choose a file"),
                         html.Br(),
-                        html.Small(f"CSV, Parquet, LAS or WITSML (.xml), up to {UPLOAD_LIMIT_MB} MB"),
+                        html.Small(
+                            f"CSV, Parquet, LAS or WITSML (.xml), up to {max_upload_bytes / MEGABYTE:g} MB"
+                        ),
                     ]
                 ),
             ),

@@ -8,8 +8,7 @@ import binascii
 from drilldiag.errors import ConfigError, LogError
 from drilldiag.pipeline.settings import DiagnoserSettings
 
-UPLOAD_LIMIT_MB = 10
-UPLOAD_LIMIT_BYTES = UPLOAD_LIMIT_MB * 1024 * 1024
+MEGABYTE = 1024 * 1024
 
 
 def parse_settings(
@@ -36,15 +35,16 @@ def parse_settings(
     )
 
 
-def decode_upload(contents: str, filename: str) -> bytes:
-    """Bytes of a dcc.Upload data URL, with the size limit enforced here too (the browser's is silent)."""
+def decode_upload(contents: str, filename: str, limit_bytes: int) -> bytes:
+    """Bytes of a dcc.Upload data URL, with the server's size limit (``--max-upload-mb``) enforced here
+    too."""
     try:
         data = base64.b64decode(contents.split(",", 1)[1], validate=True)
     except (IndexError, ValueError, binascii.Error):
         raise LogError(f"{filename}: the upload arrived damaged; try again") from None
-    if len(data) > UPLOAD_LIMIT_BYTES:
+    if len(data) > limit_bytes:
         raise LogError(
-            f"{filename} is {len(data) / 1048576:.1f} MB; the upload limit is {UPLOAD_LIMIT_MB} MB "
+            f"{filename} is {len(data) / MEGABYTE:.1f} MB; the upload limit is {limit_bytes / MEGABYTE:g} MB "
             "(put bigger logs in the server's sample folder)"
         )
     return data

@@ -1,0 +1,128 @@
+"""How much one request, one server and one user may take: the upload size (checked from the
+Content-Length before a byte of the body is read), and the number of diagnoses running at once.
+
+An upload travels as base64 inside the JSON of a Dash callback, so the body limit is the file limit
+times 4/3 plus room for the rest of the callback's JSON.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import math
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from flask import Flask, Response, request
+
+from drilldiag.errors import DrilldiagError
+
+from .cachedir import PRIVATE_FILE_MODE, private_dir
+
+MEGABYTE = 1024 * 1024
+#: Room for the callback's other inputs and state beside the base64 file.
+CALLBACK_JSON_ROOM_BYTES = MEGABYTE
+
+
+@dataclass(frozen=True)
+class ServerLimits:
+    """max_upload_mb: largest log file a browser may upload. diagnoses_per_server, per_session: how
+    many diagnoses run at once in all, and for one user (or client address). abandoned_after_s: a
+    diagnosis whose page has not asked for its progress for this long is stopped."""
+
+    max_upload_mb: float = 200
+    diagnoses_per_server: int = 2
+    diagnoses_per_session: int = 1
+    abandoned_after_s: float = 30
+
+    def __post_init__(self) -> None:
+        if not self.max_upload_mb > 0:
+            raise DrilldiagError(f"--max-upload-mb must be positive, got {self.max_upload_mb:g}")
+        for name in ("diagnoses_per_server", "diagnoses_per_session"):
+            if getattr(self, name) < 1:
+                raise DrilldiagError(f"{name} must be at least 1, got {getattr(self, name)}")
+
+    @property
+    def max_upload_bytes(self) -> int:
+        return int(self.max_upload_mb * MEGABYTE)
+
+    @property
+    def max_body_bytes(self) -> int:
+        return math.ceil(self.max_upload_bytes * 4 / 3) + CALLBACK_JSON_ROOM_BYTES
+
+
+def refuse_large_bodies(server: Flask, max_body_bytes: int) -> None:
+    """413 for a request whose declared body is over the limit, before the body is read; Flask's
+    MAX_CONTENT_LENGTH stops a body without a Content-Length (chunked) as it is read."""
+    server.config["MAX_CONTENT_LENGTH"] = max_body_bytes
+
+    @server.before_request
+    def refuse() -> Response | None:
+        declared = request.content_length
+        if declared is not None and declared > max_body_bytes:
+            return Response(
+                f"The upload is too large: {declared / MEGABYTE:.1f} MB for a limit of "
+                f"{max_body_bytes / MEGABYTE:.1f} MB of request body.\n",
+                413,
+                {"Connection": "close"},
+                mimetype="text/plain",
+            )
+        return None
+
+
+def _diagnoses(n: int) -> str:
+    return f"{n} diagnosis" if n == 1 else f"{n} diagnoses"
+
+
+class ServerBusyError(DrilldiagError):
+    """No diagnosis slot free: the page says so and the user tries again."""
+
+
+class DiagnosisSlots:
+    """Slots for running diagnoses, shared by the server and its background-job processes: one lock
+    file per slot in ``folder``, held with flock while a diagnosis runs. The kernel frees a slot when
+    its process ends however it ends (a cancelled job is killed outright), so none ever leaks."""
+
+    def __init__(self, folder: Path, per_server: int, per_session: int) -> None:
+        self.folder = private_dir(folder)
+        self.per_server = per_server
+        self.per_session = per_session
+
+    @contextlib.contextmanager
+    def hold(self, session: str) -> Iterator[None]:
+        """A server slot and one of ``session``'s while the block runs; ServerBusyError when none is free."""
+        who = hashlib.sha256(session.encode()).hexdigest()[:16]
+        with (
+            self._take(
+                f"session-{who}",
+                self.per_session,
+                f"You already have {_diagnoses(self.per_session)} running (the limit for one user); wait "
+                "for it to finish or cancel it, then try again.",
+            ),
+            self._take(
+                "server",
+                self.per_server,
+                f"The server is busy: {_diagnoses(self.per_server)} running (its limit). Try again "
+                "in a minute.",
+            ),
+        ):
+            yield
+
+    @contextlib.contextmanager
+    def _take(self, name: str, slots: int, busy: str) -> Iterator[None]:
+        for slot in range(slots):
+            fd = os.open(self.folder / f"{name}-{slot}.lock", os.O_RDWR | os.O_CREAT, PRIVATE_FILE_MODE)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                continue
+            try:
+                yield
+            finally:
+                os.close(fd)  # closing the only descriptor releases the lock
+            return
+        raise ServerBusyError(busy)
