@@ -45,7 +45,7 @@ def _unknown_user_hash() -> str:
 class Credentials:
     """Users and their password or password hash, from an auth file."""
 
-    users: dict[str, str]
+    users: dict[str, str] = field(repr=False)
     source: str = ""
     _remembered: set[bytes] = field(default_factory=set, compare=False, repr=False)
     _pepper: bytes = field(default_factory=lambda: secrets.token_bytes(32), compare=False, repr=False)

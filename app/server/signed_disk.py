@@ -11,6 +11,7 @@ before ``pickle`` sees a byte of it.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import hmac
 import io
@@ -24,7 +25,7 @@ from diskcache.core import MODE_PICKLE, UNKNOWN
 
 from drilldiag.errors import DrilldiagError
 
-from .cachedir import PRIVATE_FILE_MODE, private_dir, signing_key
+from .cachedir import PRIVATE_DIR_MODE, PRIVATE_FILE_MODE, private_dir, signing_key
 
 TAG_BYTES = hashlib.sha256().digest_size
 INT64 = range(-(2**63), 2**63)
@@ -74,6 +75,15 @@ class SignedDisk(diskcache.Disk):
         self._write(full_path, io.BytesIO(sealed), "xb")
         os.chmod(full_path, PRIVATE_FILE_MODE)
         return len(sealed), MODE_PICKLE, filename, None
+
+    def _write(self, full_path, iterator, mode, encoding=None):
+        # diskcache makes its two levels of sub-folders with the umask's mode; these are owner-only
+        # (os.makedirs would give only the last level the mode asked for).
+        first = os.path.dirname(os.path.dirname(full_path))
+        for folder in (first, os.path.dirname(full_path)):
+            with contextlib.suppress(FileExistsError):
+                os.mkdir(folder, PRIVATE_DIR_MODE)
+        return super()._write(full_path, iterator, mode, encoding)
 
     def fetch(self, mode, filename, value, read):
         if mode != MODE_PICKLE:
