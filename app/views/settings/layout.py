@@ -36,7 +36,9 @@ def settings_panel(max_upload_bytes: int) -> html.Aside:
                         html.A("choose a file"),
                         html.Br(),
                         html.Small(
-                            f"CSV, Parquet, LAS or WITSML (.xml), up to {max_upload_bytes / MEGABYTE:g} MB"
+                            f"CSV, Parquet, LAS or WITSML (.xml), up to {max_upload_bytes / MEGABYTE:.3g} MB",
+                            # assets/upload_limit.js reads it to say why a too-large file is refused
+                            **{"data-max-bytes": max_upload_bytes},
                         ),
                     ]
                 ),

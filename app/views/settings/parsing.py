@@ -44,7 +44,7 @@ def decode_upload(contents: str, filename: str, limit_bytes: int) -> bytes:
         raise LogError(f"{filename}: the upload arrived damaged; try again") from None
     if len(data) > limit_bytes:
         raise LogError(
-            f"{filename} is {len(data) / MEGABYTE:.1f} MB; the upload limit is {limit_bytes / MEGABYTE:g} MB "
-            "(put bigger logs in the server's sample folder)"
+            f"{filename} is {len(data) / MEGABYTE:.1f} MB; the upload limit is "
+            f"{limit_bytes / MEGABYTE:.3g} MB (put bigger logs in the server's sample folder)"
         )
     return data
