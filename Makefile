@@ -9,6 +9,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT := $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get
 HOST ?= 127.0.0.1
 PORT ?= 8050
+AUTH_FILE ?=
 
 .PHONY: run test lint format bench evaluate browser python clean
 
@@ -36,7 +37,7 @@ browser:
 	  $(APT) update -qq && $(APT) install -y -qq chromium chromium-driver; fi
 
 run: $(STAMP)
-	$(BIN)/drilldiag app --host $(HOST) --port $(PORT)
+	$(BIN)/drilldiag app --host $(HOST) --port $(PORT) $(if $(AUTH_FILE),--auth-file $(AUTH_FILE))
 
 test: $(STAMP) browser
 	$(BIN)/ruff check .

@@ -8,6 +8,7 @@ server terminates a job that has not been polled for ``abandoned_after_s``.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -59,8 +60,10 @@ class WatchedDiskcacheManager(DiskcacheManager):
             self._polled.pop(key, None)
 
     def _watch(self) -> None:
-        while True:
-            time.sleep(WATCH_PERIOD_S)
-            for pid in self.abandoned(time.monotonic()):
-                self.terminate_job(pid)
-                self._forget(pid)
+        # SystemExit is a request to stop this thread (dash.testing stops a server's threads so).
+        with contextlib.suppress(SystemExit):
+            while True:
+                time.sleep(WATCH_PERIOD_S)
+                for pid in self.abandoned(time.monotonic()):
+                    self.terminate_job(pid)
+                    self._forget(pid)
