@@ -235,3 +235,54 @@ def test_server_limits_are_checked():
 
 def test_credentials_are_never_in_their_repr():
     assert "secret" not in repr(Credentials({"ana": "secret"}))
+
+
+def test_a_second_diagnosis_of_the_same_user_is_told_busy(sample_dir, tmp_path):
+    """Through Dash's endpoint and its background process: the second run, while the first still
+    runs, says the user's limit in the run status instead of waiting."""
+    from app_fakes import FakeCore
+    from conftest import callback_body
+    from drilldiag_app.views.settings.ids import SETTING_CONTROLS
+
+    app = create_app(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=600))
+    client = app.server.test_client()
+    manager = app._background_manager
+
+    def run_body(start_s: float) -> dict:
+        values = {f"{c}.value": getattr(DiagnoserSettings(), n) for n, c in SETTING_CONTROLS.items()}
+        values |= {"run-button.n_clicks": 1, "log.value": "loss_demo", "cal-start.value": start_s}
+        return callback_body(app, "run-status", values | {"cal-end.value": 600.0}, ["run-button.n_clicks"])
+
+    try:
+        assert client.post("/_dash-update-component", json=run_body(0.0)).status_code == 200
+        first = next(iter(manager._jobs))
+        _wait_until(lambda: (tmp_path / "cache" / "slots").is_dir() and _holds_a_slot(tmp_path, first))
+        handles = client.post("/_dash-update-component", json=run_body(10.0)).get_json()
+        poll = f"/_dash-update-component?cacheKey={handles['cacheKey']}&job={handles['job']}"
+        status = _wait_until(
+            lambda: (client.post(poll, json=run_body(10.0)).get_json() or {}).get("response")
+        )
+        assert status["run-status"]["children"].startswith("You already have 1 diagnosis running")
+        assert status["run-status"]["className"] == "message error"
+    finally:
+        for pid in list(manager._jobs):
+            manager.terminate_job(pid)
+
+
+def _holds_a_slot(tmp_path, pid: int) -> bool:
+    """The job has opened a lock file of the slots folder (it is inside its diagnosis)."""
+    import psutil
+
+    folder = str(tmp_path / "cache" / "slots")
+    try:
+        return any(f.path.startswith(folder) for f in psutil.Process(pid).open_files())
+    except psutil.NoSuchProcess:
+        return False
+
+
+def _wait_until(predicate, attempts: int = 300):
+    for _ in range(attempts):
+        if value := predicate():
+            return value
+        time.sleep(0.1)
+    raise AssertionError("the condition never held")
