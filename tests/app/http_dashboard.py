@@ -1,5 +1,6 @@
 """`drilldiag app` as a real server in a subprocess, for the tests that must go over HTTP (auth,
-headers, body limits, SIGTERM): started on a free port, waited for, and spoken to with urllib."""
+headers, body limits, SIGTERM): started on a free port, waited for, and spoken to with urllib; and the
+body of a "Run diagnosis" click."""
 
 from __future__ import annotations
 
@@ -15,6 +16,11 @@ from dataclasses import dataclass
 from email.message import Message
 from pathlib import Path
 
+from conftest import callback_body
+from drilldiag_app.views.settings.ids import SETTING_CONTROLS
+
+from drilldiag.pipeline.settings import DiagnoserSettings
+
 DRILLDIAG = Path(sys.executable).with_name("drilldiag")
 START_TIMEOUT_S = 90.0
 
@@ -23,6 +29,18 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def run_diagnosis_body(app, log_id: str, start_s: float, end_s: float) -> dict:
+    """The body of a click on "Run diagnosis" (default settings) for ``app``'s endpoint."""
+    values = {f"{c}.value": getattr(DiagnoserSettings(), n) for n, c in SETTING_CONTROLS.items()}
+    values |= {
+        "run-button.n_clicks": 1,
+        "log.value": log_id,
+        "cal-start.value": start_s,
+        "cal-end.value": end_s,
+    }
+    return callback_body(app, "run-status", values, ["run-button.n_clicks"])
 
 
 @dataclass

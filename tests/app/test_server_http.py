@@ -18,11 +18,9 @@ from app_fakes import write_sample_dir
 from conftest import callback_body
 from drilldiag_app import create_app
 from drilldiag_app.server.auth import hash_password
-from drilldiag_app.views.settings.ids import SETTING_CONTROLS
-from http_dashboard import running_dashboard
+from http_dashboard import run_diagnosis_body, running_dashboard
 
 from drilldiag import cli
-from drilldiag.pipeline.settings import DiagnoserSettings
 
 PLAIN = ("ana", "plain pass:with colon")
 HASHED = ("bo", "hashed-secret")
@@ -145,10 +143,9 @@ def test_a_forged_large_post_is_refused_before_it_is_held_in_memory(dashboard):
 
 
 def test_an_upload_over_the_limit_is_answered_413(dashboard):
-    reply = dashboard.request(
-        "/_dash-update-component", auth=PLAIN, data=b'{"x": "' + b"a" * (3 * MEGABYTE) + b'"}'
-    )
-    assert reply.status == 413
+    """An honest 3 MB body (over 1 MB × 4/3 + 1 MB); sent raw, since the server may answer and close
+    before the client has finished sending."""
+    assert _raw_post(dashboard.url, 3 * MEGABYTE, 3 * MEGABYTE).startswith(b"HTTP/1.1 413")
 
 
 def test_the_app_refuses_an_open_network_address_without_credentials(capsys, tmp_path):
@@ -175,11 +172,8 @@ def test_a_malformed_auth_file_names_its_line(capsys, tmp_path):
 
 def test_sigterm_ends_the_server_and_every_child(local_app, sample_dir, tmp_path):
     """A diagnosis runs in a background process; SIGTERM to `drilldiag app` ends it and the server."""
-    defaults = DiagnoserSettings()
-    values = {f"{control}.value": getattr(defaults, name) for name, control in SETTING_CONTROLS.items()}
-    values |= {"run-button.n_clicks": 1, "log.value": "loss_demo", "cal-start.value": 0, "cal-end.value": 600}
     with running_dashboard(sample_dir, tmp_path / "cache") as dashboard:
-        body = callback_body(local_app, "run-status", values, ["run-button.n_clicks"])
+        body = run_diagnosis_body(local_app, "loss_demo", 0.0, 600.0)
         reply = dashboard.request("/_dash-update-component", data=json.dumps(body).encode())
         assert reply.status == 200, reply.body[-500:]
         server = psutil.Process(dashboard.process.pid)

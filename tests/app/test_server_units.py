@@ -269,6 +269,32 @@ def test_a_second_diagnosis_of_the_same_user_is_told_busy(sample_dir, tmp_path):
             manager.terminate_job(pid)
 
 
+def test_a_diagnosis_whose_page_is_gone_is_stopped(sample_dir, tmp_path):
+    """Started through Dash's endpoint and never polled again (the page was closed): the watchdog
+    ends its process."""
+    from app_fakes import FakeCore
+    from conftest import callback_body
+    from drilldiag_app.views.settings.ids import SETTING_CONTROLS
+
+    limits = ServerLimits(abandoned_after_s=1)
+    app = create_app(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=600), limits=limits)
+    manager = app._background_manager
+    values = {f"{c}.value": getattr(DiagnoserSettings(), n) for n, c in SETTING_CONTROLS.items()}
+    values |= {
+        "run-button.n_clicks": 1,
+        "log.value": "loss_demo",
+        "cal-start.value": 0.0,
+        "cal-end.value": 600.0,
+    }
+    body = callback_body(app, "run-status", values, ["run-button.n_clicks"])
+    assert app.server.test_client().post("/_dash-update-component", json=body).status_code == 200
+    pid = next(iter(manager._jobs))
+    try:
+        _wait_until(lambda: not manager.job_running(pid))
+    finally:
+        manager.terminate_job(pid)
+
+
 def _holds_a_slot(tmp_path, pid: int) -> bool:
     """The job has opened a lock file of the slots folder (it is inside its diagnosis)."""
     import psutil
