@@ -2,7 +2,9 @@
 Content-Length before a byte of the body is read), and the number of diagnoses running at once.
 
 An upload travels as base64 inside the JSON of a Dash callback, so the body limit is the file limit
-times 4/3 plus room for the rest of the callback's JSON.
+times 4/3 plus room for the rest of the callback's JSON. Dash reads a body within the limit whole and
+parses it (about twice its size in memory while the request lasts), so large bodies are read one at a
+time: the memory an upload can take is bounded by the limit, not by the limit times the threads.
 """
 
 from __future__ import annotations
@@ -12,11 +14,12 @@ import fcntl
 import hashlib
 import math
 import os
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from flask import Flask, Response, request
+from flask import Flask, Response, g, request
 
 from drilldiag.errors import DrilldiagError
 
@@ -25,6 +28,10 @@ from .cachedir import PRIVATE_FILE_MODE, private_dir
 MEGABYTE = 1024 * 1024
 #: Room for the callback's other inputs and state beside the base64 file.
 CALLBACK_JSON_ROOM_BYTES = MEGABYTE
+#: Bodies over this size (uploads, in practice) are read one at a time; a second one waits this long.
+LARGE_BODY_BYTES = MEGABYTE
+LARGE_BODY_WAIT_S = 120.0
+LARGE_BODIES = "drilldiag.large_bodies"
 
 
 @dataclass(frozen=True)
@@ -55,9 +62,11 @@ class ServerLimits:
 
 
 def refuse_large_bodies(server: Flask, max_body_bytes: int) -> None:
-    """413 for a request whose declared body is over the limit, before the body is read; Flask's
-    MAX_CONTENT_LENGTH stops a body without a Content-Length (chunked) as it is read."""
+    """413 for a request whose declared body is over the limit, before the body is read (Flask's
+    MAX_CONTENT_LENGTH stops a body without a Content-Length, chunked, as it is read); large bodies
+    within the limit one at a time (503 when one waited LARGE_BODY_WAIT_S in vain)."""
     server.config["MAX_CONTENT_LENGTH"] = max_body_bytes
+    reading = server.extensions[LARGE_BODIES] = threading.BoundedSemaphore(1)
 
     @server.before_request
     def refuse() -> Response | None:
@@ -70,7 +79,20 @@ def refuse_large_bodies(server: Flask, max_body_bytes: int) -> None:
                 {"Connection": "close"},
                 mimetype="text/plain",
             )
+        if declared is not None and declared > LARGE_BODY_BYTES:
+            if not reading.acquire(timeout=LARGE_BODY_WAIT_S):
+                return Response(
+                    "The server is receiving another large upload; try again in a minute.\n",
+                    503,
+                    mimetype="text/plain",
+                )
+            g.holds_large_body = True
         return None
+
+    @server.teardown_request
+    def release(_exc) -> None:
+        if g.pop("holds_large_body", False):
+            reading.release()
 
 
 def _diagnoses(n: int) -> str:

@@ -199,6 +199,29 @@ def test_a_declared_body_over_the_limit_is_refused_before_it_is_read(sample_dir,
     assert limits.max_body_bytes == (4 * 1024 * 1024 + 2) // 3 + 1024 * 1024
 
 
+def test_large_bodies_are_read_one_at_a_time(sample_dir, tmp_path, monkeypatch):
+    from drilldiag_app.server import limits as limits_module
+
+    app = create_app(sample_dir, tmp_path / "cache")
+    client = app.server.test_client()
+    body = b'{"x": "' + b"a" * (2 * 1024 * 1024) + b'"}'
+    for _ in range(2):  # each releases its turn: the second is not kept waiting
+        assert (
+            client.post("/_dash-update-component", data=body, content_type="application/json").status_code
+            != 503
+        )
+    monkeypatch.setattr(limits_module, "LARGE_BODY_WAIT_S", 0.0)
+    reading = app.server.extensions[limits_module.LARGE_BODIES]
+    assert reading.acquire(timeout=0)  # as if another upload were being read
+    try:
+        reply = client.post("/_dash-update-component", data=body, content_type="application/json")
+        assert reply.status_code == 503 and "another large upload" in reply.get_data(as_text=True)
+        small = client.post("/_dash-update-component", data=b"{}", content_type="application/json")
+        assert small.status_code != 503, "small requests never wait"
+    finally:
+        reading.release()
+
+
 def test_windows_longer_than_the_calibration_interval_are_refused_before_the_run(sample_dir, tmp_path):
     from app_fakes import FakeCore
 
