@@ -5,16 +5,17 @@ dependencies: ``pip install 'drilldiag[app]'``)."""
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import dash
-import diskcache
-from dash import DiskcacheManager
 
 from drilldiag.reviews import ReviewStore
 
 from .engine import Core, Engine
+from .server import Credentials, ServerLimits, protect
+from .server.cachedir import default_cache_dir, private_dir
+from .server.jobs import WatchedDiskcacheManager
+from .server.signed_disk import private_cache
 from .views.page import build_layout, register_callbacks
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -28,16 +29,26 @@ def create_app(
     *,
     core: Core | None = None,
     db_url: str | None = None,
+    credentials: Credentials | None = None,
+    limits: ServerLimits | None = None,
 ) -> dash.Dash:
-    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir`` and
-    recording every diagnosis in the review log at ``db_url`` (None: the user's default SQLite file).
+    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir``
+    (default: the user's cache directory; owner-only either way) and recording every diagnosis in the
+    review log at ``db_url`` (None: the user's default SQLite file).
 
     ``core`` replaces the drilldiag core (tests use a stand-in); by default the real one is used.
+    ``credentials``: Basic authentication on every route; ``limits``: upload size and diagnoses at once.
     """
-    cache_dir = Path(cache_dir) if cache_dir else Path(tempfile.gettempdir()) / "drilldiag-dashboard"
-    sample_dir = Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR
-    engine = Engine(sample_dir, cache_dir, core=core, reviews=ReviewStore(db_url))
-    manager = DiskcacheManager(diskcache.Cache(str(cache_dir / "jobs")))
+    limits = limits or ServerLimits()
+    cache_dir = private_dir(Path(cache_dir) if cache_dir else default_cache_dir())
+    engine = Engine(
+        Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR,
+        cache_dir,
+        core=core,
+        reviews=ReviewStore(db_url),
+        limits=limits,
+    )
+    manager = WatchedDiskcacheManager(private_cache(cache_dir, "jobs"), limits.abandoned_after_s)
     app = dash.Dash(
         __name__,
         title="drilldiag",
@@ -47,5 +58,6 @@ def create_app(
     )
     app.layout = lambda: build_layout(engine)
     register_callbacks(app, engine, manager)
+    protect(app, credentials, limits)
     app.engine = engine
     return app
