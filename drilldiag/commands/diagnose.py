@@ -11,7 +11,7 @@ from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.diagnoser import Diagnoser
-from drilldiag.pipeline.report import diagnosis_json, events_table
+from drilldiag.pipeline.report import diagnosis_json, events_table, sensor_faults_table
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 from drilldiag.well import load_well
@@ -96,8 +96,12 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     calibration = diagnoser.calibrate(log, interval)
+    for notice in calibration.notices:
+        print(f"warning: {log.source}: {notice}", file=sys.stderr)
     diagnosis = diagnoser.run(log, calibration)
     print(events_table(diagnosis.events))
+    if diagnosis.sensor_faults:
+        print(sensor_faults_table(diagnosis.sensor_faults))
     if json_path is not None:
         payload = diagnosis_json(diagnosis, calibration, log)
         if chosen is not None:

@@ -34,9 +34,12 @@ from drilldiag.pipeline.front_end import (
     track,
     whiten,
 )
+from drilldiag.pipeline.plausibility import check_units_against_physics
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, fit_reference
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.pipeline.stationarity import stationarity_notices
 from drilldiag.pipeline.statistics import GaussianFit, detection_glrts, localization_glrts, traces
+from drilldiag.sensors import ChannelNoise, measure_noise
 from drilldiag.well import WellConfig
 
 #: Fewest monitored H0 samples a calibration accepts, besides two localization windows.
@@ -55,7 +58,9 @@ class Calibration:
     """Everything learned from the H0 interval; serialises to JSON (``save_calibration``).
 
     ``h0_band``: mean and standard deviation under H0 of every estimate column (the one owner of that
-    band: the dashboard draws it from here).
+    band: the dashboard draws it from here). ``sensor_noise``: each channel's noise on the interval, which
+    the sensor validation's tolerances are built from (empty in a calibration saved before it existed:
+    then no channel is validated).
     """
 
     settings: DiagnoserSettings
@@ -79,6 +84,7 @@ class Calibration:
     rig: rigstate.RigStateSettings = field(default_factory=rigstate.RigStateSettings)
     reference_settings: ReferenceSettings = field(default_factory=ReferenceSettings)
     observer_settings: ObserverSettings = field(default_factory=ObserverSettings)
+    sensor_noise: dict[str, ChannelNoise] = field(default_factory=dict)
 
     @property
     def front_end_models(self) -> FrontEndModels:
@@ -150,6 +156,7 @@ def calibrate_windows(
         "window_localization": settings.window_localization,
     }
     check_windows_fit(log, (start_s, end_s), longest)
+    check_units_against_physics(well, log, (start_s, end_s), rig_settings.min_flow_lpm)
     t = log.time_s
     per_window = [replace(settings, window_detection=int(w)) for w in windows]
     head = log.slice_time(t[0], end_s)
@@ -193,6 +200,8 @@ def calibrate_windows(
     loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source)
     inflation = window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
     band = h0_band(estimates, in_h0)
+    notices = stationarity_notices(w_d[ok], settings.window_detection, (start_s, end_s))
+    sensor_noise = measure_noise(log, (start_s, end_s))
     detection = detection_glrts(t_d, g_d)
     calibrations = []
     for window_settings in per_window:
@@ -222,6 +231,8 @@ def calibrate_windows(
                 rig=rig_settings,
                 reference_settings=reference_settings,
                 observer_settings=observer_settings,
+                sensor_noise=sensor_noise,
+                notices=notices,
             )
         )
     return tuple(calibrations)

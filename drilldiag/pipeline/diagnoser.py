@@ -19,13 +19,14 @@ common, and :meth:`Diagnoser.stream` hands the same stage objects to :class:`.st
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 import pandas as pd
 
 from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.estimation.observer import ObserverSettings
+from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, with_run_settings
@@ -36,6 +37,7 @@ from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.statistics import detection_glrts, localization_glrts, traces
 from drilldiag.pipeline.stream import DiagnosisStream
+from drilldiag.sensors import SensorCheck, check_sensors, repaired
 from drilldiag.well import WellConfig
 
 
@@ -103,10 +105,16 @@ class Diagnoser:
         judges = [Judge(self.well, cal, self.floors) for cal in cals]
         n_d = len(DETECTION_CHANNELS)
         front: dict[tuple, FrontEndTrace] = {}
+        sensors: dict[tuple, SensorCheck] = {}
         detection: dict[tuple, tuple[dict, dict]] = {}
         for cal in cals:
             if _models_key(cal) not in front:
-                front[_models_key(cal)] = run_front_end(self.well, log, cal.front_end_models)
+                check = check_sensors(log, cal.sensor_noise, cal.rig.min_flow_lpm)
+                sensors[_models_key(cal)] = check
+                muted = check.muting(detection_fed(log)) if check.masks else None
+                front[_models_key(cal)] = run_front_end(
+                    self.well, repaired(log, check), cal.front_end_models, muted
+                )
             fe = front[_models_key(cal)]
             if _detection_key(cal) not in detection:
                 detection[_detection_key(cal)] = traces(
@@ -148,7 +156,13 @@ class Diagnoser:
             starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(judge, fe, stats, starts, alarmed)
-            out.append(_diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors))
+            check = sensors[_models_key(cal)]
+            if check.masks:
+                # A faulty p_a,i (i >= 2) feeds only Θ_I: detection goes on, without a position.
+                unlocated = check.muting(localization_only(log))
+                decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
+            diagnosis = _diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors)
+            out.append(replace(diagnosis, sensor_faults=check.faults(log.time_s)))
         return out
 
     def stream(self, calibration: Calibration) -> DiagnosisStream:
@@ -158,9 +172,21 @@ class Diagnoser:
         )
 
 
+def localization_only(log: Log) -> tuple[str, ...]:
+    """The transmitters that feed only Θ_I: p_a,2..p_a,N enter the segment friction θ_a,i alone, while
+    p_d and p_a,1 enter θ_d, θ_b and θ_a of Θ_D (eq. 4-7)."""
+    return columns.annulus_pressures(log.n_annulus)[1:]
+
+
+def detection_fed(log: Log) -> tuple[str, ...]:
+    """Every channel of the log whose fault mutes detection: all but :func:`localization_only`."""
+    return tuple(c for c in columns.canonical(log.n_annulus)[1:] if c not in localization_only(log))
+
+
 def _models_key(cal: Calibration) -> tuple:
     """What the front end depends on; the fitted models by identity (shared by calibrate_windows)."""
     parts = (cal.friction, cal.reference, cal.whitening_detection, cal.whitening_localization)
+    parts += (cal.sensor_noise,)
     return (*map(id, parts), cal.observer_settings, cal.rig, cal.reference_settings)
 
 

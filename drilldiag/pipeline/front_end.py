@@ -84,14 +84,26 @@ class FrontEndTrace:
 
 
 def observe(
-    well: WellConfig, log: Log, observer: AdaptiveObserver, rig: rigstate.RigStateSettings
+    well: WellConfig,
+    log: Log,
+    observer: AdaptiveObserver,
+    rig: rigstate.RigStateSettings,
+    sensor_fault: np.ndarray | None = None,
 ) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, np.ndarray]:
-    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample."""
+    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample.
+
+    ``sensor_fault``: samples where a faulty transmitter mutes the diagnosis (drilldiag.sensors); the rig
+    state machine reads them as the observer's condition failing, and they are labelled ``sensor_fault``.
+    """
     estimates = observer.run(log).frame
     raw = raw_channels(estimates, well.n_annulus)
     q_p = log.column(columns.PUMP_FLOW)
     ok = observer_ok(estimates["adapting"].to_numpy(dtype=bool), raw)
+    if sensor_fault is not None:
+        ok = ok & ~sensor_fault
     state = rigstate.classify(q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW))
+    if sensor_fault is not None:
+        state = np.where(sensor_fault, rigstate.SENSOR_FAULT, state)
     return estimates, raw, q_p, state
 
 
@@ -122,10 +134,12 @@ def whiten(residual: np.ndarray, detection: WhiteningFilter, localization: White
     )
 
 
-def run_front_end(well: WellConfig, log: Log, models: FrontEndModels) -> FrontEndTrace:
-    """Stages 1-4 over a whole log."""
+def run_front_end(
+    well: WellConfig, log: Log, models: FrontEndModels, sensor_fault: np.ndarray | None = None
+) -> FrontEndTrace:
+    """Stages 1-4 over a whole log (``sensor_fault``: see :func:`observe`)."""
     observer = AdaptiveObserver(well, models.observer_settings, models.friction)
-    estimates, raw, q_p, state = observe(well, log, observer, models.rig)
+    estimates, raw, q_p, state = observe(well, log, observer, models.rig, sensor_fault)
     residual, noise = track(raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s)
     whitened = whiten(residual, models.whitening_detection, models.whitening_localization)
     valid = np.all(np.isfinite(residual), axis=1)

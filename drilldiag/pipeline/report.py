@@ -6,6 +6,7 @@ from dataclasses import asdict
 
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis, Event
+from drilldiag.sensors import SensorFault
 from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
 
@@ -24,10 +25,27 @@ def events_table(events: tuple[Event, ...]) -> str:
         )
         for e in events
     ]
+    return _table(header, rows)
+
+
+def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (header, *rows)]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def sensor_faults_table(faults: tuple[SensorFault, ...]) -> str:
+    """Plain-text table of the flagged sensor stretches (empty when there are none)."""
+    if not faults:
+        return ""
+    rows = [
+        (f.channel, f.kind.replace("_", " "), format_clock(f.start_s), f"{f.end_s - f.start_s:.1f} s")
+        for f in faults
+    ]
+    return "sensor faults (not incidents; detection muted while flagged):\n" + _table(
+        ("channel", "fault", "start", "duration"), rows
+    )
 
 
 def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
@@ -43,8 +61,9 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
         },
         "thresholds": dict(diagnosis.thresholds),
         "log": log.source,
-        "notices": list(log.notices),
+        "notices": [*log.notices, *(f"warning: {n}" for n in calibration.notices)],
         "monitored_fraction": float(diagnosis.monitoring.mean()) if len(diagnosis.monitoring) else 0.0,
+        "sensor_faults": [f.to_dict() for f in diagnosis.sensor_faults],
     }
 
 

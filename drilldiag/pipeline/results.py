@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from drilldiag.detection.events import Event
+from drilldiag.sensors import SensorFault
 
 __all__ = ["Diagnosis", "Event"]
 
@@ -26,7 +27,8 @@ class Diagnosis:
     holds the GLRT traces g(k): g_det_t, g_det_gauss, g_loc_t, g_loc_gauss (NaN where not computed).
     ``isolated_type`` is "" where there is no alarm; ``position`` is 0 where none is located.
     ``monitoring`` is False where detection is suppressed (observer condition (8) failed, pump stopped,
-    re-referencing after an operational change); ``rig_state`` names why.
+    re-referencing after an operational change, a faulty transmitter); ``rig_state`` names why.
+    ``sensor_faults``: the stretches :mod:`drilldiag.sensors` flagged, in time order.
     """
 
     time_s: np.ndarray
@@ -40,3 +42,4 @@ class Diagnosis:
     rig_state: np.ndarray
     events: tuple[Event, ...]
     settings: dict = field(default_factory=dict)
+    sensor_faults: tuple[SensorFault, ...] = ()

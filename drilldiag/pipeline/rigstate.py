@@ -15,6 +15,8 @@ States, in the order a pump-rate change walks through them:
 * ``re_referencing`` — the next ``reference_s``: the H0 reference is re-estimated for the new operating
   point (see :mod:`drilldiag.pipeline.reference`); detection stays off.
 * ``pumps_off`` — q_p below ``min_flow_lpm`` or the observer's condition (8) fails: nothing is estimated.
+* ``sensor_fault`` — a transmitter is flagged faulty (:mod:`drilldiag.sensors`): treated as ``pumps_off``
+  by the machine, so the diagnosis settles and re-references after the fault as after a pump stop.
 
 A pump stop and restart thus costs the ramp plus settle plus reference time, about a minute; an
 operating point that does not change costs nothing.
@@ -32,7 +34,8 @@ PUMP_RAMP = "pump_ramp"
 SETTLING = "settling"
 RE_REFERENCING = "re_referencing"
 PUMPS_OFF = "pumps_off"
-RIG_STATES = (CIRCULATING, PUMP_RAMP, SETTLING, RE_REFERENCING, PUMPS_OFF)
+SENSOR_FAULT = "sensor_fault"
+RIG_STATES = (CIRCULATING, PUMP_RAMP, SETTLING, RE_REFERENCING, PUMPS_OFF, SENSOR_FAULT)
 
 
 @dataclass(frozen=True)

@@ -155,6 +155,7 @@ def save_diagnosis(diagnosis: Diagnosis, path: str | Path) -> tuple[Path, Path]:
             "settings": diagnosis.settings,
             "estimate_columns": list(diagnosis.estimates.columns),
             "statistic_columns": list(diagnosis.statistics.columns),
+            "sensor_faults": list(diagnosis.sensor_faults),
         },
         meta,
     )
@@ -180,4 +181,5 @@ def load_diagnosis(path: str | Path) -> Diagnosis:
         rig_state=frame["rig_state"].to_numpy(dtype=str),
         events=tuple(meta["events"]),
         settings=meta["settings"],
+        sensor_faults=tuple(meta.get("sensor_faults", ())),
     )

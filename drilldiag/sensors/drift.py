@@ -1,0 +1,54 @@
+"""A drifting annulus transmitter: one annulus pressure moving alone while the pressures on either side
+of it and the standpipe stay put. Every downhole incident moves the standpipe pressure and more than one
+annulus pressure (a pack-off raises every pressure below it, a loss lowers every one above the bit), so a
+pressure that moves alone is its transmitter."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from drilldiag.logs import columns
+from drilldiag.logs.log import Log
+from drilldiag.sensors import signals
+from drilldiag.sensors.noise import ChannelNoise, relative_to_neighbours
+from drilldiag.sensors.timescales import DRIFT_WINDOW_S, SMOOTHING_S, samples
+
+#: Moving: the change over DRIFT_WINDOW_S beyond this many of its H0 σ ...
+MOVING_SIGMAS = 6.0
+#: ... while each neighbour and the standpipe changed by less than this many of theirs. The same band
+#: ends the fault: the pressure is back, relative to its neighbours, where it was before it moved.
+STILL_SIGMAS = 3.0
+
+
+def drift(
+    log: Log, channel: str, neighbours: tuple[str, str], noise: Mapping[str, ChannelNoise]
+) -> np.ndarray:
+    """Samples at which ``channel`` has moved alone and not yet come back relative to its neighbours."""
+    dt = log.sample_period_s
+    n_smooth, n_lag = samples(SMOOTHING_S, dt), samples(DRIFT_WINDOW_S, dt)
+    tolerance = noise[channel].relative_lag_sigma
+    relative = signals.trailing_mean(relative_to_neighbours(log, channel, neighbours), n_smooth)
+    change = np.full(len(relative), np.nan)
+    change[n_lag:] = relative[n_lag:] - relative[:-n_lag]
+    with np.errstate(invalid="ignore"):
+        onset = np.abs(change) > MOVING_SIGMAS * tolerance
+        for other in (*neighbours, columns.PUMP_PRESSURE):
+            moved = signals.lagged_change(log.column(other), n_smooth, n_lag)
+            onset &= np.abs(moved) < STILL_SIGMAS * noise[other].lag_sigma
+    mask = np.zeros(len(relative), dtype=bool)
+    k = _next(onset, 0)
+    while k is not None:
+        anchor = relative[k - n_lag]
+        with np.errstate(invalid="ignore"):
+            back = np.abs(relative[k:] - anchor) < STILL_SIGMAS * tolerance
+        end = k + int(np.argmax(back)) if back.any() else len(relative)
+        mask[k:end] = True
+        k = _next(onset, end)
+    return mask
+
+
+def _next(onset: np.ndarray, start: int) -> int | None:
+    hits = np.flatnonzero(onset[start:])
+    return start + int(hits[0]) if len(hits) else None
