@@ -18,6 +18,8 @@ MEASURED_COLOUR = "#555555"
 ESTIMATED_COLOUR = "#0072B2"
 BAND_COLOUR = "rgba(0, 114, 178, 0.15)"
 NOT_MONITORING_COLOUR = "rgba(120, 120, 120, 0.12)"
+#: Bands over a channel flagged faulty by the sensor validation (drilldiag.sensors): not an incident.
+SENSOR_FAULT_COLOUR = "#E69F00"
 #: The detectors the dashboard offers: the univariate one has a statistic per channel, which the review
 #: and tuning plots do not draw.
 DASHBOARD_DETECTORS: tuple[str, ...] = tuple(d for d in DETECTORS if d != "univariate")

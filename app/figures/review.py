@@ -116,7 +116,43 @@ def measured_figure(
                 col=1,
             )
         fig.update_yaxes(title_text=title.rsplit(" ", 1)[-1], row=row, col=1)
-    return _finish(fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s)
+    rows = {measured: row for row, (measured, _, _) in enumerate(MEASURED_ROWS, start=1)}
+    return _finish(
+        fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s, sensor_fault_shapes(diagnosis, rows)
+    )
+
+
+def sensor_fault_shapes(diagnosis: Diagnosis, rows: dict[str, int]) -> tuple[dict, ...]:
+    """A hatched band over each flagged sensor stretch, on the row that plots its channel (the first row
+    for a channel not plotted here), labelled with the channel and the kind of fault."""
+    shapes = []
+    for f in diagnosis.sensor_faults:
+        row = rows.get(f.channel, 1)
+        axis = "y" if row == 1 else f"y{row}"
+        shapes.append(
+            {
+                "type": "rect",
+                "xref": "x",
+                "yref": f"{axis} domain",
+                "x0": minutes(f.start_s),
+                "x1": minutes(f.end_s + diagnosis_period(diagnosis)),
+                "y0": 0,
+                "y1": 1,
+                "fillcolor": style.SENSOR_FAULT_COLOUR,
+                "opacity": 0.35,
+                "line": {"width": 1, "color": style.SENSOR_FAULT_COLOUR},
+                "layer": "above",
+                "name": f"sensor-fault {f.channel} {f.kind}",
+                "label": {"text": f"{f.channel} {f.kind.replace('_', ' ')}", "textposition": "top left"},
+            }
+        )
+    return tuple(shapes)
+
+
+def diagnosis_period(diagnosis: Diagnosis) -> float:
+    """The sampling period, so that a one-sample fault still draws as a band."""
+    t = diagnosis.time_s
+    return float(t[1] - t[0]) if len(t) > 1 else 0.0
 
 
 def band_shape(row: int, low: float, high: float, colour: str, opacity: float) -> dict:
@@ -313,6 +349,20 @@ def overview_figure(log: Log, interval_s: tuple[float, float] | None) -> go.Figu
     )
     fig.update_xaxes(title_text=TIME_AXIS_TITLE, title_standoff=2)
     fig.update_yaxes(title_text="p_p [bar]", fixedrange=True)
+    return fig
+
+
+def review_figure_empty(message: str) -> go.Figure:
+    """A review plot with nothing drawn but ``message`` (no run yet, or the run failed)."""
+    fig = new_figure()
+    fig.update_layout(
+        height=ROW_HEIGHT,
+        annotations=[
+            {"text": message, "showarrow": False, "xref": "paper", "yref": "paper", "x": 0.5, "y": 0.5}
+        ],
+    )
+    fig.update_xaxes(visible=False)
+    fig.update_yaxes(visible=False)
     return fig
 
 

@@ -173,3 +173,30 @@ def test_a_long_diagnosis_shows_progress_and_can_be_cancelled(dash_duo, sample_d
     _wait(lambda: dash_duo.find_element("#run-button").is_enabled(), what="the run to stop")
     assert "Diagnosis ready" not in dash_duo.find_element("#run-status").text
     assert _severe(dash_duo) == []
+
+
+def test_a_failed_run_clears_the_previous_plots_and_shows_the_failure(
+    dash_duo, dash_app, free_port, screenshot_dir
+):
+    """A run that fails (here: a calibration interval past the log's end) must not leave the previous
+    run's plots and shading on the page as if they were this run's."""
+    _start(dash_duo, dash_app, free_port, "/?log=loss_demo&cal=0:600")
+    _ready(dash_duo)
+    end = dash_duo.find_element("#cal-end")
+    end.clear()
+    end.send_keys("999999")
+    dash_duo.wait_for_contains_text("#review-range", "failed", timeout=TIMEOUT)
+    assert "outside the log" in dash_duo.find_element("#run-status").text
+    assert "error" in dash_duo.find_element("#run-status").get_attribute("class")
+    for graph in ("fig-measured", "fig-params", "fig-stats"):
+        drawn = _wait(
+            lambda graph=graph: dash_duo.driver.execute_script(
+                f"const g = document.querySelector('#{graph} .js-plotly-plot');"
+                " return g && g.data ? [g.data.length, (g.layout.shapes || []).length] : null"
+            ),
+            what=f"{graph} to be redrawn",
+        )
+        assert drawn == [0, 0], f"{graph} still shows {drawn[0]} traces and {drawn[1]} shapes"
+    assert dash_duo.find_elements(".event-row") == []
+    dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_failed_run.png"))
+    assert _severe(dash_duo) == []

@@ -168,3 +168,16 @@ def test_an_unexpected_failure_is_one_plain_line(call, fake_core, monkeypatch):
     )
     message = out["data-message"]["children"]
     assert message.startswith("Internal error (ZeroDivisionError") and "Traceback" not in message
+
+
+def test_without_a_run_after_a_failure_the_review_plots_are_cleared_and_say_so(call):
+    values = {
+        "run.data": None,
+        "x-range.data": None,
+        "run-status.children": "x.csv: no good",
+        "log.value": "x",
+    }
+    out = call("fig-measured.figure...fig-params", values, ["run.data"])
+    for graph in ("fig-measured", "fig-params", "fig-stats"):
+        assert out[graph]["figure"]["data"] == [] and not out[graph]["figure"]["layout"].get("shapes")
+    assert out["review-range"]["children"] == "The diagnosis of x failed: x.csv: no good"

@@ -76,7 +76,9 @@ def test_every_injected_fault_is_flagged_with_its_channel_and_kind(faulty_free):
     for channel, kind, start, end in FAULTS:
         # Flagged within 30 s of its start (a drift needs to grow past its tolerance first) and not
         # before it; listed stretches end by the fault's end.
-        hits = [f for f in found if (f.channel, f.kind) == (channel, kind) and start <= f.start_s < start + 30]
+        hits = [
+            f for f in found if (f.channel, f.kind) == (channel, kind) and start <= f.start_s < start + 30
+        ]
         assert hits, (channel, kind, start, found)
         assert all(f.end_s < end + 0.1 for f in hits)
 
@@ -111,7 +113,7 @@ def _losses_found(diagnosis, start: float, end: float):
 
 
 def test_losses_before_and_after_a_frozen_meter_are_still_found(losses_with_faults):
-    for start, end, size in (LOSSES[0], LOSSES[2]):
+    for start, _, size in (LOSSES[0], LOSSES[2]):
         (event,) = _losses_found(losses_with_faults, start, start + 30.0)
         assert event.magnitude == pytest.approx(size, rel=0.25)
 

@@ -70,7 +70,9 @@ def test_a_return_flow_meter_at_zero_with_the_pumps_running_is_flagged(clean):
     check, t = _check(constant(clean, "q_c_lpm", 400.0, 460.0, 0.0))
     kinds = check.faults(t)
     zero = [f for f in kinds if f.kind == ZERO_FLOW]
-    assert [(f.channel, f.start_s, f.end_s) for f in zero] == [("q_c_lpm", pytest.approx(400.0), pytest.approx(459.9))]
+    assert [(f.channel, f.start_s, f.end_s) for f in zero] == [
+        ("q_c_lpm", pytest.approx(400.0), pytest.approx(459.9))
+    ]
 
 
 def test_returns_that_fall_to_zero_as_slowly_as_the_hydraulics_are_not_a_dead_meter(clean):

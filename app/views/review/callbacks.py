@@ -16,6 +16,7 @@ from ...figures.common import SECONDS_PER_MINUTE
 from ..feedback import only_triggered_by
 from ..ids import PageIds
 from ..schematic.ids import SchematicIds
+from ..settings.ids import SettingsIds
 from ..tuning.ids import TuningIds
 from .ids import ReviewIds
 from .layout import events_table
@@ -142,15 +143,23 @@ def register(app: Dash, engine: Engine) -> None:
             "drawn": Output(PageIds.DRAWN, "data"),
         },
         inputs={"run_data": Input(PageIds.RUN, "data"), "x_range": Input(PageIds.X_RANGE, "data")},
+        state={
+            "status": State(SettingsIds.RUN_STATUS, "children"),
+            "log_id": State(SettingsIds.LOG, "value"),
+        },
     )
-    def review_figures(run_data, x_range):
-        """Full figures for a new run (with the run key as "drawn"); re-downsampled data on zoom."""
+    def review_figures(run_data, x_range, status, log_id):
+        """Full figures for a new run (with the run key as "drawn"); re-downsampled data on zoom. Without
+        a run, or after a failed one, the plots are cleared: never a previous log's plots under this one."""
         if not run_data:
-            return {
-                "figures": {g: no_update for g in ReviewIds.GRAPHS},
-                "range_text": "Run a diagnosis to see its review.",
-                "drawn": None,
-            }
+            failed = bool(log_id and isinstance(status, str) and status)
+            text = (
+                f"The diagnosis of {log_id} failed: {status}"
+                if failed
+                else "Run a diagnosis to see its review."
+            )
+            empty = review.review_figure_empty("Diagnosis failed: nothing to show" if failed else "")
+            return {"figures": {g: empty for g in ReviewIds.GRAPHS}, "range_text": text, "drawn": None}
         result = engine.result(run_data["key"])
         log = engine.log(result.log_id)
         rng = tuple(x_range) if x_range else None
