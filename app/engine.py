@@ -15,7 +15,7 @@ import hashlib
 import json
 from collections import OrderedDict
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -63,6 +63,10 @@ class Core(Protocol):
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float: ...
 
 
+#: Key of Diagnosis.settings under which the real core passes the calibration's warnings to the page.
+CALIBRATION_WARNINGS = "calibration_warnings"
+
+
 class DrilldiagCore:
     """The real core: drilldiag.logs.read_log, Diagnoser, and drilldiag.detection.thresholds."""
 
@@ -81,7 +85,10 @@ class DrilldiagCore:
 
         diagnoser = Diagnoser(self.well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
-        return diagnoser.run(log, calibration), calibration.h0_band
+        diagnosis = diagnoser.run(log, calibration)
+        # The calibration's warnings (an interval that is not one steady condition) go to the page.
+        warnings = {**diagnosis.settings, CALIBRATION_WARNINGS: list(calibration.notices)}
+        return replace(diagnosis, settings=warnings), calibration.h0_band
 
     def fit_weibull(self, g: np.ndarray) -> Any:
         from drilldiag.detection.thresholds import fit_weibull

@@ -7,7 +7,7 @@ from dash import Dash, Input, Output, State, ctx, no_update
 
 from drilldiag.errors import DrilldiagError
 
-from ...engine import UPLOAD_PREFIX, Engine
+from ...engine import CALIBRATION_WARNINGS, UPLOAD_PREFIX, Engine
 from ...figures import review
 from ...figures.common import SECONDS_PER_MINUTE
 from ...urlstate import ViewState, parse_query
@@ -209,9 +209,17 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             set_progress(("",))
             return {"run": None, "status": plain_error(exc), "status_class": "message error"}
         set_progress(("",))
-        n = len(engine.result(key).diagnosis.events)
+        diagnosis = engine.result(key).diagnosis
+        n = len(diagnosis.events)
+        warnings = [f"Warning: {w}" for w in diagnosis.settings.get(CALIBRATION_WARNINGS, ())]
+        faults = len(diagnosis.sensor_faults)
+        if faults:
+            plural = "s" * (faults != 1)
+            warnings.append(
+                f"{faults} sensor fault{plural} flagged (bands on the review plots; not incidents)."
+            )
         return {
             "run": {"key": key, "log": log_id},
-            "status": f"Diagnosis ready: {n} event{'s' * (n != 1)}.",
-            "status_class": "message ok",
+            "status": " ".join((f"Diagnosis ready: {n} event{'s' * (n != 1)}.", *warnings)),
+            "status_class": "message warning" if warnings else "message ok",
         }
