@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from injected import as_log, constant, drifting, frozen, spiked
 
 from drilldiag import Diagnoser, DiagnoserSettings, load_well
 from drilldiag.simulate import Incident, NoiseSettings, Scenario, simulate
+from drilldiag.simulate.sensor_faults import as_log, constant, drifting, frozen, spiked
 
 pytestmark = pytest.mark.slow
 

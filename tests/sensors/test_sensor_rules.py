@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import canonical_frame
-from injected import as_log, constant, drifting, frozen, spiked
 
 from drilldiag.sensors import check_sensors, measure_noise, repaired, signals
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorCheck
 from drilldiag.sensors.frozen import frozen_samples
 from drilldiag.sensors.spikes import hold_last_good
+from drilldiag.simulate.sensor_faults import as_log, constant, drifting, frozen, spiked
 
 N, PERIOD = 6000, 0.1  # 600 s at 10 Hz; the first 300 s measure the noise
 H0 = (0.0, 300.0)

@@ -1,6 +1,8 @@
-"""Sensor faults injected into a simulated log frame, for the sensor-validation tests and trials.
+"""Sensor faults injected into a simulated log frame (drilldiag.sensors is what must catch them): a frozen
+channel, a constant reading (0 for a dead flow meter, NaN for a dropout), a drift, one-sample spikes.
 
-Each returns a new frame; times in s, the fault over [start_s, end_s)."""
+Each returns a new frame; times in s, the fault over [start_s, end_s). :func:`as_log` reads the result
+as the CLI would read it from a file."""
 
 from __future__ import annotations
 

@@ -1,0 +1,114 @@
+"""False alarms and detections with sensor faults present (issue 16), on simulated logs.
+
+Per seed, three simulated logs at 1500 L/min and 15 bar with the simulator's default noise, calibrated
+on 0-600 s (the designs of tests/sensors/test_injected_faults.py, and a third for the smallest losses):
+
+* ``faults``: incident-free, seven faults (q_c frozen 10 min, q_c at 0 for 60 s, p_p and p_c frozen,
+  two p_p spikes, a p_a2 drift, a p_a3 dropout): every event is a false alarm;
+* ``losses``: five losses of 300-1000 L/min before, inside, across and after frozen-meter stretches and
+  during a p_a2 drift;
+* ``small``: losses of 25, 50 and 100 L/min during a p_a2 drift (detection goes on), and losses of 50
+  and 100 L/min that begin under a frozen q_c and go on after it.
+
+    .venv/bin/python tools/sensor_fault_trials.py 2 3      # seeds; one JSON line per log, then totals
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from drilldiag import Diagnoser, DiagnoserSettings, load_well
+from drilldiag.simulate import Incident, NoiseSettings, Scenario, simulate
+from drilldiag.simulate.sensor_faults import as_log, constant, drifting, frozen, spiked
+
+
+def _scenario(duration_s: float, seed: int, losses=()) -> Scenario:
+    return Scenario(
+        duration_s=duration_s,
+        pump_lpm=((0.0, 1500.0),),
+        choke_setpoint_bar=((0.0, 15.0),),
+        incidents=tuple(
+            Incident("lost_circulation", start_s=a, end_s=b, magnitude=m, position=1, ramp_s=10.0)
+            for a, b, m in losses
+        ),
+        noise=NoiseSettings(scale=1.0),
+        seed=seed,
+    )
+
+
+def faults_log(seed: int):
+    frame = simulate(_scenario(2400.0, seed)).frame
+    frame = frozen(frame, "q_c_lpm", 700.0, 1300.0)
+    frame = constant(frame, "q_c_lpm", 1400.0, 1460.0, 0.0)
+    frame = frozen(frame, "p_p_bar", 1550.0, 1700.0)
+    frame = frozen(frame, "p_c_bar", 1800.0, 1950.0)
+    frame = spiked(frame, "p_p_bar", [650.0, 2000.0], 20.0)
+    frame = drifting(frame, "p_a2_bar", 2050.0, 2150.0, 0.3)
+    frame = drifting(frame, "p_a2_bar", 2200.0, 2300.0, -0.3)
+    return as_log(constant(frame, "p_a3_bar", 2330.0, 2360.0, float("nan"))), ()
+
+
+LOSSES = ((700.0, 850.0, 300.0), (1050.0, 1200.0, 1000.0), (1400.0, 1550.0, 300.0))
+LOSSES += ((1850.0, 2150.0, 600.0), (2500.0, 2650.0, 300.0))
+
+
+def losses_log(seed: int):
+    frame = simulate(_scenario(2800.0, seed, LOSSES)).frame
+    for a, b in ((950.0, 1250.0), (1700.0, 1900.0)):
+        frame = frozen(frame, "q_c_lpm", a, b)
+    return as_log(drifting(frame, "p_a2_bar", 2300.0, 2700.0, 0.3)), LOSSES
+
+
+SMALL = ((900.0, 1000.0, 25.0), (1150.0, 1250.0, 50.0), (1400.0, 1500.0, 100.0))
+SMALL += ((1850.0, 2050.0, 100.0), (2350.0, 2550.0, 50.0))
+
+
+def small_log(seed: int):
+    frame = simulate(_scenario(2700.0, seed, SMALL)).frame
+    frame = drifting(frame, "p_a2_bar", 700.0, 1600.0, 0.1)
+    for a, b in ((1700.0, 1900.0), (2200.0, 2400.0)):
+        frame = frozen(frame, "q_c_lpm", a, b)
+    return as_log(frame), SMALL
+
+
+def trial(name: str, seed: int, make) -> dict:
+    log, losses = make(seed)
+    diagnoser = Diagnoser(load_well(), DiagnoserSettings())
+    d = diagnoser.run(log, diagnoser.calibrate(log, (0.0, 600.0)))
+    found, false = [], []
+    for e in d.events:
+        hit = next((x for x in losses if x[0] <= e.start_s <= x[1] and e.type == "lost_circulation"), None)
+        (found if hit else false).append(e)
+    return {
+        "log": name,
+        "seed": seed,
+        "losses": [
+            {
+                "start_s": a,
+                "lpm": m,
+                "detected_s": next((round(e.start_s - a, 1) for e in found if a <= e.start_s <= b), None),
+                "magnitude": next((round(e.magnitude) for e in found if a <= e.start_s <= b), None),
+            }
+            for a, b, m in losses
+        ],
+        "false_alarms": [(e.type, round(e.start_s), round(e.magnitude)) for e in false],
+        "sensor_faults": sorted({(f.channel, f.kind) for f in d.sensor_faults}),
+        "monitored_fraction": round(float(d.monitoring.mean()), 3),
+        "hours": round(float(d.time_s[-1] - d.time_s[0]) / 3600.0, 3),
+    }
+
+
+def main(seeds: list[int]) -> None:
+    rows = []
+    for seed in seeds:
+        for name, make in (("faults", faults_log), ("losses", losses_log), ("small", small_log)):
+            rows.append(trial(name, seed, make))
+            print(json.dumps(rows[-1]), flush=True)
+    n_false = sum(len(r["false_alarms"]) for r in rows)
+    hours = sum(r["hours"] for r in rows)
+    print(json.dumps({"false_alarms": n_false, "hours": round(hours, 2), "logs": len(rows)}))
+
+
+if __name__ == "__main__":
+    main([int(s) for s in sys.argv[1:]] or [2, 3])
