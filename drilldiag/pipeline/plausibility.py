@@ -28,7 +28,7 @@ MIN_COMPARED_BAR = 1.0
 
 def check_units_against_physics(
     well: WellConfig, log: Log, interval: tuple[float, float], min_flow_lpm: float
-):
+) -> None:
     """CalibrationError naming the column when the interval's steady flows or pressures are a unit
     conversion away from what the physics says: q_c / (q_p + q_bpp) at 3.785 or 1/3.785 (gpm), or a
     pressure's difference to p_c at 14.5 times the well's hydrostatics plus friction (psi)."""
