@@ -109,7 +109,7 @@ def test_an_incident_inside_the_calibration_interval_gives_a_warning_in_the_cli_
     out = tmp_path / "out.json"
     assert cli.main(["diagnose", str(path), "--calibration", "0:600", "--json", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "warning: washout_in_h0.csv: calibration interval 0:600 s is not one steady condition" in err
+    assert f"warning: {path}: calibration interval 0:600 s is not one steady condition" in err
     notices = json.loads(out.read_text())["notices"]
     assert any(
         n.startswith("warning: calibration interval 0:600 s is not one steady condition") for n in notices
