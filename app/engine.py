@@ -79,6 +79,9 @@ class Core(Protocol):
         ...
 
 
+#: Key of Diagnosis.settings under which the real core passes the calibration's warnings to the page.
+
+
 class DrilldiagCore:
     """The real core: drilldiag.logs.read_log, Diagnoser, and drilldiag.detection.thresholds."""
 
@@ -492,6 +495,7 @@ class Engine:
             )
         )
         return f"{Path(name).stem}.report.html", page
+
     # -- live monitoring (drilldiag.live): replays through the incremental diagnosis -------------------
     def live_replay(self, log_id: str, settings: DiagnoserSettings | None = None) -> Any:
         """A live source replaying the log, calibrated on its default interval (calibration cached)."""

@@ -16,7 +16,7 @@ from drilldiag.logs.log import Log
 from drilldiag.pipeline.auto_interval import ChosenInterval, choose_calibration_interval
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.diagnoser import Diagnoser
-from drilldiag.pipeline.report import diagnosis_json, events_table
+from drilldiag.pipeline.report import diagnosis_json, events_table, sensor_faults_table
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.serialize import save_calibration
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -118,6 +118,8 @@ def run(args: argparse.Namespace) -> int:
         save_calibration(done.calibration, save_to)
         print(f"wrote {save_to}", file=sys.stderr)
     print(events_table(done.diagnosis.events))
+    if done.diagnosis.sensor_faults:
+        print(sensor_faults_table(done.diagnosis.sensor_faults))
     if store is not None:
         record = diagnosis_record(
             done.log,

@@ -7,6 +7,7 @@ from dataclasses import asdict
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.account import monitored_fraction
 from drilldiag.pipeline.results import Diagnosis, Event
+from drilldiag.sensors import SensorFault
 from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
 #: The columns of the events table, as the CLI prints them (and the HTML report repeats them).
@@ -39,6 +40,19 @@ def text_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     return "\n".join(lines)
 
 
+def sensor_faults_table(faults: tuple[SensorFault, ...]) -> str:
+    """Plain-text table of the flagged sensor stretches (empty when there are none)."""
+    if not faults:
+        return ""
+    rows = [
+        (f.channel, f.kind.replace("_", " "), format_clock(f.start_s), f"{f.end_s - f.start_s:.1f} s")
+        for f in faults
+    ]
+    return "sensor faults (not incidents; detection muted while flagged):\n" + text_table(
+        ("channel", "fault", "start", "duration"), rows
+    )
+
+
 def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
     """docs/contracts.md §3: events, settings, thresholds — plus what reproduces the run."""
     return {
@@ -54,6 +68,7 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
         "log": log.source,
         "notices": [*log.notices, *diagnosis.notes, *(f"warning: {w}" for w in diagnosis.warnings)],
         "monitored_fraction": monitored_fraction(diagnosis.rig_state),
+        "sensor_faults": [f.to_dict() for f in diagnosis.sensor_faults],
     }
 
 

@@ -216,9 +216,23 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             set_progress(("",))
             return {"run": None, "status": plain_error(exc), "status_class": "message error"}
         set_progress(("",))
-        n = len(engine.result(key).diagnosis.events)
+        diagnosis = engine.result(key).diagnosis
+        n = len(diagnosis.events)
+        warnings = (
+            [
+                f"{len(diagnosis.warnings)} warning{'s' * (len(diagnosis.warnings) != 1)} (under the events table)."
+            ]
+            if diagnosis.warnings
+            else []
+        )
+        faults = len(diagnosis.sensor_faults)
+        if faults:
+            plural = "s" * (faults != 1)
+            warnings.append(
+                f"{faults} sensor fault{plural} flagged (bands on the review plots; not incidents)."
+            )
         return {
             "run": {"key": key, "log": log_id},
-            "status": f"Diagnosis ready: {n} event{'s' * (n != 1)}.",
-            "status_class": "message ok",
+            "status": " ".join((f"Diagnosis ready: {n} event{'s' * (n != 1)}.", *warnings)),
+            "status_class": "message warning" if warnings else "message ok",
         }
