@@ -138,8 +138,17 @@ class WellConfig:
 
     @property
     def G_a_bar(self) -> float:
-        """G_a of eq. 2h: hydrostatic difference p_a1 − p_c at rest."""
-        return self.hydrostatic_bar(self.height_choke_m, self.annulus_sensor_heights_m[0])
+        """G_a of eq. 2h: hydrostatic difference p_a1 − p_c at rest (from the bit without annulus sensors)."""
+        return self.hydrostatic_bar(self.height_choke_m, self.first_annulus_height_m)
+
+    @property
+    def first_annulus_position_m(self) -> float:
+        """Where the annulus friction θ_a starts: p_a1's distance from the bit, else the bit itself."""
+        return self.annulus_sensor_positions_m[0] if self.n_annulus else 0.0
+
+    @property
+    def first_annulus_height_m(self) -> float:
+        return self.annulus_sensor_heights_m[0] if self.n_annulus else self.height_bit_m
 
     @property
     def G_ai_bar(self) -> tuple[float, ...]:
@@ -182,9 +191,9 @@ class _Reader:
         _check_plausible(key, float(value), self.source)
         return float(value)
 
-    def numbers(self, key: str) -> tuple[float, ...]:
+    def numbers(self, key: str, *, may_be_empty: bool = False) -> tuple[float, ...]:
         value = self._get(key)
-        if not isinstance(value, list) or not value:
+        if not isinstance(value, list) or not (value or may_be_empty):
             raise ConfigError(
                 f"{self.source}: key '{key}' must be a non-empty list of numbers, got {value!r}"
             )
@@ -242,19 +251,20 @@ def _build(raw: dict[str, Any], source: str) -> WellConfig:
         )
     annulus = _conduit(r, "annulus", math.pi / 4 * (a_od**2 - a_id**2), a_od - a_id)
 
-    positions = r.numbers("annulus_sensors.positions_m")
-    heights = r.numbers("annulus_sensors.heights_m")
+    # The annulus sensors that exist (an empty list for a rig without downhole annulus pressure).
+    positions = r.numbers("annulus_sensors.positions_m", may_be_empty=True)
+    heights = r.numbers("annulus_sensors.heights_m", may_be_empty=True)
     if len(heights) != len(positions):
         raise ConfigError(
             f"{source}: 'annulus_sensors.heights_m' has {len(heights)} values but "
             f"'annulus_sensors.positions_m' has {len(positions)}"
         )
-    if positions[0] < 0 or any(b <= a for a, b in itertools.pairwise(positions)):
+    if (positions and positions[0] < 0) or any(b <= a for a, b in itertools.pairwise(positions)):
         raise ConfigError(
             f"{source}: 'annulus_sensors.positions_m' must start at or after the bit (>= 0) and strictly "
             f"increase, got {list(positions)}"
         )
-    if positions[-1] >= annulus.length_m:
+    if positions and positions[-1] >= annulus.length_m:
         raise ConfigError(
             f"{source}: last annulus sensor at {positions[-1]} m is not before the choke at "
             f"annulus.length_m = {annulus.length_m} m"

@@ -16,12 +16,16 @@ Rules (documented for operators):
   least ``min_located_share`` of the event's samples of that type (null otherwise, and for types without
   a position: a position seen in a few samples of a long event is a guess, not a location); its
   magnitude is the median of the per-sample magnitude estimates of that type.
+* Its ``alternatives`` (a reduced sensor layout only) are the other types the layout could not exclude
+  on the samples of that type, most often listed first (ties: the one ranked higher more often); the
+  field is left out of the JSON when empty, so the full layout's events read as before.
 * start_s is the first alarm sample, end_s the last.
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -39,13 +43,19 @@ class Event:
     end_s: float
     magnitude: float | None
     magnitude_unit: str
+    alternatives: tuple[str, ...] = ()
 
     @property
     def duration_s(self) -> float:
         return self.end_s - self.start_s
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """docs/contracts.md §3; ``alternatives`` (a list) only when there are any."""
+        out = asdict(self)
+        alternatives = out.pop("alternatives")
+        if alternatives:
+            out["alternatives"] = list(alternatives)
+        return out
 
 
 @dataclass(frozen=True)
@@ -127,8 +137,10 @@ def build_events(
     position: np.ndarray,
     magnitude: np.ndarray,
     rules: EventRules,
+    alternatives: Sequence[tuple[str, ...]] | None = None,
 ) -> tuple[Event, ...]:
-    """Events from per-sample arrays (isolated_type "" and position 0 mean none; magnitude NaN unknown)."""
+    """Events from per-sample arrays (isolated_type "" and position 0 mean none; magnitude NaN unknown;
+    ``alternatives``: per sample, the other types not excluded, most likely first)."""
     events = []
     for first, last in alarm_stretches(alarm, time_s, rules.merge_gap_s, rules.confirm_s):
         span = slice(first, last + 1)
@@ -151,6 +163,18 @@ def build_events(
                 end_s=float(time_s[last]),
                 magnitude=float(np.median(mags)) if mags.size else None,
                 magnitude_unit=MAGNITUDE_UNITS[kind],
+                alternatives=_alternatives(alternatives, first, same) if alternatives is not None else (),
             )
         )
     return tuple(events)
+
+
+def _alternatives(per_sample: Sequence[tuple[str, ...]], first: int, same: np.ndarray) -> tuple[str, ...]:
+    """The event's alternatives from its samples of its type (see the module docstring)."""
+    listed = [per_sample[first + i] for i in np.flatnonzero(same)]
+    count = Counter(t for alts in listed for t in alts)
+    rank = Counter()
+    for alts in listed:
+        for r, t in enumerate(alts):
+            rank[t] += r
+    return tuple(sorted(count, key=lambda t: (-count[t], rank[t] / count[t])))

@@ -33,14 +33,16 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Choice:
-    """The winning candidate, its score (rule-dependent), its magnitude along the direction, and the
-    runner-up's score (−inf when there is a single candidate)."""
+    """The winning candidate, its score (rule-dependent), its magnitude along the direction, the
+    runner-up's score (−inf when there is a single candidate), and every type by its best score, highest
+    first (``ranked``: what an event's alternatives are ordered by)."""
 
     incident: str
     position: int | None
     score: float
     magnitude: float
     runner_up: float = -np.inf
+    ranked: tuple[str, ...] = ()
 
     @property
     def margin(self) -> float:
@@ -123,4 +125,7 @@ def _choice(candidates: list[Candidate], score: np.ndarray, magnitude: np.ndarra
     order = np.argsort(score)[::-1]
     best = candidates[order[0]]
     runner_up = float(score[order[1]]) if len(order) > 1 else -np.inf
-    return Choice(best.incident, best.position, float(score[order[0]]), float(magnitude[order[0]]), runner_up)
+    ranked = tuple(dict.fromkeys(candidates[i].incident for i in order))
+    return Choice(
+        best.incident, best.position, float(score[order[0]]), float(magnitude[order[0]]), runner_up, ranked
+    )

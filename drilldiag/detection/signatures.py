@@ -102,10 +102,12 @@ class Signatures:
 
 def physics_signatures(well: WellConfig, shares: FrictionShares) -> Signatures:
     """Signatures from a flow split (see the module docstring), for incidents mid-segment."""
-    n = well.n_annulus
+    # Without annulus sensors the annulus is one stretch with no position (shares must then be (1,)).
+    bounds = well.segment_bounds_m or ((0.0, well.annulus.length_m),)
+    n = len(bounds)
     e = shares.friction_exponent
     w = shares.shares
-    mid = np.array([(a + b) / 2 for a, b in well.segment_bounds_m])
+    mid = np.array([(a + b) / 2 for a, b in bounds])
     fraction_above_mid = 0.5  # the loss or leak point sits mid-segment: half the segment on each side
     # Loss at j: flow reduced from the loss point to the choke.
     w_above = np.array([w[j + 1 :].sum() + fraction_above_mid * w[j] for j in range(n)])

@@ -29,14 +29,15 @@ def friction_pressure_differences(frame_columns: dict[str, np.ndarray], well: We
     """(n, 3 + N) measured friction pressure losses of eq. 2f-2i, hydrostatics removed.
 
     Columns: p_p − p_d + G_d (drillstring), p_d − p_a1 (bit), p_a1 − p_c − G_a (annulus),
-    p_a,i − p_a,i+1 − G_a,i (annulus segment i, p_a,N+1 := p_c).
+    p_a,i − p_a,i+1 − G_a,i (annulus segment i, p_a,N+1 := p_c). A pressure the log lacks (p_d, or p_a1
+    without annulus sensors) is taken as 0: only the sums over a reduced layout's groups are meaningful.
     """
     n = well.n_annulus
-    p_p, p_c, p_d = (
-        frame_columns[c] for c in (columns.PUMP_PRESSURE, columns.CHOKE_PRESSURE, columns.BIT_PRESSURE)
-    )
+    p_p, p_c = (frame_columns[c] for c in (columns.PUMP_PRESSURE, columns.CHOKE_PRESSURE))
+    p_d = frame_columns.get(columns.BIT_PRESSURE, np.zeros_like(p_p))
     p_a = [frame_columns[c] for c in columns.annulus_pressures(n)] + [p_c]
-    diffs = [p_p - p_d + well.G_d_bar, p_d - p_a[0], p_a[0] - p_c - well.G_a_bar]
+    p_a1 = p_a[0] if n else np.zeros_like(p_p)
+    diffs = [p_p - p_d + well.G_d_bar, p_d - p_a1, p_a1 - p_c - well.G_a_bar]
     diffs += [p_a[i] - p_a[i + 1] - well.G_ai_bar[i] for i in range(n)]
     return np.column_stack(diffs)
 
@@ -85,13 +86,15 @@ def fit_friction_model(log: Log, well: WellConfig, start_s: float, end_s: float)
       difference (the paper's Fig. 5 flow sweep); an exponent at its bound falls back to the shape
       with offset only.
     Each plateau contributes its median flow and median pressure differences (robust to transients).
+    A part the log's sensor layout does not measure on its own (θ_d and θ_b without p_d, ...) keeps its
+    physics shape with no offset: its pressure difference is not in the log.
     """
     part = log.slice_time(start_s, end_s)
     if len(part) < 10:
         raise CalibrationError(
             f"{log.source}: calibration interval {start_s}-{end_s} s holds {len(part)} rows; need at least 10"
         )
-    frame = {c: part.column(c) for c in columns.pressures(well.n_annulus)}
+    frame = {c: part.column(c) for c in log.layout.pressure_columns}
     q = part.column(columns.PUMP_FLOW)
     dp = friction_pressure_differences(frame, well)
     physics = physics_friction_model(well)
@@ -106,8 +109,14 @@ def fit_friction_model(log: Log, well: WellConfig, start_s: float, end_s: float)
         return replace(physics, description="physics (one pump rate in H0)")
     q_med = np.array([np.median(q[good][g]) for g in groups])
     dp_med = np.array([np.median(dp[good][g], axis=0) for g in groups])
+    measured_alone = {j for g in log.layout.friction_groups if len(g) == 1 for j in g} | set(
+        range(3, len(physics.all()))
+    )
     fitted = []
     for j, shape in enumerate(physics.all()):
+        if j not in measured_alone:
+            fitted.append(shape)
+            continue
         if len(groups) >= 3:
             e, c = _fit_power_law(q_med, dp_med[:, j])
             if EXPONENT_BOUNDS[0] + 1e-3 < e < EXPONENT_BOUNDS[1] - 1e-3:

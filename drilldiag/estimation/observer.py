@@ -77,6 +77,7 @@ from drilldiag.errors import ConfigError
 from drilldiag.friction_laws import FrictionModel, physics_friction_model
 from drilldiag.hydraulics.model import ScalarChoke, ScaledWell, nominal_theta, scaled_well
 from drilldiag.logs import columns
+from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
 from drilldiag.well import WellConfig
 
@@ -156,8 +157,14 @@ def theta_names(n_annulus: int) -> tuple[str, ...]:
     return ("theta_c", "theta_d", "theta_b", "theta_a", *(f"theta_a{i}" for i in range(1, n_annulus + 1)))
 
 
-def estimate_columns(n_annulus: int) -> tuple[str, ...]:
-    """The columns of Estimates.frame, in order."""
+def group_names(layout: SensorLayout) -> tuple[str, ...]:
+    """Columns of the friction groups a reduced layout estimates as a whole (theta_db, theta_dba, ...)."""
+    return tuple(c for c in layout.detection_channels[:-1] if len(c) > len("theta_d"))
+
+
+def estimate_columns(n_annulus: int, layout: SensorLayout | None = None) -> tuple[str, ...]:
+    """The columns of Estimates.frame, in order (a reduced layout's group columns before ``adapting``)."""
+    groups = group_names(layout) if layout is not None else ()
     return (
         "time_s",
         "p_p_hat",
@@ -166,8 +173,56 @@ def estimate_columns(n_annulus: int) -> tuple[str, ...]:
         "q_c_hat",
         *theta_names(n_annulus),
         "dq_hat",
+        *groups,
         "adapting",
     )
+
+
+class ParameterGroups:
+    """θ of a reduced layout as free parameters: one scale factor κ per group of friction parts.
+
+    Where a pressure between two friction parts is not measured (p_d, p_a1), only their sum is: the
+    group's measured pressure difference is Σ_j (Δp_j), the missing pressure cancelling, and the
+    observer estimates κ in Σ_j Δp_j = κ Σ_j θ⁰_j f_j(q_j), θ⁰ the well file's physics (nominal_theta),
+    with the same exact normalised-gradient step as a single parameter. Each member then reads
+    θ_j = κ θ⁰_j: the group's relative change is identified, its split is the physics'. Parameters
+    measured on their own (θ_c, a part between two sensors, every segment) are groups of one with
+    weight 1, which leaves their arithmetic exactly as without groups.
+    """
+
+    def __init__(self, layout: SensorLayout, nominal: list[float]) -> None:
+        n = layout.n_annulus
+        parts = [tuple(1 + i for i in g) for g in layout.friction_groups]
+        self.members = [(0,), *parts, *((4 + i,) for i in range(n))]
+        self.weights = [tuple(nominal[j] for j in g) if len(g) > 1 else (1.0,) for g in self.members]
+        self.merged = [k for k, g in enumerate(self.members) if len(g) > 1]
+
+    def weighted(self, values: list[float]) -> list[float]:
+        """Σ_j θ⁰_j v_j per group (regressors λ of the free parameters)."""
+        return [
+            sum(w * values[j] for w, j in zip(ws, g, strict=True))
+            for ws, g in zip(self.weights, self.members, strict=True)
+        ]
+
+    def summed(self, values: list[float]) -> list[float]:
+        """Σ_j v_j per group (the group's measured pressure difference)."""
+        return [sum(values[j] for j in g) for g in self.members]
+
+    def expand(self, free: list[float]) -> list[float]:
+        """θ from the free parameters (θ_j = κ θ⁰_j)."""
+        theta = [0.0] * sum(len(g) for g in self.members)
+        for k, ws, g in zip(free, self.weights, self.members, strict=True):
+            for w, j in zip(ws, g, strict=True):
+                theta[j] = k * w
+        return theta
+
+    def free(self, theta: list[float]) -> list[float]:
+        """The free parameters of θ (a group's κ from its first member)."""
+        return [theta[g[0]] / ws[0] for ws, g in zip(self.weights, self.members, strict=True)]
+
+    def group_values(self, theta: list[float]) -> list[float]:
+        """θ of each merged group as a whole (Σ_j θ_j, bar at 1000 L/min)."""
+        return [sum(theta[j] for j in self.members[k]) for k in self.merged]
 
 
 @dataclass(frozen=True)
@@ -218,6 +273,8 @@ class AdaptiveObserver:
     """Eq. 7 with the extensions of the module docstring; ``run`` (batch) and ``step`` (streaming).
 
     ``initial_theta`` ([θ_c, θ_d, θ_b, θ_a, θ_a,1..N]) replaces the algebraic initial solve when given.
+    ``layout`` (default: p_d and every annulus sensor of the well) says which downhole pressures exist;
+    a reduced layout estimates a friction group where a pressure is missing (:class:`ParameterGroups`).
     Streaming callers call :meth:`reset` where the data are not contiguous (as ``run`` does at every
     segment start).
     """
@@ -228,8 +285,15 @@ class AdaptiveObserver:
         settings: ObserverSettings | None = None,
         friction: FrictionModel | None = None,
         initial_theta: np.ndarray | None = None,
+        layout: SensorLayout | None = None,
     ) -> None:
         self.well = well
+        self.layout = layout or full_layout(well.n_annulus)
+        if self.layout.n_annulus != well.n_annulus:
+            raise ConfigError(
+                f"layout has {self.layout.n_annulus} annulus pressures but well '{well.name}' has "
+                f"{well.n_annulus} annulus sensors"
+            )
         self.settings = settings or ObserverSettings()
         self.friction = friction or physics_friction_model(well)
         if self.friction.n_annulus != well.n_annulus:
@@ -240,7 +304,7 @@ class AdaptiveObserver:
         n = well.n_annulus
         self._sw = scaled_well(well)
         self._n = n
-        self._names = estimate_columns(n)
+        self._names = estimate_columns(n, None if self.layout.is_full else self.layout)
         self._pa_columns = columns.annulus_pressures(n)
         if initial_theta is not None:
             initial_theta = [float(v) for v in np.asarray(initial_theta, dtype=float)]
@@ -251,9 +315,13 @@ class AdaptiveObserver:
         sw = self._sw
         chars = self.friction.all()
         q_floor = self.settings.flow_floor_lpm
-        self._eps = [q_floor**2] + [c.value(q_floor) ** 2 for c in chars]
+        floor_regressors = [q_floor] + [c.value(q_floor) for c in chars]
+        self._groups = None if self.layout.is_full else ParameterGroups(self.layout, self._nominal)
+        if self._groups is not None:
+            floor_regressors = self._groups.weighted(floor_regressors)
+        self._eps = [v**2 for v in floor_regressors]
         self._offsets = [c.offset_bar for c in chars]
-        a_mid = 0.5 * (well.annulus_sensor_positions_m[0] + well.annulus.length_m) / well.annulus.length_m
+        a_mid = 0.5 * (well.first_annulus_position_m + well.annulus.length_m) / well.annulus.length_m
         self._flow_fractions = [a_mid, *sw.segment_mid_fractions]
         self._inertia = [sw.inertia_d, 0.0, sw.inertia_a, *sw.inertia_a_segments]
         # Constant part of each measured friction loss: hydrostatics of eq. 2f-2i minus the offset.
@@ -273,8 +341,9 @@ class AdaptiveObserver:
         self._x: list[float] | None = None
         self._t = math.nan
         self._theta = list(self._initial_theta or self._nominal)
+        self._free = self._theta if self._groups is None else self._groups.free(self._theta)
         self._initialised = self._initial_theta is not None
-        self._init_sums = [0.0] * (4 + self._n)
+        self._init_sums = [0.0] * len(self._free)
         self._init_count = 0
         self._informative_since = math.nan
         self._seen_stop = False
@@ -294,7 +363,7 @@ class AdaptiveObserver:
             float(row[columns.PUMP_PRESSURE]),
             float(row[columns.CHOKE_PRESSURE]),
             float(row[columns.CHOKE_FLOW]),
-            float(row[columns.BIT_PRESSURE]),
+            float(row[columns.BIT_PRESSURE]) if self.layout.bit_pressure else 0.0,
             [float(row[c]) for c in self._pa_columns],
         )
         out: dict[str, float | bool] = dict(zip(self._names, values, strict=True))
@@ -322,8 +391,11 @@ class AdaptiveObserver:
                 columns.BIT_PRESSURE,
             )
         ]
+        if not self.layout.bit_pressure:
+            cols[-1] = np.zeros(len(log))  # a missing p_d cancels in the string-and-bit difference
         data = [c.tolist() for c in cols]
-        annulus = np.column_stack([log.column(c) for c in self._pa_columns]).tolist()
+        annulus = np.column_stack([log.column(c) for c in self._pa_columns] or [np.empty((len(log), 0))])
+        annulus = annulus.tolist()
         out = np.full((len(log), len(self._names)), np.nan)
         out[:, 0] = log.time_s
         out[:, -1] = 0.0
@@ -423,9 +495,10 @@ class AdaptiveObserver:
             self._informative_since = t if self._seen_stop else t - s.settling_time_s
         adapting = informative and t - self._informative_since >= s.settling_time_s - 1e-9
         if adapting:
-            upstream = [p_p, p_d, *p_a]
-            downstream = [p_d, p_a[0], p_c, *p_a[1:], p_c]
-            upstream.insert(3, p_a[0])  # θ_a's difference p_a1 − p_c sits between bit and segments
+            # Without p_a1 (or p_d) the missing pressure is 0 here and cancels in its group's sum.
+            p_a1 = p_a[0] if p_a else 0.0
+            upstream = [p_p, p_d, p_a1, *p_a]
+            downstream = [p_d, p_a1, p_c, *p_a[1:], p_c][: 3 + self._n]
             accelerations = [dq_bit_dt, 0.0] + [
                 dq_bit_dt - annulus_slowdown * f for f in self._flow_fractions
             ]
@@ -452,8 +525,12 @@ class AdaptiveObserver:
         return drive / (self._total_inertia + dt * slope)
 
     def _adapt(self, regressors: list[float], measured: list[float], t: float, dt: float) -> None:
-        """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step."""
+        """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step, on the
+        free parameters (θ itself, or a reduced layout's group scale factors)."""
         s = self.settings
+        groups = self._groups
+        if groups is not None:
+            regressors, measured = groups.weighted(regressors), groups.summed(measured)
         solutions = [r / lam for r, lam in zip(measured, regressors, strict=True)]
         if not self._initialised:
             if self._init_count == 0:
@@ -466,17 +543,19 @@ class AdaptiveObserver:
             rate, exp = -dt / s.parameter_time_s, math.exp
             theta = [
                 th + (1.0 - exp(rate * lam * lam / (lam * lam + eps))) * (sol - th)
-                for th, lam, eps, sol in zip(self._theta, regressors, self._eps, solutions, strict=True)
+                for th, lam, eps, sol in zip(self._free, regressors, self._eps, solutions, strict=True)
             ]
         else:
             return
         lo, hi = s.choke_band
         floor = s.theta_floor_bar
         theta[0] = min(max(theta[0], lo), hi)
-        self._theta = [theta[0]] + [v if v > floor else floor for v in theta[1:]]
+        self._free = [theta[0]] + [v if v > floor else floor for v in theta[1:]]
+        self._theta = self._free if groups is None else groups.expand(self._free)
 
     def _output(self, t: float, x: list[float], q_choke_model: float, adapting: bool) -> list[float]:
         p_p_hat, q_bit, _, p_c_hat, q_loss = x
         th = self._theta
         # Δq̂ = q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c, which the state equations make equal to −q̂_loss.
-        return [t, p_p_hat, p_c_hat, q_bit, th[0] * q_choke_model, *th, -q_loss, float(adapting)]
+        merged = self._groups.group_values(th) if self._groups is not None else []
+        return [t, p_p_hat, p_c_hat, q_bit, th[0] * q_choke_model, *th, -q_loss, *merged, float(adapting)]

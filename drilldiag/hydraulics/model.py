@@ -46,10 +46,12 @@ class ScaledWell:
     #: Fraction of the annulus length (from the bit) at the middle of the whole annulus and of segment i:
     #: the annulus flow there is q_bit − C_a ṗ_c·fraction (compression stored upstream of that point).
     segment_mid_fractions: tuple[float, ...]
+    #: M_a of a well without annulus sensors (no segments to hold it), else 0.
+    inertia_a_unsegmented: float = 0.0
 
     @property
     def inertia_a(self) -> float:
-        return sum(self.inertia_a_segments)
+        return sum(self.inertia_a_segments) + self.inertia_a_unsegmented
 
     @property
     def inertia(self) -> float:
@@ -61,11 +63,13 @@ def scaled_well(well: WellConfig) -> ScaledWell:
     """Convert a WellConfig to the scaled constants of eq. 2."""
     rho = well.fluid_density_kg_m3
     m_d = rho * well.drillstring.length_m / well.drillstring.area_m2
-    bounds = ((0.0, well.annulus_sensor_positions_m[0]), *well.segment_bounds_m)
+    bounds = ((0.0, well.first_annulus_position_m), *well.segment_bounds_m)
     m_a = [rho * (b - a) / well.annulus.area_m2 for a, b in bounds]
-    # The part before the first sensor belongs to no segment; keep it in the annulus total via segment 1.
-    m_a = [m_a[0] + m_a[1], *m_a[2:]]
-    scale = well.inertia_kg_m4 / (m_d + sum(m_a)) / (PA_PER_BAR * LPM_PER_M3S)
+    # The part before the first sensor belongs to no segment; keep it in the annulus total via segment 1
+    # (without annulus sensors the whole annulus is one inertia with no segment).
+    m_a = [m_a[0] + m_a[1], *m_a[2:]] if well.n_annulus else []
+    unsegmented = 0.0 if well.n_annulus else rho * well.annulus.length_m / well.annulus.area_m2
+    scale = well.inertia_kg_m4 / (m_d + sum(m_a) + unsegmented) / (PA_PER_BAR * LPM_PER_M3S)
     length = well.annulus.length_m
     return ScaledWell(
         compliance_d=well.drillstring.volume_m3
@@ -78,6 +82,7 @@ def scaled_well(well: WellConfig) -> ScaledWell:
         / well.annulus.bulk_modulus_bar,
         inertia_d=m_d * scale,
         inertia_a_segments=tuple(m * scale for m in m_a),
+        inertia_a_unsegmented=unsegmented * scale,
         G_d=well.G_d_bar,
         G_a=well.G_a_bar,
         G_ai=well.G_ai_bar,
@@ -119,10 +124,12 @@ class Theta:
     d: float
     b: float
     a_segments: tuple[float, ...]
+    #: θ_a of a well without annulus sensors (no segments to sum), else None.
+    a_unsegmented: float | None = None
 
     @property
     def a(self) -> float:
-        return sum(self.a_segments)
+        return sum(self.a_segments) if self.a_unsegmented is None else self.a_unsegmented
 
     def vector(self) -> np.ndarray:
         """[θ_c, θ_d, θ_b, θ_a, θ_a,1..θ_a,N] in the order of eq. 2j."""
@@ -149,4 +156,5 @@ def nominal_theta(well: WellConfig) -> Theta:
         d=pipe_bar(well.drillstring, well.drillstring.length_m),
         b=bit,
         a_segments=tuple(pipe_bar(well.annulus, b - a) for a, b in well.segment_bounds_m),
+        a_unsegmented=None if well.n_annulus else pipe_bar(well.annulus, well.annulus.length_m),
     )

@@ -12,9 +12,10 @@ CHOKE_FLOW = "q_c_lpm"
 BIT_PRESSURE = "p_d_bar"
 REFERENCE_PREFIX = "ref_"
 
-#: Columns every log must carry, besides the annulus pressures (q_bpp is optional: 0 when absent).
-REQUIRED = (TIME, PUMP_FLOW, CHOKE_OPENING, PUMP_PRESSURE, CHOKE_PRESSURE, CHOKE_FLOW, BIT_PRESSURE)
-OPTIONAL = (BACKPRESSURE_PUMP_FLOW,)
+#: Columns every log must carry (q_bpp is optional: 0 when absent; the downhole pressures p_d and
+#: p_a1..p_aN are optional: which of them a log has is its sensor layout, drilldiag.logs.layout).
+REQUIRED = (TIME, PUMP_FLOW, CHOKE_OPENING, PUMP_PRESSURE, CHOKE_PRESSURE, CHOKE_FLOW)
+OPTIONAL = (BACKPRESSURE_PUMP_FLOW, BIT_PRESSURE)
 
 
 def annulus_pressure(i: int) -> str:

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from drilldiag.logs import columns
+from drilldiag.logs.layout import SensorLayout
 
 
 @dataclass(frozen=True)
@@ -17,7 +18,8 @@ class Log:
     ``frame`` holds the canonical columns first, then every ``ref_`` and unknown column untouched.
     ``segments`` are the [start, stop) row ranges of contiguous usable data: a long NaN gap splits the
     log, and later stages restart their filters at each segment's start. ``bridged`` marks rows whose
-    values were interpolated across a short gap. ``notices`` say, in plain words naming file, column and
+    values were interpolated across a short gap. ``bit_pressure``: the log has p_d (with ``n_annulus``, its
+    sensor layout, drilldiag.logs.layout). ``notices`` say, in plain words naming file, column and
     rows, every handling the reader applied (resampling, bridged gaps, splits).
     """
 
@@ -28,6 +30,12 @@ class Log:
     segments: tuple[tuple[int, int], ...]
     bridged: np.ndarray
     notices: tuple[str, ...] = ()
+    bit_pressure: bool = True
+
+    @property
+    def layout(self) -> SensorLayout:
+        """The sensor layout of the log's channels."""
+        return SensorLayout(bit_pressure=self.bit_pressure, n_annulus=self.n_annulus)
 
     @property
     def time_s(self) -> np.ndarray:
@@ -56,4 +64,5 @@ class Log:
             segments=segs,
             bridged=self.bridged[lo:hi],
             notices=self.notices,
+            bit_pressure=self.bit_pressure,
         )

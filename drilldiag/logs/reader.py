@@ -4,7 +4,8 @@ Steps, in order (each rule is in :mod:`drilldiag.logs.validation`, its threshold
 
 1. parse the file by extension (.csv, .parquet, .las, .xml for WITSML 1.4.1) into a raw table;
 2. rename channels with the mapping file, if any (canonical names are also matched case-insensitively);
-3. required columns present, and as many annulus pressures as the well has sensors;
+3. required columns present, and the annulus pressures exactly the well's sensors (p_d and the annulus
+   pressures are optional: the columns present are the log's sensor layout, :mod:`.layout`);
 4. numbers in every measured column (time may be ISO-8601 text), units converted to bar, L/min, %, s;
 5. time strictly increasing (duplicates and backward steps are errors, never dropped);
 6. physically impossible values are errors; values that cannot be in bar/L/min/% suggest a mapping file;
@@ -73,7 +74,7 @@ def read_log(
         notices.append(
             f"{name}: no {columns.BACKPRESSURE_PUMP_FLOW} column; back-pressure pump flow taken as 0"
         )
-    measured = list(columns.canonical(well.n_annulus))
+    measured = [c for c in columns.canonical(well.n_annulus) if c in frame]
     frame = frame[measured + [c for c in frame.columns if c not in measured]]
 
     period, regular = validation.regular_period(time)
@@ -87,6 +88,7 @@ def read_log(
         source=name,
         n_annulus=well.n_annulus,
         sample_period_s=period,
+        bit_pressure=columns.BIT_PRESSURE in frame,
         segments=segments,
         bridged=bridged,
         notices=tuple(notices + gap_notices),

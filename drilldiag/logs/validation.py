@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from drilldiag.errors import LogError
-from drilldiag.logs import columns
+from drilldiag.logs import columns, layout
 from drilldiag.masks import true_runs
 
 MIN_PRESSURE_BAR = -1.0
@@ -70,25 +70,15 @@ def annulus_columns(names: Sequence[str]) -> list[str]:
 
 
 def check_columns(names: Sequence[str], n_annulus: int, file: str, well_source: str) -> None:
-    """Required columns present; the annulus columns are exactly p_a1_bar..p_aN_bar of the well."""
+    """Required columns present; the annulus columns are exactly p_a1_bar..p_aN_bar of the well (N may
+    be 0); p_d_bar is optional."""
     missing = [c for c in columns.REQUIRED if c not in names]
     if missing:
         raise LogError(
             f"{file}: missing required column(s) {', '.join(missing)}; the file has {', '.join(names)}. "
             "A mapping file (--mapping) renames channels such as SPPA, CHKP, MFIA, MFOA"
         )
-    found = annulus_columns(names)
-    if len(found) != n_annulus:
-        raise LogError(
-            f"{file}: the log has {len(found)} annulus pressure column(s) ({', '.join(found) or 'none'}) "
-            f"but the well configuration {well_source} has {n_annulus} annulus sensors"
-        )
-    expected = columns.annulus_pressures(n_annulus)
-    if set(found) != set(expected):
-        raise LogError(
-            f"{file}: annulus pressure columns must be {', '.join(expected)} (1 nearest the bit); found "
-            f"{', '.join(found)}"
-        )
+    layout.check_annulus(annulus_columns(names), n_annulus, file, well_source)
 
 
 def to_numbers(series: pd.Series, column: str, file: str, row: RowName) -> np.ndarray:
@@ -228,7 +218,7 @@ def check_units_plausible(frame: pd.DataFrame, n_annulus: int, declared: set[str
             if column in (columns.PUMP_PRESSURE, columns.CHOKE_PRESSURE)
             else MAX_DOWNHOLE_PRESSURE_BAR
         )
-        if column not in declared and peak(column) > limit:
+        if column in frame and column not in declared and peak(column) > limit:
             raise LogError(
                 f"{file}: column {column} reaches {peak(column):.6g}, above {limit:.0f} bar, which no well "
                 f"sees: it looks like psi, kPa or Pa, not bar{hint}"

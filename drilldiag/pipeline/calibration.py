@@ -23,12 +23,12 @@ from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
 from drilldiag.estimation.tdist import MultivariateT, fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.friction_laws import FrictionModel
+from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.front_end import (
     DETECTION_CHANNELS,
-    FLOW_CHANNEL,
     FrontEndModels,
     observe,
     track,
@@ -55,7 +55,8 @@ class Calibration:
     """Everything learned from the H0 interval; serialises to JSON (``save_calibration``).
 
     ``h0_band``: mean and standard deviation under H0 of every estimate column (the one owner of that
-    band: the dashboard draws it from here).
+    band: the dashboard draws it from here). ``layout``: the sensor layout calibrated (None in files
+    written before layouts: the full layout).
     """
 
     settings: DiagnoserSettings
@@ -79,6 +80,12 @@ class Calibration:
     rig: rigstate.RigStateSettings = field(default_factory=rigstate.RigStateSettings)
     reference_settings: ReferenceSettings = field(default_factory=ReferenceSettings)
     observer_settings: ObserverSettings = field(default_factory=ObserverSettings)
+    layout: SensorLayout | None = None
+
+    @property
+    def sensor_layout(self) -> SensorLayout:
+        """The layout calibrated (the full one for a calibration saved before layouts existed)."""
+        return self.layout or full_layout(self.reference.n_channels - len(DETECTION_CHANNELS))
 
     @property
     def front_end_models(self) -> FrontEndModels:
@@ -91,6 +98,7 @@ class Calibration:
             self.reference_settings,
             self.whitening_detection,
             self.whitening_localization,
+            self.sensor_layout,
         )
 
 
@@ -153,9 +161,10 @@ def calibrate_windows(
     t = log.time_s
     per_window = [replace(settings, window_detection=int(w)) for w in windows]
     head = log.slice_time(t[0], end_s)
+    layout = log.layout
     friction = fit_friction_model(log, well, start_s, end_s)
     estimates, raw, q_p, state = observe(
-        well, head, AdaptiveObserver(well, observer_settings, friction), rig_settings
+        well, head, AdaptiveObserver(well, observer_settings, friction, layout=layout), rig_settings
     )
     in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
     n_h0 = int(in_h0.sum())
@@ -169,18 +178,18 @@ def calibrate_windows(
     reference = fit_reference(
         raw[in_h0],
         q_p[in_h0],
-        FLOW_CHANNEL,
+        layout.flow_channel,
         NOISE_FRICTION_EXPONENT,
         head.sample_period_s,
         reference_settings,
     )
     residual, _ = track(raw, q_p, state, reference, reference_settings, head.sample_period_s)
     h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
-    n_d = len(DETECTION_CHANNELS)
+    n_d = len(layout.detection_channels)
     x_d, x_i = residual[:, :n_d], residual[:, n_d:]
     white_d = WhiteningFilter.fit(_longest_run(x_d, h0))
     white_i = WhiteningFilter.fit(_longest_run(x_i, h0))
-    w_d, w_i = np.hsplit(whiten(residual, white_d, white_i), [n_d])
+    w_d, w_i = np.hsplit(whiten(residual, white_d, white_i, n_d), [n_d])
     ok = h0 & np.all(np.isfinite(w_d), axis=1) & np.all(np.isfinite(w_i), axis=1)
     t_d, t_i = fit_multivariate_t(w_d[ok]), fit_multivariate_t(w_i[ok])
     g_d = GaussianFit(x_d[ok].mean(axis=0), np.cov(x_d[ok], rowvar=False))
@@ -190,7 +199,7 @@ def calibrate_windows(
     valid = np.all(np.isfinite(residual), axis=1)
     fs = 1.0 / head.sample_period_s
     loc, _ = traces(localization_glrts(t_i, g_i), w_i, x_i, valid, s.window_localization, s.min_window)
-    loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source)
+    loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source, layout.detection_channels)
     inflation = window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
     band = h0_band(estimates, in_h0)
     detection = detection_glrts(t_d, g_d)
@@ -199,7 +208,7 @@ def calibrate_windows(
         det, _ = traces(
             detection, w_d, x_d, valid, window_settings.window_detection, window_settings.min_window
         )
-        fits, hs = fit_thresholds(window_settings, det, h0, fs, log.source)
+        fits, hs = fit_thresholds(window_settings, det, h0, fs, log.source, layout.detection_channels)
         calibrations.append(
             Calibration(
                 settings=window_settings,
@@ -222,9 +231,19 @@ def calibrate_windows(
                 rig=rig_settings,
                 reference_settings=reference_settings,
                 observer_settings=observer_settings,
+                layout=layout,
             )
         )
     return tuple(calibrations)
+
+
+def check_layout(log: Log, cal: Calibration) -> None:
+    """A calibration diagnoses only logs of the sensor layout it was fitted on (its channels)."""
+    if log.layout != cal.sensor_layout:
+        raise CalibrationError(
+            f"{log.source}: the log's sensor layout is {log.layout.describe()} but the calibration was made "
+            f"on {cal.sensor_layout.describe()}: calibrate on a log with the same channels"
+        )
 
 
 def with_run_settings(cal: Calibration, settings: DiagnoserSettings) -> Calibration:
@@ -252,10 +271,16 @@ def h0_band(estimates: pd.DataFrame, in_h0: np.ndarray) -> dict[str, tuple[float
 
 
 def fit_thresholds(
-    s: DiagnoserSettings, stats: dict[str, np.ndarray], h0: np.ndarray, fs: float, source: str
+    s: DiagnoserSettings,
+    stats: dict[str, np.ndarray],
+    h0: np.ndarray,
+    fs: float,
+    source: str,
+    channels: Sequence[str],
 ) -> tuple[dict[str, thresholds.WeibullFit], dict[str, float]]:
-    """Weibull fit of each statistic's H0 values (one per channel for the univariate one) and its
-    threshold: Weibull at P_FA (eq. 23-24 corrected) or, for detection, the rate-targeted one."""
+    """Weibull fit of each statistic's H0 values (one per channel for the univariate one, named by
+    ``channels``, the layout's Θ_D) and its threshold: Weibull at P_FA (eq. 23-24 corrected) or, for
+    detection, the rate-targeted one."""
     fits: dict[str, thresholds.WeibullFit] = {}
     hs: dict[str, float] = {}
     for name, g in stats.items():
@@ -263,7 +288,7 @@ def fit_thresholds(
         p_fa = s.p_fa_localization if name.startswith("loc") else s.p_fa_detection
         cols = [values] if values.ndim == 1 else [values[:, c] for c in range(values.shape[1])]
         for c, v in enumerate(cols):
-            key = name if values.ndim == 1 else f"{name}_{DETECTION_CHANNELS[c]}"
+            key = name if values.ndim == 1 else f"{name}_{channels[c]}"
             fits[key] = thresholds.fit_weibull(v)
             if s.threshold_method == "rate" and not name.startswith("loc"):
                 hs[key] = rate_threshold(v, fs, s.target_false_alarms_per_hour, source)

@@ -16,11 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from drilldiag.detection import isolation, signatures
+from drilldiag.detection import identifiability, isolation, signatures
 from drilldiag.detection.events import ReportingFloors
 from drilldiag.estimation.whitening import WhiteningFilter
+from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.pipeline.calibration import Calibration
-from drilldiag.pipeline.front_end import DETECTION_CHANNELS, FLOW_CHANNEL, FrontEndTrace
+from drilldiag.pipeline.front_end import FrontEndTrace
 from drilldiag.pipeline.statistics import window_lengths
 from drilldiag.vocabulary import DETECTION_STATISTICS, LOCALIZED_TYPES, REFERENCE_FLOW_LPM
 from drilldiag.well import WellConfig
@@ -35,12 +36,14 @@ LOCALIZATION_MARGIN_NATS = 3.0
 @dataclass(frozen=True)
 class Decision:
     """One sample's outcome: alarm, isolated incident type ("" none), position (0 none), magnitude in
-    the type's unit (NaN without alarm)."""
+    the type's unit (NaN without alarm), and the other types the sensor layout cannot exclude, most
+    likely first (empty with the full layout)."""
 
     alarm: bool
     incident: str
     position: int
     magnitude: float
+    alternatives: tuple[str, ...] = ()
 
 
 NO_ALARM = Decision(False, "", 0, np.nan)
@@ -54,6 +57,7 @@ class DecisionTrace:
     incident: np.ndarray
     position: np.ndarray
     magnitude: np.ndarray
+    alternatives: tuple[tuple[str, ...], ...]  # per sample
 
 
 class Judge:
@@ -68,10 +72,28 @@ class Judge:
         self.cal = cal
         self.s = cal.settings
         ref = cal.reference
-        n_d = len(DETECTION_CHANNELS)
-        shares = signatures.FrictionShares(ref.theta_bar[n_d:], ref.friction_exponent)
-        self.physics = signatures.physics_signatures(well, shares)
-        self.paper = signatures.paper_signatures(well.n_annulus)
+        self.layout = layout = cal.sensor_layout
+        n_d = len(layout.detection_channels)
+        # Segment shares of the H0 friction (one stretch, share 1, without annulus sensors).
+        segments = ref.theta_bar[n_d:] if well.n_annulus else (1.0,)
+        shares = signatures.FrictionShares(segments, ref.friction_exponent)
+        # Each friction part's share of its group's H0 friction at the calibration flow, as the
+        # observer weighs them (nominal θ times its characteristic; 1 for a part measured alone).
+        theta0 = nominal_theta(well).vector()[1:4]
+        chars = (cal.friction.drillstring, cal.friction.bit, cal.friction.annulus)
+        at_q_bar = [float(t * c.value(ref.q_bar)) for t, c in zip(theta0, chars, strict=True)]
+        self.part_shares = identifiability.part_shares(layout, at_q_bar)
+        self.part_channel = {j: g for g, group in enumerate(layout.friction_groups) for j in group}
+        self.physics = identifiability.project(
+            signatures.physics_signatures(well, shares), layout, self.part_shares
+        )
+        self.paper = identifiability.project(
+            signatures.paper_signatures(well.n_annulus), layout, self.part_shares
+        )
+        self.confusable = {
+            "physics": identifiability.confusable(self.physics),
+            "paper": identifiability.confusable(self.paper),
+        }
         self.n_d = n_d
         self.l_d = linalg.cholesky(linalg.inv(cal.t_detection.S), lower=True)
         self.step_d = _step_response(cal.whitening_detection, n_d)
@@ -86,7 +108,7 @@ class Judge:
         self._every = max(1, round(ISOLATION_PERIOD_S / cal.sample_period_s))
         self.floors = floors
         self._age = -1
-        self._last = ("", 0)
+        self._last: tuple[str, int, tuple[str, ...]] = ("", 0, ())
 
     @property
     def tail_length(self) -> int:
@@ -106,7 +128,7 @@ class Judge:
     def _limits(self) -> float | np.ndarray:
         h = self.cal.thresholds
         if self.s.detector == "univariate":
-            return np.array([h[f"det_uni_{c}"] for c in DETECTION_CHANNELS])
+            return np.array([h[f"det_uni_{c}"] for c in self.layout.detection_channels])
         return h[self.detection_name]
 
     def detector_alarm(self, stats: dict[str, np.ndarray]) -> np.ndarray:
@@ -165,20 +187,22 @@ class Judge:
                 t = self.cal.t_detection
                 choice = isolation.isolate_likelihood(w_win, t.mu, self.l_d, t.nu, profile, candidates)
             located = self._locate(choice.incident, at_k, lengths, residual, whitened, noise[n_d:])
-            self._last = (choice.incident, located)
+            open_types = self.confusable[self.s.signature_set][choice.incident]
+            alternatives = tuple(t for t in choice.ranked if t in open_types)
+            self._last = (choice.incident, located, alternatives)
             self._age = 0
         self._age += 1
-        kind, position = self._last
+        kind, position, alternatives = self._last
         change = mean_change * noise[:n_d]
         magnitude = self._magnitude(kind, change, q_p)
         if not self.floors.reached(kind, magnitude, q_p, self._bit_rise_bar(change, q_p)):
             return NO_ALARM
-        return Decision(True, kind, position, magnitude)
+        return Decision(True, kind, position, magnitude, alternatives)
 
     def _candidates(self, q_p: float, noise: np.ndarray) -> list[isolation.Candidate]:
         ref = self.cal.reference
         phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
-        to_residual = np.array([phi, phi, phi, q_p / ref.q_bar]) / noise
+        to_residual = np.array([phi] * self.layout.flow_channel + [q_p / ref.q_bar]) / noise
         out = []
         for kind, rows in self._signatures().detection.items():
             for r, d in enumerate(rows):
@@ -195,8 +219,9 @@ class Judge:
         whitened: np.ndarray,
         noise: np.ndarray,
     ) -> int:
-        """Position 1..N when the localization GLRT exceeds its threshold (eq. 20-22), else 0."""
-        if kind not in LOCALIZED_TYPES:
+        """Position 1..N when the localization GLRT exceeds its threshold (eq. 20-22), else 0 (always
+        0 for a layout without segments)."""
+        if kind not in LOCALIZED_TYPES or not self.layout.has_positions:
             return 0
         name = self.localization_name
         m = int(lengths[name])
@@ -220,21 +245,33 @@ class Judge:
     def _signatures(self) -> signatures.Signatures:
         return self.physics if self.s.signature_set == "physics" else self.paper
 
+    def _relative(self, mean_change: np.ndarray, part: int, phi: float) -> float:
+        """Relative change of friction part ``part`` (0 θ_d, 1 θ_b, 2 θ_a) read from its group's channel,
+        as if the whole group change were that part's (Δθ_j/θ_j = (Δκ/κ) / w_j)."""
+        return mean_change[self.part_channel[part]] / phi / self.part_shares[part]
+
+    def _part_theta_bar(self, part: int) -> float:
+        """H0 friction of a part (bar at 1000 L/min): its share of its group's H0 value."""
+        return self.part_shares[part] * self.cal.reference.theta_bar[self.part_channel[part]]
+
     def _bit_rise_bar(self, mean_change: np.ndarray, q_p: float) -> float:
         """Extra bit pressure loss at q_p that the θ_b change means (bar)."""
         ref = self.cal.reference
-        relative_b = mean_change[1] / (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
-        return float(relative_b * ref.theta_bar[1] * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent)
+        relative_b = self._relative(mean_change, 1, (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent)
+        return float(
+            relative_b * self._part_theta_bar(1) * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent
+        )
 
     def _magnitude(self, kind: str, mean_change: np.ndarray, q_p: float) -> float:
         """Per-sample size in the event's unit (L/min, plugged area fraction, bar)."""
         ref = self.cal.reference
         phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
+        flow = self.layout.flow_channel
         if kind == "lost_circulation":
-            return float(-mean_change[FLOW_CHANNEL] * ref.q_bar)
+            return float(-mean_change[flow] * ref.q_bar)
         if kind == "gas_influx":
-            return float(mean_change[FLOW_CHANNEL] * ref.q_bar)
-        relative_b = mean_change[1] / phi
+            return float(mean_change[flow] * ref.q_bar)
+        relative_b = self._relative(mean_change, 1, phi)
         if kind == "washout":
             # The bit passes q_p minus the leak, and θ_b ∝ q_bit² reads the bit flow: q_bit = q_p·sqrt(1+ρ_b).
             return float(q_p * (1.0 - np.sqrt(max(1.0 + relative_b, 0.0))))
@@ -242,8 +279,9 @@ class Judge:
             # θ_b ∝ 1/A²: the open area fell to A·(1+ρ_b)^(-1/2); report the plugged fraction.
             return float(1.0 - 1.0 / np.sqrt(max(1.0 + relative_b, 1e-9)))
         # pack-off: the extra annulus pressure loss at the current flow, in bar.
-        theta_a = ref.theta_bar[2]
-        return float(mean_change[2] / phi * theta_a * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent)
+        theta_a = self._part_theta_bar(2)
+        relative_a = self._relative(mean_change, 2, phi)
+        return float(relative_a * theta_a * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent)
 
 
 def decide_samples(
@@ -259,6 +297,7 @@ def decide_samples(
     kinds = np.full(n, "", dtype=object)
     where = np.zeros(n, dtype=int)
     magnitude = np.full(n, np.nan)
+    alternatives: list[tuple[str, ...]] = [()] * n
     tail = judge.tail_length
     for k in range(n):
         if not alarmed[k]:  # what decide() would conclude at once; skip building its inputs
@@ -277,7 +316,8 @@ def decide_samples(
             fe.valid[k],
         )
         alarm[k], kinds[k], where[k], magnitude[k] = d.alarm, d.incident, d.position, d.magnitude
-    return DecisionTrace(alarm, kinds, where, magnitude)
+        alternatives[k] = d.alternatives
+    return DecisionTrace(alarm, kinds, where, magnitude, tuple(alternatives))
 
 
 def _step_response(white: WhiteningFilter, p: int) -> np.ndarray:

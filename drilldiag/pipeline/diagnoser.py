@@ -28,9 +28,9 @@ from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.estimation.observer import ObserverSettings
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
-from drilldiag.pipeline.calibration import Calibration, calibrate_windows, with_run_settings
+from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
-from drilldiag.pipeline.front_end import DETECTION_CHANNELS, FrontEndTrace, run_front_end
+from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
 from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -100,11 +100,13 @@ class Diagnoser:
         Diagnoses that share a front end share its ``estimates`` frame (read-only by convention).
         """
         cals = [with_run_settings(cal, settings) for cal, settings in runs]
+        for cal in cals:
+            check_layout(log, cal)
         judges = [Judge(self.well, cal, self.floors) for cal in cals]
-        n_d = len(DETECTION_CHANNELS)
         front: dict[tuple, FrontEndTrace] = {}
         detection: dict[tuple, tuple[dict, dict]] = {}
         for cal in cals:
+            n_d = len(cal.sensor_layout.detection_channels)
             if _models_key(cal) not in front:
                 front[_models_key(cal)] = run_front_end(self.well, log, cal.front_end_models)
             fe = front[_models_key(cal)]
@@ -130,6 +132,7 @@ class Diagnoser:
         for cal in cals:
             key = _localization_key(cal)
             if key not in localization:
+                n_d = len(cal.sensor_layout.detection_channels)
                 fe = front[_models_key(cal)]
                 localization[key] = traces(
                     localization_glrts(cal.t_localization, cal.gauss_localization),
@@ -190,14 +193,17 @@ def _diagnosis(
     floors: ReportingFloors,
 ) -> Diagnosis:
     d = decisions
-    events = build_events(d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules)
+    events = build_events(d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives)
     statistics = pd.DataFrame(
         {
             "g_det_t": stats["det_t"],
             "g_det_gauss": stats["det_gauss"],
             "g_loc_t": stats["loc_t"],
             "g_loc_gauss": stats["loc_gauss"],
-            **{f"g_det_uni_{c}": stats["det_uni"][:, i] for i, c in enumerate(DETECTION_CHANNELS)},
+            **{
+                f"g_det_uni_{c}": stats["det_uni"][:, i]
+                for i, c in enumerate(cal.sensor_layout.detection_channels)
+            },
         }
     )
     return Diagnosis(

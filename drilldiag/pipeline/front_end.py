@@ -1,7 +1,8 @@
 """Stages 1-4 of the diagnosis: from log rows to the residual channels the GLRTs read.
 
 1. the adaptive observer (eq. 5-7) gives Θ_D = [θ̂_d, θ̂_b, θ̂_a, Δq̂] and Θ_I = [θ̂_a,1..θ̂_a,N] (eq. 4),
-   the "raw" channels, in the order of :func:`channel_names`;
+   the "raw" channels, in the order of :func:`channel_names` (a reduced sensor layout has fewer:
+   :class:`~drilldiag.logs.layout.SensorLayout`);
 2. the rig state from the pump flows and the observer's condition (8) (:mod:`.rigstate`);
 3. residuals against the H0 reference that follows the operating point (:mod:`.reference`);
 4. white-filtering fitted on H0, each monitored stretch with a fresh warm start.
@@ -23,31 +24,30 @@ from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
 from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.friction_laws import FrictionModel
 from drilldiag.logs import columns
+from drilldiag.logs.layout import SensorLayout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
 from drilldiag.well import WellConfig
 
-#: Θ_D of eq. 4, the detection channels, in the order of every residual and whitened array.
+#: Θ_D of eq. 4 with the full layout, the detection channels, in the order of every residual array.
 DETECTION_CHANNELS = ("theta_d", "theta_b", "theta_a", "dq_hat")
-#: Index of Δq̂ among the channels (the reference treats it as a flow, the others as friction).
-FLOW_CHANNEL = 3
 
 
-def channel_names(n_annulus: int) -> list[str]:
-    """Θ_D then Θ_I (eq. 4), the order of every residual and whitened array."""
-    return [*DETECTION_CHANNELS, *(f"theta_a{i}" for i in range(1, n_annulus + 1))]
+def channel_names(layout: SensorLayout) -> list[str]:
+    """Θ_D then Θ_I (eq. 4) of the layout, the order of every residual and whitened array."""
+    return [*layout.detection_channels, *layout.localization_channels]
 
 
-def raw_channels(estimates: pd.DataFrame, n_annulus: int) -> np.ndarray:
-    """(n, 4 + N) the channels of every row of the observer's estimates."""
-    return estimates[channel_names(n_annulus)].to_numpy(dtype=float)
+def raw_channels(estimates: pd.DataFrame, layout: SensorLayout) -> np.ndarray:
+    """(n, channels) the channels of every row of the observer's estimates."""
+    return estimates[channel_names(layout)].to_numpy(dtype=float)
 
 
-def raw_row(estimate: Mapping[str, float], n_annulus: int) -> np.ndarray:
-    """(4 + N,) the channels of one observer step."""
-    return np.array([float(estimate[c]) for c in channel_names(n_annulus)])
+def raw_row(estimate: Mapping[str, float], layout: SensorLayout) -> np.ndarray:
+    """(channels,) the channels of one observer step."""
+    return np.array([float(estimate[c]) for c in channel_names(layout)])
 
 
 def observer_ok(adapting: np.ndarray | bool, raw: np.ndarray) -> np.ndarray:
@@ -67,6 +67,7 @@ class FrontEndModels:
     reference_settings: ReferenceSettings
     whitening_detection: WhiteningFilter
     whitening_localization: WhiteningFilter
+    layout: SensorLayout
 
 
 @dataclass(frozen=True)
@@ -88,7 +89,7 @@ def observe(
 ) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, np.ndarray]:
     """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample."""
     estimates = observer.run(log).frame
-    raw = raw_channels(estimates, well.n_annulus)
+    raw = raw_channels(estimates, observer.layout)
     q_p = log.column(columns.PUMP_FLOW)
     ok = observer_ok(estimates["adapting"].to_numpy(dtype=bool), raw)
     state = rigstate.classify(q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW))
@@ -113,10 +114,12 @@ def track(
     return residual, noise
 
 
-def whiten(residual: np.ndarray, detection: WhiteningFilter, localization: WhiteningFilter) -> np.ndarray:
-    """Stage 4: Θ_D and Θ_I residuals whitened, each monitored stretch with a fresh warm start."""
+def whiten(
+    residual: np.ndarray, detection: WhiteningFilter, localization: WhiteningFilter, n_d: int
+) -> np.ndarray:
+    """Stage 4: Θ_D (the first n_d channels) and Θ_I residuals whitened, each monitored stretch with a
+    fresh warm start."""
     segments = true_runs(np.all(np.isfinite(residual), axis=1))
-    n_d = len(DETECTION_CHANNELS)
     return np.hstack(
         [detection.apply(residual[:, :n_d], segments), localization.apply(residual[:, n_d:], segments)]
     )
@@ -124,10 +127,11 @@ def whiten(residual: np.ndarray, detection: WhiteningFilter, localization: White
 
 def run_front_end(well: WellConfig, log: Log, models: FrontEndModels) -> FrontEndTrace:
     """Stages 1-4 over a whole log."""
-    observer = AdaptiveObserver(well, models.observer_settings, models.friction)
+    observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
     estimates, raw, q_p, state = observe(well, log, observer, models.rig)
     residual, noise = track(raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s)
-    whitened = whiten(residual, models.whitening_detection, models.whitening_localization)
+    n_d = len(models.layout.detection_channels)
+    whitened = whiten(residual, models.whitening_detection, models.whitening_localization, n_d)
     valid = np.all(np.isfinite(residual), axis=1)
     return FrontEndTrace(estimates, raw, q_p, state, residual, noise, whitened, valid)
 
@@ -150,7 +154,10 @@ class FrontEndStream:
 
     def __init__(self, well: WellConfig, models: FrontEndModels, sample_period_s: float) -> None:
         self.well, self.dt = well, sample_period_s
-        self._observer = AdaptiveObserver(well, models.observer_settings, models.friction)
+        self._observer = AdaptiveObserver(
+            well, models.observer_settings, models.friction, layout=models.layout
+        )
+        self._layout = models.layout
         self._rig = rigstate.RigStateMachine(models.rig, sample_period_s)
         self._tracker = ReferenceTracker(models.reference, models.reference_settings, sample_period_s)
         self._white_d = models.whitening_detection.stream()
@@ -164,7 +171,7 @@ class FrontEndStream:
             self._observer.reset()
         self._last_t = t
         est = self._observer.step(sample)
-        raw = raw_row(est, self.well.n_annulus)
+        raw = raw_row(est, self._layout)
         q_p = float(sample[columns.PUMP_FLOW])
         ok = bool(observer_ok(est["adapting"], raw))
         state = self._rig.push(q_p, ok, float(sample.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)))
@@ -175,6 +182,6 @@ class FrontEndStream:
             self._white_d.reset()
             self._white_i.reset()
         self._was_valid = valid
-        n_d = len(DETECTION_CHANNELS)
+        n_d = len(self._layout.detection_channels)
         w = np.concatenate([self._white_d.push(x[:n_d]), self._white_i.push(x[n_d:])])
         return FrontEndStep(state, x, w, self._tracker.noise, q_p, valid)

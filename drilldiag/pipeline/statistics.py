@@ -22,7 +22,6 @@ import numpy as np
 from drilldiag.detection import glrt
 from drilldiag.estimation.tdist import MultivariateT
 from drilldiag.masks import true_runs
-from drilldiag.pipeline.front_end import DETECTION_CHANNELS
 
 #: The statistics that read the whitened residuals; the others read the non-whitened ones.
 WHITENED = ("det_t", "loc_t")
@@ -104,7 +103,8 @@ def window_lengths(starts: Mapping[str, np.ndarray | int], k: int) -> dict[str, 
 
 
 class StatisticsStream:
-    """Every statistic one sample at a time: ``push(residual, whitened, valid) -> (g, start)`` per name."""
+    """Every statistic one sample at a time: ``push(residual, whitened, valid) -> (g, start)`` per name;
+    the first ``n_detection`` channels are Θ_D, the rest Θ_I."""
 
     def __init__(
         self,
@@ -113,14 +113,16 @@ class StatisticsStream:
         window_detection: int,
         window_localization: int,
         min_window: int,
+        n_detection: int,
     ) -> None:
+        self._n_d = n_detection
         self._streams = {
             **{name: glrt.GlrtStream(s, window_detection, min_window) for name, s in detection.items()},
             **{name: glrt.GlrtStream(s, window_localization, min_window) for name, s in localization.items()},
         }
 
     def push(self, residual: np.ndarray, whitened: np.ndarray, valid: bool) -> tuple[dict, dict]:
-        n_d = len(DETECTION_CHANNELS)
+        n_d = self._n_d
         g, start = {}, {}
         for name, stream in self._streams.items():
             x = whitened if name in WHITENED else residual

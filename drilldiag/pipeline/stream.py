@@ -64,6 +64,7 @@ class DiagnosisStream:
             s.window_detection,
             s.window_localization,
             s.min_window,
+            len(calibration.sensor_layout.detection_channels),
         )
         tail = self._judge.tail_length
         self._residual: deque[np.ndarray] = deque(maxlen=tail)
@@ -73,6 +74,7 @@ class DiagnosisStream:
         self._kind: list[str] = []
         self._position: list[int] = []
         self._magnitude: list[float] = []
+        self._alternatives: list[tuple[str, ...]] = []
 
     def push(self, sample: Mapping[str, float]) -> StreamStep:
         t = float(sample[columns.TIME])
@@ -92,6 +94,7 @@ class DiagnosisStream:
         self._kind.append(d.incident)
         self._position.append(d.position)
         self._magnitude.append(d.magnitude)
+        self._alternatives.append(d.alternatives)
         # The univariate detector has no single statistic: report the t statistic beside it.
         det = "det_gauss" if self.cal.settings.detector == "gaussian" else "det_t"
         loc = self._judge.localization_name
@@ -109,4 +112,5 @@ class DiagnosisStream:
             np.array(self._position, dtype=int),
             np.array(self._magnitude, dtype=float),
             self.rules,
+            self._alternatives,
         )
