@@ -24,8 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilldiag.detection.signatures import Signatures
-from drilldiag.logs.layout import FRICTION_PARTS, SensorLayout
+from drilldiag.detection.signatures import FrictionShares, Signatures, physics_signatures
+from drilldiag.hydraulics.model import nominal_theta
+from drilldiag.logs.layout import FRICTION_PARTS, SensorLayout, keep_first_sensors
+from drilldiag.well import WellConfig
 from drilldiag.vocabulary import INCIDENT_TYPES
 
 #: Directions whose cosine is at least this are the same direction (exact collinearity up to rounding).
@@ -105,3 +107,38 @@ def identifiability(sig: Signatures, layout: SensorLayout, shares: Sequence[floa
     alone = tuple(t for t in INCIDENT_TYPES if t in detectable(projected) and not mixed[t])
     sets = sorted({tuple(sorted((t, *mixed[t]), key=INCIDENT_TYPES.index)) for t in mixed if mixed[t]})
     return Identifiability(layout.name, layout.detection_channels, alone, tuple(sets), layout.has_positions)
+
+
+#: The layouts the table covers: (p_d, number of annulus pressures), as a rig may have them.
+TABLE_LAYOUTS = ((True, None), (False, None), (True, 1), (False, 1), (True, 0), (False, 0))
+
+
+def table(well: WellConfig) -> tuple[Identifiability, ...]:
+    """The identifiability table for a well (None in TABLE_LAYOUTS: every annulus sensor of the well),
+    with the physics signatures and the well file's nominal friction at REFERENCE_FLOW_LPM (the sets
+    do not depend on the shares' values, only on which are positive)."""
+    rows = []
+    for bit, n in TABLE_LAYOUTS:
+        n = well.n_annulus if n is None else n
+        reduced = keep_first_sensors(well, n)
+        nominal = nominal_theta(reduced)
+        layout = SensorLayout(bit_pressure=bit, n_annulus=n)
+        shares = FrictionShares(nominal.a_segments or (1.0,))
+        sig = physics_signatures(reduced, shares)
+        rows.append(identifiability(sig, layout, part_shares(layout, (nominal.d, nominal.b, nominal.a))))
+    return tuple(rows)
+
+
+def markdown(rows: Sequence[Identifiability]) -> str:
+    """The table as docs/method.md prints it."""
+    lines = [
+        "| layout | Θ_D parameters | types told apart | types it cannot tell apart | positions |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        confused = "; ".join(" / ".join(s) for s in r.confused) or "none"
+        lines.append(
+            f"| {r.layout} | {', '.join(r.parameters)} | {', '.join(r.distinguishable) or 'none'} | "
+            f"{confused} | {'segments 1..N' if r.positions else 'none'} |"
+        )
+    return "\n".join(lines)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -50,6 +50,22 @@ class Log:
     def reference_columns(self) -> tuple[str, ...]:
         """The ``ref_`` columns: ground truth for plots, never read by the diagnosis."""
         return tuple(c for c in self.frame.columns if c.startswith(columns.REFERENCE_PREFIX))
+
+    def reduced(self, layout: SensorLayout) -> Log:
+        """The log with only the downhole channels of ``layout`` (p_d dropped without it, annulus
+        pressures beyond its N dropped): a rig's layout simulated from a flow-loop log, or the channels
+        left when some are known to be faulty. The well must then list only those annulus sensors."""
+        if layout.n_annulus > self.n_annulus or (layout.bit_pressure and not self.bit_pressure):
+            raise ValueError(f"{self.source}: cannot reduce the layout {self.layout.name} to {layout.name}")
+        drop = list(columns.annulus_pressures(self.n_annulus)[layout.n_annulus :])
+        if not layout.bit_pressure and self.bit_pressure:
+            drop.append(columns.BIT_PRESSURE)
+        return replace(
+            self,
+            frame=self.frame.drop(columns=drop),
+            n_annulus=layout.n_annulus,
+            bit_pressure=layout.bit_pressure,
+        )
 
     def slice_time(self, start_s: float, end_s: float) -> Log:
         """Rows with start_s <= t < end_s, segments clipped to them."""

@@ -10,10 +10,12 @@ from drilldiag.vocabulary import format_clock, format_magnitude, type_label
 
 
 def events_table(events: tuple[Event, ...]) -> str:
-    """Plain-text table: type, position, start, duration, magnitude."""
+    """Plain-text table: type, position, start, duration, magnitude (and, when a reduced sensor layout
+    left any, the other types it could not exclude, most likely first)."""
     if not events:
         return "no incident detected"
-    header = ("type", "position", "start", "duration", "magnitude")
+    alternatives = any(e.alternatives for e in events)
+    header = ("type", "position", "start", "duration", "magnitude", *(("or",) if alternatives else ()))
     rows = [
         (
             type_label(e.type),
@@ -21,6 +23,7 @@ def events_table(events: tuple[Event, ...]) -> str:
             format_clock(e.start_s),
             f"{e.duration_s:.0f} s",
             format_magnitude(e.magnitude, e.magnitude_unit),
+            *((", ".join(map(type_label, e.alternatives)) or "-",) if alternatives else ()),
         )
         for e in events
     ]
@@ -40,6 +43,7 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
             "well": calibration.well_name,
             "rig_state": _plain(calibration.rig),
             "reference": _plain(calibration.reference_settings),
+            "sensor_layout": calibration.sensor_layout.to_dict(),
         },
         "thresholds": dict(diagnosis.thresholds),
         "log": log.source,

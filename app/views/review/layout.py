@@ -41,10 +41,18 @@ def position_text(event: Event, segment_bounds_m) -> str:
     return f"{event.position} ({a:g}-{b:g} m from the bit)"
 
 
+def alternatives_text(event: Event) -> str:
+    """The other types the sensor layout could not exclude, most likely first ("" for none)."""
+    return ", ".join(style.event_name(t) for t in event.alternatives)
+
+
 def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | html.P:
     if not events:
         return html.P("No events: the detection statistic stayed below its threshold.", className="hint")
-    header = html.Tr([html.Th(h) for h in ("", "Type", "Position", "Start", "Duration", "Magnitude")])
+    # A reduced sensor layout may leave types it cannot exclude: a column only when some event has them.
+    alternatives = any(e.alternatives for e in events)
+    titles = ("", "Type", "Position", "Start", "Duration", "Magnitude", *(("Or",) if alternatives else ()))
+    header = html.Tr([html.Th(h) for h in titles])
     rows = [
         html.Tr(
             id=ReviewIds.event_row(i),
@@ -58,6 +66,7 @@ def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | ht
                 html.Td(format_clock(e.start_s)),
                 html.Td(f"{e.duration_s:.1f} s"),
                 html.Td(format_magnitude(e.magnitude, e.magnitude_unit)),
+                *((html.Td(alternatives_text(e)),) if alternatives else ()),
             ],
         )
         for i, e in enumerate(events)

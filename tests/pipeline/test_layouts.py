@@ -1,0 +1,103 @@
+"""Reduced sensor layouts end to end on the shared model-(2) loss log: the observer's group estimates
+against the log's known friction, detection, typing and size of the loss per layout, null positions
+without segments, batch equal to stream, and the layout recorded in the JSON."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drilldiag.errors import CalibrationError
+from drilldiag.estimation.observer import AdaptiveObserver
+from drilldiag.hydraulics.model import nominal_theta
+from drilldiag.logs.layout import SensorLayout, keep_first_sensors
+from drilldiag.pipeline.diagnoser import Diagnoser
+from drilldiag.pipeline.report import diagnosis_json
+
+LAYOUTS = {
+    "no_bit_pressure": SensorLayout(bit_pressure=False, n_annulus=4),
+    "pwd": SensorLayout(bit_pressure=False, n_annulus=1),
+    "surface": SensorLayout(bit_pressure=False, n_annulus=0),
+}
+
+
+def _reduced(well, log, name):
+    layout = LAYOUTS[name]
+    return keep_first_sensors(well, layout.n_annulus), log.reduced(layout)
+
+
+@pytest.fixture(scope="module")
+def runs(well, loss_log, loss_case):
+    _, _, settings = loss_case
+    out = {}
+    for name in LAYOUTS:
+        rig_well, log = _reduced(well, loss_log, name)
+        diagnoser = Diagnoser(rig_well, settings)
+        calibration = diagnoser.calibrate(log, (0.0, 600.0))
+        out[name] = (rig_well, log, diagnoser, calibration, diagnoser.run(log, calibration))
+    return out
+
+
+@pytest.mark.parametrize(
+    ("name", "group", "parts"), [("no_bit_pressure", "theta_db", "db"), ("surface", "theta_dba", "dba")]
+)
+def test_a_group_estimate_is_the_sum_of_its_parts_friction(well, loss_log, name, group, parts):
+    """The log is simulated with the nominal friction: the group converges to Σ θ_j (bar at 1000 L/min)."""
+    rig_well, log = _reduced(well, loss_log, name)
+    frame = AdaptiveObserver(rig_well, layout=log.layout).run(log).frame
+    theta = nominal_theta(well)
+    expected = sum({"d": theta.d, "b": theta.b, "a": theta.a}[p] for p in parts)
+    steady = frame[(frame.time_s > 100) & (frame.time_s < 600)][group]
+    assert steady.mean() == pytest.approx(expected, rel=0.02)
+    # The members read κ θ⁰_j: in the rig well's physics split, whatever the data say of it.
+    split = nominal_theta(rig_well)
+    share_d = split.d / sum({"d": split.d, "b": split.b, "a": split.a}[p] for p in parts)
+    after = frame.time_s > 100
+    np.testing.assert_allclose(frame["theta_d"][after] / frame[group][after], share_d, rtol=1e-9)
+
+
+@pytest.mark.parametrize("name", list(LAYOUTS))
+def test_the_loss_is_detected_typed_and_sized_in_every_layout(runs, loss_case, name):
+    start, size, _ = loss_case
+    *_, diagnosis = runs[name]
+    losses = [e for e in diagnosis.events if e.type == "lost_circulation"]
+    assert len(losses) == 1
+    (loss,) = losses
+    assert start - 5 <= loss.start_s <= start + 30
+    assert loss.magnitude == pytest.approx(size, rel=0.1)
+    assert loss.alternatives == ()  # a loss is told apart in every layout
+    if not LAYOUTS[name].has_positions:
+        assert all(e.position is None for e in diagnosis.events)
+        assert not np.any(diagnosis.position)
+
+
+@pytest.mark.parametrize("name", ["pwd", "surface"])
+def test_batch_equals_stream_in_a_reduced_layout(runs, name):
+    rig_well, log, diagnoser, calibration, diagnosis = runs[name]
+    stream = diagnoser.stream(calibration)
+    frame = log.frame
+    k0 = int(np.searchsorted(log.time_s, 690.0))
+    steps = [stream.push(row) for row in frame.to_dict("records")]
+    alarms = np.array([s.alarm for s in steps])
+    np.testing.assert_array_equal(alarms[k0:], diagnosis.alarm[k0:])
+    assert [e.to_dict() for e in stream.events] == [e.to_dict() for e in diagnosis.events]
+
+
+def test_the_json_records_the_layout(runs):
+    _, log, _, calibration, diagnosis = runs["pwd"]
+    layout = diagnosis_json(diagnosis, calibration, log)["settings"]["sensor_layout"]
+    assert layout == {
+        "name": "pwd",
+        "bit_pressure": False,
+        "n_annulus": 1,
+        "detection_channels": ["theta_db", "theta_a", "dq_hat"],
+        "positions": False,
+    }
+
+
+def test_a_calibration_diagnoses_only_its_own_layout(runs, loss_log):
+    rig_well, _, diagnoser, calibration, _ = runs["no_bit_pressure"]
+    with pytest.raises(
+        CalibrationError, match=r"sensor layout is full .* calibration was made on no_bit_pressure"
+    ):
+        diagnoser.run(loss_log, calibration)
