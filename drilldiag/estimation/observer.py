@@ -344,7 +344,10 @@ class AdaptiveObserver:
         self._free = self._theta if self._groups is None else self._groups.free(self._theta)
         self._initialised = self._initial_theta is not None
         self._init_sums = [0.0] * len(self._free)
+        self._init_counts = [0] * len(self._free)
         self._init_count = 0
+        # Time since each free parameter's last update while its measurement was missing (mud pulse).
+        self._waiting_s = [0.0] * len(self._free)
         self._informative_since = math.nan
         self._seen_stop = False
         self._q_p_slow = math.nan
@@ -432,8 +435,10 @@ class AdaptiveObserver:
     ) -> list[float]:
         s, th = self.settings, self._theta
         q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
-        if not math.isfinite(t + q_p + p_p + q_bpp + p_c + u_c + q_c + p_d + sum(p_a)):
-            # A missing value: hold states and parameters (the log reader bridges short gaps).
+        if not math.isfinite(t + q_p + p_p + q_bpp + p_c + u_c + q_c):
+            # A missing surface value: hold states and parameters (the log reader bridges short gaps).
+            # A missing downhole pressure (mud pulse between values) holds only the parameters that need
+            # it (_adapt).
             return self._output(t, self._x or [math.nan] * 5, self._regressors[0], False)
         q_choke_model = self._choke.flow_lpm(p_c, u_c)  # q_c(p_c, u_c) of eq. 2e, θ_c = 1
         net_choke_side = q_bpp - th[0] * q_choke_model
@@ -526,7 +531,12 @@ class AdaptiveObserver:
 
     def _adapt(self, regressors: list[float], measured: list[float], t: float, dt: float) -> None:
         """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step, on the
-        free parameters (θ itself, or a reduced layout's group scale factors)."""
+        free parameters (θ itself, or a reduced layout's group scale factors).
+
+        A parameter whose measured difference is missing (a mud-pulse pressure between two values) is
+        held, and its next step spans the whole time since its last one: the exact solution over that
+        interval, the same update a log sampled at the pulse rate would give.
+        """
         s = self.settings
         groups = self._groups
         if groups is not None:
@@ -536,15 +546,26 @@ class AdaptiveObserver:
             if self._init_count == 0:
                 self._init_start = t
             self._init_count += 1
-            self._init_sums = [a + b for a, b in zip(self._init_sums, solutions, strict=True)]
-            theta = [v / self._init_count for v in self._init_sums]
+            sums, counts = self._init_sums, self._init_counts
+            for j, sol in enumerate(solutions):
+                if sol == sol:  # not NaN: a measurement
+                    sums[j] += sol
+                    counts[j] += 1
+            theta = [v / c if c else th for v, c, th in zip(sums, counts, self._free, strict=True)]
             self._initialised = t - self._init_start >= s.initial_solve_s - 1e-9
         elif math.isfinite(dt):
-            rate, exp = -dt / s.parameter_time_s, math.exp
-            theta = [
-                th + (1.0 - exp(rate * lam * lam / (lam * lam + eps))) * (sol - th)
-                for th, lam, eps, sol in zip(self._free, regressors, self._eps, solutions, strict=True)
-            ]
+            exp, waiting = math.exp, self._waiting_s
+            theta = []
+            for j, (th, lam, eps, sol) in enumerate(
+                zip(self._free, regressors, self._eps, solutions, strict=True)
+            ):
+                if sol != sol:  # NaN: no measurement this sample
+                    waiting[j] += dt
+                    theta.append(th)
+                    continue
+                rate = -(dt + waiting[j]) / s.parameter_time_s
+                waiting[j] = 0.0
+                theta.append(th + (1.0 - exp(rate * lam * lam / (lam * lam + eps))) * (sol - th))
         else:
             return
         lo, hi = s.choke_band

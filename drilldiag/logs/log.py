@@ -19,7 +19,8 @@ class Log:
     ``segments`` are the [start, stop) row ranges of contiguous usable data: a long NaN gap splits the
     log, and later stages restart their filters at each segment's start. ``bridged`` marks rows whose
     values were interpolated across a short gap. ``bit_pressure``: the log has p_d (with ``n_annulus``, its
-    sensor layout, drilldiag.logs.layout). ``notices`` say, in plain words naming file, column and
+    sensor layout, drilldiag.logs.layout). ``pulsed``: downhole channels sent by mud pulse, NaN between
+    their own samples (drilldiag.logs.pulsed). ``notices`` say, in plain words naming file, column and
     rows, every handling the reader applied (resampling, bridged gaps, splits).
     """
 
@@ -31,6 +32,7 @@ class Log:
     bridged: np.ndarray
     notices: tuple[str, ...] = ()
     bit_pressure: bool = True
+    pulsed: tuple[str, ...] = ()
 
     @property
     def layout(self) -> SensorLayout:
@@ -65,6 +67,7 @@ class Log:
             frame=self.frame.drop(columns=drop),
             n_annulus=layout.n_annulus,
             bit_pressure=layout.bit_pressure,
+            pulsed=tuple(c for c in self.pulsed if c not in drop),
         )
 
     def slice_time(self, start_s: float, end_s: float) -> Log:
@@ -81,4 +84,5 @@ class Log:
             bridged=self.bridged[lo:hi],
             notices=self.notices,
             bit_pressure=self.bit_pressure,
+            pulsed=self.pulsed,
         )

@@ -11,7 +11,9 @@ Steps, in order (each rule is in :mod:`drilldiag.logs.validation`, its threshold
 6. physically impossible values are errors; values that cannot be in bar/L/min/% suggest a mapping file;
 7. q_bpp_lpm absent -> 0 (said so);
 8. irregular sampling is resampled onto the median step (said so);
-9. short NaN gaps are bridged and flagged, long ones split the log into segments (said so).
+9. downhole channels sent by mud pulse keep only their own fresh samples (:mod:`.pulsed`, said so);
+10. short NaN gaps of the other channels are bridged and flagged, long ones split the log into segments
+    (said so).
 
 Columns starting with ``ref_`` and any unknown columns ride along untouched, after the canonical ones.
 """
@@ -29,6 +31,7 @@ from drilldiag.errors import LogError
 from drilldiag.logs import columns, units, validation
 from drilldiag.logs.log import Log
 from drilldiag.logs.mapping import Mapping, check_unit, load_mapping
+from drilldiag.logs.pulsed import find_pulsed, keep_fresh
 from drilldiag.logs.tables import RawTable, format_of, read_table
 from drilldiag.well import WellConfig, load_well
 
@@ -79,16 +82,22 @@ def read_log(
 
     period, regular = validation.regular_period(time)
     validation.check_sample_period(period, name)
+    # Mud-pulse channels keep their own samples: never interpolated, never bridged, never splitting.
+    pulsed = find_pulsed(frame, validation.bridge_limit_s(period))
+    sampled = [c for c in measured if c not in pulsed]
     if not regular:
-        frame, notice = validation.resample(frame, measured, period, name)
+        frame, notice = validation.resample(frame, sampled, period, name)
         notices.append(notice)
-    frame, bridged, segments, gap_notices = validation.bridge_and_split(frame, measured[1:], period, name)
+    frame, pulse_notices = keep_fresh(frame, pulsed, name)
+    notices += pulse_notices
+    frame, bridged, segments, gap_notices = validation.bridge_and_split(frame, sampled[1:], period, name)
     return Log(
         frame=frame.reset_index(drop=True),
         source=name,
         n_annulus=well.n_annulus,
         sample_period_s=period,
         bit_pressure=columns.BIT_PRESSURE in frame,
+        pulsed=tuple(pulsed),
         segments=segments,
         bridged=bridged,
         notices=tuple(notices + gap_notices),

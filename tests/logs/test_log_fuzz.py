@@ -42,7 +42,9 @@ def _check(data: bytes, name: str) -> None:
     assert isinstance(log, Log)
     assert np.all(np.diff(log.time_s) > 0)
     for a, b in log.segments:
-        assert np.isfinite(log.frame[list(columns.canonical(4))].iloc[a:b].to_numpy(dtype=float)).all()
+        # p_d is optional: an edit of its header leaves a valid log of the no-p_d layout.
+        present = [c for c in columns.canonical(4) if c in log.frame]
+        assert np.isfinite(log.frame[present].iloc[a:b].to_numpy(dtype=float)).all()
 
 
 @FUZZ
