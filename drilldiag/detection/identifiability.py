@@ -27,8 +27,8 @@ import numpy as np
 from drilldiag.detection.signatures import FrictionShares, Signatures, physics_signatures
 from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.logs.layout import FRICTION_PARTS, SensorLayout, keep_first_sensors
-from drilldiag.well import WellConfig
 from drilldiag.vocabulary import INCIDENT_TYPES
+from drilldiag.well import WellConfig
 
 #: Directions whose cosine is at least this are the same direction (exact collinearity up to rounding).
 COLLINEAR_COSINE = 1.0 - 1e-9

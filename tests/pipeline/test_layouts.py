@@ -73,7 +73,7 @@ def test_the_loss_is_detected_typed_and_sized_in_every_layout(runs, loss_case, n
 
 @pytest.mark.parametrize("name", ["pwd", "surface"])
 def test_batch_equals_stream_in_a_reduced_layout(runs, name):
-    rig_well, log, diagnoser, calibration, diagnosis = runs[name]
+    _, log, diagnoser, calibration, diagnosis = runs[name]
     stream = diagnoser.stream(calibration)
     frame = log.frame
     k0 = int(np.searchsorted(log.time_s, 690.0))
@@ -96,7 +96,7 @@ def test_the_json_records_the_layout(runs):
 
 
 def test_a_calibration_diagnoses_only_its_own_layout(runs, loss_log):
-    rig_well, _, diagnoser, calibration, _ = runs["no_bit_pressure"]
+    _, _, diagnoser, calibration, _ = runs["no_bit_pressure"]
     with pytest.raises(
         CalibrationError, match=r"sensor layout is full .* calibration was made on no_bit_pressure"
     ):
