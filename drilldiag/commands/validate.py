@@ -23,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
     for notice in log.notices:
         print(f"notice: {notice}")
     t = log.time_s
-    canonical = columns.canonical(log.n_annulus)
+    canonical = [c for c in columns.canonical(log.n_annulus) if c in log.frame]
     others = [c for c in log.frame.columns if c not in canonical]
     print(f"{log.source}: usable")
     print(f"  rows      {len(log)} at {log.sample_period_s:g} s ({1 / log.sample_period_s:g} Hz)")
@@ -32,5 +32,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  segments  {len(log.segments)}: {spans}")
     print(f"  bridged   {int(log.bridged.sum())} rows")
     print(f"  channels  {', '.join(canonical)}")
+    print(f"  layout    {log.layout.describe()}")
+    if log.pulsed:
+        print(f"  pulsed    {', '.join(log.pulsed)} (mud pulse: own samples only)")
     print(f"  kept      {', '.join(others) or '(none)'}")
     return 0

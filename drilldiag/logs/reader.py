@@ -51,17 +51,10 @@ def read_log(
     decides the format) is ``name``. ``mapping`` is a :class:`Mapping` or a mapping TOML path. ``well``
     (default: the bundled flow loop) fixes the number of annulus pressure columns.
     """
-    data, name = _load(source, name)
-    if mapping is not None and not isinstance(mapping, Mapping):
-        mapping = load_mapping(mapping)
-    mapping = mapping or Mapping()
     if not isinstance(well, WellConfig):
         well = load_well(well)
-    try:
-        table = read_table(data, name, delimiter=mapping.delimiter, decimal=mapping.decimal)
-    finally:
-        if not isinstance(data, bytes):
-            data.close()
+    table, mapping = _parse(source, mapping, name)
+    name = table.name
     frame, declared, notices = _rename(table, mapping)
     validation.check_columns(list(frame.columns), well.n_annulus, name, well.source)
 
@@ -102,6 +95,42 @@ def read_log(
         bridged=bridged,
         notices=tuple(notices + gap_notices),
     )
+
+
+def read_channels(
+    source: Source, mapping: Mapping | str | Path | None = None, *, name: str | None = None
+) -> tuple[pd.DataFrame, tuple[str, ...]]:
+    """The canonical table of whatever channels a file has, and the reader's notices (``drilldiag convert``).
+
+    Steps 1-2 and 4-5 of :func:`read_log` (parse, map, units, time order when there is a time column);
+    none of the diagnosis requirements (required columns, the well's annulus sensors, a regular grid,
+    gaps). Canonical columns come first in their documented order, every other column after them.
+    """
+    table, mapping = _parse(source, mapping, name)
+    frame, declared, notices = _rename(table, mapping)
+    found = validation.annulus_columns(list(frame.columns))
+    n = max((int(c[3:-4]) for c in found), default=0)
+    canonical = [c for c in columns.canonical(n) if c in frame]
+    notices += _to_internal_units(frame, canonical, declared, table, mapping)
+    if columns.TIME in frame:
+        validation.check_time(frame[columns.TIME].to_numpy(dtype=float), table.name, table.row)
+    return frame[canonical + [c for c in frame.columns if c not in canonical]], tuple(notices)
+
+
+def _parse(
+    source: Source, mapping: Mapping | str | Path | None, name: str | None
+) -> tuple[RawTable, Mapping]:
+    """Step 1: the file's raw table, and the mapping it is read with."""
+    data, name = _load(source, name)
+    if mapping is not None and not isinstance(mapping, Mapping):
+        mapping = load_mapping(mapping)
+    mapping = mapping or Mapping()
+    try:
+        table = read_table(data, name, delimiter=mapping.delimiter, decimal=mapping.decimal)
+    finally:
+        if not isinstance(data, bytes):
+            data.close()
+    return table, mapping
 
 
 def write_log(log: Log | pd.DataFrame, path: str | Path) -> Path:
