@@ -199,13 +199,32 @@ def markdown(layout: str, results: Sequence[CaseResult]) -> str:
 
 
 def main(argv: Sequence[str]) -> int:
-    source = argv[0] if argv else "bundled"
-    wanted = set(argv[1:]) or {layout.name for layout in LAYOUTS}
+    """``[bundled|SPEC] [LAYOUT ...] [--cases NAME,...]``: one line per case as it finishes, then the
+    tables (case by case, so that a long run shows its progress)."""
+    args = list(argv)
+    only = None
+    if "--cases" in args:
+        at = args.index("--cases")
+        only = set(args[at + 1].split(","))
+        del args[at : at + 2]
+    source = args[0] if args else "bundled"
+    wanted = args[1:] or [layout.name for layout in LAYOUTS]
     cases = bundled_cases() if source == "bundled" else spec_cases(source)
+    cases = [c for c in cases if only is None or c.name in only]
     well = load_well()
-    for layout in (layout for layout in LAYOUTS if layout.name in wanted):
-        results = [run_case(case, layout, well) for case in cases]
-        print(markdown(layout.name, results), "\n", flush=True)
+    results: dict[str, list[CaseResult]] = {}
+    for name in wanted:
+        layout = next(layout for layout in LAYOUTS if layout.name == name)
+        for case in cases:
+            r = run_case(case, layout, well)
+            results.setdefault(name, []).append(r)
+            outcomes = [(i.type, o.detected, o.diagnosed_type, listed) for i, o, listed in r.outcomes]
+            print(
+                f"# {name} {case.name}: {outcomes} false={r.false_alarms.false_alarms} {r.error or ''}",
+                flush=True,
+            )
+    for name, rs in results.items():
+        print(markdown(name, rs), "\n", flush=True)
     return 0
 
 

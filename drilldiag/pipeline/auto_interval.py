@@ -53,7 +53,7 @@ def choose_calibration_interval(
     in_segment = np.zeros(len(log), dtype=bool)
     for a, b in log.segments:
         in_segment[a:b] = True
-    needed = samples_needed(settings)
+    needed = samples_needed(settings, dt)
     stretches = true_runs((state == rigstate.CIRCULATING) & in_segment)
     long_enough = [(a, b) for a, b in stretches if b - a >= needed]
     t = log.time_s

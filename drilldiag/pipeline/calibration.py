@@ -39,8 +39,11 @@ from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.statistics import GaussianFit, detection_glrts, localization_glrts, traces
 from drilldiag.well import WellConfig
 
-#: Fewest monitored H0 samples a calibration accepts, besides two localization windows.
-MIN_CALIBRATION_SAMPLES = 1200
+#: Shortest steady circulation a calibration accepts, in seconds (1200 samples at 10 Hz)...
+MIN_CALIBRATION_S = 120.0
+#: ...and never fewer samples than this, whatever the logging rate: the AR(3) whitening, the t law of
+#: up to 4 + N channels and the Weibull tail are fitted on them (at 10 s logging: 2000 s, not 3.3 h).
+MIN_CALIBRATION_SAMPLES = 200
 #: e in the residual scaling (q_p/q̄)^e (reference.py): the friction characteristics (Darcy turbulent,
 #: orifice) are close to q², so transmitter noise divided by f(q) scales with about the second power.
 NOISE_FRICTION_EXPONENT = 2.0
@@ -117,10 +120,12 @@ def check_calibration_interval(log: Log, interval: Sequence[float]) -> tuple[flo
     return start_s, end_s
 
 
-def samples_needed(settings: DiagnoserSettings) -> int:
-    """Fewest samples of steady circulation a calibration accepts: MIN_CALIBRATION_SAMPLES, and two
-    localization windows."""
-    return max(MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization)
+def samples_needed(settings: DiagnoserSettings, sample_period_s: float = 0.1) -> int:
+    """Fewest samples of steady circulation a calibration accepts at this logging rate: MIN_CALIBRATION_S
+    of data, at least MIN_CALIBRATION_SAMPLES, and two localization windows (N_I is in samples)."""
+    return max(
+        round(MIN_CALIBRATION_S / sample_period_s), MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization
+    )
 
 
 def check_windows_fit(log: Log, interval: Sequence[float], windows: dict[str, int]) -> None:
@@ -168,7 +173,7 @@ def calibrate_windows(
     )
     in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
     n_h0 = int(in_h0.sum())
-    needed = samples_needed(settings)
+    needed = samples_needed(settings, head.sample_period_s)
     if n_h0 < needed:
         raise CalibrationError(
             f"{log.source}: calibration interval {start_s:g}:{end_s:g} s holds {n_h0} samples of steady "
