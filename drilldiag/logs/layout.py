@@ -137,9 +137,9 @@ def check_annulus(found: list[str], n_annulus: int, file: str, well_source: str)
     if sorted(found) != sorted(expected):
         listed = ", ".join(expected) if expected else "none (annulus_sensors is empty)"
         raise LogError(
-            f"{file}: the log's annulus pressure columns ({', '.join(found) or 'none'}) disagree with the "
-            f"annulus sensors of the well configuration {well_source} ({n_annulus}: {listed}); the well "
-            "file's [annulus_sensors] must list exactly the sensors the log has, 1 nearest the bit"
+            f"{file}: the log has {len(found)} annulus pressure column(s) ({', '.join(found) or 'none'}) "
+            f"but the well configuration {well_source} has {n_annulus} annulus sensors ({listed}); the "
+            "well file's [annulus_sensors] must list exactly the sensors the log has, p_a1 nearest the bit"
         )
 
 

@@ -87,7 +87,7 @@ def test_annulus_columns_that_disagree_with_the_well_name_both(tmp_log, log_fram
         read_log(tmp_log(log_frame(50)), well=well)
     message = str(err.value)
     assert "p_a1_bar, p_a2_bar, p_a3_bar, p_a4_bar" in message
-    assert "(1: p_a1_bar)" in message and "annulus_sensors" in message
+    assert "has 1 annulus sensors (p_a1_bar)" in message and "annulus_sensors" in message
 
 
 def test_annulus_columns_with_a_well_without_sensors_say_none(tmp_log, log_frame):
@@ -98,7 +98,7 @@ def test_annulus_columns_with_a_well_without_sensors_say_none(tmp_log, log_frame
 
 def test_a_log_without_annulus_columns_for_a_well_with_sensors_is_refused(tmp_log, log_frame):
     frame = log_frame(50).drop(columns=list(columns.annulus_pressures(4)))
-    with pytest.raises(LogError, match=r"annulus pressure columns \(none\) disagree"):
+    with pytest.raises(LogError, match=r"0 annulus pressure column\(s\) \(none\) but .* 4 annulus"):
         read_log(tmp_log(frame))
 
 
