@@ -27,6 +27,7 @@ SUBCOMMANDS = {
     "review": "the incident review log: list recorded events, label them (confirmed, false alarm, unsure)",
     "report": "diagnose a log and write a self-contained HTML report (opens offline, prints to PDF)",
     "monitor": "diagnose a log as it grows (--follow, like tail -f) and report every change of an event",
+    "convert": "write the canonical table of whatever channels a log file has (.csv or .parquet)",
 }
 
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 
 from drilldiag.logs import columns
+from drilldiag.logs.layout import SensorLayout
 
 
 @dataclass(frozen=True)
@@ -17,7 +18,9 @@ class Log:
     ``frame`` holds the canonical columns first, then every ``ref_`` and unknown column untouched.
     ``segments`` are the [start, stop) row ranges of contiguous usable data: a long NaN gap splits the
     log, and later stages restart their filters at each segment's start. ``bridged`` marks rows whose
-    values were interpolated across a short gap. ``notices`` say, in plain words naming file, column and
+    values were interpolated across a short gap. ``bit_pressure``: the log has p_d (with ``n_annulus``, its
+    sensor layout, drilldiag.logs.layout). ``pulsed``: downhole channels sent by mud pulse, NaN between
+    their own samples (drilldiag.logs.pulsed). ``notices`` say, in plain words naming file, column and
     rows, every handling the reader applied (resampling, bridged gaps, splits).
     """
 
@@ -28,6 +31,13 @@ class Log:
     segments: tuple[tuple[int, int], ...]
     bridged: np.ndarray
     notices: tuple[str, ...] = ()
+    bit_pressure: bool = True
+    pulsed: tuple[str, ...] = ()
+
+    @property
+    def layout(self) -> SensorLayout:
+        """The sensor layout of the log's channels."""
+        return SensorLayout(bit_pressure=self.bit_pressure, n_annulus=self.n_annulus)
 
     @property
     def time_s(self) -> np.ndarray:
@@ -43,6 +53,23 @@ class Log:
         """The ``ref_`` columns: ground truth for plots, never read by the diagnosis."""
         return tuple(c for c in self.frame.columns if c.startswith(columns.REFERENCE_PREFIX))
 
+    def reduced(self, layout: SensorLayout) -> Log:
+        """The log with only the downhole channels of ``layout`` (p_d dropped without it, annulus
+        pressures beyond its N dropped): a rig's layout simulated from a flow-loop log, or the channels
+        left when some are known to be faulty. The well must then list only those annulus sensors."""
+        if layout.n_annulus > self.n_annulus or (layout.bit_pressure and not self.bit_pressure):
+            raise ValueError(f"{self.source}: cannot reduce the layout {self.layout.name} to {layout.name}")
+        drop = list(columns.annulus_pressures(self.n_annulus)[layout.n_annulus :])
+        if not layout.bit_pressure and self.bit_pressure:
+            drop.append(columns.BIT_PRESSURE)
+        return replace(
+            self,
+            frame=self.frame.drop(columns=drop),
+            n_annulus=layout.n_annulus,
+            bit_pressure=layout.bit_pressure,
+            pulsed=tuple(c for c in self.pulsed if c not in drop),
+        )
+
     def slice_time(self, start_s: float, end_s: float) -> Log:
         """Rows with start_s <= t < end_s, segments clipped to them."""
         t = self.time_s
@@ -56,4 +83,6 @@ class Log:
             segments=segs,
             bridged=self.bridged[lo:hi],
             notices=self.notices,
+            bit_pressure=self.bit_pressure,
+            pulsed=self.pulsed,
         )

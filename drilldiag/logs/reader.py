@@ -4,13 +4,16 @@ Steps, in order (each rule is in :mod:`drilldiag.logs.validation`, its threshold
 
 1. parse the file by extension (.csv, .parquet, .las, .xml for WITSML 1.4.1) into a raw table;
 2. rename channels with the mapping file, if any (canonical names are also matched case-insensitively);
-3. required columns present, and as many annulus pressures as the well has sensors;
+3. required columns present, and the annulus pressures exactly the well's sensors (p_d and the annulus
+   pressures are optional: the columns present are the log's sensor layout, :mod:`.layout`);
 4. numbers in every measured column (time may be ISO-8601 text), units converted to bar, L/min, %, s;
 5. time strictly increasing (duplicates and backward steps are errors, never dropped);
 6. physically impossible values are errors; values that cannot be in bar/L/min/% suggest a mapping file;
 7. q_bpp_lpm absent -> 0 (said so);
 8. irregular sampling is resampled onto the median step (said so);
-9. short NaN gaps are bridged and flagged, long ones split the log into segments (said so).
+9. downhole channels sent by mud pulse keep only their own fresh samples (:mod:`.pulsed`, said so);
+10. short NaN gaps of the other channels are bridged and flagged, long ones split the log into segments
+    (said so).
 
 Columns starting with ``ref_`` and any unknown columns ride along untouched, after the canonical ones.
 """
@@ -28,6 +31,7 @@ from drilldiag.errors import LogError
 from drilldiag.logs import columns, units, validation
 from drilldiag.logs.log import Log
 from drilldiag.logs.mapping import Mapping, check_unit, load_mapping
+from drilldiag.logs.pulsed import find_pulsed, keep_fresh
 from drilldiag.logs.tables import RawTable, format_of, read_table
 from drilldiag.well import WellConfig, load_well
 
@@ -50,19 +54,10 @@ def read_log(
     source is a CSV piece of a longer file, its data rows coming after ``row_offset`` others (messages
     then name the rows of the whole file).
     """
-    data, name = _load(source, name)
-    if mapping is not None and not isinstance(mapping, Mapping):
-        mapping = load_mapping(mapping)
-    mapping = mapping or Mapping()
     if not isinstance(well, WellConfig):
         well = load_well(well)
-    try:
-        table = read_table(
-            data, name, delimiter=mapping.delimiter, decimal=mapping.decimal, row_offset=row_offset
-        )
-    finally:
-        if not isinstance(data, bytes):
-            data.close()
+    table, mapping = _parse(source, mapping, name, row_offset)
+    name = table.name
     frame, declared, notices = _rename(table, mapping)
     validation.check_columns(list(frame.columns), well.n_annulus, name, well.source)
 
@@ -78,24 +73,69 @@ def read_log(
         notices.append(
             f"{name}: no {columns.BACKPRESSURE_PUMP_FLOW} column; back-pressure pump flow taken as 0"
         )
-    measured = list(columns.canonical(well.n_annulus))
+    measured = [c for c in columns.canonical(well.n_annulus) if c in frame]
     frame = frame[measured + [c for c in frame.columns if c not in measured]]
 
     period, regular = validation.regular_period(time)
     validation.check_sample_period(period, name)
+    # Mud-pulse channels keep their own samples: never interpolated, never bridged, never splitting.
+    pulsed = find_pulsed(frame, validation.bridge_limit_s(period))
+    sampled = [c for c in measured if c not in pulsed]
     if not regular:
-        frame, notice = validation.resample(frame, measured, period, name)
+        frame, notice = validation.resample(frame, sampled, period, name)
         notices.append(notice)
-    frame, bridged, segments, gap_notices = validation.bridge_and_split(frame, measured[1:], period, name)
+    frame, pulse_notices = keep_fresh(frame, pulsed, name)
+    notices += pulse_notices
+    frame, bridged, segments, gap_notices = validation.bridge_and_split(frame, sampled[1:], period, name)
     return Log(
         frame=frame.reset_index(drop=True),
         source=name,
         n_annulus=well.n_annulus,
         sample_period_s=period,
+        bit_pressure=columns.BIT_PRESSURE in frame,
+        pulsed=tuple(pulsed),
         segments=segments,
         bridged=bridged,
         notices=tuple(notices + gap_notices),
     )
+
+
+def read_channels(
+    source: Source, mapping: Mapping | str | Path | None = None, *, name: str | None = None
+) -> tuple[pd.DataFrame, tuple[str, ...]]:
+    """The canonical table of whatever channels a file has, and the reader's notices (``drilldiag convert``).
+
+    Steps 1-2 and 4-5 of :func:`read_log` (parse, map, units, time order when there is a time column);
+    none of the diagnosis requirements (required columns, the well's annulus sensors, a regular grid,
+    gaps). Canonical columns come first in their documented order, every other column after them.
+    """
+    table, mapping = _parse(source, mapping, name)
+    frame, declared, notices = _rename(table, mapping)
+    found = validation.annulus_columns(list(frame.columns))
+    n = max((int(c[3:-4]) for c in found), default=0)
+    canonical = [c for c in columns.canonical(n) if c in frame]
+    notices += _to_internal_units(frame, canonical, declared, table, mapping)
+    if columns.TIME in frame:
+        validation.check_time(frame[columns.TIME].to_numpy(dtype=float), table.name, table.row)
+    return frame[canonical + [c for c in frame.columns if c not in canonical]], tuple(notices)
+
+
+def _parse(
+    source: Source, mapping: Mapping | str | Path | None, name: str | None, row_offset: int = 0
+) -> tuple[RawTable, Mapping]:
+    """Step 1: the file's raw table, and the mapping it is read with (``row_offset``: see read_log)."""
+    data, name = _load(source, name)
+    if mapping is not None and not isinstance(mapping, Mapping):
+        mapping = load_mapping(mapping)
+    mapping = mapping or Mapping()
+    try:
+        table = read_table(
+            data, name, delimiter=mapping.delimiter, decimal=mapping.decimal, row_offset=row_offset
+        )
+    finally:
+        if not isinstance(data, bytes):
+            data.close()
+    return table, mapping
 
 
 def write_log(log: Log | pd.DataFrame, path: str | Path) -> Path:

@@ -23,12 +23,12 @@ from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
 from drilldiag.estimation.tdist import MultivariateT, fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.friction_laws import FrictionModel
+from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.front_end import (
     DETECTION_CHANNELS,
-    FLOW_CHANNEL,
     FrontEndModels,
     observe,
     track,
@@ -42,8 +42,11 @@ from drilldiag.pipeline.statistics import GaussianFit, detection_glrts, localiza
 from drilldiag.sensors import ChannelNoise, measure_noise
 from drilldiag.well import WellConfig
 
-#: Fewest monitored H0 samples a calibration accepts, besides two localization windows.
-MIN_CALIBRATION_SAMPLES = 1200
+#: Shortest steady circulation a calibration accepts, in seconds (1200 samples at 10 Hz)...
+MIN_CALIBRATION_S = 120.0
+#: ...and never fewer samples than this, whatever the logging rate: the AR(3) whitening, the t law of
+#: up to 4 + N channels and the Weibull tail are fitted on them (at 10 s logging: 2000 s, not 3.3 h).
+MIN_CALIBRATION_SAMPLES = 200
 #: e in the residual scaling (q_p/q̄)^e (reference.py): the friction characteristics (Darcy turbulent,
 #: orifice) are close to q², so transmitter noise divided by f(q) scales with about the second power.
 NOISE_FRICTION_EXPONENT = 2.0
@@ -60,7 +63,8 @@ class Calibration:
     ``h0_band``: mean and standard deviation under H0 of every estimate column (the one owner of that
     band: the dashboard draws it from here). ``sensor_noise``: each channel's noise on the interval, which
     the sensor validation's tolerances are built from (empty in a calibration saved before it existed:
-    then no channel is validated).
+    then no channel is validated). ``layout``: the sensor layout calibrated (None in files
+    written before layouts: the full layout).
     """
 
     settings: DiagnoserSettings
@@ -85,6 +89,12 @@ class Calibration:
     reference_settings: ReferenceSettings = field(default_factory=ReferenceSettings)
     observer_settings: ObserverSettings = field(default_factory=ObserverSettings)
     sensor_noise: dict[str, ChannelNoise] = field(default_factory=dict)
+    layout: SensorLayout | None = None
+
+    @property
+    def sensor_layout(self) -> SensorLayout:
+        """The layout calibrated (the full one for a calibration saved before layouts existed)."""
+        return self.layout or full_layout(self.reference.n_channels - len(DETECTION_CHANNELS))
 
     @property
     def front_end_models(self) -> FrontEndModels:
@@ -97,6 +107,7 @@ class Calibration:
             self.reference_settings,
             self.whitening_detection,
             self.whitening_localization,
+            self.sensor_layout,
         )
 
 
@@ -115,10 +126,12 @@ def check_calibration_interval(log: Log, interval: Sequence[float]) -> tuple[flo
     return start_s, end_s
 
 
-def samples_needed(settings: DiagnoserSettings) -> int:
-    """Fewest samples of steady circulation a calibration accepts: MIN_CALIBRATION_SAMPLES, and two
-    localization windows."""
-    return max(MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization)
+def samples_needed(settings: DiagnoserSettings, sample_period_s: float = 0.1) -> int:
+    """Fewest samples of steady circulation a calibration accepts at this logging rate: MIN_CALIBRATION_S
+    of data, at least MIN_CALIBRATION_SAMPLES, and two localization windows (N_I is in samples)."""
+    return max(
+        round(MIN_CALIBRATION_S / sample_period_s), MIN_CALIBRATION_SAMPLES, 2 * settings.window_localization
+    )
 
 
 def check_windows_fit(log: Log, interval: Sequence[float], windows: dict[str, int]) -> None:
@@ -160,13 +173,14 @@ def calibrate_windows(
     t = log.time_s
     per_window = [replace(settings, window_detection=int(w)) for w in windows]
     head = log.slice_time(t[0], end_s)
+    layout = log.layout
     friction = fit_friction_model(log, well, start_s, end_s)
     estimates, raw, q_p, state = observe(
-        well, head, AdaptiveObserver(well, observer_settings, friction), rig_settings
+        well, head, AdaptiveObserver(well, observer_settings, friction, layout=layout), rig_settings
     )
     in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
     n_h0 = int(in_h0.sum())
-    needed = samples_needed(settings)
+    needed = samples_needed(settings, head.sample_period_s)
     if n_h0 < needed:
         raise CalibrationError(
             f"{log.source}: calibration interval {start_s:g}:{end_s:g} s holds {n_h0} samples of steady "
@@ -176,18 +190,18 @@ def calibrate_windows(
     reference = fit_reference(
         raw[in_h0],
         q_p[in_h0],
-        FLOW_CHANNEL,
+        layout.flow_channel,
         NOISE_FRICTION_EXPONENT,
         head.sample_period_s,
         reference_settings,
     )
     residual, _ = track(raw, q_p, state, reference, reference_settings, head.sample_period_s)
     h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
-    n_d = len(DETECTION_CHANNELS)
+    n_d = len(layout.detection_channels)
     x_d, x_i = residual[:, :n_d], residual[:, n_d:]
     white_d = WhiteningFilter.fit(_longest_run(x_d, h0))
     white_i = WhiteningFilter.fit(_longest_run(x_i, h0))
-    w_d, w_i = np.hsplit(whiten(residual, white_d, white_i), [n_d])
+    w_d, w_i = np.hsplit(whiten(residual, white_d, white_i, n_d), [n_d])
     ok = h0 & np.all(np.isfinite(w_d), axis=1) & np.all(np.isfinite(w_i), axis=1)
     t_d, t_i = fit_multivariate_t(w_d[ok]), fit_multivariate_t(w_i[ok])
     g_d = GaussianFit(x_d[ok].mean(axis=0), np.cov(x_d[ok], rowvar=False))
@@ -197,7 +211,7 @@ def calibrate_windows(
     valid = np.all(np.isfinite(residual), axis=1)
     fs = 1.0 / head.sample_period_s
     loc, _ = traces(localization_glrts(t_i, g_i), w_i, x_i, valid, s.window_localization, s.min_window)
-    loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source)
+    loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source, layout.detection_channels)
     inflation = window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
     band = h0_band(estimates, in_h0)
     notices = stationarity_notices(w_d[ok], settings.window_detection, (start_s, end_s))
@@ -208,7 +222,7 @@ def calibrate_windows(
         det, _ = traces(
             detection, w_d, x_d, valid, window_settings.window_detection, window_settings.min_window
         )
-        fits, hs = fit_thresholds(window_settings, det, h0, fs, log.source)
+        fits, hs = fit_thresholds(window_settings, det, h0, fs, log.source, layout.detection_channels)
         calibrations.append(
             Calibration(
                 settings=window_settings,
@@ -233,9 +247,19 @@ def calibrate_windows(
                 observer_settings=observer_settings,
                 sensor_noise=sensor_noise,
                 notices=notices,
+                layout=layout,
             )
         )
     return tuple(calibrations)
+
+
+def check_layout(log: Log, cal: Calibration) -> None:
+    """A calibration diagnoses only logs of the sensor layout it was fitted on (its channels)."""
+    if log.layout != cal.sensor_layout:
+        raise CalibrationError(
+            f"{log.source}: the log's sensor layout is {log.layout.describe()} but the calibration was made "
+            f"on {cal.sensor_layout.describe()}: calibrate on a log with the same channels"
+        )
 
 
 def with_run_settings(cal: Calibration, settings: DiagnoserSettings) -> Calibration:
@@ -263,10 +287,16 @@ def h0_band(estimates: pd.DataFrame, in_h0: np.ndarray) -> dict[str, tuple[float
 
 
 def fit_thresholds(
-    s: DiagnoserSettings, stats: dict[str, np.ndarray], h0: np.ndarray, fs: float, source: str
+    s: DiagnoserSettings,
+    stats: dict[str, np.ndarray],
+    h0: np.ndarray,
+    fs: float,
+    source: str,
+    channels: Sequence[str],
 ) -> tuple[dict[str, thresholds.WeibullFit], dict[str, float]]:
-    """Weibull fit of each statistic's H0 values (one per channel for the univariate one) and its
-    threshold: Weibull at P_FA (eq. 23-24 corrected) or, for detection, the rate-targeted one."""
+    """Weibull fit of each statistic's H0 values (one per channel for the univariate one, named by
+    ``channels``, the layout's Θ_D) and its threshold: Weibull at P_FA (eq. 23-24 corrected) or, for
+    detection, the rate-targeted one."""
     fits: dict[str, thresholds.WeibullFit] = {}
     hs: dict[str, float] = {}
     for name, g in stats.items():
@@ -274,7 +304,7 @@ def fit_thresholds(
         p_fa = s.p_fa_localization if name.startswith("loc") else s.p_fa_detection
         cols = [values] if values.ndim == 1 else [values[:, c] for c in range(values.shape[1])]
         for c, v in enumerate(cols):
-            key = name if values.ndim == 1 else f"{name}_{DETECTION_CHANNELS[c]}"
+            key = name if values.ndim == 1 else f"{name}_{channels[c]}"
             fits[key] = thresholds.fit_weibull(v)
             if s.threshold_method == "rate" and not name.startswith("loc"):
                 hs[key] = rate_threshold(v, fs, s.target_false_alarms_per_hour, source)

@@ -26,10 +26,17 @@ def event_cells(e: Event) -> tuple[str, ...]:
 
 
 def events_table(events: tuple[Event, ...]) -> str:
-    """Plain-text table: type, position, start, duration, magnitude."""
+    """Plain-text table: type, position, start, duration, magnitude (and, when a reduced sensor layout
+    left any, the other types it could not exclude, most likely first)."""
     if not events:
         return "no incident detected"
-    return text_table(EVENT_COLUMNS, [event_cells(e) for e in events])
+    alternatives = any(e.alternatives for e in events)
+    header = (*EVENT_COLUMNS, *(("or",) if alternatives else ()))
+    rows = [
+        (*event_cells(e), *((", ".join(map(type_label, e.alternatives)) or "-",) if alternatives else ()))
+        for e in events
+    ]
+    return text_table(header, rows)
 
 
 def text_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
@@ -63,6 +70,7 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
             "well": calibration.well_name,
             "rig_state": _plain(calibration.rig),
             "reference": _plain(calibration.reference_settings),
+            "sensor_layout": calibration.sensor_layout.to_dict(),
         },
         "thresholds": dict(diagnosis.thresholds),
         "log": log.source,

@@ -66,6 +66,7 @@ class DiagnosisStream:
             s.window_detection,
             s.window_localization,
             s.min_window,
+            len(calibration.sensor_layout.detection_channels),
         )
         # The statistics each step reports (keys of the calibration's thresholds); the univariate
         # detector has no single statistic: the t statistic is reported beside it.
@@ -79,6 +80,7 @@ class DiagnosisStream:
         self._kind: list[str] = []
         self._position: list[int] = []
         self._magnitude: list[float] = []
+        self._alternatives: list[tuple[str, ...]] = []
 
     def push(self, sample: Mapping[str, float]) -> StreamStep:
         t = float(sample[columns.TIME])
@@ -98,6 +100,7 @@ class DiagnosisStream:
         self._kind.append(d.incident)
         self._position.append(d.position)
         self._magnitude.append(d.magnitude)
+        self._alternatives.append(d.alternatives)
         return StreamStep(
             t,
             fe.state,
@@ -120,4 +123,5 @@ class DiagnosisStream:
             np.array(self._position, dtype=int),
             np.array(self._magnitude, dtype=float),
             self.rules,
+            self._alternatives,
         )

@@ -55,6 +55,11 @@ def diagnosis_remarks(warnings: tuple[str, ...], notes: tuple[str, ...]) -> list
     ]
 
 
+def alternatives_text(event: Event) -> str:
+    """The other types the sensor layout could not exclude, most likely first ("" for none)."""
+    return ", ".join(style.event_name(t) for t in event.alternatives)
+
+
 def events_table(
     events: tuple[Event, ...], segment_bounds_m, reviews: Sequence[EventReview | None] = ()
 ) -> html.Table | html.P:
@@ -62,9 +67,10 @@ def events_table(
     if not events:
         return html.P("No events.", className="hint")
     reviews = list(reviews) or [None] * len(events)
-    header = html.Tr(
-        [html.Th(h) for h in ("", "Type", "Position", "Start", "Duration", "Magnitude", "Label", "Note")]
-    )
+    # A reduced sensor layout may leave types it cannot exclude: a column only when some event has them.
+    alternatives = any(e.alternatives for e in events)
+    titles = ("", "Type", "Position", "Start", "Duration", "Magnitude", *(("Or",) if alternatives else ()))
+    header = html.Tr([html.Th(h) for h in (*titles, "Label", "Note")])
     rows = [
         html.Tr(
             id=ReviewIds.event_row(i),
@@ -78,6 +84,7 @@ def events_table(
                 html.Td(format_clock(e.start_s)),
                 html.Td(f"{e.duration_s:.1f} s"),
                 html.Td(format_magnitude(e.magnitude, e.magnitude_unit)),
+                *((html.Td(alternatives_text(e)),) if alternatives else ()),
                 *review_cells(i, reviews[i]),
             ],
         )

@@ -218,13 +218,8 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
         set_progress(("",))
         diagnosis = engine.result(key).diagnosis
         n = len(diagnosis.events)
-        warnings = (
-            [
-                f"{len(diagnosis.warnings)} warning{'s' * (len(diagnosis.warnings) != 1)} (under the events table)."
-            ]
-            if diagnosis.warnings
-            else []
-        )
+        count = len(diagnosis.warnings)
+        warnings = [f"{count} warning{'s' * (count != 1)} (under the events table)."] if count else []
         faults = len(diagnosis.sensor_faults)
         if faults:
             plural = "s" * (faults != 1)
