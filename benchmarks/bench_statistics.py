@@ -2,7 +2,8 @@
 
 Run: ``.venv/bin/python -m benchmarks bench_statistics``. The "vectorised-log bound" is the time of the
 N(N+1)/2 logarithms per sample that the exact eq. 14 needs, done by np.log1p on a preallocated array
-in the same run: no exact implementation in numpy can beat it by much on one core.
+in the same run: no exact implementation can beat it by much on one core. The compiled kernel
+(numba) runs on the machine's cores (two threads), the bound on one.
 """
 
 from __future__ import annotations
@@ -37,12 +38,16 @@ def main() -> None:
     p, n = 4, 36_000  # one hour at 10 Hz
     x = rng.standard_t(4, size=(n, p))
     mu0, S = np.zeros(p), np.eye(p) + 0.2
+    glrt_t(x[:50], mu0, S, 4.0, 20, 2)  # numba: load (or compile) the cached kernel outside the timing
+    # Best of 3 on a 6-minute slice, scaled to the hour, for the kernel and the bound alike: on a shared
+    # machine one long run mostly measures the neighbours.
+    piece = x[: n // 10]
     for window in (150, 400):
-        t = _seconds(lambda w=window: glrt_t(x, mu0, S, 4.0, w, 10))
+        t = 10 * _seconds(lambda w=window: glrt_t(piece, mu0, S, 4.0, w, 10), repeat=3)
         bound = _log_bound_seconds(window, n)
         print(
             f"t-GLRT exact, p={p}, n={n}, N={window}: {t:.2f} s ({t / n * 1e3:.3f} ms/sample); "
-            f"vectorised-log bound (1 core): {bound:.2f} s"
+            f"vectorised-log bound (1 core): {bound:.2f} s; bound / time = {bound / t:.2f} (goal >= 0.5)"
         )
     stream = GlrtStream(t_statistic(mu0, S, 4.0), 400, 10)
     for row in x[:400]:

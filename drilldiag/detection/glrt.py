@@ -18,21 +18,22 @@ Each is a :class:`Statistic` (``t_statistic``, ``gaussian_statistic``, ``univari
 
 How it is computed. Samples are transformed once, yᵢ = Lᵀ(Θᵢ−μ₀) with L the Cholesky factor of S⁻¹, so
 every quadratic form is a squared norm. Each sample k sees the N most recent rows (zero-padded before
-the start); inside that window suffix sums give every window mean ȳⱼ, and one matrix product of
-augmented vectors gives every dᵢ(μ̂₁ⱼ)/ν at once. The product is formed in tiles of window starts so
-that only about the N(N+1)/2 needed terms (i ≥ j) go through a logarithm. Consecutive samples are
-processed in blocks, shared over a small thread pool (numpy releases the GIL in these kernels).
-Nothing is approximated: the streaming classes run the same kernel on their ring buffer.
+the start); inside that window suffix sums give every window mean ȳⱼ, and the compiled kernel (numba,
+IEEE arithmetic, no fastmath) evaluates exactly the N(N+1)/2 terms ln(1 + |yᵢ − ȳⱼ|²/ν), i ≥ j, that
+eq. 14 needs — the logarithms are the whole cost. Consecutive samples are processed in blocks, shared
+over a small thread pool (the compiled kernels release the GIL). Nothing is approximated: the streaming
+classes run the same kernel on their ring buffer.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import lru_cache
 
+import numba
 import numpy as np
 from scipy import linalg
 
@@ -53,50 +54,87 @@ def _suffix_sums(a: np.ndarray) -> np.ndarray:
     return np.cumsum(a[:, ::-1], axis=1)[:, ::-1]
 
 
-_TILE = 64  # rows j per tile of the t kernel: the wasted i < j corner is at most _TILE²/2 terms
+def _compiled(fn: Callable) -> Callable:
+    """``fn`` compiled by numba, no fastmath (IEEE order kept), GIL released for the thread pool.
+
+    The machine code is cached beside the module, or in the user's cache folder when the install is
+    read-only (numba's own fallback); with no writable place at all it is compiled once per process.
+    """
+    try:
+        return numba.njit(cache=True, nogil=True)(fn)
+    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
+        return numba.njit(nogil=True)(fn)
 
 
-@lru_cache(maxsize=4)
-def _keep_i_ge_j(size: int) -> np.ndarray:
-    return np.triu(np.ones((size, size)))
+@_compiled
+def _t_window_values(w: np.ndarray, nu: float) -> np.ndarray:  # pragma: no cover - compiled
+    """(p+ν)/2 Σᵢ₌ⱼ [ln(1 + |wᵢ|²/ν) − ln(1 + |wᵢ − w̄ⱼ|²/ν)] for every window start j: (B, N).
+
+    Exactly N(N+1)/2 + N logarithms per window. d(μ̂₁) is translation invariant, so the rows are
+    centred on the newest one first: a large step inside the window then costs no accuracy.
+    """
+    b, n_win, p = w.shape
+    out = np.empty((b, n_win))
+    z = np.empty((n_win, p))
+    zbar = np.empty((n_win, p))
+    total = np.empty(p)
+    log_h0 = np.empty(n_win)
+    d_over_nu = np.empty(n_win)
+    for s in range(b):
+        total[:] = 0.0
+        acc = 0.0
+        for m in range(n_win - 1, -1, -1):
+            q = 0.0
+            for c in range(p):
+                v = w[s, m, c]
+                q += v * v
+                z[m, c] = v - w[s, n_win - 1, c]
+                total[c] += z[m, c]
+            acc += math.log1p(q / nu)
+            log_h0[m] = acc
+            for c in range(p):
+                zbar[m, c] = total[c] / (n_win - m)
+        for j in range(n_win):
+            # The distances first, in a loop of their own that the compiler vectorises; then the logs.
+            for i in range(j, n_win):
+                d = 0.0
+                for c in range(p):
+                    e = z[i, c] - zbar[j, c]
+                    d += e * e
+                d_over_nu[i] = d / nu
+            log_h1 = 0.0
+            for i in range(j, n_win):
+                log_h1 += math.log1p(d_over_nu[i])
+            out[s, j] = 0.5 * (p + nu) * (log_h0[j] - log_h1)
+    return out
 
 
 def _t_kernel(nu: float) -> Kernel:
     nu = float(nu)
     if not (np.isfinite(nu) and nu > 0):
         raise DrilldiagError(f"t-GLRT: degrees of freedom nu must be positive and finite, got {nu}")
+    return lambda w: _t_window_values(w, nu)
 
-    def kernel(w: np.ndarray) -> np.ndarray:
-        b, n_win, p = w.shape
-        counts = np.arange(n_win, 0, -1, dtype=float)
-        log_h0 = _suffix_sums(np.log1p(np.einsum("bip,bip->bi", w, w) / nu))
-        # d(μ̂₁) is translation invariant: centre on the newest row to keep the expansion accurate.
-        z = w - w[:, -1:, :]
-        zbar = _suffix_sums(z) / counts[None, :, None]
-        # dᵢⱼ/ν = |zᵢ − z̄ⱼ|²/ν = aⱼ·bᵢ with aⱼ = [−2z̄ⱼ, |z̄ⱼ|², 1]/ν, bᵢ = [zᵢ, 1, |zᵢ|²]: one product.
-        ones = np.ones((b, n_win, 1))
-        a = np.concatenate((-2.0 * zbar, np.einsum("bjp,bjp->bj", zbar, zbar)[:, :, None], ones), axis=2)
-        a /= nu
-        bt = np.concatenate((z, ones, np.einsum("bip,bip->bi", z, z)[:, :, None]), axis=2)
-        bt = np.ascontiguousarray(bt.transpose(0, 2, 1))
-        # Only i ≥ j terms are needed. Tiles of rows j ∈ [j0, j1) against columns i ≥ j0 keep every
-        # logarithm contiguous; the few i < j terms of each tile's corner are zeroed after the log.
-        log_h1 = np.empty((b, n_win))
-        for j0 in range(0, n_win, _TILE):
-            j1 = min(j0 + _TILE, n_win)
-            tile = np.matmul(a[:, j0:j1], bt[:, :, j0:])
-            np.log1p(tile, out=tile)
-            tile[:, :, : j1 - j0] *= _keep_i_ge_j(j1 - j0)
-            log_h1[:, j0:j1] = tile.sum(axis=2)
-        return 0.5 * (p + nu) * (log_h0 - log_h1)
 
-    return kernel
+@_compiled
+def _gaussian_window_values(w: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """|Σᵢ₌ⱼ wᵢ|² / (2(N−j)) for every window start j: (B, N)."""
+    b, n_win, p = w.shape
+    out = np.empty((b, n_win))
+    total = np.empty(p)
+    for s in range(b):
+        total[:] = 0.0
+        for m in range(n_win - 1, -1, -1):
+            q = 0.0
+            for c in range(p):
+                total[c] += w[s, m, c]
+                q += total[c] * total[c]
+            out[s, m] = q / (2.0 * (n_win - m))
+    return out
 
 
 def _gaussian_kernel(w: np.ndarray) -> np.ndarray:
-    sums = _suffix_sums(w)
-    counts = np.arange(w.shape[1], 0, -1, dtype=float)
-    return np.einsum("bjp,bjp->bj", sums, sums) / (2.0 * counts[None, :])
+    return _gaussian_window_values(np.ascontiguousarray(w, dtype=float))
 
 
 def _univariate_kernel(w: np.ndarray) -> np.ndarray:

@@ -83,7 +83,7 @@ CASES = [(1, 1, 0), (2, 8, 0), (3, 12, 3), (4, 10, 9), (5, 25, 2)]
 
 # Tolerance: 1e-9 relative, with an absolute floor of 1e-9·max|g| because g of the t-GLRT crosses
 # zero (it is a difference of two sums of logarithms). Both sides are exact; what differs is the
-# order of summation and the expansion |y−ȳ|² = |y|² − 2y·ȳ + |ȳ|², worth ~1e-13 here.
+# order of summation and the whitening transform, worth ~1e-13 here.
 
 
 def _close(a, b):
@@ -93,10 +93,9 @@ def _close(a, b):
 
 @pytest.fixture(params=[False, True], ids=["one-block", "many-blocks"])
 def blocks(request, monkeypatch):
-    if request.param:  # force block and tile boundaries and the thread pool on small data
+    if request.param:  # force block boundaries and the thread pool on small data
         monkeypatch.setattr(glrt, "_BLOCK_ELEMENTS", 300)
         monkeypatch.setattr(glrt, "_PARALLEL_MIN_WORK", 0)
-        monkeypatch.setattr(glrt, "_TILE", 3)
     return request.param
 
 
@@ -239,8 +238,8 @@ def test_empty_input_gives_empty_output():
 
 
 def test_t_glrt_stays_exact_across_a_large_step():
-    # The kernel expands |zᵢ − z̄ⱼ|²; centring on the newest row keeps that accurate when a step of
-    # hundreds of scale units sits inside the window.
+    # Centring on the newest row keeps |zᵢ − z̄ⱼ|² accurate when a step of hundreds of scale units
+    # sits inside the window.
     x, mu0, S = _case(3, n=60, seed=14)
     x[30:] += 300.0
     g, start = glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, 20, 1)
