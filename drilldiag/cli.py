@@ -24,6 +24,7 @@ SUBCOMMANDS = {
     "evaluate": "Monte Carlo evaluation: detection delay, false alarms, isolation accuracy",
     "app": "serve the dashboard (default http://127.0.0.1:8050)",
     "validate": "read and check a log file: notices, rows, duration, segments, channels",
+    "batch": "diagnose every log of a folder (with its sidecars) on a Dask cluster; summary CSV",
 }
 
 

@@ -39,7 +39,6 @@ def parse_interval(text: str) -> tuple[float, float] | None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    d = DiagnoserSettings()
     parser.add_argument("log", help="log file (.csv, .parquet, .las)")
     parser.add_argument(
         "--calibration",
@@ -51,6 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--well", help="well TOML (default: the bundled flow loop)")
     parser.add_argument("--mapping", help="channel mapping TOML for non-canonical logs")
     parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
+    add_settings_arguments(parser)
+
+
+def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
+    """The Diagnoser's settings as options (shared with ``drilldiag batch``)."""
+    d = DiagnoserSettings()
     parser.add_argument("--window-detection", type=int, default=d.window_detection, metavar="N_D")
     parser.add_argument("--window-localization", type=int, default=d.window_localization, metavar="N_I")
     parser.add_argument("--min-window", type=int, default=d.min_window, metavar="N_TILDE")
