@@ -21,6 +21,7 @@ from drilldiag.evaluation.records import StoredTrial
 from drilldiag.evaluation.report import ReportMeta, write_report
 from drilldiag.evaluation.scenarios import h0_runs, incident_runs, interleave
 from drilldiag.evaluation.spec import load_spec
+from drilldiag.fleet.executor import ClusterChoice, FleetExecutor
 
 #: The cost of the last invocation that executed runs, in the results folder.
 LAST_INVOCATION = "last_invocation.json"
@@ -50,6 +51,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--results", type=Path, help="results folder (default results/evaluation/<spec name>)"
     )
     parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2: both cores)")
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on this Dask cluster (tcp://host:port) instead"
+    )
     parser.add_argument("--report", type=Path, help="markdown report path (default: see above)")
     parser.add_argument("--only", choices=("h0", "incident"), help="run only incident-free or incident logs")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
@@ -67,13 +71,18 @@ def _run_or_reuse(args: argparse.Namespace, runs: list[dict], results: Path, sta
         return runner.finished(runs, results)
     reused = sum(runner.result_path(results, r).exists() for r in runs)
     progress = None if args.quiet else sys.stderr
-    payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
+    if args.scheduler:
+        with FleetExecutor(ClusterChoice(scheduler=args.scheduler)) as executor:
+            payloads = runner.run_all(runs, results, trial.execute, progress=progress, mapper=executor.map)
+    else:
+        payloads = runner.run_all(runs, results, trial.execute, workers=args.workers, progress=progress)
     # What `make evaluate` costs is read from here by later --report-only reports too.
     timing = {
         "executed_runs": len(payloads) - reused,
         "reused_runs": reused,
         "wall_minutes": (time.monotonic() - started) / 60.0,
         "workers": args.workers,
+        "scheduler": args.scheduler,
         "code": _code_version(),
         "finished": time.strftime("%Y-%m-%d %H:%M %Z"),
     }

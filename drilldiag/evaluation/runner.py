@@ -2,7 +2,9 @@
 
 Each finished run writes ``<folder>/runs/<key>.json`` (key = hash of its description, written atomically
 through a temporary file), so an interrupted evaluation picks up where it stopped: runs whose file exists
-are read back instead of redone.
+are read back instead of redone. Runs execute in this process, on a local process pool, or through a
+``mapper`` — the fleet executor's ``map`` (:mod:`drilldiag.fleet.executor`, ``evaluate --scheduler``) —
+whose results come back here to be written, so remote workers need no shared folder.
 """
 
 from __future__ import annotations
@@ -15,12 +17,15 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from drilldiag.evaluation.scenarios import run_key
 
 Executor = Callable[[dict], dict]
+#: map(fn, items) -> (index, fn(item)) pairs as they finish (drilldiag.fleet.executor.FleetExecutor.map).
+Mapper = Callable[[Callable[[Any], Any], Sequence[Any]], Iterator[tuple[int, Any]]]
 #: How often the pool loop looks for finished result files (s).
 POLL_S = 2.0
 
@@ -35,10 +40,15 @@ def _write_atomically(path: Path, payload: dict) -> None:
     tmp.replace(path)
 
 
-def _execute_and_store(execute: Executor, run: dict, path: Path) -> dict:
+def _execute_timed(execute: Executor, run: dict) -> dict:
+    """The stored payload of one run: its key, description, result and compute time."""
     started = time.perf_counter()
     result = execute(run)
-    payload = {"key": run_key(run), "run": run, "result": result, "seconds": time.perf_counter() - started}
+    return {"key": run_key(run), "run": run, "result": result, "seconds": time.perf_counter() - started}
+
+
+def _execute_and_store(execute: Executor, run: dict, path: Path) -> dict:
+    payload = _execute_timed(execute, run)
     _write_atomically(path, payload)
     return payload
 
@@ -124,11 +134,13 @@ def run_all(
     execute: Executor,
     workers: int = 2,
     progress: TextIO | None = sys.stderr,
+    mapper: Mapper | None = None,
 ) -> list[dict]:
     """Execute every run not already stored in ``folder``; return all stored payloads in run order.
 
     ``execute(run) -> dict`` must be a module-level function (it is sent to worker processes). With
-    ``workers=1`` runs execute in this process (for debugging and tests).
+    ``mapper`` the runs go through it (``workers`` is then unused); else with ``workers=1`` they execute
+    in this process (for debugging and tests), with more on a local process pool.
     """
     folder = Path(folder)
     (folder / "runs").mkdir(parents=True, exist_ok=True)
@@ -136,7 +148,11 @@ def run_all(
     todo = [(r, p) for r, p in zip(runs, paths, strict=True) if not p.exists()]
     bar = Progress(len(runs), len(runs) - len(todo), progress)
     bar.show()
-    if workers <= 1:
+    if mapper is not None:
+        for i, payload in mapper(partial(_execute_timed, execute), [r for r, _ in todo]):
+            _write_atomically(todo[i][1], payload)
+            bar.advance()
+    elif workers <= 1:
         for run, path in todo:
             _execute_and_store(execute, run, path)
             bar.advance()
