@@ -23,3 +23,4 @@ class Tab:
     REVIEW = "review"
     TUNING = "tuning"
     SCHEMATIC = "schematic"
+    EVALUATION = "evaluation"

@@ -1,5 +1,5 @@
-"""The page: the data-and-settings panel beside four tabs (Cases, Review, Tuning, Schematic), the stores
-every view reads, and every view's callbacks registered on the app being built.
+"""The page: the data-and-settings panel beside the tabs (Cases, Review, Tuning, Schematic, Evaluation), the
+stores every view reads, and every view's callbacks registered on the app being built.
 
 Only ids and settings live in the browser (the ``run`` store holds a run key and a log id).
 """
@@ -9,6 +9,8 @@ from __future__ import annotations
 from dash import Dash, dcc, html
 
 from ..engine import Engine
+from .evaluation import callbacks as evaluation_callbacks
+from .evaluation.layout import evaluation_view
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
 from .review import callbacks as review_callbacks
@@ -56,6 +58,9 @@ def build_layout(engine: Engine) -> html.Div:
                                     dcc.Tab(
                                         label="Schematic", value=Tab.SCHEMATIC, children=schematic_view()
                                     ),
+                                    dcc.Tab(
+                                        label="Evaluation", value=Tab.EVALUATION, children=evaluation_view()
+                                    ),
                                 ],
                             ),
                         ],
@@ -72,3 +77,4 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     review_callbacks.register(app, engine)
     tuning_callbacks.register(app, engine)
     schematic_callbacks.register(app, engine)
+    evaluation_callbacks.register(app)
