@@ -28,6 +28,7 @@ SUBCOMMANDS = {
     "report": "diagnose a log and write a self-contained HTML report (opens offline, prints to PDF)",
     "monitor": "diagnose a log as it grows (--follow, like tail -f) and report every change of an event",
     "convert": "write the canonical table of whatever channels a log file has (.csv or .parquet)",
+    "batch": "diagnose every log of a folder (with its sidecars) on a Dask cluster; summary CSV",
 }
 
 

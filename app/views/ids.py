@@ -25,3 +25,4 @@ class Tab:
     SCHEMATIC = "schematic"
     HISTORY = "history"
     LIVE = "live"
+    EVALUATION = "evaluation"

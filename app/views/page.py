@@ -1,5 +1,5 @@
-"""The page: the data-and-settings panel beside the tabs (Cases, Review, Tuning, Schematic, Live), the stores
-every view reads, and every view's callbacks registered on the app being built.
+"""The page: the data-and-settings panel beside the tabs (Cases, Review, Tuning, Schematic, History, Live,
+Evaluation), the stores every view reads, and every view's callbacks registered on the app being built.
 
 Only ids and settings live in the browser (the ``run`` store holds a run key and a log id).
 """
@@ -11,6 +11,8 @@ from dash import Dash, dcc, html
 from ..engine import Engine
 from .history import callbacks as history_callbacks
 from .history.layout import history_view
+from .evaluation import callbacks as evaluation_callbacks
+from .evaluation.layout import evaluation_view
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
 from .live import callbacks as live_callbacks
@@ -67,6 +69,9 @@ def build_layout(engine: Engine) -> html.Div:
                                         value=Tab.LIVE,
                                         children=live_view(live_choices(engine, None)),
                                     ),
+                                    dcc.Tab(
+                                        label="Evaluation", value=Tab.EVALUATION, children=evaluation_view()
+                                    ),
                                 ],
                             ),
                         ],
@@ -86,3 +91,4 @@ def register_callbacks(app: Dash, engine: Engine, background_manager) -> None:
     schematic_callbacks.register(app, engine)
     history_callbacks.register(app, engine)
     live_callbacks.register(app, engine)
+    evaluation_callbacks.register(app)
