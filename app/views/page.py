@@ -9,10 +9,10 @@ from __future__ import annotations
 from dash import Dash, dcc, html
 
 from ..engine import Engine
-from .history import callbacks as history_callbacks
-from .history.layout import history_view
 from .evaluation import callbacks as evaluation_callbacks
 from .evaluation.layout import evaluation_view
+from .history import callbacks as history_callbacks
+from .history.layout import history_view
 from .ids import PageIds, Tab
 from .landing.layout import landing_view
 from .live import callbacks as live_callbacks
