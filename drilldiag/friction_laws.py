@@ -95,6 +95,15 @@ class FrictionCharacteristic:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_scalar", _scalar_shape(self))
 
+    def __getstate__(self) -> dict:
+        # The float closure is rebuilt from the constants, so a pickled characteristic (the dashboard's
+        # disk cache keeps each run's Calibration) carries only them.
+        return {k: v for k, v in self.__dict__.items() if k != "_scalar"}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        object.__setattr__(self, "_scalar", _scalar_shape(self))
+
     def value(self, q_lpm: float) -> float:
         """f(q) for one flow in L/min (plain float arithmetic: the observer calls it every sample)."""
         return self._scalar(q_lpm)

@@ -150,3 +150,16 @@ def test_theta_scaling_reads_as_bar_at_reference_flow(well):
     f = log.frame.iloc[-1]
     assert f.p_p_bar - f.p_d_bar + well.G_d_bar == pytest.approx(2.0, abs=1e-6)
     assert f.p_d_bar - f.p_a1_bar == pytest.approx(4.0, abs=1e-6)
+
+
+def test_a_friction_characteristic_pickles_and_computes_the_same_after():
+    import pickle
+
+    from drilldiag.friction_laws import physics_friction_model
+    from drilldiag.well import load_well
+
+    model = physics_friction_model(load_well())
+    again = pickle.loads(pickle.dumps(model))
+    assert again == model
+    for a, b in zip(model.all(), again.all(), strict=True):
+        assert [b.value(q) for q in (300.0, 1000.0, 1700.0)] == [a.value(q) for q in (300.0, 1000.0, 1700.0)]
