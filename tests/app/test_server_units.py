@@ -19,7 +19,7 @@ from drilldiag_app.server.cachedir import private_dir, signing_key
 from drilldiag_app.server.jobs import WatchedDiskcacheManager
 from drilldiag_app.server.limits import DiagnosisSlots, ServerBusyError, ServerLimits
 from drilldiag_app.server.serve import check_exposure, is_loopback
-from drilldiag_app.server.signed_disk import SignedDisk, UnsignedEntryError, private_cache
+from drilldiag_app.server.signed_disk import SignedDisk, UnsignedEntryError, private_cache, signed_disk
 
 from drilldiag.errors import CalibrationError, DrilldiagError
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -100,10 +100,12 @@ def test_a_forged_cache_entry_is_refused_and_never_unpickled(tmp_path):
     with pytest.raises(UnsignedEntryError):
         list(cache.iterkeys())
     assert not marker.exists(), "the forged pickle was loaded"
-    # Signed with another key (another installation's folder) is refused the same way.
+    # Signed with another installation's key (a copied folder) is refused the same way.
     other = private_cache(tmp_path / "other", "results")
     other.set("run:theirs", Planted(marker))
-    (tmp_path / "root" / "signing.key").write_bytes((tmp_path / "other" / "signing.key").read_bytes()[::-1])
+    ours = diskcache.Cache(other.directory, disk=signed_disk(signing_key(tmp_path / "root")))
+    with pytest.raises(UnsignedEntryError):
+        ours.get("run:theirs")
     assert not marker.exists()
 
 
