@@ -42,7 +42,8 @@ MIN_TRACE_POINTS = 200
 POINT_BUDGET = 600_000
 #: Events drawn; the events table lists every event, and says when the figures stop.
 MAX_EVENT_FIGURES = 40
-#: Traces in a report figure, an upper bound used to share the point budget before the figures exist.
+#: Traces of one event's figures, at most (about 15 estimates, 8 statistics and thresholds, legend
+#: entries): shares the point budget before the figures exist.
 TRACES_PER_EVENT = 30
 
 
