@@ -38,14 +38,15 @@ class Review:
 
 
 def reviews_from_dicts(reviews: Iterable[dict] | None, n_events: int) -> tuple[Review, ...]:
-    """Reviews given as {"event": index, "label", "note", "by", "at"} (``inherited`` optional); an index
+    """Reviews as the review log gives them (``Engine.reviews_for``): {"event_index", "label", "note", "by",
+    "at"} (``inherited`` optional); an index
     outside the events or a missing label is an error naming the review, not a silently dropped verdict."""
     out = []
     for i, r in enumerate(reviews or ()):
-        event, label = r.get("event"), r.get("label")
+        event, label = r.get("event_index"), r.get("label")
         if not isinstance(event, int) or isinstance(event, bool) or not 0 <= event < n_events:
             raise DrilldiagError(
-                f"review {i}: 'event' must be an event index 0..{n_events - 1}, got {event!r}"
+                f"review {i}: 'event_index' must be an event index 0..{n_events - 1}, got {event!r}"
             )
         if not isinstance(label, str) or not label:
             raise DrilldiagError(f"review {i} (event {event}): 'label' must be a word, got {label!r}")

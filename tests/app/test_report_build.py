@@ -93,9 +93,15 @@ def test_every_event_is_listed_with_the_cli_texts_and_not_reviewed(two_hours):
 def test_reviews_show_their_label_note_author_and_time():
     frame = _many_losses(3000.0, every_s=600.0, lasting_s=120.0)
     reviews = [
-        {"event": 0, "label": "false_alarm", "note": "pump test", "by": "kari", "at": "2026-12-18 04:00"},
         {
-            "event": 0,
+            "event_index": 0,
+            "label": "false_alarm",
+            "note": "pump test",
+            "by": "kari",
+            "at": "2026-12-18 04:00",
+        },
+        {
+            "event_index": 0,
             "label": "confirmed",
             "note": "losses <seen> on the shakers",
             "by": "ola",
@@ -108,10 +114,10 @@ def test_reviews_show_their_label_note_author_and_time():
     assert "confirmed by ola at 05:00: losses &lt;seen&gt; on the shakers" in page, "the latest review shows"
     assert "pump test" not in page
     assert page.count(NOT_REVIEWED) == 2 * (len(inp.diagnosis.events) - 1)  # events table + event page
-    with pytest.raises(DrilldiagError, match="review 0: 'event' must be an event index"):
-        reviews_from_dicts([{"event": 99, "label": "confirmed"}], 3)
+    with pytest.raises(DrilldiagError, match="review 0: 'event_index' must be an event index"):
+        reviews_from_dicts([{"event_index": 99, "label": "confirmed"}], 3)
     with pytest.raises(DrilldiagError, match="'label' must be a word"):
-        reviews_from_dicts([{"event": 0}], 3)
+        reviews_from_dicts([{"event_index": 0}], 3)
 
 
 def test_text_from_the_log_is_escaped_and_the_calibration_is_shown():

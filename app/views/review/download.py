@@ -1,6 +1,5 @@
 """The review view's "Download report" button: the run on show as one self-contained HTML file
-(app/report/, built through the engine). Reviews are not wired yet: every event reads "not reviewed"
-until the review log hands them to ``engine.report``."""
+(app/report/, built through the engine), with the reviews the review log holds for that run."""
 
 from __future__ import annotations
 
@@ -43,7 +42,7 @@ def register(app: Dash, engine: Engine) -> None:
         if not run_data:
             return {"file": no_update, "status": "Run a diagnosis first: the report is of the run on show."}
         try:
-            name, page = engine.report(run_data["key"])
+            name, page = engine.report(run_data["key"], engine.reviews_for(run_data["key"]))
         except Exception as exc:  # shown in plain words, never as a traceback
             return {"file": no_update, "status": plain_error(exc)}
         return {"file": dcc.send_string(page, name, type="text/html"), "status": f"Report saved as {name}."}
