@@ -473,8 +473,8 @@ class Engine:
 
     # -- the shareable report (app/report/) ------------------------------------------------------------
     def report(self, key: str, reviews: list[dict] | None = None) -> tuple[str, str]:
-        """(file name, HTML) of a run's self-contained report; ``reviews`` as app.report.reviews_from_dicts
-        takes them ({"event_index", "label", "note", "by", "at"}, as :meth:`reviews_for` gives them), none: every event "not reviewed"."""
+        """(file name, HTML) of a run's self-contained report; ``reviews`` as :meth:`reviews_for` gives
+        them ({"event_index", "label", "note", "by", "at"}), none: every event "not reviewed"."""
         # Imported here: the report reuses the views' pure helpers, and the views import this module.
         from .report import ReportInput, build_report, content_sha256, reviews_from_dicts
 
