@@ -24,11 +24,18 @@ def test_label_an_event_then_find_it_in_history(
     dash_duo.wait_for_text_to_equal(".case h3", "Lost circulation in segment 2", timeout=TIMEOUT)
     dash_duo.find_element(".case button").click()
     dash_duo.wait_for_contains_text("#run-status", "Diagnosis ready", timeout=TIMEOUT)
+    wait = WebDriverWait(driver, TIMEOUT)
+    # A row click zooms every plot: wait until they are drawn, as an operator would see them.
+    wait.until(
+        lambda d: d.execute_script(
+            "const g = document.querySelector('#fig-stats .js-plotly-plot');"
+            " return g && g.data && g.data.length;"
+        )
+    )
     row = dash_duo.find_element(".event-row")
     assert "Not reviewed" in row.text
 
     row.find_element(By.CSS_SELECTOR, ".event-label").click()
-    wait = WebDriverWait(driver, TIMEOUT)
     wait.until(lambda d: d.find_elements(By.XPATH, "//*[normalize-space()='False alarm']"))
     [o for o in driver.find_elements(By.XPATH, "//*[normalize-space()='False alarm']") if o.is_displayed()][
         -1
@@ -46,4 +53,5 @@ def test_label_an_event_then_find_it_in_history(
     assert "choke plugged, not a loss" in table and "loss_demo.csv" in table
     assert "1 false alarm in" in dash_duo.find_element("#history-rate").text
     driver.save_screenshot(str(screenshot_dir / "dashboard_history_fake.png"))
-    assert [e for e in dash_duo.get_logs() if e.get("level") == "SEVERE"] == []
+    severe = [e["message"] for e in dash_duo.get_logs() if e.get("level") == "SEVERE"]
+    assert severe == [], severe
