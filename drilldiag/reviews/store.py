@@ -156,7 +156,8 @@ class ReviewStore:
     def label(
         self, event_id: int, label: str, note: str = "", by: str | None = None, at: datetime | None = None
     ) -> EventReview:
-        """A person's review of an event (replacing any earlier or inherited one)."""
+        """A person's review of an event (replacing any earlier or inherited one); the unreviewed events of
+        the log's other runs that overlap it inherit it at once."""
         if label not in schema.LABELS:
             raise ConfigError(f"label must be one of {', '.join(schema.LABELS)}, got {label!r}")
         self.event(event_id)  # an unknown id is an error naming it
@@ -174,6 +175,7 @@ class ReviewStore:
                     source_event_id=None,
                 )
             )
+            _pass_label_on(conn, event_id)
 
         self._transaction(write)
         return self.event(event_id)
@@ -265,6 +267,17 @@ def _log_id(conn: Connection, record: DiagnosisRecord) -> int:
         return found
     values = {"content_hash": record.log_hash, "name": record.log_name, "duration_s": record.log_duration_s}
     return conn.execute(insert(logs).values(**values)).inserted_primary_key[0]
+
+
+def _pass_label_on(conn: Connection, event_id: int) -> None:
+    """The other runs of the reviewed event's log take up the new label where they have none."""
+    e, run = schema.events, schema.runs
+    own_run, log_id = conn.execute(
+        select(run.c.id, run.c.log_id).join(e, e.c.run_id == run.c.id).where(e.c.id == event_id)
+    ).one()
+    others = conn.execute(select(run.c.id).where(run.c.log_id == log_id, run.c.id != own_run)).scalars().all()
+    for other in others:
+        _inherit_labels(conn, log_id, other)
 
 
 def _inherit_labels(conn: Connection, log_id: int, run_id: int) -> None:

@@ -121,13 +121,16 @@ def test_a_run_with_other_settings_inherits_the_label_of_an_overlapping_reviewed
     assert relabelled.label == "confirmed" and not relabelled.inherited
 
 
-def test_an_earlier_run_recorded_again_inherits_a_label_given_since(store):
-    store.record(record())
-    later = store.record(record(settings={"window_detection": 300}))
-    store.label(store.events(later)[0].id, "confirmed", by="ana")
+def test_a_label_given_later_passes_at_once_to_the_other_runs_of_the_log(store):
     first = store.record(record())
-    assert store.events(first)[0].label == "confirmed" and store.events(first)[0].inherited
-    assert len(store.events()) == 4
+    later = store.record(record(settings={"window_detection": 300}))
+    other_log = store.record(record(log_hash="b" * 64))
+    store.label(store.events(later)[0].id, "confirmed", by="ana")
+    taken = store.events(first)[0]
+    assert (taken.label, taken.inherited, taken.by) == ("confirmed", True, "ana")
+    assert store.events(first)[1].label is None  # the pack-off does not overlap the washout
+    assert all(e.label is None for e in store.events(other_log))
+    assert store.record(record()) == first and len(store.events()) == 6
 
 
 def test_inheritance_takes_the_longest_overlap_then_the_latest_review():
