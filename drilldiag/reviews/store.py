@@ -270,14 +270,48 @@ def _log_id(conn: Connection, record: DiagnosisRecord) -> int:
 
 
 def _pass_label_on(conn: Connection, event_id: int) -> None:
-    """The other runs of the reviewed event's log take up the new label where they have none."""
-    e, run = schema.events, schema.runs
-    own_run, log_id = conn.execute(
-        select(run.c.id, run.c.log_id).join(e, e.c.run_id == run.c.id).where(e.c.id == event_id)
+    """The unreviewed events of the log's other runs that overlap the just-reviewed event (same type)
+    inherit its review. It is their only source: any earlier review they overlapped was passed on to
+    them when it was given, or when they were recorded."""
+    e, r, run = schema.events, schema.reviews, schema.runs
+    given = conn.execute(
+        select(e.c.type, e.c.start_s, e.c.end_s, e.c.run_id, run.c.log_id, r)
+        .join(run, run.c.id == e.c.run_id)
+        .join(r, r.c.event_id == e.c.id)
+        .where(e.c.id == event_id)
     ).one()
-    others = conn.execute(select(run.c.id).where(run.c.log_id == log_id, run.c.id != own_run)).scalars().all()
-    for other in others:
-        _inherit_labels(conn, log_id, other)
+    takers = (
+        conn.execute(
+            select(e.c.id)
+            .join(run, run.c.id == e.c.run_id)
+            .outerjoin(r, r.c.event_id == e.c.id)
+            .where(
+                run.c.log_id == given.log_id,
+                e.c.run_id != given.run_id,
+                e.c.type == given.type,
+                e.c.start_s <= given.end_s,
+                e.c.end_s >= given.start_s,
+                r.c.event_id.is_(None),
+            )
+        )
+        .scalars()
+        .all()
+    )
+    if takers:
+        conn.execute(insert(r), [_inherited_review(taker, given, event_id) for taker in takers])
+
+
+def _inherited_review(event_id: int, given, source_event_id: int) -> dict:
+    """The reviews row of ``event_id`` that takes over the review ``given`` of ``source_event_id``."""
+    return {
+        "event_id": event_id,
+        "label": given.label,
+        "note": given.note,
+        "reviewed_by": given.reviewed_by,
+        "reviewed_at": given.reviewed_at,
+        "inherited": True,
+        "source_event_id": source_event_id,
+    }
 
 
 def _inherit_labels(conn: Connection, log_id: int, run_id: int) -> None:
@@ -307,17 +341,6 @@ def _inherit_labels(conn: Connection, log_id: int, run_id: int) -> None:
         source = label_source(event.type, event.start_s, event.end_s, reviewed)
         if source is None:
             continue
-        given = by_id[source.event_id]
-        inherited.append(
-            {
-                "event_id": event.id,
-                "label": given.label,
-                "note": given.note,
-                "reviewed_by": given.reviewed_by,
-                "reviewed_at": given.reviewed_at,
-                "inherited": True,
-                "source_event_id": source.event_id,
-            }
-        )
+        inherited.append(_inherited_review(event.id, by_id[source.event_id], source.event_id))
     if inherited:
         conn.execute(insert(r), inherited)
