@@ -5,6 +5,7 @@
 - :mod:`.database` — the URL (SQLite file in the user's data folder by default), WAL, busy timeout, retries;
 - :mod:`.record` — what identifies a diagnosis (log content hash and name, well, settings, interval);
 - :mod:`.inheritance` — which reviewed event a new event of another run takes its label from;
+- :mod:`.recording` — the writes in SQL: a diagnosis recorded once, reviews passed on to other runs;
 - :mod:`.store` — :class:`ReviewStore`: record diagnoses, list events, label them;
 - :mod:`.rates` — the false-alarm rate measured from the labels.
 """

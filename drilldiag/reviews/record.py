@@ -7,11 +7,17 @@ import hashlib
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from typing import Any
 
 from drilldiag.logs.log import Log
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.well import WellConfig
+
+
+def as_utc(moment: datetime | None) -> datetime | None:
+    """A time read back from the database, in UTC (SQLite gives naive datetimes; the store writes UTC)."""
+    return moment.replace(tzinfo=UTC) if moment is not None and moment.tzinfo is None else moment
 
 
 def content_hash(data: bytes) -> str:

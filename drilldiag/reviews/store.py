@@ -9,25 +9,23 @@ from __future__ import annotations
 
 import getpass
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from typing import Any, TypeVar
 
-from sqlalchemy import Connection, Engine, and_, delete, insert, select
+from sqlalchemy import Connection, Engine, delete, insert, select
 from sqlalchemy.engine import make_url
 from sqlalchemy.exc import ArgumentError, IntegrityError
 
 from drilldiag.errors import ConfigError, DrilldiagError
 from drilldiag.reviews import schema
 from drilldiag.reviews.database import normalise_url, open_engine, retrying
-from drilldiag.reviews.inheritance import ReviewedEvent, label_source
 from drilldiag.reviews.migrations import migrate
-from drilldiag.reviews.record import DiagnosisRecord
+from drilldiag.reviews.record import DiagnosisRecord, as_utc
+from drilldiag.reviews.recording import pass_label_on, record_diagnosis
 
 T = TypeVar("T")
-#: The docs/contracts.md §3 event fields kept per event (optional extra fields are not).
-EVENT_FIELDS = ("type", "position", "start_s", "end_s", "magnitude", "magnitude_unit")
 
 
 def os_user_name() -> str:
@@ -36,11 +34,6 @@ def os_user_name() -> str:
         return getpass.getuser()
     except (KeyError, OSError):
         return "unknown"
-
-
-def _utc(moment: datetime | None) -> datetime | None:
-    # SQLite gives back naive datetimes; every time the store writes is UTC.
-    return moment.replace(tzinfo=UTC) if moment is not None and moment.tzinfo is None else moment
 
 
 @dataclass(frozen=True)
@@ -114,10 +107,10 @@ class ReviewStore:
         """Record a diagnosis and its events (nothing new when it is already recorded); its events without
         a review inherit one from overlapping reviewed events of other runs. Returns the run id."""
         try:
-            return self._transaction(lambda conn: _record(conn, record))
+            return self._transaction(lambda conn: record_diagnosis(conn, record))
         except IntegrityError:
             # Another writer (another database server's client) recorded the same log or run meanwhile.
-            return self._transaction(lambda conn: _record(conn, record))
+            return self._transaction(lambda conn: record_diagnosis(conn, record))
 
     def run_id(self, record: DiagnosisRecord) -> int | None:
         """The id of the recorded run of ``record`` (None: never recorded)."""
@@ -175,7 +168,7 @@ class ReviewStore:
                     source_event_id=None,
                 )
             )
-            _pass_label_on(conn, event_id)
+            pass_label_on(conn, event_id)
 
         self._transaction(write)
         return self.event(event_id)
@@ -213,7 +206,7 @@ def _event_review(row) -> EventReview:
         log_hash=m["log_hash"],
         log_duration_s=m["log_duration_s"],
         well=m["well"],
-        recorded_at=_utc(m["recorded_at"]),
+        recorded_at=as_utc(m["recorded_at"]),
         type=m["type"],
         position=m["position"],
         start_s=m["start_s"],
@@ -224,123 +217,5 @@ def _event_review(row) -> EventReview:
         note=m["note"] or "",
         inherited=bool(m["inherited"]),
         by=m["reviewed_by"],
-        at=_utc(m["reviewed_at"]),
+        at=as_utc(m["reviewed_at"]),
     )
-
-
-def _record(conn: Connection, record: DiagnosisRecord) -> int:
-    log_id = _log_id(conn, record)
-    run_id = conn.execute(
-        select(schema.runs.c.id).where(schema.runs.c.fingerprint == record.fingerprint)
-    ).scalar_one_or_none()
-    if run_id is None:
-        run_id = conn.execute(
-            insert(schema.runs).values(
-                fingerprint=record.fingerprint,
-                log_id=log_id,
-                well_name=record.well_name,
-                well_file=record.well_file,
-                settings_json=record.settings_json,
-                calibration_start_s=record.calibration_s[0],
-                calibration_end_s=record.calibration_s[1],
-                recorded_at=datetime.now(UTC),
-            )
-        ).inserted_primary_key[0]
-        if record.events:
-            conn.execute(
-                insert(schema.events),
-                [
-                    {"run_id": run_id, "event_index": i, **{k: getattr(e, k) for k in EVENT_FIELDS}}
-                    for i, e in enumerate(record.events)
-                ],
-            )
-    _inherit_labels(conn, log_id, run_id)
-    return run_id
-
-
-def _log_id(conn: Connection, record: DiagnosisRecord) -> int:
-    logs = schema.logs
-    found = conn.execute(
-        select(logs.c.id).where(and_(logs.c.content_hash == record.log_hash, logs.c.name == record.log_name))
-    ).scalar_one_or_none()
-    if found is not None:
-        return found
-    values = {"content_hash": record.log_hash, "name": record.log_name, "duration_s": record.log_duration_s}
-    return conn.execute(insert(logs).values(**values)).inserted_primary_key[0]
-
-
-def _pass_label_on(conn: Connection, event_id: int) -> None:
-    """The unreviewed events of the log's other runs that overlap the just-reviewed event (same type)
-    inherit its review. It is their only source: any earlier review they overlapped was passed on to
-    them when it was given, or when they were recorded."""
-    e, r, run = schema.events, schema.reviews, schema.runs
-    given = conn.execute(
-        select(e.c.type, e.c.start_s, e.c.end_s, e.c.run_id, run.c.log_id, r)
-        .join(run, run.c.id == e.c.run_id)
-        .join(r, r.c.event_id == e.c.id)
-        .where(e.c.id == event_id)
-    ).one()
-    takers = (
-        conn.execute(
-            select(e.c.id)
-            .join(run, run.c.id == e.c.run_id)
-            .outerjoin(r, r.c.event_id == e.c.id)
-            .where(
-                run.c.log_id == given.log_id,
-                e.c.run_id != given.run_id,
-                e.c.type == given.type,
-                e.c.start_s <= given.end_s,
-                e.c.end_s >= given.start_s,
-                r.c.event_id.is_(None),
-            )
-        )
-        .scalars()
-        .all()
-    )
-    if takers:
-        conn.execute(insert(r), [_inherited_review(taker, given, event_id) for taker in takers])
-
-
-def _inherited_review(event_id: int, given, source_event_id: int) -> dict:
-    """The reviews row of ``event_id`` that takes over the review ``given`` of ``source_event_id``."""
-    return {
-        "event_id": event_id,
-        "label": given.label,
-        "note": given.note,
-        "reviewed_by": given.reviewed_by,
-        "reviewed_at": given.reviewed_at,
-        "inherited": True,
-        "source_event_id": source_event_id,
-    }
-
-
-def _inherit_labels(conn: Connection, log_id: int, run_id: int) -> None:
-    """Events of ``run_id`` without a review take the label of an overlapping reviewed event of the same
-    type in another run of the same log (drilldiag.reviews.inheritance)."""
-    e, r, run = schema.events, schema.reviews, schema.runs
-    unreviewed = conn.execute(
-        select(e.c.id, e.c.type, e.c.start_s, e.c.end_s)
-        .outerjoin(r, r.c.event_id == e.c.id)
-        .where(e.c.run_id == run_id, r.c.event_id.is_(None))
-    ).all()
-    if not unreviewed:
-        return
-    reviewed_rows = conn.execute(
-        select(e.c.id, e.c.type, e.c.start_s, e.c.end_s, r)
-        .join(r, r.c.event_id == e.c.id)
-        .join(run, run.c.id == e.c.run_id)
-        .where(run.c.log_id == log_id, e.c.run_id != run_id, r.c.inherited.is_(False))
-    ).all()
-    by_id = {row.id: row for row in reviewed_rows}
-    reviewed: Sequence[ReviewedEvent] = [
-        ReviewedEvent(row.id, row.type, row.start_s, row.end_s, _utc(row.reviewed_at))
-        for row in reviewed_rows
-    ]
-    inherited = []
-    for event in unreviewed:
-        source = label_source(event.type, event.start_s, event.end_s, reviewed)
-        if source is None:
-            continue
-        inherited.append(_inherited_review(event.id, by_id[source.event_id], source.event_id))
-    if inherited:
-        conn.execute(insert(r), inherited)
