@@ -21,14 +21,21 @@ ASSETS_DIR = REPO_ROOT / "assets"
 
 
 def create_app(
-    sample_dir: str | Path | None = None, cache_dir: str | Path | None = None, *, core: Core | None = None
+    sample_dir: str | Path | None = None,
+    cache_dir: str | Path | None = None,
+    *,
+    core: Core | None = None,
+    library: str | Path | None = None,
 ) -> dash.Dash:
-    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir``.
+    """The dashboard over the bundled logs in ``sample_dir`` and the user's ``library`` folder (logs with
+    their optional sidecars), caching results under ``cache_dir``.
 
     ``core`` replaces the drilldiag core (tests use a stand-in); by default the real one is used.
     """
     cache_dir = Path(cache_dir) if cache_dir else Path(tempfile.gettempdir()) / "drilldiag-dashboard"
-    engine = Engine(Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR, cache_dir, core=core)
+    engine = Engine(
+        Path(sample_dir) if sample_dir else DEFAULT_SAMPLE_DIR, cache_dir, core=core, library=library
+    )
     manager = DiskcacheManager(diskcache.Cache(str(cache_dir / "jobs")))
     app = dash.Dash(
         __name__,

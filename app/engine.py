@@ -1,9 +1,13 @@
 """The one seam between the dashboard and the drilldiag core: read logs, run diagnoses, cache results.
 
 Only ids and settings travel to the browser; the logs and diagnoses stay here, in a ``diskcache`` under
-``cache_dir`` keyed by a hash of the log's bytes, the calibration interval, the settings, the well file
-and the core's code, so every worker process (and the background-callback processes) shares them and
-two sessions never mix: a session only ever holds the keys of what it asked for.
+``cache_dir`` keyed by a hash of the log's bytes, the calibration interval, the settings, the well and
+mapping files' contents and the core's code, so every worker process (and the background-callback
+processes) shares them and two sessions never mix: a session only ever holds the keys of what it asked for.
+
+Logs come from the bundled cases, the user's library (:mod:`.library`) or uploads. Each log is read and
+diagnosed with its own well and mapping: by default its sidecars (a bundled case or an upload: the
+bundled flow loop, no mapping), or any well or mapping of the library or uploaded, chosen in the page.
 
 ``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods. The
 callbacks reach the core only through :class:`Engine`.
@@ -13,8 +17,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from collections import OrderedDict
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -23,29 +29,46 @@ import diskcache
 import numpy as np
 
 import drilldiag
-from drilldiag.errors import CalibrationError, DrilldiagError, LogError
+from drilldiag.errors import CalibrationError, ConfigError, DrilldiagError, LogError
+from drilldiag.library import read_truth, truth_calibration
 from drilldiag.logs.log import Log
+from drilldiag.logs.mapping import Mapping, load_mapping
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.calibration import check_calibration_interval
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.well import WellConfig, load_well
 
+from .library import LIBRARY_PREFIX, Library
+
 UPLOAD_PREFIX = "upload:"
+#: Ids of wells and mappings that are not library files: the bundled loop, no mapping, uploaded TOML.
+BUNDLED_WELL = "bundled"
+NO_MAPPING = "none"
+WELL_UPLOAD_PREFIX = "well-upload:"
+MAPPING_UPLOAD_PREFIX = "mapping-upload:"
 LOG_SUFFIXES = (".csv", ".parquet", ".las", ".xml")
 MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
+#: How often a running diagnosis reports its progress [s].
+PROGRESS_PERIOD_S = 0.5
 
 
 class Core(Protocol):
     """What the dashboard needs from drilldiag."""
 
-    def read_log(self, source: Path | bytes, name: str) -> Log: ...
+    def read_log(self, source: Path | bytes, name: str, well: WellConfig, mapping: Mapping | None) -> Log: ...
 
     def diagnose(
-        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
+        self,
+        log: Log,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        well: WellConfig,
+        calibrated: Callable[[], None] = lambda: None,
     ) -> tuple[Diagnosis, dict[str, tuple[float, float]]]:
-        """The diagnosis and the calibration's ``h0_band`` record {estimate column: (mean, σ) under H0}."""
+        """The diagnosis and the calibration's ``h0_band`` record {estimate column: (mean, σ) under H0};
+        ``calibrated`` is called between calibration and run (the progress estimate starts there)."""
         ...
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -66,21 +89,24 @@ class Core(Protocol):
 class DrilldiagCore:
     """The real core: drilldiag.logs.read_log, Diagnoser, and drilldiag.detection.thresholds."""
 
-    def __init__(self, well: WellConfig) -> None:
-        self.well = well
-
-    def read_log(self, source: Path | bytes, name: str) -> Log:
+    def read_log(self, source: Path | bytes, name: str, well: WellConfig, mapping: Mapping | None) -> Log:
         from drilldiag.logs import read_log
 
-        return read_log(source, well=self.well, name=name)
+        return read_log(source, mapping=mapping, well=well, name=name)
 
     def diagnose(
-        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
+        self,
+        log: Log,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        well: WellConfig,
+        calibrated: Callable[[], None] = lambda: None,
     ) -> tuple[Diagnosis, dict[str, tuple[float, float]]]:
         from drilldiag.pipeline.diagnoser import Diagnoser
 
-        diagnoser = Diagnoser(self.well, settings)
+        diagnoser = Diagnoser(well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
+        calibrated()
         return diagnoser.run(log, calibration), calibration.h0_band
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -146,6 +172,18 @@ class Case:
 
 
 @dataclass(frozen=True)
+class LogChoice:
+    """What a log is diagnosed with by default: its well and mapping ids, where the well comes from
+    (drilldiag.library's words: "NAME.well.toml", "folder well.toml", "bundled flow loop"), and its
+    truth file, if any."""
+
+    well_id: str
+    well_source: str
+    mapping_id: str
+    truth: Path | None
+
+
+@dataclass(frozen=True)
 class RunResult:
     """A finished diagnosis and what is needed to draw it."""
 
@@ -156,6 +194,8 @@ class RunResult:
     diagnosis: Diagnosis
     #: The calibration's record {estimate column: (mean, σ) under H0}; figures draw the band from it.
     h0_band: dict[str, tuple[float, float]] = field(default_factory=dict)
+    well_id: str = BUNDLED_WELL
+    mapping_id: str = NO_MAPPING
 
 
 def code_fingerprint() -> str:
@@ -168,6 +208,16 @@ def code_fingerprint() -> str:
             f"{root.name}/{p.relative_to(root)}:{p.stat().st_size}:{p.stat().st_mtime_ns}" for p in files
         ]
     return _digest(*parts)
+
+
+def _naming(shown: str, path: Path | None, load: Callable[[], Any]) -> Any:
+    """``load()``, with an uploaded file's stored path replaced by the name the user knows it by."""
+    try:
+        return load()
+    except DrilldiagError as exc:
+        if path is None or shown == str(path):
+            raise
+        raise type(exc)(str(exc).replace(str(path), shown)) from None
 
 
 def _digest(*parts: bytes | str) -> str:
@@ -197,15 +247,24 @@ class _Memory:
 
 
 class Engine:
-    """Bundled cases, uploaded logs and cached diagnoses, shared by all sessions through ``cache_dir``."""
+    """Bundled cases, the library, uploaded logs and cached diagnoses, shared by all sessions through
+    ``cache_dir``."""
 
     def __init__(
-        self, sample_dir: Path, cache_dir: Path, core: Core | None = None, well: WellConfig | None = None
+        self,
+        sample_dir: Path,
+        cache_dir: Path,
+        core: Core | None = None,
+        well: WellConfig | None = None,
+        library: Path | None = None,
     ):
         self.sample_dir = Path(sample_dir)
+        self.cache_dir = Path(cache_dir)
+        #: The bundled flow loop (or the well given): the well of bundled cases and uploads by default.
         self.well = well or load_well()
-        self.core = core or DrilldiagCore(self.well)
-        self.cache = diskcache.Cache(str(Path(cache_dir) / "results"))
+        self.library = Library(library)
+        self.core = core or DrilldiagCore()
+        self.cache = diskcache.Cache(str(self.cache_dir / "results"))
         self._memory = _Memory()
         self._code = code_fingerprint()
 
@@ -229,6 +288,25 @@ class Engine:
             if p.suffix.lower() in LOG_SUFFIXES
         ]
 
+    def library_cases(self) -> list[Case]:
+        """The library's logs (ids ``library:PATH``), with the story of the folder's optional index.json."""
+        stories = {}
+        for entry in self.library.entries():
+            index = entry.log.parent / "index.json"
+            if index.is_file() and index not in stories:
+                try:
+                    stories[index] = {c["file"]: c for c in json.loads(index.read_text(encoding="utf-8"))}
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise DrilldiagError(f"{index}: not a list of cases with name and file ({exc})") from None
+        cases = []
+        for entry in self.library.entries():
+            told = stories.get(entry.log.parent / "index.json", {}).get(entry.log.name, {})
+            label = self.library.label(entry.log)
+            cases.append(
+                Case(self.library.file_id(entry.log), label, told.get("title", label), told.get("story", ""))
+            )
+        return cases
+
     def _case(self, name: str) -> Case:
         for case in self.cases():
             if case.name == name:
@@ -243,55 +321,177 @@ class Engine:
                 raise LogError("that uploaded log is no longer on the server; upload it again")
             name, data = stored
             return log_id[len(UPLOAD_PREFIX) :], data, name
-        path = self.sample_dir / self._case(log_id).file
+        if log_id.startswith(LIBRARY_PREFIX):
+            path = self.library.entry(log_id).log
+        else:
+            path = self.sample_dir / self._case(log_id).file
         try:
             stat = path.stat()
         except OSError:
-            raise LogError(f"bundled log file {path} is missing") from None
+            raise LogError(f"log file {path} is missing") from None
         return _digest(str(path), str(stat.st_mtime_ns), str(stat.st_size)), path, path.name
 
-    def log(self, log_id: str) -> Log:
-        content, source, name = self._source(log_id)
-        return self._memory.get(f"log:{content}", lambda: self.core.read_log(source, name))
+    def choice(self, log_id: str) -> LogChoice:
+        """The well, mapping and truth file a log is diagnosed with unless the page picks others."""
+        if log_id.startswith(LIBRARY_PREFIX):
+            entry = self.library.entry(log_id)
+            well_id = self.library.file_id(entry.well) if entry.well else BUNDLED_WELL
+            mapping_id = self.library.file_id(entry.mapping) if entry.mapping else NO_MAPPING
+            return LogChoice(well_id, entry.well_source, mapping_id, entry.truth)
+        if log_id.startswith(UPLOAD_PREFIX):
+            return LogChoice(BUNDLED_WELL, "bundled flow loop", NO_MAPPING, None)
+        truth = (self.sample_dir / self._case(log_id).file).with_suffix(".truth.json")
+        return LogChoice(BUNDLED_WELL, "bundled flow loop", NO_MAPPING, truth if truth.is_file() else None)
 
-    def add_upload(self, name: str, data: bytes) -> tuple[str, Log]:
-        """Validate an uploaded file and keep it server-side; returns its log id and the Log."""
+    def log(self, log_id: str, well_id: str | None = None, mapping_id: str | None = None) -> Log:
+        """The log read with a well and mapping (None: the log's own, see :meth:`choice`)."""
+        if well_id is None or mapping_id is None:
+            default = self.choice(log_id)
+            well_id, mapping_id = well_id or default.well_id, mapping_id or default.mapping_id
+        content, source, name = self._source(log_id)
+        well_digest, mapping_digest = self._file(well_id)[0], self._file(mapping_id)[0]
+        return self._memory.get(
+            f"log:{content}:{well_digest}:{mapping_digest}",
+            lambda: self.core.read_log(source, name, self.well_config(well_id), self.mapping(mapping_id)),
+        )
+
+    def add_upload(
+        self, name: str, data: bytes, well_id: str = BUNDLED_WELL, mapping_id: str = NO_MAPPING
+    ) -> tuple[str, Log]:
+        """Validate an uploaded file (read with the well and mapping chosen) and keep it server-side under
+        its content hash; returns its log id and the Log."""
         content = _digest(data)
         log_id = f"{UPLOAD_PREFIX}{content}"
-        log = self.core.read_log(data, name)
+        log = self.core.read_log(data, name, self.well_config(well_id), self.mapping(mapping_id))
         self.cache.set(log_id, (name, data))
-        self._memory.get(f"log:{content}", lambda: log)
         return log_id, log
 
     def label(self, log_id: str) -> str:
         if log_id.startswith(UPLOAD_PREFIX):
             stored = self.cache.get(log_id)
             return f"Uploaded: {stored[0]}" if stored else "Uploaded log"
+        if log_id.startswith(LIBRARY_PREFIX):
+            return f"Library: {self.library.label(self.library.path(log_id))}"
         return self._case(log_id).title
 
-    def default_interval(self, log_id: str) -> DefaultInterval:
+    def log_options(self) -> list[dict]:
+        """The dropdown's bundled and library logs (uploads are added per session)."""
+        bundled = [{"label": c.title, "value": c.name} for c in self.cases()]
+        return bundled + [{"label": f"Library: {c.file}", "value": c.name} for c in self.library_cases()]
+
+    # -- wells and mappings ------------------------------------------------------------------------------
+    def _file(self, file_id: str) -> tuple[str, Path | None, str]:
+        """(content hash, file or None, name shown) of a well or mapping id."""
+        if file_id in (BUNDLED_WELL, NO_MAPPING):
+            return file_id, None, file_id
+        if file_id.startswith((WELL_UPLOAD_PREFIX, MAPPING_UPLOAD_PREFIX)):
+            stored = self.cache.get(file_id)
+            if stored is None:
+                raise ConfigError("that uploaded TOML file is no longer on the server; upload it again")
+            name, path = stored
+            return file_id.split(":", 1)[1], Path(path), f"uploaded {name}"
+        if not file_id.startswith(LIBRARY_PREFIX):
+            raise ConfigError(f"unknown well or mapping '{file_id}'")
+        path = self.library.path(file_id)
+        return _digest(path.read_bytes()), path, str(path)
+
+    def well_config(self, well_id: str) -> WellConfig:
+        """The well of an id: the bundled loop, a library well file or an uploaded one."""
+        if well_id == BUNDLED_WELL:
+            return self.well
+        content, path, shown = self._file(well_id)
+        return self._memory.get(f"well:{content}", lambda: _naming(shown, path, lambda: load_well(path)))
+
+    def mapping(self, mapping_id: str) -> Mapping | None:
+        if mapping_id == NO_MAPPING:
+            return None
+        content, path, shown = self._file(mapping_id)
+        return self._memory.get(
+            f"mapping:{content}", lambda: _naming(shown, path, lambda: load_mapping(path))
+        )
+
+    def add_toml_upload(self, kind: str, name: str, data: bytes) -> str:
+        """Keep an uploaded well or mapping file (kind "well" or "mapping") under its content hash, after
+        checking it parses; returns its id. The browser's file name is only ever a label."""
+        prefix = WELL_UPLOAD_PREFIX if kind == "well" else MAPPING_UPLOAD_PREFIX
+        content = _digest(data)
+        folder = self.cache_dir / "uploads"
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{content}.{kind}.toml"
+        path.write_bytes(data)
+        file_id = f"{prefix}{content}"
+        self.cache.set(file_id, (Path(name).name, str(path)))
+        if kind == "well":
+            self.well_config(file_id)
+        else:
+            self.mapping(file_id)
+        return file_id
+
+    def well_options(self) -> list[dict]:
+        """The bundled loop and every well file of the library (uploads are added per session)."""
+        return [{"label": f"Bundled: {self.well.name}", "value": BUNDLED_WELL}] + [
+            {"label": f"Library: {self.library.label(p)}", "value": self.library.file_id(p)}
+            for p in self.library.wells()
+        ]
+
+    def mapping_options(self) -> list[dict]:
+        return [{"label": "No mapping (canonical columns)", "value": NO_MAPPING}] + [
+            {"label": f"Library: {self.library.label(p)}", "value": self.library.file_id(p)}
+            for p in self.library.mappings()
+        ]
+
+    def describe_well(self, well_id: str, log_id: str | None = None) -> str:
+        """ "Well: NAME, file F (the log's NAME.well.toml)": the well in use, always said in the page."""
+        _, path, shown = self._file(well_id)
+        well = self.well_config(well_id)
+        where = "the bundled well file" if path is None else shown
+        text = f"Well: {well.name} ({where}; {well.annulus.length_m:g} m, {well.n_annulus} annulus sensors)"
+        if log_id is not None:
+            default = self.choice(log_id)
+            if default.well_id == well_id:
+                text += f", from the log's {default.well_source}"
+            else:
+                text += f", chosen instead of the log's {default.well_source}"
+        return text + "."
+
+    def truth(self, log_id: str) -> dict | None:
+        """The log's truth file (docs/contracts.md §2), None when it has none."""
+        truth = self.choice(log_id).truth
+        return read_truth(truth) if truth else None
+
+    def default_interval(
+        self, log_id: str, well_id: str | None = None, mapping_id: str | None = None
+    ) -> DefaultInterval:
         """The truth file's calibration interval, else the core's automatic choice (the first 10 minutes
         of steady circulation), else none, with the reason, so that the page says what it shows."""
-        if not log_id.startswith(UPLOAD_PREFIX):
-            truth = (self.sample_dir / self._case(log_id).file).with_suffix(".truth.json")
-            if truth.is_file():
-                try:
-                    start, end = json.loads(truth.read_text(encoding="utf-8"))["calibration"]
-                    return DefaultInterval(float(start), float(end), "the truth file's", automatic=False)
-                except (ValueError, KeyError, TypeError):
-                    pass
+        truth, problem = self.choice(log_id).truth, ""
+        if truth is not None:
+            try:
+                interval = truth_calibration(truth)
+            except LogError as exc:  # said in the page, and the automatic rule takes over
+                interval, problem = None, f"{exc}; "
+            if interval is not None:
+                return DefaultInterval(*interval, "the truth file's", automatic=False)
         try:
-            chosen = choose_calibration_interval(self.log(log_id), DiagnoserSettings())
+            chosen = choose_calibration_interval(self.log(log_id, well_id, mapping_id), DiagnoserSettings())
         except CalibrationError as exc:
-            return DefaultInterval(None, None, str(exc), automatic=True)
-        return DefaultInterval(chosen.start_s, chosen.end_s, chosen.reason, automatic=True)
+            return DefaultInterval(None, None, problem + str(exc), automatic=True)
+        return DefaultInterval(chosen.start_s, chosen.end_s, problem + chosen.reason, automatic=True)
 
     # -- diagnoses -------------------------------------------------------------------------------------
-    def run_key(self, log_id: str, interval_s: tuple[float, float], settings: DiagnoserSettings) -> str:
+    def run_key(
+        self,
+        log_id: str,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        well_id: str = BUNDLED_WELL,
+        mapping_id: str = NO_MAPPING,
+    ) -> str:
         content, _, _ = self._source(log_id)
         return _digest(
             self._code,
-            self.well.source,
+            self.well.source if well_id == BUNDLED_WELL else self._file(well_id)[0],
+            self._file(mapping_id)[0],
             content,
             json.dumps([*interval_s]),
             json.dumps(settings.to_dict(), sort_keys=True),
@@ -303,18 +503,65 @@ class Engine:
         interval_s: tuple[float, float],
         settings: DiagnoserSettings,
         progress: Callable[[str], None] = lambda _: None,
+        well_id: str | None = None,
+        mapping_id: str | None = None,
     ) -> str:
-        """Diagnose (or find in the cache) and return the run key."""
-        key = self.run_key(log_id, interval_s, settings)
+        """Diagnose (or find in the cache) and return the run key. ``well_id``/``mapping_id`` None: the
+        log's own (:meth:`choice`)."""
+        default = self.choice(log_id)
+        well_id, mapping_id = well_id or default.well_id, mapping_id or default.mapping_id
+        key = self.run_key(log_id, interval_s, settings, well_id, mapping_id)
         if f"run:{key}" in self.cache:
             return key
         progress("Reading the log")
-        log = self.log(log_id)
+        log = self.log(log_id, well_id, mapping_id)
         check_calibration_interval(log, interval_s)  # the core's rule, before the slow part starts
-        progress("Calibrating on the H0 interval and running the diagnosis")
-        diagnosis, h0_band = self.core.diagnose(log, interval_s, settings)
-        self.cache.set(f"run:{key}", RunResult(key, log_id, interval_s, settings, diagnosis, dict(h0_band)))
+        progress("Calibrating on the H0 interval")
+        diagnosis, h0_band = self._diagnose_with_progress(
+            log, interval_s, settings, self.well_config(well_id), progress
+        )
+        result = RunResult(
+            key,
+            log_id,
+            interval_s,
+            settings,
+            diagnosis,
+            dict(h0_band),
+            well_id=well_id,
+            mapping_id=mapping_id,
+        )
+        self.cache.set(f"run:{key}", result)
         return key
+
+    def _diagnose_with_progress(self, log, interval_s, settings, well, progress):
+        """The core's diagnosis in a worker thread while this one reports the percentage done: the time
+        since calibration ended over the time the run is expected to take, from the seconds per sample
+        that the last run on this server took (the first run: its own calibration's speed)."""
+        times: dict[str, float] = {"start": time.perf_counter()}
+
+        def calibrated() -> None:
+            times["calibrated"] = time.perf_counter()
+
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            job = pool.submit(self.core.diagnose, log, interval_s, settings, well, calibrated)
+            while True:
+                try:
+                    diagnosis, h0_band = job.result(timeout=PROGRESS_PERIOD_S)
+                    break
+                except TimeoutError:
+                    if "calibrated" in times:
+                        progress(f"Diagnosing: {self._percent_done(log, interval_s, times)} %")
+        if "calibrated" in times:
+            self.cache.set("seconds-per-sample", (time.perf_counter() - times["calibrated"]) / len(log))
+        return diagnosis, h0_band
+
+    def _percent_done(self, log: Log, interval_s: tuple[float, float], times: dict[str, float]) -> int:
+        per_sample = self.cache.get("seconds-per-sample")
+        if per_sample is None:
+            inside = int(np.count_nonzero((log.time_s >= interval_s[0]) & (log.time_s < interval_s[1])))
+            per_sample = (times["calibrated"] - times["start"]) / max(inside, 1)
+        expected = per_sample * len(log)
+        return int(min(99.0, 100.0 * (time.perf_counter() - times["calibrated"]) / max(expected, 1e-9)))
 
     def warm(self, settings: DiagnoserSettings | None = None) -> list[str]:
         """Diagnose every bundled case with its default interval, so a demo's first click is instant.
@@ -341,6 +588,15 @@ class Engine:
             return result
 
         return self._memory.get(f"run:{key}", load)
+
+    def run_log(self, key: str) -> Log:
+        """The log of a run, read with the run's well and mapping."""
+        result = self.result(key)
+        return self.log(result.log_id, result.well_id, result.mapping_id)
+
+    def run_well(self, key: str) -> WellConfig:
+        """The well a run was diagnosed with (its lengths, sensors and segments name the positions)."""
+        return self.well_config(self.result(key).well_id)
 
     def weibull_fits(self, key: str, column: str, h1_interval_s: tuple[float, float] | None) -> WeibullFits:
         """Fits of g under H0 and H1, kept in memory so a slider move does not refit (eq. 23)."""

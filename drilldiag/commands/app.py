@@ -20,6 +20,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder of bundled logs with index.json (default: the repository's sample_data/)",
     )
     parser.add_argument(
+        "--library",
+        type=Path,
+        default=None,
+        help="folder (with sub-folders) of your own logs, served beside the bundled cases; each log's "
+        "optional sidecars: NAME.well.toml (else the folder's well.toml), NAME.mapping.toml (else "
+        "mapping.toml), NAME.truth.json",
+    )
+    parser.add_argument(
         "--no-warm",
         action="store_true",
         help="do not diagnose the bundled cases in the background at start (they are then diagnosed "
@@ -44,7 +52,7 @@ def load_dashboard():
 
 def run(args: argparse.Namespace) -> int:
     create_app = load_dashboard()
-    app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir)
+    app = create_app(sample_dir=args.sample_dir, cache_dir=args.cache_dir, library=args.library)
     if not args.no_warm:
         # Cached per (log, interval, settings) on disk: after the first start, warming is instant.
         threading.Thread(target=app.engine.warm, name="warm-bundled-cases", daemon=True).start()

@@ -101,9 +101,10 @@ class FakeCore:
 
     def __init__(self, delay_s: float = 0.0) -> None:
         self.diagnoses = 0
+        self.wells: list[str | None] = []  # the name of the well of each diagnosis, in order
         self.delay_s = delay_s  # a slow diagnosis, to test progress and cancel
 
-    def read_log(self, source, name: str) -> Log:
+    def read_log(self, source, name: str, well=None, mapping=None) -> Log:
         raw = source.read_bytes() if isinstance(source, Path) else source
         try:
             frame = (
@@ -117,6 +118,11 @@ class FakeCore:
         if missing:
             raise LogError(f"{name}: required column '{missing[0]}' is missing")
         n = sum(1 for c in frame.columns if c.startswith("p_a") and c.endswith("_bar"))
+        if well is not None and n != well.n_annulus:  # the core's check, in the core's words
+            raise LogError(
+                f"{name}: the log has {n} annulus pressure column(s) but the well configuration "
+                f"{well.source} has {well.n_annulus} annulus sensors"
+            )
         return Log(
             frame=frame,
             source=name,
@@ -126,8 +132,10 @@ class FakeCore:
             bridged=np.zeros(len(frame), bool),
         )
 
-    def diagnose(self, log: Log, interval_s, settings: DiagnoserSettings):
+    def diagnose(self, log: Log, interval_s, settings: DiagnoserSettings, well=None, calibrated=lambda: None):
         self.diagnoses += 1
+        self.wells.append(None if well is None else well.name)
+        calibrated()
         time.sleep(self.delay_s)
         t = log.time_s
         smooth = lambda y: pd.Series(y).ewm(alpha=0.2).mean().to_numpy()  # noqa: E731

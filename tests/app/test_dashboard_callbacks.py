@@ -159,7 +159,7 @@ def test_two_sessions_on_different_logs_see_only_their_own_run(call, dash_app, r
 
 
 def test_an_unexpected_failure_is_one_plain_line(call, fake_core, monkeypatch):
-    def broken(source, name):
+    def broken(source, name, well, mapping):
         raise ZeroDivisionError("division by zero")
 
     monkeypatch.setattr(fake_core, "read_log", broken)

@@ -21,7 +21,6 @@ from drilldiag_app.views.tuning.readouts import readouts
 
 from drilldiag.detection.thresholds import WeibullFit
 from drilldiag.pipeline.calibration import h0_band
-from drilldiag.well import load_well
 
 P_FA = math.exp(-8.0)  # 3.3546e-4
 H = 10.0
@@ -40,7 +39,7 @@ def _g_h0() -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def core():
-    return DrilldiagCore(load_well())
+    return DrilldiagCore()
 
 
 @pytest.fixture(scope="module")

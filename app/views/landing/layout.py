@@ -4,22 +4,30 @@ from __future__ import annotations
 
 from dash import html
 
-from ...engine import Engine
+from ...engine import Case, Engine
 from .ids import LandingIds
 
 
+def _card(case: Case, story: str) -> html.Div:
+    return html.Div(
+        className="case",
+        children=[
+            html.H3(case.title),
+            html.P(case.story or story),
+            html.Button("Open", id=LandingIds.open_case(case.name), className="primary"),
+        ],
+    )
+
+
+def _library_story(engine: Engine, case: Case) -> str:
+    choice = engine.choice(case.name)
+    truth = ", with a truth file" if choice.truth else ""
+    return f"Your log, diagnosed with the well of its {choice.well_source}{truth}."
+
+
 def landing_view(engine: Engine) -> html.Div:
-    cards = [
-        html.Div(
-            className="case",
-            children=[
-                html.H3(case.title),
-                html.P(case.story or "A bundled log."),
-                html.Button("Open", id=LandingIds.open_case(case.name), className="primary"),
-            ],
-        )
-        for case in engine.cases()
-    ]
+    cards = [_card(case, "A bundled log.") for case in engine.cases()]
+    library = [_card(case, _library_story(engine, case)) for case in engine.library_cases()]
     return html.Div(
         className="landing",
         children=[
@@ -32,6 +40,11 @@ def landing_view(engine: Engine) -> html.Div:
             html.Div(
                 cards or [html.P(f"No bundled logs found in {engine.sample_dir}. Upload one on the left.")],
                 className="cases",
+            ),
+            *(
+                [html.H2(f"Your library ({engine.library.root})"), html.Div(library, className="cases")]
+                if engine.library.root
+                else []
             ),
         ],
     )

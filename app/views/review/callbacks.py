@@ -18,8 +18,8 @@ from ..ids import PageIds
 from ..schematic.ids import SchematicIds
 from ..tuning.ids import TuningIds
 from .ids import ReviewIds
-from .layout import events_table
-from .navigation import NO_ZOOM, event_window, range_from_relayout
+from .layout import events_table, notices_block
+from .navigation import NO_ZOOM, event_window, parse_clock, range_from_relayout, time_window
 
 
 def _data_patch(fig, x_range_s) -> Patch:
@@ -39,6 +39,7 @@ def register(app: Dash, engine: Engine) -> None:
     @app.callback(
         output={
             "table": Output(ReviewIds.EVENTS_TABLE, "children"),
+            "notices": Output(ReviewIds.NOTICES, "children"),
             "time_min": Output(SchematicIds.TIME_SLIDER, "min"),
             "time_max": Output(SchematicIds.TIME_SLIDER, "max"),
             "time_marks": Output(SchematicIds.TIME_SLIDER, "marks"),
@@ -55,6 +56,7 @@ def register(app: Dash, engine: Engine) -> None:
         if not run_data:
             return {
                 "table": [],
+                "notices": [],
                 "time_min": 0,
                 "time_max": 1,
                 "time_marks": {},
@@ -68,7 +70,8 @@ def register(app: Dash, engine: Engine) -> None:
         t0, t1 = float(d.time_s[0]), float(d.time_s[-1])
         first = d.events[0] if d.events else None
         return {
-            "table": events_table(d.events, engine.well.segment_bounds_m),
+            "table": events_table(d.events, engine.run_well(run_data["key"]).segment_bounds_m),
+            "notices": notices_block(d, engine.describe_well(result.well_id, result.log_id)),
             "time_min": t0,
             "time_max": t1,
             "time_marks": {
@@ -87,15 +90,23 @@ def register(app: Dash, engine: Engine) -> None:
             "relayouts": {g: Input(g, "relayoutData") for g in ReviewIds.GRAPHS},
             "rows": Input(ReviewIds.EVENT_ROW_ALL, "n_clicks"),
             "reset": Input(ReviewIds.RESET_ZOOM, "n_clicks"),
+            "jump": Input(ReviewIds.JUMP_TIME, "value"),
             "run_data": Input(PageIds.RUN, "data"),
         },
         prevent_initial_call=True,
     )
-    def navigate(relayouts, rows, reset, run_data):
-        """Zoom on any review plot, an event row or the reset button sets the range all plots show."""
+    def navigate(relayouts, rows, reset, jump, run_data):
+        """Zoom on any review plot, an event row, a time typed in or the reset button sets the range all
+        plots show."""
         trigger = ctx.triggered_id
         if trigger in (PageIds.RUN, ReviewIds.RESET_ZOOM):
             return None
+        if trigger == ReviewIds.JUMP_TIME:
+            jump_s = parse_clock(jump)
+            if jump_s is None or not run_data:
+                return no_update
+            d = engine.result(run_data["key"]).diagnosis
+            return list(time_window(jump_s, (float(d.time_s[0]), float(d.time_s[-1]))))
         if isinstance(trigger, dict):
             if not ctx.triggered[0]["value"] or not run_data:
                 return no_update
@@ -152,7 +163,7 @@ def register(app: Dash, engine: Engine) -> None:
                 "drawn": None,
             }
         result = engine.result(run_data["key"])
-        log = engine.log(result.log_id)
+        log = engine.run_log(run_data["key"])
         rng = tuple(x_range) if x_range else None
         figures = {
             ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),

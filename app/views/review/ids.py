@@ -9,6 +9,10 @@ from dash import ALL
 
 class ReviewIds:
     EVENTS_TABLE = "events-table"
+    #: The diagnosis's notices and warnings, and the well it was diagnosed with, beside the result.
+    NOTICES = "review-notices"
+    #: A time (h:mm:ss) to jump to, for a day-long log.
+    JUMP_TIME = "jump-time"
     RESET_ZOOM = "reset-zoom"
     RANGE_TEXT = "review-range"
     MEASURED = "fig-measured"

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dash import html
+from dash import dcc, html
 
 from drilldiag.pipeline.results import Event
 from drilldiag.vocabulary import format_clock, format_magnitude
 
 from ... import style
-from ..widgets import graph, legend_strip
+from ..widgets import field, graph, legend_strip
 from .ids import ReviewIds
 
 
@@ -21,9 +21,20 @@ def review_view() -> html.Div:
                 children=[
                     html.H2("Events"),
                     html.Button("Show the whole log", id=ReviewIds.RESET_ZOOM),
+                    field(
+                        "Jump to (h:mm:ss)",
+                        dcc.Input(
+                            id=ReviewIds.JUMP_TIME,
+                            type="text",
+                            debounce=True,
+                            placeholder="0:00:00",
+                            size="8",
+                        ),
+                    ),
                     html.Span(id=ReviewIds.RANGE_TEXT, className="hint"),
                 ],
             ),
+            html.Div(id=ReviewIds.NOTICES, className="notices"),
             html.Div(id=ReviewIds.EVENTS_TABLE, className="events"),
             graph(ReviewIds.STATISTICS),
             graph(ReviewIds.PARAMETERS),
@@ -63,3 +74,18 @@ def events_table(events: tuple[Event, ...], segment_bounds_m) -> html.Table | ht
         for i, e in enumerate(events)
     ]
     return html.Table([html.Thead(header), html.Tbody(rows)], className="table")
+
+
+def notices_block(diagnosis, well_text: str) -> list[html.P]:
+    """The well a diagnosis used, then its notices and its warnings (the core's own words), each a line:
+    a result is never shown without what qualifies it."""
+    # Read by name: the Diagnosis carries them once the core's fit check and no-event explanations land.
+    warnings = tuple(getattr(diagnosis, "warnings", ()) or ())
+    notices = tuple(getattr(diagnosis, "notices", ()) or ())
+    lines = [html.P(well_text, className="hint")]
+    lines += [html.P(w, className="message warning") for w in warnings]
+    lines += [
+        html.P(n, className="message warning" if n.lower().startswith("warning") else "message")
+        for n in notices
+    ]
+    return lines

@@ -33,3 +33,29 @@ def event_window(event: Event, log_span_s: tuple[float, float]) -> tuple[float, 
     """The time range that shows an event with context: its duration (at least a minute) either side."""
     pad = max(60.0, event.duration_s)
     return max(log_span_s[0], event.start_s - pad), min(log_span_s[1], event.end_s + pad)
+
+
+#: Half the time range a jump to a time shows either side of it [s].
+JUMP_HALF_WINDOW_S = 300.0
+
+
+def parse_clock(text: str | None) -> float | None:
+    """Seconds of an "h:mm:ss", "mm:ss" or plain seconds text (as format_clock writes); None otherwise."""
+    parts = (text or "").strip().split(":")
+    if not parts[0] or len(parts) > 3:
+        return None
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        return None
+    if any(v < 0 for v in values) or any(v >= 60 for v in values[1:]):
+        return None
+    seconds = 0.0
+    for v in values:
+        seconds = seconds * 60 + v
+    return seconds
+
+
+def time_window(time_s: float, log_span_s: tuple[float, float]) -> tuple[float, float]:
+    """The range shown for a jump to a time: JUMP_HALF_WINDOW_S either side, inside the log."""
+    return max(log_span_s[0], time_s - JUMP_HALF_WINDOW_S), min(log_span_s[1], time_s + JUMP_HALF_WINDOW_S)

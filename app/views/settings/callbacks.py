@@ -7,7 +7,7 @@ from dash import Dash, Input, Output, State, ctx, no_update
 
 from drilldiag.errors import DrilldiagError
 
-from ...engine import UPLOAD_PREFIX, Engine
+from ...engine import BUNDLED_WELL, NO_MAPPING, UPLOAD_PREFIX, Engine
 from ...figures import review
 from ...figures.common import SECONDS_PER_MINUTE
 from ...urlstate import ViewState, parse_query
@@ -18,6 +18,12 @@ from .ids import SETTING_CONTROLS, TEXT_SETTINGS, SettingsIds
 from .parsing import decode_upload, parse_settings
 
 BACKGROUND_POLL_MS = 250
+
+
+def _uploaded(options: list[dict] | None, served: list[dict]) -> list[dict]:
+    """The options of a dropdown that this session uploaded (not among the server's own)."""
+    known = {o["value"] for o in served}
+    return [o for o in (options or []) if o["value"] not in known]
 
 
 def _interval(start, end) -> tuple[float, float] | None:
@@ -35,6 +41,10 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
         output={
             "log": Output(SettingsIds.LOG, "value"),
             "options": Output(SettingsIds.LOG, "options"),
+            "well": Output(SettingsIds.WELL, "value"),
+            "well_options": Output(SettingsIds.WELL, "options"),
+            "mapping": Output(SettingsIds.MAPPING, "value"),
+            "mapping_options": Output(SettingsIds.MAPPING, "options"),
             "start": Output(SettingsIds.CAL_START, "value"),
             "end": Output(SettingsIds.CAL_END, "value"),
             "settings": {
@@ -44,32 +54,80 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             "message": Output(SettingsIds.DATA_MESSAGE, "children"),
             "message_class": Output(SettingsIds.DATA_MESSAGE, "className"),
             "upload": Output(SettingsIds.UPLOAD, "contents"),
+            "well_upload": Output(SettingsIds.WELL_UPLOAD, "contents"),
+            "mapping_upload": Output(SettingsIds.MAPPING_UPLOAD, "contents"),
             "tab": Output(PageIds.TABS, "value"),
         },
         inputs={
             "search": Input(PageIds.URL, "search"),
             "opened": Input(LandingIds.OPEN_CASE_ALL, "n_clicks"),
             "contents": Input(SettingsIds.UPLOAD, "contents"),
+            "well_contents": Input(SettingsIds.WELL_UPLOAD, "contents"),
+            "mapping_contents": Input(SettingsIds.MAPPING_UPLOAD, "contents"),
             "chosen": Input(SettingsIds.LOG, "value"),
         },
         state={
             "filename": State(SettingsIds.UPLOAD, "filename"),
+            "well_filename": State(SettingsIds.WELL_UPLOAD, "filename"),
+            "mapping_filename": State(SettingsIds.MAPPING_UPLOAD, "filename"),
             "options": State(SettingsIds.LOG, "options"),
+            "well": State(SettingsIds.WELL, "value"),
+            "well_options": State(SettingsIds.WELL, "options"),
+            "mapping": State(SettingsIds.MAPPING, "value"),
+            "mapping_options": State(SettingsIds.MAPPING, "options"),
         },
         prevent_initial_call="initial_duplicate",
     )
-    def select_log(search, opened, contents, chosen, filename, options):
-        """The log on show: from the link, a landing card, an upload or the dropdown."""
-        bundled = [{"label": c.title, "value": c.name} for c in engine.cases()]
+    def select_log(
+        search,
+        opened,
+        contents,
+        well_contents,
+        mapping_contents,
+        chosen,
+        filename,
+        well_filename,
+        mapping_filename,
+        options,
+        well,
+        well_options,
+        mapping,
+        mapping_options,
+    ):
+        """The log on show (from the link, a landing card, an upload or the dropdown) and the well and
+        mapping it is read with: the log's sidecars when a log is chosen, an uploaded TOML when one
+        arrives."""
         uploaded = [o for o in (options or []) if str(o["value"]).startswith(UPLOAD_PREFIX)]
+        own_wells = _uploaded(well_options, engine.well_options())
+        own_mappings = _uploaded(mapping_options, engine.mapping_options())
         settings = dict(unchanged_settings)
         trigger = ctx.triggered_id
         cal, tab, log_id, message, kind = (None, None), no_update, chosen, "", ""
+        well = well or BUNDLED_WELL
+        mapping = mapping or NO_MAPPING
+        new_log = False
         try:
-            if trigger == SettingsIds.UPLOAD:
+            if trigger in (SettingsIds.WELL_UPLOAD, SettingsIds.MAPPING_UPLOAD):
+                is_well = trigger == SettingsIds.WELL_UPLOAD
+                data, name = (
+                    (well_contents, well_filename) if is_well else (mapping_contents, mapping_filename)
+                )
+                if not data:
+                    return no_update
+                file_id = engine.add_toml_upload(
+                    "well" if is_well else "mapping", name, decode_upload(data, name)
+                )
+                entry = {"label": f"Uploaded: {name}", "value": file_id}
+                if is_well:
+                    well, own_wells = file_id, [o for o in own_wells if o["value"] != file_id] + [entry]
+                else:
+                    mapping = file_id
+                    own_mappings = [o for o in own_mappings if o["value"] != file_id] + [entry]
+                message, kind, cal = f"Loaded {name}.", "ok", (no_update, no_update)
+            elif trigger == SettingsIds.UPLOAD:
                 if not contents:
                     return no_update
-                log_id, log = engine.add_upload(filename, decode_upload(contents, filename))
+                log_id, log = engine.add_upload(filename, decode_upload(contents, filename), well, mapping)
                 uploaded = [o for o in uploaded if o["value"] != log_id]
                 uploaded.append({"label": engine.label(log_id), "value": log_id})
                 message, kind = " ".join(("Loaded.", *log.notices)), "ok"
@@ -77,48 +135,79 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             elif isinstance(trigger, dict):
                 if not any(opened):
                     return no_update
-                log_id, tab = trigger["name"], Tab.REVIEW
+                log_id, tab, new_log = trigger["name"], Tab.REVIEW, True
             elif trigger == PageIds.URL or trigger is None:
                 view = parse_query(search)
-                log_id = view.log
+                log_id, new_log = view.log, True
                 for name, value in (view.settings or {}).items():
                     settings[name] = f"{value:g}" if name in TEXT_SETTINGS else value
                 if log_id:
                     cal, tab = view.calibration_s or (None, None), Tab.REVIEW
+            else:
+                new_log = True
+            if log_id and new_log:  # a log opens with its own sidecars (bundled: the flow loop)
+                choice = engine.choice(log_id)
+                well, mapping = choice.well_id, choice.mapping_id
             if log_id and cal == (None, None):
-                default = engine.default_interval(log_id)
+                default = engine.default_interval(log_id, well, mapping)
                 cal = (default.start_s, default.end_s)
                 if default.automatic:  # the page says what it took as incident-free, never silently
                     message = " ".join(m for m in (message, default.describe()) if m)
                     kind = kind or "ok"
-            if log_id and trigger in (SettingsIds.LOG, PageIds.URL, None):
-                notices = engine.log(log_id).notices
-                message, kind = (" ".join(notices), "ok") if notices else (message, kind)
+            if log_id and new_log:
+                notices = engine.log(log_id, well, mapping).notices
+                message, kind = (" ".join((*notices, message)), "ok") if notices else (message, kind)
         except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
             return {
-                "log": no_update,
-                "options": bundled + uploaded,
+                "log": log_id if log_id and new_log else no_update,
+                "options": engine.log_options() + uploaded,
+                "well": well,
+                "well_options": engine.well_options() + own_wells,
+                "mapping": mapping,
+                "mapping_options": engine.mapping_options() + own_mappings,
                 "start": no_update,
                 "end": no_update,
                 "settings": settings,
                 "message": plain_error(exc),
                 "message_class": "message error",
                 "upload": None,
+                "well_upload": None,
+                "mapping_upload": None,
                 "tab": no_update,
             }
         # Without a log nothing else changes, so no diagnosis is started for an empty page.
         unchanged = not log_id
         return {
             "log": no_update if unchanged else log_id,
-            "options": bundled + uploaded,
+            "options": engine.log_options() + uploaded,
+            "well": well,
+            "well_options": engine.well_options() + own_wells,
+            "mapping": mapping,
+            "mapping_options": engine.mapping_options() + own_mappings,
             "start": no_update if unchanged else cal[0],
             "end": no_update if unchanged else cal[1],
             "settings": settings,
             "message": message,
             "message_class": f"message {kind}",
             "upload": None if trigger == SettingsIds.UPLOAD else no_update,
+            "well_upload": None if trigger == SettingsIds.WELL_UPLOAD else no_update,
+            "mapping_upload": None if trigger == SettingsIds.MAPPING_UPLOAD else no_update,
             "tab": tab,
         }
+
+    @app.callback(
+        output={
+            "text": Output(SettingsIds.WELL_TEXT, "children"),
+            "text_class": Output(SettingsIds.WELL_TEXT, "className"),
+        },
+        inputs={"well": Input(SettingsIds.WELL, "value"), "log_id": Input(SettingsIds.LOG, "value")},
+    )
+    def well_text(well, log_id):
+        """The well in use, by name and file, and where it comes from; a malformed one in plain words."""
+        try:
+            return {"text": engine.describe_well(well or BUNDLED_WELL, log_id), "text_class": "hint"}
+        except Exception as exc:
+            return {"text": plain_error(exc), "text_class": "message error"}
 
     @app.callback(
         Output(PageIds.QUERY, "data"),
@@ -145,12 +234,14 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
         Input(SettingsIds.LOG, "value"),
         Input(SettingsIds.CAL_START, "value"),
         Input(SettingsIds.CAL_END, "value"),
+        Input(SettingsIds.WELL, "value"),
+        Input(SettingsIds.MAPPING, "value"),
     )
-    def overview(log_id, start, end):
+    def overview(log_id, start, end, well, mapping):
         if not log_id:
             return review.overview_figure_empty()
         try:
-            log = engine.log(log_id)
+            log = engine.log(log_id, well, mapping)
         except DrilldiagError:
             return review.overview_figure_empty()
         return review.overview_figure(log, _interval(start, end))
@@ -183,6 +274,8 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             "log_id": Input(SettingsIds.LOG, "value"),
             "start": Input(SettingsIds.CAL_START, "value"),
             "end": Input(SettingsIds.CAL_END, "value"),
+            "well": Input(SettingsIds.WELL, "value"),
+            "mapping": Input(SettingsIds.MAPPING, "value"),
             "settings": _setting_inputs(),
         },
         background=True,
@@ -196,14 +289,20 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
         interval=BACKGROUND_POLL_MS,
         prevent_initial_call=True,
     )
-    def run(set_progress, clicked, log_id, start, end, settings):
-        """Diagnose off the request thread; the result stays on the server, its key goes to the browser."""
+    def run(set_progress, clicked, log_id, start, end, well, mapping, settings):
+        """Diagnose off the request thread; the result stays on the server, its key goes to the browser.
+        A change of well or mapping diagnoses again (the run key holds both files' contents)."""
         interval = _interval(start, end)
-        if not log_id or interval is None:
+        if not log_id or interval is None or not well or not mapping:
             return {"run": no_update, "status": "", "status_class": "message"}
         try:
             key = engine.run(
-                log_id, interval, parse_settings(**settings), progress=lambda s: set_progress((s,))
+                log_id,
+                interval,
+                parse_settings(**settings),
+                progress=lambda s: set_progress((s,)),
+                well_id=well,
+                mapping_id=mapping,
             )
         except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
             set_progress(("",))
@@ -211,7 +310,7 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
         set_progress(("",))
         n = len(engine.result(key).diagnosis.events)
         return {
-            "run": {"key": key, "log": log_id},
+            "run": {"key": key, "log": log_id, "well": well},
             "status": f"Diagnosis ready: {n} event{'s' * (n != 1)}.",
             "status_class": "message ok",
         }

@@ -6,6 +6,12 @@ from __future__ import annotations
 class SettingsIds:
     LOG = "log"
     UPLOAD = "upload"
+    #: The well and the channel mapping the log is read and diagnosed with (ids from the engine).
+    WELL = "well"
+    WELL_TEXT = "well-text"
+    WELL_UPLOAD = "well-upload"
+    MAPPING = "mapping"
+    MAPPING_UPLOAD = "mapping-upload"
     DATA_MESSAGE = "data-message"
     OVERVIEW = "overview"
     CAL_START = "cal-start"

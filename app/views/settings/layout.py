@@ -25,7 +25,9 @@ def settings_panel() -> html.Aside:
         className="panel",
         children=[
             html.H2("Log"),
-            dcc.Dropdown(id=SettingsIds.LOG, options=[], placeholder="Choose a bundled log", clearable=False),
+            dcc.Dropdown(
+                id=SettingsIds.LOG, options=[], placeholder="Choose a bundled or library log", clearable=False
+            ),
             dcc.Upload(
                 id=SettingsIds.UPLOAD,
                 max_size=UPLOAD_LIMIT_BYTES,
@@ -35,11 +37,32 @@ def settings_panel() -> html.Aside:
                         "Drop a log here or ",
                         html.A("choose a file"),
                         html.Br(),
-                        html.Small(f"CSV, Parquet, LAS or WITSML (.xml), up to {UPLOAD_LIMIT_MB} MB"),
+                        html.Small(
+                            f"CSV, Parquet, LAS or WITSML (.xml), up to {UPLOAD_LIMIT_MB} MB, read with "
+                            "the well and mapping below; longer logs open from the library"
+                        ),
                     ]
                 ),
             ),
             html.Div(id=SettingsIds.DATA_MESSAGE, className="message", role="status"),
+            field("Well", dcc.Dropdown(id=SettingsIds.WELL, options=[], clearable=False)),
+            html.Div(id=SettingsIds.WELL_TEXT, className="hint", role="status"),
+            field("Channel mapping", dcc.Dropdown(id=SettingsIds.MAPPING, options=[], clearable=False)),
+            html.Div(
+                className="row",
+                children=[
+                    dcc.Upload(
+                        id=SettingsIds.WELL_UPLOAD,
+                        className="upload small",
+                        children=html.Div(["Upload a ", html.A("well file"), " (.toml)"]),
+                    ),
+                    dcc.Upload(
+                        id=SettingsIds.MAPPING_UPLOAD,
+                        className="upload small",
+                        children=html.Div(["Upload a ", html.A("mapping file"), " (.toml)"]),
+                    ),
+                ],
+            ),
             html.H2("Calibration (H0) interval"),
             html.P(
                 "Drag across the strip, or type the times, to choose an incident-free stretch.",
