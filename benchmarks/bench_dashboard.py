@@ -1,6 +1,7 @@
-"""Dashboard speed in a real browser (headless Chromium): a 2 h log (72,000 samples × 13 channels).
+"""Dashboard speed in a real browser (headless Chromium): a 2 h log (72,000 samples × 13 channels), and a
+24 h log at 10 Hz (864,000 samples) opened from a library folder.
 
-Figures printed:
+Figures printed for the 2 h log (BENCH_DASHBOARD=2h for this part only):
 * diagnosis time of the 2 h log with the real core (off the request thread in the app; cached after);
 * review view: time from "Diagnosis ready" in the page to all three review plots drawn with data;
 * threshold slider: time from one key press on the P_FA slider to the new h in the read-outs and the
@@ -9,12 +10,26 @@ Figures printed:
 
 The 2 h log is the bundled one-hour incident-free log followed by the washout and lost-circulation
 logs (time shifted; the joins are steps, which the diagnosis may flag: that is fine for a speed test).
+
+Figures printed for the 24 h log (BENCH_DASHBOARD=day for this part only), a Parquet file in a library
+folder under /tmp with a folder well.toml and a truth file giving the calibration interval, opened by
+its link as a user would (the diagnosis runs in the page's background callback, cold):
+* the progress percentages the page showed while diagnosing, and the diagnosis time;
+* review view: time from "Diagnosis ready" to all three review plots drawn with data;
+* zoom: time from a zoom on the statistics plot (Plotly.relayout, as a drag does) to all three plots
+  showing the new range with re-downsampled data (median and worst of 5);
+* an events-table row click and an h:mm:ss jump, to all three plots on the new range.
+
+The 24 h log tiles the bundled logs (incident-free hour, washout, lost circulation, gas influx, ...),
+time shifted, until 864,000 rows.
 Run: .venv/bin/python -m benchmarks bench_dashboard
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import statistics
 import tempfile
 import threading
@@ -38,16 +53,35 @@ REFERENCE = "ref_q_loss_lpm"
 SLIDER_MOVES = 10
 
 
+DAY_PARTS = (
+    "incident_free_1h.parquet",
+    "washout.csv",
+    "lost_circulation.csv",
+    "gas_influx_a.csv",
+    "bit_plugging.csv",
+    "pack_off.csv",
+)
+SAMPLES_24H = 864_000
+ZOOMS = 5
+
+
+def tiled_log(parts: tuple[str, ...], rows: int) -> pd.DataFrame:
+    """The bundled logs one after another, time shifted, repeated until ``rows`` rows."""
+    frames, offset, n = [], 0.0, 0
+    while n < rows:
+        for name in parts:
+            path = SAMPLES / name
+            frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
+            frame = frame[[*columns.canonical(4), REFERENCE]].iloc[:-1].copy()
+            frame[columns.TIME] = frame[columns.TIME] - frame[columns.TIME].iloc[0] + offset
+            offset = float(frame[columns.TIME].iloc[-1]) + 0.1
+            frames.append(frame)
+            n += len(frame)
+    return pd.concat(frames, ignore_index=True).iloc[:rows]
+
+
 def two_hour_log(folder: Path) -> Path:
-    frames, offset = [], 0.0
-    for name in PARTS:
-        path = SAMPLES / name
-        frame = pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
-        frame = frame[[*columns.canonical(4), REFERENCE]].iloc[:-1].copy()
-        frame[columns.TIME] = frame[columns.TIME] - frame[columns.TIME].iloc[0] + offset
-        offset = float(frame[columns.TIME].iloc[-1]) + 0.1
-        frames.append(frame)
-    log = pd.concat(frames, ignore_index=True).iloc[:SAMPLES_2H]
+    log = tiled_log(PARTS, SAMPLES_2H)
     folder.mkdir(parents=True, exist_ok=True)
     log.to_parquet(folder / "two_hours.parquet", index=False)
     (folder / "index.json").write_text(
@@ -102,6 +136,134 @@ requestAnimationFrame(tick);
 
 
 def main() -> None:
+    parts = os.environ.get("BENCH_DASHBOARD", "2h,day").split(",")
+    if "2h" in parts:
+        two_hours()
+    if "day" in parts:
+        one_day()
+
+
+def day_library(folder: Path) -> Path:
+    """A library folder with the 24 h Parquet log, a folder well.toml (the bundled loop's file) and a
+    truth file whose calibration interval the page takes."""
+    day = folder / "rig" / "day.parquet"
+    day.parent.mkdir(parents=True)
+    log = tiled_log(DAY_PARTS, SAMPLES_24H)
+    log.to_parquet(day, index=False)
+    shutil.copy(REPO / "drilldiag" / "data" / "flow_loop.toml", day.parent / "well.toml")
+    (day.parent / "day.truth.json").write_text(json.dumps({"calibration": [0.0, 600.0], "incidents": []}))
+    print(
+        f"24 h log: {len(log)} samples x {log.shape[1]} channels, {day.stat().st_size / 1e6:.0f} MB Parquet"
+    )
+    return folder
+
+
+# Zoom and jumps: the time from the action until all three plots show the range with their data patched.
+WATCH_RANGE_JS = """
+window.__range = {start: performance.now()};
+const [lo, hi] = arguments[0];
+const ids = ['fig-measured', 'fig-params', 'fig-stats'];
+const shown = () => ids.every(id => {
+  const g = document.querySelector('#' + id + ' .js-plotly-plot');
+  const r = g && g.layout.xaxis.range, x = g && g._fullData && g._fullData[0].x;
+  return r && Math.abs(r[0] - lo) < 0.05 && Math.abs(r[1] - hi) < 0.05 && x.length > 10
+    && x[0] >= lo - 0.5 && x[x.length - 1] <= hi + 0.5; });
+const tick = () => { if (shown()) window.__range.end = performance.now(); else requestAnimationFrame(tick); };
+requestAnimationFrame(tick);
+"""
+
+
+def _range_time(driver, minutes: tuple[float, float], act) -> float:
+    driver.execute_script(WATCH_RANGE_JS, list(minutes))
+    act()
+    _, done = _until(lambda: driver.execute_script("return window.__range.end && window.__range"))
+    return (done["end"] - done["start"]) / 1000
+
+
+def one_day() -> None:
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from werkzeug.serving import make_server
+
+    work = Path(tempfile.mkdtemp(prefix="bench-dashboard-day-"))
+    library = day_library(work / "library")
+    app = create_app(work / "no-samples", work / "cache", library=library)
+    server = make_server("127.0.0.1", 0, app.server, threaded=True)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    driver = chromium_driver("bench-chromium-")
+    try:
+        start = time.perf_counter()
+        driver.get(f"http://127.0.0.1:{server.server_port}/?log=library:rig/day.parquet")
+        _until(lambda: driver.find_elements(By.ID, "run-status"))
+        driver.execute_script(WATCH_REVIEW_JS)
+        seen: list[str] = []
+        end = time.perf_counter() + 7200
+        while time.perf_counter() < end:
+            text = driver.find_element(By.ID, "run-progress").text
+            if text and (not seen or seen[-1] != text):
+                seen.append(text)
+            if driver.execute_script("return window.__bench.ready"):
+                break
+            time.sleep(1.0)
+        diagnosed = time.perf_counter() - start
+        percents = [t for t in seen if "%" in t]
+        print(
+            f"diagnosis of the 24 h log in the page (cold): {diagnosed:.0f} s; progress shown: "
+            f"{len(percents)} percentages, {percents[:1]} ... {percents[-1:]}"
+        )
+        _, bench = _until(lambda: driver.execute_script("return window.__bench.drawn && window.__bench"))
+        print(
+            f"24 h review view drawn {(bench['drawn'] - bench['ready']) / 1000:.2f} s after 'Diagnosis ready'"
+            " (target < 3 s)"
+        )
+        print(f"status: {driver.find_element(By.ID, 'run-status').text}")
+        time.sleep(2.0)
+        zooms = []
+        for i in range(ZOOMS):
+            lo = 60.0 + 200.0 * i
+            zooms.append(
+                _range_time(
+                    driver,
+                    (lo, lo + 30.0),
+                    lambda lo=lo: driver.execute_script(
+                        "Plotly.relayout(document.querySelector('#fig-stats .js-plotly-plot'),"
+                        " {'xaxis.range[0]': arguments[0], 'xaxis.range[1]': arguments[1]});",
+                        lo,
+                        lo + 30.0,
+                    ),
+                )
+            )
+            time.sleep(0.5)
+        print(
+            f"24 h zoom -> three plots on the new range: median {statistics.median(zooms):.2f} s, "
+            f"worst {max(zooms):.2f} s over {ZOOMS} zooms (target < 1 s)"
+        )
+        rows = driver.find_elements(By.CSS_SELECTOR, ".event-row")
+        if rows:
+            cells = rows[len(rows) // 2].find_elements(By.TAG_NAME, "td")
+            h, m, sec = (int(v) for v in cells[3].text.split(":"))
+            event_s = 3600 * h + 60 * m + sec
+            duration = float(cells[4].text.split()[0])
+            pad = max(60.0, duration)
+            window = ((event_s - pad) / 60.0, (event_s + duration + pad) / 60.0)
+            took = _range_time(driver, window, rows[len(rows) // 2].click)
+            print(
+                f"24 h events table: {len(rows)} rows; a row click -> three plots on the event: {took:.2f} s"
+            )
+        box = driver.find_element(By.ID, "jump-time")
+
+        def jump() -> None:
+            box.clear()
+            box.send_keys("12:00:00", Keys.ENTER)
+
+        jumped = _range_time(driver, (715.0, 725.0), jump)
+        print(f"24 h jump to 12:00:00 -> three plots on 11:55:00-12:05:00: {jumped:.2f} s")
+    finally:
+        driver.quit()
+        server.shutdown()
+
+
+def two_hours() -> None:
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
     from werkzeug.serving import make_server

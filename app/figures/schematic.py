@@ -22,6 +22,16 @@ PIPE_Y = 1.0
 ANNULUS_Y = 0.0
 HALF = 0.16
 PIPE_FILL = "#E8EEF4"
+#: The drawing's sizes (sensor marks, bit, pump and choke, margins) were laid out for the 1400 m loop;
+#: for another well they scale with its annulus length so that any well fills the same drawing.
+LAYOUT_LENGTH_M = 1400.0
+TICK_STEPS_M = (50, 100, 200, 250, 500, 1000, 2000, 2500, 5000)
+MAX_TICKS = 8
+
+
+def tick_step_m(length_m: float) -> int:
+    """The smallest round distance step that labels the well with at most MAX_TICKS + 1 ticks."""
+    return next((step for step in TICK_STEPS_M if length_m / step <= MAX_TICKS), TICK_STEPS_M[-1])
 
 
 @dataclass(frozen=True)
@@ -64,6 +74,7 @@ def _rect(x0: float, x1: float, y: float, fill: str, line: str = "#445566", name
 def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     """The loop with the isolated incident of ``state`` highlighted (pure: well and state in, figure out)."""
     length = well.annulus.length_m
+    u = length / LAYOUT_LENGTH_M
     colour = style.event_colour(state.kind) if state.kind else None
 
     def x_of(distance_from_bit: float) -> float:
@@ -114,8 +125,8 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
         shapes.append(
             {
                 "type": "circle",
-                "x0": x - 12,
-                "x1": x + 12,
+                "x0": x - 12 * u,
+                "x1": x + 12 * u,
                 "y0": ANNULUS_Y - 0.06,
                 "y1": ANNULUS_Y + 0.06,
                 "fillcolor": "#FFFFFF",
@@ -129,8 +140,8 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     shapes.append(
         {
             "type": "rect",
-            "x0": length + 8,
-            "x1": length + 40,
+            "x0": length + 8 * u,
+            "x1": length + 40 * u,
             "y0": ANNULUS_Y - HALF,
             "y1": PIPE_Y + HALF,
             "fillcolor": colour if bit_hit else "#BBBBBB",
@@ -139,9 +150,9 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
         }
     )
     annotations += [
-        {"x": length + 60, "y": 0.5, "text": "bit<br>p_d", "showarrow": False, "xanchor": "left"},
-        {"x": -40, "y": PIPE_Y, "text": "pump<br>p_p, q_p", "showarrow": False, "xanchor": "right"},
-        {"x": -40, "y": ANNULUS_Y, "text": "choke<br>p_c, q_c", "showarrow": False, "xanchor": "right"},
+        {"x": length + 60 * u, "y": 0.5, "text": "bit<br>p_d", "showarrow": False, "xanchor": "left"},
+        {"x": -40 * u, "y": PIPE_Y, "text": "pump<br>p_p, q_p", "showarrow": False, "xanchor": "right"},
+        {"x": -40 * u, "y": ANNULUS_Y, "text": "choke<br>p_c, q_c", "showarrow": False, "xanchor": "right"},
         {"x": length / 2, "y": PIPE_Y + 0.3, "text": "drillstring (flow →)", "showarrow": False},
         {"x": length / 2, "y": ANNULUS_Y - 0.55, "text": "annulus (return flow ←)", "showarrow": False},
         {
@@ -158,7 +169,7 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     shapes.append(
         {
             "type": "path",
-            "path": f"M -10 {PIPE_Y} L -30 {PIPE_Y + 0.25} L -30 {PIPE_Y - 0.25} Z",
+            "path": f"M {-10 * u} {PIPE_Y} L {-30 * u} {PIPE_Y + 0.25} L {-30 * u} {PIPE_Y - 0.25} Z",
             "fillcolor": "#445566",
             "line": {"color": "#445566"},
             "name": "pump",
@@ -167,7 +178,7 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     shapes.append(
         {
             "type": "path",
-            "path": f"M -10 {ANNULUS_Y} L -30 {ANNULUS_Y + 0.2} L -30 {ANNULUS_Y - 0.2} Z",
+            "path": f"M {-10 * u} {ANNULUS_Y} L {-30 * u} {ANNULUS_Y + 0.2} L {-30 * u} {ANNULUS_Y - 0.2} Z",
             "fillcolor": "#FFFFFF",
             "line": {"color": "#445566", "width": 2},
             "name": "choke",
@@ -177,7 +188,7 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
     # An invisible trace gives the axes their extent (the figure is all shapes otherwise).
     fig.add_trace(
         go.Scatter(
-            x=[-250, length + 200],
+            x=[-250 * u, length + 200 * u],
             y=[-0.9, 2.1],
             mode="markers",
             marker={"opacity": 0},
@@ -193,13 +204,15 @@ def schematic_figure(well: WellConfig, state: SchematicState) -> go.Figure:
         showlegend=False,
         dragmode=False,
     )
+    ticks = range(0, int(length) + 1, tick_step_m(length))
     fig.update_xaxes(
-        title_text="Distance from the bit along the annulus [m] (bit on the right)",
-        tickvals=[x_of(d) for d in range(0, int(length) + 1, 200)],
-        ticktext=[str(d) for d in range(0, int(length) + 1, 200)],
+        title_text=f"Distance from the bit along the annulus [m] (bit on the right): {well.name}, "
+        f"{length:g} m",
+        tickvals=[x_of(d) for d in ticks],
+        ticktext=[str(d) for d in ticks],
         showgrid=False,
         zeroline=False,
-        range=[-250, length + 200],
+        range=[-250 * u, length + 200 * u],
     )
     fig.update_yaxes(visible=False, range=[-0.9, 2.1], fixedrange=True)
     return fig

@@ -217,3 +217,58 @@ class FakeCore:
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float:
         g = g[np.isfinite(g)]
         return float(np.mean(g > h)) if g.size else float("nan")
+
+
+BUNDLED_WELL_TOML = Path(__file__).resolve().parents[2] / "drilldiag" / "data" / "flow_loop.toml"
+
+
+def well_toml(name: str, length_m: float, positions_m: tuple[float, ...], nozzle_area_m2: float) -> str:
+    """The bundled loop's well file with another name, length, annulus sensors and bit: another well."""
+    text = BUNDLED_WELL_TOML.read_text(encoding="utf-8")
+    replaced = {
+        'name = "IRIS 1400 m horizontal flow loop"': f'name = "{name}"',
+        "length_m = 1400.0 ": f"length_m = {length_m} ",
+        "length_m = 1400.0\n": f"length_m = {length_m}\n",
+        "nozzle_area_m2 = 5.9e-4": f"nozzle_area_m2 = {nozzle_area_m2}",
+        "positions_m = [2.0, 350.0, 600.0, 900.0]": f"positions_m = {list(positions_m)}",
+        "heights_m = [-3.0, -1.5, 0.5, -0.5]": f"heights_m = {[0.0] * len(positions_m)}",
+    }
+    for old, new in replaced.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
+#: A second well for library tests: half the loop's length, three annulus sensors, a smaller bit.
+SHORT_WELL = {
+    "name": "700 m test loop",
+    "length_m": 700.0,
+    "positions_m": (2.0, 250.0, 450.0),
+    "nozzle_area_m2": 4.5e-4,
+}
+
+
+#: The library's second well: 1000 m, four annulus sensors elsewhere than the loop's, another bit.
+LONG_WELL = {
+    "name": "Rig 7 1000 m loop",
+    "length_m": 1000.0,
+    "positions_m": (2.0, 250.0, 430.0, 640.0),
+    "nozzle_area_m2": 5.0e-4,
+}
+
+
+def write_library(root: Path, long_log_s: float = 2400.0) -> Path:
+    """A library of two wells and three logs: loop/ (a folder well.toml, the 700 m 3-sensor loop) with
+    two logs, one of them with a truth file; long/ with one long Parquet log and its own NAME.well.toml
+    (a 1000 m 4-sensor well)."""
+    (root / "loop").mkdir(parents=True)
+    (root / "long").mkdir(parents=True)
+    (root / "loop" / "well.toml").write_text(well_toml(**SHORT_WELL))
+    synthetic_frame(2000.0, seed=2, n_annulus=3).to_csv(root / "loop" / "first.csv", index=False)
+    synthetic_frame(1800.0, seed=3, n_annulus=3).to_parquet(root / "loop" / "second.parquet", index=False)
+    (root / "loop" / "second.truth.json").write_text(
+        json.dumps({"calibration": [100.0, 700.0], "incidents": []})
+    )
+    (root / "long" / "day.well.toml").write_text(well_toml(**LONG_WELL))
+    synthetic_frame(long_log_s, seed=4).to_parquet(root / "long" / "day.parquet", index=False)
+    return root
