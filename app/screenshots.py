@@ -1,8 +1,10 @@
 """Screenshots of each view for the docs, over the real core and a bundled case, in headless Chromium.
 
-    .venv/bin/python -m drilldiag_app.screenshots docs/img [CASE]     (default case: washout)
+    .venv/bin/python -m drilldiag_app.screenshots docs/img [CASE [LIBRARY]]     (default case: washout)
 
-Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png and dashboard_schematic.png.
+Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png and dashboard_schematic.png;
+with a LIBRARY folder (CASE then a library log id, e.g. library:rig_a/washout.csv) the same views of the
+library, named dashboard_library_*.png.
 Needs the test extras (selenium) and Debian's chromium + chromium-driver (``make browser``).
 """
 
@@ -58,8 +60,10 @@ def main(argv: list[str]) -> int:
 
     out = Path(argv[0] if argv else "docs/img")
     case = argv[1] if len(argv) > 1 else "washout"
+    library = argv[2] if len(argv) > 2 else None
+    name = "dashboard_library_" if library else "dashboard_"
     out.mkdir(parents=True, exist_ok=True)
-    server = make_server("127.0.0.1", 0, create_app().server, threaded=True)
+    server = make_server("127.0.0.1", 0, create_app(library=library).server, threaded=True)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     driver = chromium_driver()
     url = f"http://127.0.0.1:{server.server_port}/"
@@ -70,20 +74,20 @@ def main(argv: list[str]) -> int:
     try:
         driver.get(url)
         _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".case button"), pause=3)
-        driver.save_screenshot(str(out / "dashboard_landing.png"))
+        driver.save_screenshot(str(out / f"{name}landing.png"))
         driver.get(f"{url}?log={case}")
         _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, SettingsIds.RUN_STATUS).text, pause=4)
-        driver.save_screenshot(str(out / "dashboard_review.png"))
+        driver.save_screenshot(str(out / f"{name}review.png"))
         rows = driver.find_elements(By.CSS_SELECTOR, ".event-row")
         if rows:
             rows[0].click()
             time.sleep(3)
         tab("Tuning")
         _wait(lambda: driver.find_elements(By.ID, TuningIds.READOUT_H), pause=4)
-        driver.save_screenshot(str(out / "dashboard_tuning.png"))
+        driver.save_screenshot(str(out / f"{name}tuning.png"))
         tab("Schematic")
         _wait(lambda: "Time" in driver.find_element(By.ID, SchematicIds.TIME_TEXT).text, pause=3)
-        driver.save_screenshot(str(out / "dashboard_schematic.png"))
+        driver.save_screenshot(str(out / f"{name}schematic.png"))
     finally:
         driver.quit()
         server.shutdown()

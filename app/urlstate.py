@@ -1,6 +1,7 @@
 """The URL query string carries log, calibration interval and settings, so a link reproduces a view.
 
-``?log=NAME&cal=START:END&nd=150&ni=400&pfad=1e-06&pfai=0.0001&det=t&iso=likelihood``; unknown or
+``?log=NAME&cal=START:END&nd=150&ni=400&pfad=1e-06&pfai=0.0001&det=t&iso=likelihood``, with
+``well=ID&map=ID`` when the page's well or mapping is not the log's own; unknown or
 malformed keys are ignored (a shared link must never break the page), missing ones keep their defaults.
 """
 
@@ -28,11 +29,17 @@ class ViewState:
     log: str | None = None
     calibration_s: tuple[float, float] | None = None
     settings: dict | None = None
+    well: str | None = None
+    mapping: str | None = None
 
     def to_query(self) -> str:
         query: dict[str, str] = {}
         if self.log:
             query["log"] = self.log
+        if self.well:
+            query["well"] = self.well
+        if self.mapping:
+            query["map"] = self.mapping
         if self.calibration_s:
             query["cal"] = f"{self.calibration_s[0]:g}:{self.calibration_s[1]:g}"
         for key, (name, _) in SETTING_KEYS.items():
@@ -61,4 +68,10 @@ def parse_query(search: str | None) -> ViewState:
                 settings[name] = parse(values[key])
             except ValueError:
                 continue
-    return ViewState(values.get("log") or None, calibration, settings or None)
+    return ViewState(
+        values.get("log") or None,
+        calibration,
+        settings or None,
+        values.get("well") or None,
+        values.get("map") or None,
+    )

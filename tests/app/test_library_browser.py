@@ -64,7 +64,7 @@ def library_app(tmp_path, sample_dir, fake_core):
 
 
 def test_each_library_log_is_diagnosed_with_its_own_well(dash_duo, library_app, free_port, screenshot_dir):
-    app, library = library_app
+    app, _ = library_app
     dash_duo.start_server(app, port=free_port)
     dash_duo.wait_for_element(".case button", timeout=TIMEOUT)
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_library_landing.png"))

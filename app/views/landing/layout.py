@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dash import html
 
+from drilldiag.errors import DrilldiagError
+
 from ...engine import Case, Engine
 from .ids import LandingIds
 
@@ -27,7 +29,10 @@ def _library_story(engine: Engine, case: Case) -> str:
 
 def landing_view(engine: Engine) -> html.Div:
     cards = [_card(case, "A bundled log.") for case in engine.cases()]
-    library = [_card(case, _library_story(engine, case)) for case in engine.library_cases()]
+    try:
+        library = [_card(case, _library_story(engine, case)) for case in engine.library_cases()]
+    except DrilldiagError as exc:  # a bad index.json in the library: said, and the page still loads
+        library = [html.P(str(exc), className="message error")]
     return html.Div(
         className="landing",
         children=[
@@ -37,14 +42,16 @@ def landing_view(engine: Engine) -> html.Div:
                 "GLRT tells when they leave their normal range. Pick a case to see it diagnosed.",
                 className="lead",
             ),
-            html.Div(
-                cards or [html.P(f"No bundled logs found in {engine.sample_dir}. Upload one on the left.")],
-                className="cases",
-            ),
+            # Your own logs first: a server started with --library is there for them.
             *(
                 [html.H2(f"Your library ({engine.library.root})"), html.Div(library, className="cases")]
                 if engine.library.root
                 else []
+            ),
+            *([html.H2("Bundled cases")] if engine.library.root else []),
+            html.Div(
+                cards or [html.P(f"No bundled logs found in {engine.sample_dir}. Upload one on the left.")],
+                className="cases",
             ),
         ],
     )

@@ -148,6 +148,8 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             if log_id and new_log:  # a log opens with its own sidecars (bundled: the flow loop)
                 choice = engine.choice(log_id)
                 well, mapping = choice.well_id, choice.mapping_id
+                if trigger == PageIds.URL or trigger is None:  # unless the link names others
+                    well, mapping = view.well or well, view.mapping or mapping
             if log_id and cal == (None, None):
                 default = engine.default_interval(log_id, well, mapping)
                 cal = (default.start_s, default.end_s)
@@ -216,10 +218,23 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
             "start": Input(SettingsIds.CAL_START, "value"),
             "end": Input(SettingsIds.CAL_END, "value"),
             "settings": _setting_inputs(),
+            "well": Input(SettingsIds.WELL, "value"),
+            "mapping": Input(SettingsIds.MAPPING, "value"),
         },
     )
-    def query(log_id, start, end, settings):
-        return ViewState(log_id, _interval(start, end), settings).to_query()
+    def query(log_id, start, end, settings, well, mapping):
+        """The link of the view; the well and mapping only when they are not the log's own."""
+        try:
+            own = engine.choice(log_id) if log_id else None
+        except DrilldiagError:
+            own = None
+        return ViewState(
+            log_id,
+            _interval(start, end),
+            settings,
+            well if own and well != own.well_id else None,
+            mapping if own and mapping != own.mapping_id else None,
+        ).to_query()
 
     # replaceState changes the address bar without a popstate, so the Location never loops back.
     app.clientside_callback(
