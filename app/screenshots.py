@@ -74,9 +74,11 @@ def main(argv: list[str]) -> int:
     try:
         driver.get(url)
         _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".case button"), pause=3)
+        _wait(lambda: driver.find_elements(By.CSS_SELECTOR, "#upload input[type=file]"), pause=3)
         driver.save_screenshot(str(out / f"{name}landing.png"))
         driver.get(f"{url}?log={case}")
-        _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, SettingsIds.RUN_STATUS).text, pause=4)
+        _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, SettingsIds.RUN_STATUS).text, pause=0)
+        _wait(lambda: driver.find_elements(By.CSS_SELECTOR, "#fig-measured .scatterlayer .trace"), pause=4)
         driver.save_screenshot(str(out / f"{name}review.png"))
         rows = driver.find_elements(By.CSS_SELECTOR, ".event-row")
         if rows:

@@ -11,28 +11,20 @@ so that the metres in the table come from the well alone: 250-450 m on the 700 m
 
 from __future__ import annotations
 
-import time
+import functools
 
 import pytest
 from app_fakes import write_library
 from drilldiag_app import create_app
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
+from test_dashboard_browser import _wait as wait_for
 
 pytestmark = pytest.mark.browser
 TIMEOUT = 60
 #: 6 h at 10 Hz: long enough that the figures must be downsampled, short enough for a test.
 LONG_LOG_S = 6 * 3600.0
-
-
-def _wait(predicate, timeout: float = TIMEOUT, what: str = "condition"):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
+_wait = functools.partial(wait_for, timeout=TIMEOUT)
 
 
 def _text(dash_duo, selector: str) -> str:

@@ -7,7 +7,7 @@ import base64
 import json
 
 import pytest
-from app_fakes import LONG_WELL, SHORT_WELL, synthetic_frame, write_library
+from app_fakes import LONG_WELL, SHORT_WELL, FakeCore, synthetic_frame, write_library
 from drilldiag_app import create_app
 from drilldiag_app.engine import BUNDLED_WELL, NO_MAPPING, DrilldiagCore, Engine
 from drilldiag_app.figures.schematic import SchematicState, schematic_figure, tick_step_m
@@ -180,3 +180,14 @@ def test_the_schematic_draws_the_chosen_wells_segments_and_sensors(engine):
     assert sensors == ["p_a1", "p_a2", "p_a3"]
     assert list(fig.layout.xaxis.ticktext) == ["0", "100", "200", "300", "400", "500", "600", "700"]
     assert tick_step_m(1400.0) == 200 and tick_step_m(4500.0) == 1000
+
+
+def test_a_running_diagnosis_reports_its_progress_in_percent(sample_dir, tmp_path, library):
+    engine = Engine(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=1.6), library=library)
+    said: list[str] = []
+    engine.run(FIRST, (0.0, 600.0), DiagnoserSettings(), progress=said.append)
+    percents = [int(s.split(": ")[1].rstrip(" %")) for s in said if s.startswith("Diagnosing: ")]
+    assert len(percents) >= 2 and percents == sorted(percents) and all(0 <= p <= 99 for p in percents)
+    # The next run's estimate starts from this run's measured seconds per sample (the run after
+    # calibration took at least the stand-in's delay).
+    assert engine.cache.get("seconds-per-sample") >= 1.6 / len(engine.log(FIRST))
