@@ -77,7 +77,13 @@ def main(argv: list[str]) -> int:
         _wait(lambda: driver.find_elements(By.CSS_SELECTOR, "#upload input[type=file]"), pause=3)
         driver.save_screenshot(str(out / f"{name}landing.png"))
         driver.get(f"{url}?log={case}")
-        _wait(lambda: "Diagnosis ready" in driver.find_element(By.ID, SettingsIds.RUN_STATUS).text, pause=0)
+        _wait(
+            lambda: (
+                "Diagnosis ready"
+                in "".join(e.text for e in driver.find_elements(By.ID, SettingsIds.RUN_STATUS))
+            ),
+            pause=0,
+        )
         _wait(lambda: driver.find_elements(By.CSS_SELECTOR, "#fig-measured .scatterlayer .trace"), pause=4)
         driver.save_screenshot(str(out / f"{name}review.png"))
         rows = driver.find_elements(By.CSS_SELECTOR, ".event-row")

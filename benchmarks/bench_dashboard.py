@@ -21,7 +21,10 @@ its link as a user would (the diagnosis runs in the page's background callback, 
 * an events-table row click and an h:mm:ss jump, to all three plots on the new range.
 
 The 24 h log tiles the bundled logs (incident-free hour, washout, lost circulation, gas influx, ...),
-time shifted, until 864,000 rows.
+time shifted, until 864,000 rows. BENCH_DAY_CORE=stand-in diagnoses it with the tests' stand-in core
+(tests/app/app_fakes.py: a Diagnosis of the same shape, 864,000 rows of estimates and statistics, in
+seconds instead of the real core's tens of CPU-minutes), to time what the page does with a day's
+diagnosis on a machine too loaded for the real one.
 Run: .venv/bin/python -m benchmarks bench_dashboard
 """
 
@@ -31,6 +34,7 @@ import json
 import os
 import shutil
 import statistics
+import sys
 import tempfile
 import threading
 import time
@@ -187,7 +191,14 @@ def one_day() -> None:
 
     work = Path(tempfile.mkdtemp(prefix="bench-dashboard-day-"))
     library = day_library(work / "library")
-    app = create_app(work / "no-samples", work / "cache", library=library)
+    core = None
+    if os.environ.get("BENCH_DAY_CORE") == "stand-in":
+        sys.path.insert(0, str(REPO / "tests" / "app"))
+        from app_fakes import FakeCore
+
+        core = FakeCore()
+        print("24 h log diagnosed by the stand-in core (the page's timings; not the core's)")
+    app = create_app(work / "no-samples", work / "cache", library=library, core=core)
     server = make_server("127.0.0.1", 0, app.server, threaded=True)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     driver = chromium_driver("bench-chromium-")

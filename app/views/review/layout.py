@@ -8,7 +8,7 @@ from drilldiag.pipeline.results import Event
 from drilldiag.vocabulary import format_clock, format_magnitude
 
 from ... import style
-from ..widgets import field, graph, legend_strip
+from ..widgets import graph, legend_strip
 from .ids import ReviewIds
 
 
@@ -21,15 +21,18 @@ def review_view() -> html.Div:
                 children=[
                     html.H2("Events"),
                     html.Button("Show the whole log", id=ReviewIds.RESET_ZOOM),
-                    field(
-                        "Jump to (h:mm:ss)",
-                        dcc.Input(
-                            id=ReviewIds.JUMP_TIME,
-                            type="text",
-                            debounce=True,
-                            placeholder="0:00:00",
-                            size="8",
-                        ),
+                    html.Label(
+                        [
+                            html.Span("Jump to (h:mm:ss)", className="field-label"),
+                            dcc.Input(
+                                id=ReviewIds.JUMP_TIME,
+                                type="text",
+                                debounce=True,
+                                placeholder="0:00:00",
+                                style={"width": "7em"},
+                            ),
+                        ],
+                        className="field jump",
                     ),
                     html.Span(id=ReviewIds.RANGE_TEXT, className="hint"),
                 ],
