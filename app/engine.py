@@ -239,11 +239,16 @@ class _Memory:
         if key in self.items:
             self.items.move_to_end(key)
             return self.items[key]
-        value = make()
+        return self.put(key, make())
+
+    def put(self, key: str, value: Any) -> Any:
         self.items[key] = value
         while len(self.items) > self.size:
             self.items.popitem(last=False)
         return value
+
+    def peek(self, key: str) -> Any | None:
+        return self.items.get(key)
 
 
 class Engine:
@@ -588,6 +593,14 @@ class Engine:
             return result
 
         return self._memory.get(f"run:{key}", load)
+
+    def keep(self, key: str, value: Any) -> None:
+        """Keep a value in this process's few recent items (the review's recorded series of a run)."""
+        self._memory.put(key, value)
+
+    def kept(self, key: str) -> Any | None:
+        """A value kept by :meth:`keep`, None when it is not (or no longer) in this process."""
+        return self._memory.peek(key)
 
     def run_log(self, key: str) -> Log:
         """The log of a run, read with the run's well and mapping."""

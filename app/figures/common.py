@@ -6,7 +6,9 @@ move it with ``Patch()`` without re-sending the figure.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import numpy as np
 import plotly.graph_objects as go
@@ -32,6 +34,31 @@ def minutes(seconds: np.ndarray | float) -> np.ndarray | float:
     return seconds / SECONDS_PER_MINUTE
 
 
+#: Set by :func:`recording_series`: every line() built meanwhile notes its full-resolution series here.
+_series: ContextVar[dict | None] = ContextVar("series", default=None)
+
+
+@contextmanager
+def recording_series() -> Iterator[dict[str, tuple[np.ndarray, np.ndarray, int]]]:
+    """Figures built inside note {trace uid: (time_s, y, max_points)} of each line, so that a zoom can
+    re-downsample them (:func:`downsampled_series`) without building the figures again."""
+    series: dict[str, tuple[np.ndarray, np.ndarray, int]] = {}
+    token = _series.set(series)
+    try:
+        yield series
+    finally:
+        _series.reset(token)
+
+
+def downsampled_series(
+    series: tuple[np.ndarray, np.ndarray, int], x_range_s: tuple[float, float] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(minutes, y) of a recorded line for a range, exactly as line() would draw it."""
+    time_s, y, max_points = series
+    x, yy = downsample(time_s, y, x_range_s, max_points)
+    return minutes(x), yy
+
+
 def line(
     time_s: np.ndarray,
     y: np.ndarray,
@@ -46,8 +73,14 @@ def line(
     max_points: int = DEFAULT_POINTS,
 ) -> go.Scatter:
     """An SVG line downsampled to the visible time range (min-max per bucket)."""
-    x, yy = downsample(time_s, np.asarray(y, dtype=float), x_range_s, max_points)
+    y = np.asarray(y, dtype=float)
+    x, yy = downsample(time_s, y, x_range_s, max_points)
+    series, uid = _series.get(), None
+    if series is not None:
+        uid = f"line-{len(series)}"
+        series[uid] = (time_s, y, max_points)
     return go.Scatter(
+        uid=uid,
         x=minutes(x),
         y=yy,
         name=name,

@@ -191,3 +191,25 @@ def test_a_running_diagnosis_reports_its_progress_in_percent(sample_dir, tmp_pat
     # The next run's estimate starts from this run's measured seconds per sample (the run after
     # calibration took at least the stand-in's delay).
     assert engine.cache.get("seconds-per-sample") >= 1.6 / len(engine.log(FIRST))
+
+
+def test_a_zoom_re_downsamples_the_recorded_lines_as_a_rebuilt_figure_would(dash_app):
+    from conftest import CallbackCaller
+
+    call = CallbackCaller(dash_app)
+    key = dash_app.engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
+    values = {"run.data": {"key": key, "log": "loss_demo"}, "x-range.data": None}
+    call("fig-measured.figure...fig-params", values, ["run.data"])  # the first draw records the lines
+    assert set(dash_app.engine.kept(f"series:{key}")) == {"fig-measured", "fig-params", "fig-stats"}
+    zoom = {**values, "x-range.data": [1100.0, 1600.0]}
+    fast = call("fig-measured.figure...fig-params", zoom, ["x-range.data"])
+    dash_app.engine._memory.items.clear()  # nothing recorded in this process: the figures are rebuilt
+    rebuilt = call("fig-measured.figure...fig-params", zoom, ["x-range.data"])
+    for graph in ("fig-measured", "fig-params", "fig-stats"):
+        ops = {tuple(op["location"]): op["params"]["value"] for op in rebuilt[graph]["figure"]["operations"]}
+        fast_ops = {
+            tuple(op["location"]): op["params"]["value"] for op in fast[graph]["figure"]["operations"]
+        }
+        lines = {k: v for k, v in ops.items() if k[0] == "layout" or k in fast_ops}
+        assert fast_ops == lines, graph
+        assert sum(1 for k in fast_ops if k[-1] == "x") >= 2, "every line is patched"

@@ -12,7 +12,7 @@ from drilldiag.vocabulary import format_clock
 from ... import style
 from ...engine import Engine
 from ...figures import review
-from ...figures.common import SECONDS_PER_MINUTE
+from ...figures.common import SECONDS_PER_MINUTE, downsampled_series, recording_series
 from ..feedback import only_triggered_by
 from ..ids import PageIds
 from ..schematic.ids import SchematicIds
@@ -28,11 +28,27 @@ def _data_patch(fig, x_range_s) -> Patch:
     for i, trace in enumerate(fig.data):
         patch["data"][i]["x"] = trace.x
         patch["data"][i]["y"] = trace.y
+    _range_patch(patch, x_range_s)
+    return patch
+
+
+def _series_patch(recorded: list, x_range_s) -> Patch:
+    """:func:`_data_patch` from the lines recorded when the figure was built (their index among the
+    figure's traces and full-resolution series): the same data, without building the figure again."""
+    patch = Patch()
+    for i, series in recorded:
+        x, y = downsampled_series(series, x_range_s)
+        patch["data"][i]["x"] = x
+        patch["data"][i]["y"] = y
+    _range_patch(patch, x_range_s)
+    return patch
+
+
+def _range_patch(patch: Patch, x_range_s) -> None:
     # Plotly writes autorange=True back into the layout after the first draw; a range alone is ignored.
     patch["layout"]["xaxis"]["autorange"] = x_range_s is None
     if x_range_s is not None:
         patch["layout"]["xaxis"]["range"] = [x / SECONDS_PER_MINUTE for x in x_range_s]
-    return patch
 
 
 def register(app: Dash, engine: Engine) -> None:
@@ -164,22 +180,36 @@ def register(app: Dash, engine: Engine) -> None:
                 "range_text": "Run a diagnosis to see its review.",
                 "drawn": None,
             }
-        result = engine.result(run_data["key"])
-        log = engine.run_log(run_data["key"])
+        key = run_data["key"]
         rng = tuple(x_range) if x_range else None
-        figures = {
-            ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),
-            ReviewIds.PARAMETERS: review.parameters_figure(log, result.diagnosis, result.h0_band, rng),
-            ReviewIds.STATISTICS: review.statistics_figure(result.diagnosis, rng),
-        }
-        shown = rng or (float(log.time_s[0]), float(log.time_s[-1]))
+        zoom = only_triggered_by(f"{PageIds.X_RANGE}.data")
+        result = engine.result(key)
+        shown = rng or (float(result.diagnosis.time_s[0]), float(result.diagnosis.time_s[-1]))
         text = f"Showing {format_clock(shown[0])} to {format_clock(shown[1])} (h:mm:ss)."
-        if only_triggered_by(f"{PageIds.X_RANGE}.data"):
+        recorded = engine.kept(f"series:{key}") if zoom else None
+        if recorded is not None:  # a zoom: re-downsample the lines only, no figure is built
+            patches = {g: _series_patch(recorded[g], rng) for g in ReviewIds.GRAPHS}
+            return {"figures": patches, "range_text": text, "drawn": no_update}
+        log = engine.run_log(key)
+        with recording_series() as series:
+            figures = {
+                ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),
+                ReviewIds.PARAMETERS: review.parameters_figure(log, result.diagnosis, result.h0_band, rng),
+                ReviewIds.STATISTICS: review.statistics_figure(result.diagnosis, rng),
+            }
+        engine.keep(
+            f"series:{key}",
+            {
+                g: [(i, series[t.uid]) for i, t in enumerate(f.data) if t.uid in series]
+                for g, f in figures.items()
+            },
+        )
+        if zoom:
             patches = {g: _data_patch(f, rng) for g, f in figures.items()}
             return {"figures": patches, "range_text": text, "drawn": no_update}
         for f in figures.values():
-            f.update_layout(uirevision=run_data["key"])
-        return {"figures": figures, "range_text": text, "drawn": run_data["key"]}
+            f.update_layout(uirevision=key)
+        return {"figures": figures, "range_text": text, "drawn": key}
 
     @app.callback(
         Output(SchematicIds.TIME_SLIDER, "value", allow_duplicate=True),
