@@ -168,7 +168,8 @@ def test_a_long_diagnosis_shows_progress_and_can_be_cancelled(dash_duo, sample_d
     cancel = dash_duo.find_element("#cancel-button")
     _wait(lambda: cancel.is_enabled(), what="the run to start")
     assert not dash_duo.find_element("#run-button").is_enabled(), "no second run while one is going"
-    dash_duo.wait_for_contains_text("#run-progress", "Calibrating", timeout=TIMEOUT)
+    dash_duo.wait_for_contains_text("#run-progress", "Diagnosing: ", timeout=TIMEOUT)
+    dash_duo.driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", cancel)
     cancel.click()
     _wait(lambda: dash_duo.find_element("#run-button").is_enabled(), what="the run to stop")
     assert "Diagnosis ready" not in dash_duo.find_element("#run-status").text
