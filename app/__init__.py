@@ -31,10 +31,12 @@ def create_app(
     db_url: str | None = None,
     credentials: Credentials | None = None,
     limits: ServerLimits | None = None,
+    library: str | Path | None = None,
 ) -> dash.Dash:
-    """The dashboard over the bundled logs in ``sample_dir``, caching results under ``cache_dir``
-    (default: the user's cache directory; owner-only either way) and recording every diagnosis in the
-    review log at ``db_url`` (None: the user's default SQLite file).
+    """The dashboard over the bundled logs in ``sample_dir`` and the user's ``library`` folder (logs with
+    their optional sidecars), caching results under ``cache_dir`` (default: the user's cache directory;
+    owner-only either way) and recording every diagnosis in the review log at ``db_url`` (None: the
+    user's default SQLite file).
 
     ``core`` replaces the drilldiag core (tests use a stand-in); by default the real one is used.
     ``credentials``: Basic authentication on every route; ``limits``: upload size and diagnoses at once.
@@ -47,6 +49,7 @@ def create_app(
         core=core,
         reviews=ReviewStore(db_url),
         limits=limits,
+        library=library,
     )
     manager = WatchedDiskcacheManager(private_cache(cache_dir, "jobs"), limits.abandoned_after_s)
     app = dash.Dash(

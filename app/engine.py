@@ -2,9 +2,13 @@
 
 Only ids and settings travel to the browser; the logs and diagnoses stay here, in a signed
 ``diskcache`` (app/server/signed_disk.py) under the owner-only ``cache_dir``, keyed by a hash of the
-log's bytes, the calibration interval, the settings, the well file and the core's code, so every
-worker process (and the background-callback processes) shares them and two sessions never mix: a
-session only ever holds the keys of what it asked for.
+log's bytes, the calibration interval, the settings, the well and mapping files' contents and the core's
+code, so every worker process (and the background-callback processes) shares them and two sessions never
+mix: a session only ever holds the keys of what it asked for.
+
+Logs come from the bundled cases, the user's library (:mod:`.library`) or uploads. Each log is read and
+diagnosed with its own well and mapping: by default its sidecars (a bundled case or an upload: the
+bundled flow loop, no mapping), or any well or mapping of the library or uploaded, chosen in the page.
 
 ``DrilldiagCore`` is the real core; tests hand :class:`Engine` a stand-in with the same methods. The
 callbacks reach the core only through :class:`Engine`. Every diagnosis it runs or serves is recorded in
@@ -15,8 +19,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from collections import OrderedDict
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -24,8 +30,10 @@ from typing import Any, Protocol
 import numpy as np
 
 import drilldiag
-from drilldiag.errors import CalibrationError, DrilldiagError, LogError
+from drilldiag.errors import CalibrationError, ConfigError, DrilldiagError, LogError
+from drilldiag.library import read_truth, truth_calibration
 from drilldiag.logs.log import Log
+from drilldiag.logs.mapping import Mapping, load_mapping
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.calibration import Calibration, check_calibration_interval, check_windows_fit
 from drilldiag.pipeline.results import Diagnosis
@@ -33,26 +41,40 @@ from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.reviews import DiagnosisRecord, EventReview, ReviewStore, content_hash, diagnosis_record
 from drilldiag.well import WellConfig, load_well
 
+from .library import LIBRARY_PREFIX, Library
 from .server.limits import DiagnosisSlots, ServerLimits
 from .server.signed_disk import private_cache
 
 UPLOAD_PREFIX = "upload:"
+#: Ids of wells and mappings that are not library files: the bundled loop, no mapping, uploaded TOML.
+BUNDLED_WELL = "bundled"
+NO_MAPPING = "none"
+WELL_UPLOAD_PREFIX = "well-upload:"
+MAPPING_UPLOAD_PREFIX = "mapping-upload:"
 LOG_SUFFIXES = (".csv", ".parquet", ".las", ".xml")
 MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
 #: Live sessions one process keeps (the oldest is dropped beyond it): each holds a replay's stream.
 LIVE_SESSIONS = 16
+#: How often a running diagnosis reports its progress [s].
+PROGRESS_PERIOD_S = 0.5
 
 
 class Core(Protocol):
     """What the dashboard needs from drilldiag."""
 
-    def read_log(self, source: Path | bytes, name: str) -> Log: ...
+    def read_log(self, source: Path | bytes, name: str, well: WellConfig, mapping: Mapping | None) -> Log: ...
 
     def diagnose(
-        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
+        self,
+        log: Log,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        well: WellConfig,
+        calibrated: Callable[[], None] = lambda: None,
     ) -> tuple[Diagnosis, Calibration]:
-        """The diagnosis and its Calibration (figures draw its ``h0_band``, the report shows its fits)."""
+        """The diagnosis and its Calibration (figures draw its ``h0_band``, the report shows its fits);
+        ``calibrated`` is called between calibration and run (the progress estimate starts there)."""
         ...
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -69,11 +91,13 @@ class Core(Protocol):
 
     def empirical_exceedance(self, g: np.ndarray, h: float) -> float: ...
 
-    def calibrate(self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings) -> Any:
+    def calibrate(
+        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings, well: WellConfig
+    ) -> Any:
         """The calibration of ``log`` on the H0 interval (for live replays), in a form that pickles."""
         ...
 
-    def replay(self, log: Log, calibration: Any) -> Any:
+    def replay(self, log: Log, calibration: Any, well: WellConfig) -> Any:
         """A live source (drilldiag.live.replay.LogReplay) replaying ``log`` through the incremental
         diagnosis."""
         ...
@@ -85,21 +109,24 @@ class Core(Protocol):
 class DrilldiagCore:
     """The real core: drilldiag.logs.read_log, Diagnoser, and drilldiag.detection.thresholds."""
 
-    def __init__(self, well: WellConfig) -> None:
-        self.well = well
-
-    def read_log(self, source: Path | bytes, name: str) -> Log:
+    def read_log(self, source: Path | bytes, name: str, well: WellConfig, mapping: Mapping | None) -> Log:
         from drilldiag.logs import read_log
 
-        return read_log(source, well=self.well, name=name)
+        return read_log(source, mapping=mapping, well=well, name=name)
 
     def diagnose(
-        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings
+        self,
+        log: Log,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        well: WellConfig,
+        calibrated: Callable[[], None] = lambda: None,
     ) -> tuple[Diagnosis, Calibration]:
         from drilldiag.pipeline.diagnoser import Diagnoser
 
-        diagnoser = Diagnoser(self.well, settings)
+        diagnoser = Diagnoser(well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
+        calibrated()
         return diagnoser.run(log, calibration), calibration
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -129,22 +156,24 @@ class DrilldiagCore:
 
         return float(empirical_exceedance(g, h))
 
-    def calibrate(self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings) -> Any:
+    def calibrate(
+        self, log: Log, interval_s: tuple[float, float], settings: DiagnoserSettings, well: WellConfig
+    ) -> Any:
         """The Calibration as its saved JSON text (drilldiag.pipeline.serialize): the disk cache pickles,
         and a Calibration holds friction laws that do not pickle."""
         from drilldiag.pipeline.diagnoser import Diagnoser
         from drilldiag.pipeline.serialize import to_jsonable
 
-        return json.dumps(to_jsonable(Diagnoser(self.well, settings).calibrate(log, interval_s)))
+        return json.dumps(to_jsonable(Diagnoser(well, settings).calibrate(log, interval_s)))
 
-    def replay(self, log: Log, calibration: Any) -> Any:
+    def replay(self, log: Log, calibration: Any, well: WellConfig) -> Any:
         from drilldiag.live.incremental import LiveDiagnosis
         from drilldiag.live.replay import LogReplay
         from drilldiag.pipeline.diagnoser import Diagnoser
         from drilldiag.pipeline.serialize import from_jsonable
 
         calibration = from_jsonable(json.loads(calibration))
-        stream = Diagnoser(self.well, calibration.settings).stream(calibration)
+        stream = Diagnoser(well, calibration.settings).stream(calibration)
         return LogReplay(log, LiveDiagnosis(stream))
 
 
@@ -183,6 +212,18 @@ class Case:
 
 
 @dataclass(frozen=True)
+class LogChoice:
+    """What a log is diagnosed with by default: its well and mapping ids, where the well comes from
+    (drilldiag.library's words: "NAME.well.toml", "folder well.toml", "bundled flow loop"), and its
+    truth file, if any."""
+
+    well_id: str
+    well_source: str
+    mapping_id: str
+    truth: Path | None
+
+
+@dataclass(frozen=True)
 class RunResult:
     """A finished diagnosis and what is needed to draw it."""
 
@@ -195,6 +236,8 @@ class RunResult:
     h0_band: dict[str, tuple[float, float]] = field(default_factory=dict)
     #: The run's Calibration (interval, Weibull fits, thresholds, H0 band), for the report.
     calibration: Calibration | None = None
+    well_id: str = BUNDLED_WELL
+    mapping_id: str = NO_MAPPING
 
 
 def code_fingerprint() -> str:
@@ -207,6 +250,16 @@ def code_fingerprint() -> str:
             f"{root.name}/{p.relative_to(root)}:{p.stat().st_size}:{p.stat().st_mtime_ns}" for p in files
         ]
     return _digest(*parts)
+
+
+def _naming(shown: str, path: Path | None, load: Callable[[], Any]) -> Any:
+    """``load()``, with an uploaded file's stored path replaced by the name the user knows it by."""
+    try:
+        return load()
+    except DrilldiagError as exc:
+        if path is None or shown == str(path):
+            raise
+        raise type(exc)(str(exc).replace(str(path), shown)) from None
 
 
 def _digest(*parts: bytes | str) -> str:
@@ -228,15 +281,21 @@ class _Memory:
         if key in self.items:
             self.items.move_to_end(key)
             return self.items[key]
-        value = make()
+        return self.put(key, make())
+
+    def put(self, key: str, value: Any) -> Any:
         self.items[key] = value
         while len(self.items) > self.size:
             self.items.popitem(last=False)
         return value
 
+    def peek(self, key: str) -> Any | None:
+        return self.items.get(key)
+
 
 class Engine:
-    """Bundled cases, uploaded logs and cached diagnoses, shared by all sessions through ``cache_dir``."""
+    """Bundled cases, the library, uploaded logs and cached diagnoses, shared by all sessions through
+    ``cache_dir``."""
 
     def __init__(
         self,
@@ -246,17 +305,21 @@ class Engine:
         well: WellConfig | None = None,
         reviews: ReviewStore | None = None,
         limits: ServerLimits | None = None,
+        library: Path | None = None,
     ):
         limits = limits or ServerLimits()
         self.sample_dir = Path(sample_dir)
+        self.cache_dir = Path(cache_dir)
         self.reviews = reviews or ReviewStore()
         #: sha256 of each log's bytes (the review log's identity of a log), by the cache's content key.
         self._log_hashes: dict[str, str] = {}
+        #: The bundled flow loop (or the well given): the well of bundled cases and uploads by default.
         self.well = well or load_well()
-        self.core = core or DrilldiagCore(self.well)
-        self.cache = private_cache(Path(cache_dir), "results")
+        self.library = Library(library)
+        self.core = core or DrilldiagCore()
+        self.cache = private_cache(self.cache_dir, "results")
         self.slots = DiagnosisSlots(
-            Path(cache_dir) / "slots", limits.diagnoses_per_server, limits.diagnoses_per_session
+            self.cache_dir / "slots", limits.diagnoses_per_server, limits.diagnoses_per_session
         )
         self.max_upload_bytes = limits.max_upload_bytes
         self._memory = _Memory()
@@ -283,6 +346,25 @@ class Engine:
             if p.suffix.lower() in LOG_SUFFIXES
         ]
 
+    def library_cases(self) -> list[Case]:
+        """The library's logs (ids ``library:PATH``), with the story of the folder's optional index.json."""
+        stories = {}
+        for entry in self.library.entries():
+            index = entry.log.parent / "index.json"
+            if index.is_file() and index not in stories:
+                try:
+                    stories[index] = {c["file"]: c for c in json.loads(index.read_text(encoding="utf-8"))}
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise DrilldiagError(f"{index}: not a list of cases with name and file ({exc})") from None
+        cases = []
+        for entry in self.library.entries():
+            told = stories.get(entry.log.parent / "index.json", {}).get(entry.log.name, {})
+            label = self.library.label(entry.log)
+            cases.append(
+                Case(self.library.file_id(entry.log), label, told.get("title", label), told.get("story", ""))
+            )
+        return cases
+
     def _case(self, name: str) -> Case:
         for case in self.cases():
             if case.name == name:
@@ -297,55 +379,177 @@ class Engine:
                 raise LogError("that uploaded log is no longer on the server; upload it again")
             name, data = stored
             return log_id[len(UPLOAD_PREFIX) :], data, name
-        path = self.sample_dir / self._case(log_id).file
+        if log_id.startswith(LIBRARY_PREFIX):
+            path = self.library.entry(log_id).log
+        else:
+            path = self.sample_dir / self._case(log_id).file
         try:
             stat = path.stat()
         except OSError:
-            raise LogError(f"bundled log file {path} is missing") from None
+            raise LogError(f"log file {path} is missing") from None
         return _digest(str(path), str(stat.st_mtime_ns), str(stat.st_size)), path, path.name
 
-    def log(self, log_id: str) -> Log:
-        content, source, name = self._source(log_id)
-        return self._memory.get(f"log:{content}", lambda: self.core.read_log(source, name))
+    def choice(self, log_id: str) -> LogChoice:
+        """The well, mapping and truth file a log is diagnosed with unless the page picks others."""
+        if log_id.startswith(LIBRARY_PREFIX):
+            entry = self.library.entry(log_id)
+            well_id = self.library.file_id(entry.well) if entry.well else BUNDLED_WELL
+            mapping_id = self.library.file_id(entry.mapping) if entry.mapping else NO_MAPPING
+            return LogChoice(well_id, entry.well_source, mapping_id, entry.truth)
+        if log_id.startswith(UPLOAD_PREFIX):
+            return LogChoice(BUNDLED_WELL, "bundled flow loop", NO_MAPPING, None)
+        truth = (self.sample_dir / self._case(log_id).file).with_suffix(".truth.json")
+        return LogChoice(BUNDLED_WELL, "bundled flow loop", NO_MAPPING, truth if truth.is_file() else None)
 
-    def add_upload(self, name: str, data: bytes) -> tuple[str, Log]:
-        """Validate an uploaded file and keep it server-side; returns its log id and the Log."""
+    def log(self, log_id: str, well_id: str | None = None, mapping_id: str | None = None) -> Log:
+        """The log read with a well and mapping (None: the log's own, see :meth:`choice`)."""
+        if well_id is None or mapping_id is None:
+            default = self.choice(log_id)
+            well_id, mapping_id = well_id or default.well_id, mapping_id or default.mapping_id
+        content, source, name = self._source(log_id)
+        well_digest, mapping_digest = self._file(well_id)[0], self._file(mapping_id)[0]
+        return self._memory.get(
+            f"log:{content}:{well_digest}:{mapping_digest}",
+            lambda: self.core.read_log(source, name, self.well_config(well_id), self.mapping(mapping_id)),
+        )
+
+    def add_upload(
+        self, name: str, data: bytes, well_id: str = BUNDLED_WELL, mapping_id: str = NO_MAPPING
+    ) -> tuple[str, Log]:
+        """Validate an uploaded file (read with the well and mapping chosen) and keep it server-side under
+        its content hash; returns its log id and the Log."""
         content = _digest(data)
         log_id = f"{UPLOAD_PREFIX}{content}"
-        log = self.core.read_log(data, name)
+        log = self.core.read_log(data, name, self.well_config(well_id), self.mapping(mapping_id))
         self.cache.set(log_id, (name, data))
-        self._memory.get(f"log:{content}", lambda: log)
         return log_id, log
 
     def label(self, log_id: str) -> str:
         if log_id.startswith(UPLOAD_PREFIX):
             stored = self.cache.get(log_id)
             return f"Uploaded: {stored[0]}" if stored else "Uploaded log"
+        if log_id.startswith(LIBRARY_PREFIX):
+            return f"Library: {self.library.label(self.library.path(log_id))}"
         return self._case(log_id).title
 
-    def default_interval(self, log_id: str) -> DefaultInterval:
+    def log_options(self) -> list[dict]:
+        """The dropdown's bundled and library logs (uploads are added per session)."""
+        bundled = [{"label": c.title, "value": c.name} for c in self.cases()]
+        return bundled + [{"label": f"Library: {c.file}", "value": c.name} for c in self.library_cases()]
+
+    # -- wells and mappings ------------------------------------------------------------------------------
+    def _file(self, file_id: str) -> tuple[str, Path | None, str]:
+        """(content hash, file or None, name shown) of a well or mapping id."""
+        if file_id in (BUNDLED_WELL, NO_MAPPING):
+            return file_id, None, file_id
+        if file_id.startswith((WELL_UPLOAD_PREFIX, MAPPING_UPLOAD_PREFIX)):
+            stored = self.cache.get(file_id)
+            if stored is None:
+                raise ConfigError("that uploaded TOML file is no longer on the server; upload it again")
+            name, path = stored
+            return file_id.split(":", 1)[1], Path(path), f"uploaded {name}"
+        if not file_id.startswith(LIBRARY_PREFIX):
+            raise ConfigError(f"unknown well or mapping '{file_id}'")
+        path = self.library.path(file_id)
+        return _digest(path.read_bytes()), path, str(path)
+
+    def well_config(self, well_id: str) -> WellConfig:
+        """The well of an id: the bundled loop, a library well file or an uploaded one."""
+        if well_id == BUNDLED_WELL:
+            return self.well
+        content, path, shown = self._file(well_id)
+        return self._memory.get(f"well:{content}", lambda: _naming(shown, path, lambda: load_well(path)))
+
+    def mapping(self, mapping_id: str) -> Mapping | None:
+        if mapping_id == NO_MAPPING:
+            return None
+        content, path, shown = self._file(mapping_id)
+        return self._memory.get(
+            f"mapping:{content}", lambda: _naming(shown, path, lambda: load_mapping(path))
+        )
+
+    def add_toml_upload(self, kind: str, name: str, data: bytes) -> str:
+        """Keep an uploaded well or mapping file (kind "well" or "mapping") under its content hash, after
+        checking it parses; returns its id. The browser's file name is only ever a label."""
+        prefix = WELL_UPLOAD_PREFIX if kind == "well" else MAPPING_UPLOAD_PREFIX
+        content = _digest(data)
+        folder = self.cache_dir / "uploads"
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{content}.{kind}.toml"
+        path.write_bytes(data)
+        file_id = f"{prefix}{content}"
+        self.cache.set(file_id, (Path(name).name, str(path)))
+        if kind == "well":
+            self.well_config(file_id)
+        else:
+            self.mapping(file_id)
+        return file_id
+
+    def well_options(self) -> list[dict]:
+        """The bundled loop and every well file of the library (uploads are added per session)."""
+        return [{"label": f"Bundled: {self.well.name}", "value": BUNDLED_WELL}] + [
+            {"label": f"Library: {self.library.label(p)}", "value": self.library.file_id(p)}
+            for p in self.library.wells()
+        ]
+
+    def mapping_options(self) -> list[dict]:
+        return [{"label": "No mapping (canonical columns)", "value": NO_MAPPING}] + [
+            {"label": f"Library: {self.library.label(p)}", "value": self.library.file_id(p)}
+            for p in self.library.mappings()
+        ]
+
+    def describe_well(self, well_id: str, log_id: str | None = None) -> str:
+        """ "Well: NAME, file F (the log's NAME.well.toml)": the well in use, always said in the page."""
+        _, path, shown = self._file(well_id)
+        well = self.well_config(well_id)
+        where = "the bundled well file" if path is None else shown
+        text = f"Well: {well.name} ({where}; {well.annulus.length_m:g} m, {well.n_annulus} annulus sensors)"
+        if log_id is not None:
+            default = self.choice(log_id)
+            if default.well_id == well_id:
+                text += f", from the log's {default.well_source}"
+            else:
+                text += f", chosen instead of the log's {default.well_source}"
+        return text + "."
+
+    def truth(self, log_id: str) -> dict | None:
+        """The log's truth file (docs/contracts.md §2), None when it has none."""
+        truth = self.choice(log_id).truth
+        return read_truth(truth) if truth else None
+
+    def default_interval(
+        self, log_id: str, well_id: str | None = None, mapping_id: str | None = None
+    ) -> DefaultInterval:
         """The truth file's calibration interval, else the core's automatic choice (the first 10 minutes
         of steady circulation), else none, with the reason, so that the page says what it shows."""
-        if not log_id.startswith(UPLOAD_PREFIX):
-            truth = (self.sample_dir / self._case(log_id).file).with_suffix(".truth.json")
-            if truth.is_file():
-                try:
-                    start, end = json.loads(truth.read_text(encoding="utf-8"))["calibration"]
-                    return DefaultInterval(float(start), float(end), "the truth file's", automatic=False)
-                except (ValueError, KeyError, TypeError):
-                    pass
+        truth, problem = self.choice(log_id).truth, ""
+        if truth is not None:
+            try:
+                interval = truth_calibration(truth)
+            except LogError as exc:  # said in the page, and the automatic rule takes over
+                interval, problem = None, f"{exc}; "
+            if interval is not None:
+                return DefaultInterval(*interval, "the truth file's", automatic=False)
         try:
-            chosen = choose_calibration_interval(self.log(log_id), DiagnoserSettings())
+            chosen = choose_calibration_interval(self.log(log_id, well_id, mapping_id), DiagnoserSettings())
         except CalibrationError as exc:
-            return DefaultInterval(None, None, str(exc), automatic=True)
-        return DefaultInterval(chosen.start_s, chosen.end_s, chosen.reason, automatic=True)
+            return DefaultInterval(None, None, problem + str(exc), automatic=True)
+        return DefaultInterval(chosen.start_s, chosen.end_s, problem + chosen.reason, automatic=True)
 
     # -- diagnoses -------------------------------------------------------------------------------------
-    def run_key(self, log_id: str, interval_s: tuple[float, float], settings: DiagnoserSettings) -> str:
+    def run_key(
+        self,
+        log_id: str,
+        interval_s: tuple[float, float],
+        settings: DiagnoserSettings,
+        well_id: str = BUNDLED_WELL,
+        mapping_id: str = NO_MAPPING,
+    ) -> str:
         content, _, _ = self._source(log_id)
         return _digest(
             self._code,
-            self.well.source,
+            self.well.source if well_id == BUNDLED_WELL else self._file(well_id)[0],
+            self._file(mapping_id)[0],
             content,
             json.dumps([*interval_s]),
             json.dumps(settings.to_dict(), sort_keys=True),
@@ -358,13 +562,18 @@ class Engine:
         settings: DiagnoserSettings,
         progress: Callable[[str], None] = lambda _: None,
         session: str = "",
+        well_id: str | None = None,
+        mapping_id: str | None = None,
     ) -> str:
-        """Diagnose (or find in the cache) and return the run key. A new diagnosis takes one of the
-        server's slots and one of ``session``'s (ServerBusyError, a DrilldiagError, when none is free)."""
-        key = self.run_key(log_id, interval_s, settings)
+        """Diagnose (or find in the cache) and return the run key. ``well_id``/``mapping_id`` None: the
+        log's own (:meth:`choice`). A new diagnosis takes one of the server's slots and one of
+        ``session``'s (ServerBusyError, a DrilldiagError, when none is free)."""
+        default = self.choice(log_id)
+        well_id, mapping_id = well_id or default.well_id, mapping_id or default.mapping_id
+        key = self.run_key(log_id, interval_s, settings, well_id, mapping_id)
         if f"run:{key}" not in self.cache:
             progress("Reading the log")
-            log = self.log(log_id)
+            log = self.log(log_id, well_id, mapping_id)
             check_calibration_interval(log, interval_s)  # the core's rules, before the slow part starts
             windows = {
                 "window_detection": settings.window_detection,
@@ -372,14 +581,54 @@ class Engine:
             }
             check_windows_fit(log, interval_s, windows)
             with self.slots.hold(session):
-                progress("Calibrating on the H0 interval and running the diagnosis")
-                diagnosis, calibration = self.core.diagnose(log, interval_s, settings)
+                progress("Calibrating on the H0 interval")
+                diagnosis, calibration = self._diagnose_with_progress(
+                    log, interval_s, settings, self.well_config(well_id), progress
+                )
             result = RunResult(
-                key, log_id, interval_s, settings, diagnosis, dict(calibration.h0_band), calibration
+                key,
+                log_id,
+                interval_s,
+                settings,
+                diagnosis,
+                dict(calibration.h0_band),
+                calibration,
+                well_id=well_id,
+                mapping_id=mapping_id,
             )
             self.cache.set(f"run:{key}", result)
         self.record(key)
         return key
+
+    def _diagnose_with_progress(self, log, interval_s, settings, well, progress):
+        """The core's diagnosis in a worker thread while this one reports the percentage done: the time
+        since calibration ended over the time the run is expected to take, from the seconds per sample
+        that the last run on this server took (the first run: its own calibration's speed)."""
+        times: dict[str, float] = {"start": time.perf_counter()}
+
+        def calibrated() -> None:
+            times["calibrated"] = time.perf_counter()
+
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            job = pool.submit(self.core.diagnose, log, interval_s, settings, well, calibrated)
+            while True:
+                try:
+                    diagnosis, calibration = job.result(timeout=PROGRESS_PERIOD_S)
+                    break
+                except TimeoutError:
+                    if "calibrated" in times:
+                        progress(f"Diagnosing: {self._percent_done(log, interval_s, times)} %")
+        if "calibrated" in times:
+            self.cache.set("seconds-per-sample", (time.perf_counter() - times["calibrated"]) / len(log))
+        return diagnosis, calibration
+
+    def _percent_done(self, log: Log, interval_s: tuple[float, float], times: dict[str, float]) -> int:
+        per_sample = self.cache.get("seconds-per-sample")
+        if per_sample is None:
+            inside = int(np.count_nonzero((log.time_s >= interval_s[0]) & (log.time_s < interval_s[1])))
+            per_sample = (times["calibrated"] - times["start"]) / max(inside, 1)
+        expected = per_sample * len(log)
+        return int(min(99.0, 100.0 * (time.perf_counter() - times["calibrated"]) / max(expected, 1e-9)))
 
     # -- the review log --------------------------------------------------------------------------------
     def _diagnosis_record(self, key: str) -> DiagnosisRecord:
@@ -390,10 +639,10 @@ class Engine:
                 source if isinstance(source, bytes) else source.read_bytes()
             )
         return diagnosis_record(
-            self.log(result.log_id),
+            self.run_log(key),
             self._log_hashes[content],
             name,
-            self.well,
+            self.run_well(key),
             result.settings.to_dict(),
             result.interval_s,
             result.diagnosis,
@@ -441,6 +690,23 @@ class Engine:
 
         return self._memory.get(f"run:{key}", load)
 
+    def keep(self, key: str, value: Any) -> None:
+        """Keep a value in this process's few recent items (the review's recorded series of a run)."""
+        self._memory.put(key, value)
+
+    def kept(self, key: str) -> Any | None:
+        """A value kept by :meth:`keep`, None when it is not (or no longer) in this process."""
+        return self._memory.peek(key)
+
+    def run_log(self, key: str) -> Log:
+        """The log of a run, read with the run's well and mapping."""
+        result = self.result(key)
+        return self.log(result.log_id, result.well_id, result.mapping_id)
+
+    def run_well(self, key: str) -> WellConfig:
+        """The well a run was diagnosed with (its lengths, sensors and segments name the positions)."""
+        return self.well_config(self.result(key).well_id)
+
     def weibull_fits(self, key: str, column: str, h1_interval_s: tuple[float, float] | None) -> WeibullFits:
         """Fits of g under H0 and H1, kept in memory so a slider move does not refit (eq. 23)."""
 
@@ -485,10 +751,10 @@ class Engine:
         data = source if isinstance(source, bytes) else source.read_bytes()
         page = build_report(
             ReportInput(
-                log=self.log(result.log_id),
+                log=self.run_log(key),
                 log_name=name,
                 log_sha256=content_sha256(data),
-                well=self.well,
+                well=self.run_well(key),
                 calibration=result.calibration,
                 diagnosis=result.diagnosis,
                 reviews=reviews_from_dicts(reviews, len(result.diagnosis.events)),
@@ -504,14 +770,15 @@ class Engine:
         if interval.start_s is None:
             raise CalibrationError(interval.describe())
         interval_s = (interval.start_s, interval.end_s)
-        log = self.log(log_id)
+        choice = self.choice(log_id)
+        log, well = self.log(log_id), self.well_config(choice.well_id)
         check_calibration_interval(log, interval_s)
-        key = f"calibration:{self.run_key(log_id, interval_s, settings)}"
+        key = f"calibration:{self.run_key(log_id, interval_s, settings, choice.well_id, choice.mapping_id)}"
         calibration = self.cache.get(key)
         if calibration is None:
-            calibration = self.core.calibrate(log, interval_s, settings)
+            calibration = self.core.calibrate(log, interval_s, settings, well)
             self.cache.set(key, calibration)
-        return self.core.replay(log, calibration)
+        return self.core.replay(log, calibration, well)
 
     def live_session(self, key: str, make: Callable[[], Any] | None = None) -> Any:
         """The live session ``key`` of this process, made by ``make`` when new. Sessions hold running

@@ -65,6 +65,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder of bundled logs with index.json (default: the repository's sample_data/)",
     )
     parser.add_argument(
+        "--library",
+        type=Path,
+        default=None,
+        help="folder (with sub-folders) of your own logs, served beside the bundled cases; each log's "
+        "optional sidecars: NAME.well.toml (else the folder's well.toml), NAME.mapping.toml (else "
+        "mapping.toml), NAME.truth.json",
+    )
+    parser.add_argument(
         "--no-warm",
         action="store_true",
         help="do not diagnose the bundled cases in the background at start (they are then diagnosed "
@@ -122,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         db_url=args.db,
         credentials=credentials,
         limits=limits,
+        library=args.library,
     )
     if args.debug:
         print("warning: debug mode: tracebacks and the callback graph are shown in the page", file=sys.stderr)

@@ -12,7 +12,7 @@ from drilldiag.vocabulary import format_clock
 from ... import style
 from ...engine import Engine
 from ...figures import review
-from ...figures.common import SECONDS_PER_MINUTE
+from ...figures.common import SECONDS_PER_MINUTE, downsampled_series, recording_series
 from ..feedback import only_triggered_by
 from ..ids import PageIds
 from ..schematic.ids import SchematicIds
@@ -20,8 +20,8 @@ from ..settings.ids import SettingsIds
 from ..tuning.ids import TuningIds
 from . import labelling
 from .ids import ReviewIds
-from .layout import diagnosis_remarks, events_table
-from .navigation import NO_ZOOM, event_window, range_from_relayout
+from .layout import events_table, notices_block
+from .navigation import NO_ZOOM, event_window, parse_clock, range_from_relayout, time_window
 
 
 def _data_patch(fig, x_range_s) -> Patch:
@@ -30,11 +30,27 @@ def _data_patch(fig, x_range_s) -> Patch:
     for i, trace in enumerate(fig.data):
         patch["data"][i]["x"] = trace.x
         patch["data"][i]["y"] = trace.y
+    _range_patch(patch, x_range_s)
+    return patch
+
+
+def _series_patch(recorded: list, x_range_s) -> Patch:
+    """:func:`_data_patch` from the lines recorded when the figure was built (their index among the
+    figure's traces and full-resolution series): the same data, without building the figure again."""
+    patch = Patch()
+    for i, series in recorded:
+        x, y = downsampled_series(series, x_range_s)
+        patch["data"][i]["x"] = x
+        patch["data"][i]["y"] = y
+    _range_patch(patch, x_range_s)
+    return patch
+
+
+def _range_patch(patch: Patch, x_range_s) -> None:
     # Plotly writes autorange=True back into the layout after the first draw; a range alone is ignored.
     patch["layout"]["xaxis"]["autorange"] = x_range_s is None
     if x_range_s is not None:
         patch["layout"]["xaxis"]["range"] = [x / SECONDS_PER_MINUTE for x in x_range_s]
-    return patch
 
 
 def register(app: Dash, engine: Engine) -> None:
@@ -43,6 +59,7 @@ def register(app: Dash, engine: Engine) -> None:
     @app.callback(
         output={
             "table": Output(ReviewIds.EVENTS_TABLE, "children"),
+            "notices": Output(ReviewIds.NOTICES, "children"),
             "time_min": Output(SchematicIds.TIME_SLIDER, "min"),
             "time_max": Output(SchematicIds.TIME_SLIDER, "max"),
             "time_marks": Output(SchematicIds.TIME_SLIDER, "marks"),
@@ -59,6 +76,7 @@ def register(app: Dash, engine: Engine) -> None:
         if not run_data:
             return {
                 "table": [],
+                "notices": [],
                 "time_min": 0,
                 "time_max": 1,
                 "time_marks": {},
@@ -73,10 +91,8 @@ def register(app: Dash, engine: Engine) -> None:
         first = d.events[0] if d.events else None
         reviews = engine.event_reviews(run_data["key"])
         return {
-            "table": [
-                events_table(d.events, engine.well.segment_bounds_m, reviews),
-                *diagnosis_remarks(d.warnings, d.notes),
-            ],
+            "table": events_table(d.events, engine.run_well(run_data["key"]).segment_bounds_m, reviews),
+            "notices": notices_block(d, engine.describe_well(result.well_id, result.log_id)),
             "time_min": t0,
             "time_max": t1,
             "time_marks": {
@@ -95,20 +111,30 @@ def register(app: Dash, engine: Engine) -> None:
             "relayouts": {g: Input(g, "relayoutData") for g in ReviewIds.GRAPHS},
             "rows": Input(ReviewIds.EVENT_ROW_ALL, "n_clicks"),
             "reset": Input(ReviewIds.RESET_ZOOM, "n_clicks"),
+            "jump": Input(ReviewIds.JUMP_TIME, "value"),
             "run_data": Input(PageIds.RUN, "data"),
         },
         prevent_initial_call=True,
     )
-    def navigate(relayouts, rows, reset, run_data):
-        """Zoom on any review plot, an event row or the reset button sets the range all plots show."""
+    def navigate(relayouts, rows, reset, jump, run_data):
+        """Zoom on any review plot, an event row, a time typed in or the reset button sets the range all
+        plots show."""
         trigger = ctx.triggered_id
         if trigger in (PageIds.RUN, ReviewIds.RESET_ZOOM):
             return None
+        if trigger == ReviewIds.JUMP_TIME:
+            jump_s = parse_clock(jump)
+            if jump_s is None or not run_data:
+                return no_update
+            d = engine.result(run_data["key"]).diagnosis
+            return list(time_window(jump_s, (float(d.time_s[0]), float(d.time_s[-1]))))
         if isinstance(trigger, dict):
             if not ctx.triggered[0]["value"] or not run_data:
                 return no_update
             d = engine.result(run_data["key"]).diagnosis
             return list(event_window(d.events[trigger["index"]], (float(d.time_s[0]), float(d.time_s[-1]))))
+        if trigger not in relayouts:  # the rows' input changed because the table was emptied
+            return no_update
         x_range = range_from_relayout(relayouts[trigger])
         return no_update if x_range is NO_ZOOM else (None if x_range is None else list(x_range))
 
@@ -167,22 +193,36 @@ def register(app: Dash, engine: Engine) -> None:
             )
             empty = review.review_figure_empty("Diagnosis failed: nothing to show" if failed else "")
             return {"figures": {g: empty for g in ReviewIds.GRAPHS}, "range_text": text, "drawn": None}
-        result = engine.result(run_data["key"])
-        log = engine.log(result.log_id)
+        key = run_data["key"]
         rng = tuple(x_range) if x_range else None
-        figures = {
-            ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),
-            ReviewIds.PARAMETERS: review.parameters_figure(log, result.diagnosis, result.h0_band, rng),
-            ReviewIds.STATISTICS: review.statistics_figure(result.diagnosis, rng),
-        }
-        shown = rng or (float(log.time_s[0]), float(log.time_s[-1]))
+        zoom = only_triggered_by(f"{PageIds.X_RANGE}.data")
+        result = engine.result(key)
+        shown = rng or (float(result.diagnosis.time_s[0]), float(result.diagnosis.time_s[-1]))
         text = f"Showing {format_clock(shown[0])} to {format_clock(shown[1])} (h:mm:ss)."
-        if only_triggered_by(f"{PageIds.X_RANGE}.data"):
+        recorded = engine.kept(f"series:{key}") if zoom else None
+        if recorded is not None:  # a zoom: re-downsample the lines only, no figure is built
+            patches = {g: _series_patch(recorded[g], rng) for g in ReviewIds.GRAPHS}
+            return {"figures": patches, "range_text": text, "drawn": no_update}
+        log = engine.run_log(key)
+        with recording_series() as series:
+            figures = {
+                ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),
+                ReviewIds.PARAMETERS: review.parameters_figure(log, result.diagnosis, result.h0_band, rng),
+                ReviewIds.STATISTICS: review.statistics_figure(result.diagnosis, rng),
+            }
+        engine.keep(
+            f"series:{key}",
+            {
+                g: [(i, series[t.uid]) for i, t in enumerate(f.data) if t.uid in series]
+                for g, f in figures.items()
+            },
+        )
+        if zoom:
             patches = {g: _data_patch(f, rng) for g, f in figures.items()}
             return {"figures": patches, "range_text": text, "drawn": no_update}
         for f in figures.values():
-            f.update_layout(uirevision=run_data["key"])
-        return {"figures": figures, "range_text": text, "drawn": run_data["key"]}
+            f.update_layout(uirevision=key)
+        return {"figures": figures, "range_text": text, "drawn": key}
 
     @app.callback(
         Output(SchematicIds.TIME_SLIDER, "value", allow_duplicate=True),

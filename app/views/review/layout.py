@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from dash import html
+from dash import dcc, html
 
 from drilldiag.pipeline.results import Event
 from drilldiag.reviews import EventReview
@@ -26,10 +26,24 @@ def review_view() -> html.Div:
                 children=[
                     html.H2("Events"),
                     html.Button("Show the whole log", id=ReviewIds.RESET_ZOOM),
+                    html.Label(
+                        [
+                            html.Span("Jump to (h:mm:ss)", className="field-label"),
+                            dcc.Input(
+                                id=ReviewIds.JUMP_TIME,
+                                type="text",
+                                debounce=True,
+                                placeholder="0:00:00",
+                                style={"width": "7em"},
+                            ),
+                        ],
+                        className="field jump",
+                    ),
                     html.Span(id=ReviewIds.RANGE_TEXT, className="hint"),
                     download_controls(),
                 ],
             ),
+            html.Div(id=ReviewIds.NOTICES, className="notices"),
             html.Div(id=ReviewIds.EVENTS_TABLE, className="events"),
             graph(ReviewIds.STATISTICS),
             graph(ReviewIds.PARAMETERS),
@@ -45,14 +59,6 @@ def position_text(event: Event, segment_bounds_m) -> str:
         return "not located"
     a, b = segment_bounds_m[event.position - 1]
     return f"{event.position} ({a:g}-{b:g} m from the bit)"
-
-
-def diagnosis_remarks(warnings: tuple[str, ...], notes: tuple[str, ...]) -> list[html.P]:
-    """The diagnosis's warnings (a well file that does not fit the log, ...) and its notes (monitoring
-    off, exceedances in no event), beside the events table: never a bare "no events"."""
-    return [html.P(f"Warning: {w}", className="message warning") for w in warnings] + [
-        html.P(n[:1].upper() + n[1:] + ".", className="hint") for n in notes
-    ]
 
 
 def alternatives_text(event: Event) -> str:
@@ -91,3 +97,13 @@ def events_table(
         for i, e in enumerate(events)
     ]
     return html.Table([html.Thead(header), html.Tbody(rows)], className="table")
+
+
+def notices_block(diagnosis, well_text: str) -> list[html.P]:
+    """The well a diagnosis used, then its warnings (a well file that does not fit the log, an H0
+    interval that is not one steady condition) and its notes (monitoring off, exceedances in no event),
+    each a line in the core's own words: a result is never shown without what qualifies it."""
+    lines = [html.P(well_text, className="hint")]
+    lines += [html.P(f"Warning: {w}", className="message warning") for w in diagnosis.warnings]
+    lines += [html.P(n[:1].upper() + n[1:] + ".", className="hint") for n in diagnosis.notes]
+    return lines
