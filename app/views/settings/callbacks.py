@@ -116,7 +116,7 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
                 if not data:
                     return no_update
                 file_id = engine.add_toml_upload(
-                    "well" if is_well else "mapping", name, decode_upload(data, name)
+                    "well" if is_well else "mapping", name, decode_upload(data, name, engine.max_upload_bytes)
                 )
                 entry = {"label": f"Uploaded: {name}", "value": file_id}
                 if is_well:
