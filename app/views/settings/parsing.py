@@ -45,6 +45,7 @@ def decode_upload(contents: str, filename: str, limit_bytes: int) -> bytes:
     if len(data) > limit_bytes:
         raise LogError(
             f"{filename} is {len(data) / MEGABYTE:.1f} MB; the upload limit is "
-            f"{limit_bytes / MEGABYTE:.3g} MB (open bigger logs from the library: drilldiag app --library DIR)"
+            f"{limit_bytes / MEGABYTE:.3g} MB (open bigger logs from the library: "
+            "drilldiag app --library DIR)"
         )
     return data
