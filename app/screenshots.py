@@ -3,6 +3,10 @@
     .venv/bin/python -m drilldiag_app.screenshots docs/img [CASE]     (default case: washout)
 
 Writes dashboard_landing.png, dashboard_review.png, dashboard_tuning.png and dashboard_schematic.png.
+
+    .venv/bin/python -m drilldiag_app.screenshots docs/img --evaluation FOLDER
+
+writes dashboard_evaluation.png only: the Evaluation tab over FOLDER (an evaluate result or a batch output).
 Needs the test extras (selenium) and Debian's chromium + chromium-driver (``make browser``).
 """
 
@@ -47,7 +51,40 @@ def _wait(predicate, pause: float = 1.5) -> None:
     time.sleep(pause)  # let plotly finish its transitions before the picture
 
 
+def evaluation_screenshot(out: Path, folder: str) -> None:
+    """The Evaluation tab over ``folder``, as out/dashboard_evaluation.png."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from werkzeug.serving import make_server
+
+    from . import create_app
+    from .views.evaluation.ids import EvaluationIds
+
+    server = make_server("127.0.0.1", 0, create_app().server, threaded=True)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    driver = chromium_driver()
+    driver.set_window_size(1400, 1900)
+    try:
+        driver.get(f"http://127.0.0.1:{server.server_port}/")
+        _wait(lambda: driver.find_elements(By.CSS_SELECTOR, ".case button"), pause=1)
+        tab = "//*[contains(@class, 'tab') and normalize-space()='Evaluation']"
+        driver.find_element(By.XPATH, tab).click()
+        box = driver.find_element(By.ID, EvaluationIds.FOLDER)
+        box.send_keys(folder, Keys.ENTER)
+        drawn = f"#{EvaluationIds.ROC} .scatterlayer .trace, #{EvaluationIds.FLEET} .barlayer .trace"
+        _wait(lambda: driver.find_elements(By.CSS_SELECTOR, drawn), pause=4)
+        driver.save_screenshot(str(out / "dashboard_evaluation.png"))
+    finally:
+        driver.quit()
+        server.shutdown()
+
+
 def main(argv: list[str]) -> int:
+    if len(argv) == 3 and argv[1] == "--evaluation":
+        Path(argv[0]).mkdir(parents=True, exist_ok=True)
+        evaluation_screenshot(Path(argv[0]), argv[2])
+        print(f"screenshot of the evaluation view in {argv[0]}")
+        return 0
     from selenium.webdriver.common.by import By
     from werkzeug.serving import make_server
 

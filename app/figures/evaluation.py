@@ -142,7 +142,7 @@ def roc_figure(roc: pd.DataFrame, variants: list[str]) -> go.Figure:
     fig = new_figure()
     rows = roc[roc["variant"].isin(variants)]
     for i, name in enumerate(variants):
-        curve = rows[rows["variant"] == name].sort_values("false_alarms_per_hour")
+        curve = rows[rows["variant"] == name].sort_values("factor")  # along the threshold
         if curve.empty:
             continue
         fig.add_trace(

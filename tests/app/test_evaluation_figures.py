@@ -75,14 +75,14 @@ def test_the_false_alarm_map_is_n_d_by_p_fa_with_the_measured_rates(source):
     assert figures.false_alarm_map(fa, "no such detector").data == ()
 
 
-def test_the_roc_runs_along_measured_rates_with_p_d_of_all_incidents(source):
+def test_the_roc_follows_the_threshold_factor_with_rates_and_p_d_of_all_incidents(source):
     roc = source.tables["roc"]
     variant = roc["variant"].iloc[0]
     (curve,) = figures.roc_figure(roc, [variant]).data
-    expected = roc[roc["variant"] == variant].sort_values("false_alarms_per_hour")
+    expected = roc[roc["variant"] == variant].sort_values("factor")  # the curve follows the threshold
     np.testing.assert_array_equal(curve.x, expected["false_alarms_per_hour"])
     np.testing.assert_array_equal(curve.y, expected["p_d_all"])
-    assert curve.x[0] <= curve.x[-1]
+    np.testing.assert_array_equal(curve.customdata, expected["factor"])
 
 
 def test_a_batch_folder_loads_its_summary_and_the_fleet_figure_marks_failures(tmp_path):

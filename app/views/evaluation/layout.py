@@ -8,6 +8,11 @@ from ..widgets import field, graph
 from .ids import EvaluationIds
 
 
+def _hidden(component):
+    component.style = {"display": "none"}
+    return component
+
+
 def evaluation_view() -> html.Div:
     return html.Div(
         children=[
@@ -50,7 +55,7 @@ def evaluation_view() -> html.Div:
                     ),
                 ],
             ),
-            graph(EvaluationIds.FLEET),
+            _hidden(graph(EvaluationIds.FLEET)),  # shown for a batch output
             graph(EvaluationIds.DETECTION),
             html.Div(
                 className="row",
