@@ -25,6 +25,19 @@ def _colour(i: int) -> str:
     return VARIANT_COLOURS[i % len(VARIANT_COLOURS)]
 
 
+def _variant_line(x, y, customdata, name: str, i: int, hover: str) -> go.Scatter:
+    """One variant's curve in its colour; ``hover`` after the variant's name."""
+    return go.Scatter(
+        x=x,
+        y=y,
+        mode="lines+markers",
+        name=name,
+        line={"color": _colour(i)},
+        customdata=customdata,
+        hovertemplate=f"{name}<br>{hover}<extra></extra>",
+    )
+
+
 def detection_figure(detection: pd.DataFrame, units: dict[str, str], variants: list[str]) -> go.Figure:
     """P_D against incident magnitude: one panel per incident type (its own unit), a line per variant."""
     rows = detection[detection["variant"].isin(variants)]
@@ -38,22 +51,9 @@ def detection_figure(detection: pd.DataFrame, units: dict[str, str], variants: l
             curve = rows[(rows["type"] == kind) & (rows["variant"] == name)].sort_values("magnitude")
             if curve.empty:
                 continue
-            fig.add_trace(
-                go.Scatter(
-                    x=curve["magnitude"],
-                    y=curve["p_d"],
-                    mode="lines+markers",
-                    name=name,
-                    legendgroup=name,
-                    showlegend=col == 1,
-                    line={"color": _colour(i)},
-                    customdata=curve["incidents"],
-                    hovertemplate=f"{name}<br>%{{x:.4g}}: P_D %{{y:.2f}} "
-                    "(%{customdata} incidents)<extra></extra>",
-                ),
-                row=1,
-                col=col,
-            )
+            hover = "%{x:.4g}: P_D %{y:.2f} (%{customdata} incidents)"
+            trace = _variant_line(curve["magnitude"], curve["p_d"], curve["incidents"], name, i, hover)
+            fig.add_trace(trace.update(legendgroup=name, showlegend=col == 1), row=1, col=col)
         fig.update_xaxes(title_text=f"size ({unit_label(units.get(kind, ''))})", row=1, col=col)
     fig.update_yaxes(title_text="P_D", range=[-0.03, 1.03], row=1, col=1)
     fig.update_layout(title="Probability of detection against incident size", height=360)
@@ -145,17 +145,9 @@ def roc_figure(roc: pd.DataFrame, variants: list[str]) -> go.Figure:
         curve = rows[rows["variant"] == name].sort_values("factor")  # along the threshold
         if curve.empty:
             continue
+        hover = "threshold × %{customdata:.3g}: %{x:.3g} FA/h, P_D %{y:.2f}"
         fig.add_trace(
-            go.Scatter(
-                x=curve["false_alarms_per_hour"],
-                y=curve["p_d_all"],
-                mode="lines+markers",
-                name=name,
-                line={"color": _colour(i)},
-                customdata=curve["factor"],
-                hovertemplate=f"{name}<br>threshold × %{{customdata:.3g}}: "
-                "%{x:.3g} FA/h, P_D %{y:.2f}<extra></extra>",
-            )
+            _variant_line(curve["false_alarms_per_hour"], curve["p_d_all"], curve["factor"], name, i, hover)
         )
     fig.update_layout(
         title="ROC: detection against false alarms (threshold scaled)",
