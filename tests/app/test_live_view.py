@@ -159,3 +159,17 @@ def test_a_tick_of_an_unknown_session_stops_the_timer_with_a_message(call):
     out = call(LiveIds.FIGURE, {**values, f"{LiveIds.TICK}.n_intervals": 1}, [f"{LiveIds.TICK}.n_intervals"])
     assert out[LiveIds.TICK]["disabled"] is True
     assert "press Start again" in out[LiveIds.STATUS]["children"]
+
+
+def test_a_tick_while_another_moves_the_board_changes_nothing(call, dash_app):
+    started = call(LiveIds.SESSION, {f"{LiveIds.SOURCE}.value": "loss_demo"}, [f"{LiveIds.START}.n_clicks"])
+    key = started[LiveIds.SESSION]["data"]["key"]
+    board = dash_app.engine.live_session(key)
+    values = {f"{LiveIds.SESSION}.data": {"key": key}, f"{LiveIds.SPEED}.value": 50}
+    with board.lock:  # a slow tick still running
+        out = call(
+            LiveIds.FIGURE, {**values, f"{LiveIds.TICK}.n_intervals": 1}, [f"{LiveIds.TICK}.n_intervals"]
+        )
+    assert out == {} and board.rows == 0
+    call(LiveIds.FIGURE, {**values, f"{LiveIds.TICK}.n_intervals": 2}, [f"{LiveIds.TICK}.n_intervals"])
+    assert board.rows > 0
