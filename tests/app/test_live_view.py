@@ -173,3 +173,15 @@ def test_a_tick_while_another_moves_the_board_changes_nothing(call, dash_app):
     assert out == {} and board.rows == 0
     call(LiveIds.FIGURE, {**values, f"{LiveIds.TICK}.n_intervals": 2}, [f"{LiveIds.TICK}.n_intervals"])
     assert board.rows > 0
+
+
+def test_the_rows_of_a_tick_follow_the_measured_speed():
+    from drilldiag_app.views.live.board import FIRST_ROWS
+
+    steps = tuple(step(float(t)) for t in range(200))
+    source = ScriptedSource([LiveUpdate(steps[:100]), LiveUpdate(steps[100:])])
+    board = LiveBoard(source, "demo")
+    board.advance(50, 600)
+    board.advance(50, 600)
+    assert source.calls[0] == (50, FIRST_ROWS)
+    assert 1 <= source.calls[1][1] <= 600  # what the measured speed allows, never above the cap

@@ -9,6 +9,7 @@ the banner, marked as acknowledged.
 from __future__ import annotations
 
 import threading
+import time
 from collections import deque
 from dataclasses import dataclass
 
@@ -21,6 +22,11 @@ from drilldiag.pipeline.stream import StreamStep
 
 #: Log time the rolling plots show [s].
 HISTORY_S = 300.0
+#: Wall time one tick may spend diagnosing [s]: a tick that outlasts the timer's period is overtaken by
+#: the next one, and the browser drops the older answer, so the rows per tick follow the measured speed.
+TICK_BUDGET_S = 0.4
+#: Rows of the first tick, before any speed is measured.
+FIRST_ROWS = 50
 #: Estimate columns the rolling plots draw (docs/method.md: Δq̂ for the flows, θ̂ for the frictions).
 ESTIMATE_COLUMNS = ("dq_hat", "theta_d", "theta_b", "theta_a")
 
@@ -47,9 +53,17 @@ class LiveBoard:
         #: Held by a callback while it moves the board on and reads it: the server is threaded, and a slow
         #: tick must not run beside the next one on the same stream.
         self.lock = threading.Lock()
+        self._rows_per_s: float | None = None
 
     def advance(self, log_seconds: float, max_rows: int) -> tuple[EventChange, ...]:
-        update = self.source.advance(log_seconds, max_rows)
+        """Move the source on by ``log_seconds``, by at most ``max_rows`` rows and what TICK_BUDGET_S of
+        wall time allows at the speed measured so far (a loaded machine replays slower, never stalls)."""
+        allowed = FIRST_ROWS if self._rows_per_s is None else int(self._rows_per_s * TICK_BUDGET_S)
+        started = time.perf_counter()
+        update = self.source.advance(log_seconds, max(1, min(max_rows, allowed)))
+        spent = time.perf_counter() - started
+        if len(update.steps) >= FIRST_ROWS // 2 and spent > 0:
+            self._rows_per_s = len(update.steps) / spent
         self.rows += len(update.steps)
         self._steps.extend(update.steps)
         if self._steps:
