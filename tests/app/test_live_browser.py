@@ -34,8 +34,13 @@ def test_a_bundled_incident_replayed_fast_raises_the_banner(dash_duo, free_port,
 
     dash_duo.wait_for_element(".live-banner-alarm", timeout=ALARM_TIMEOUT_S)
     banner = dash_duo.find_element(f"#{LiveIds.BANNER}").text
-    assert "ALARM" in banner.upper() and "Lost circulation" in banner
-    assert f"position {first['position']} (" in banner and "since 0:11:" in banner  # truth: from 700 s
+    assert (
+        "ALARM" in banner.upper() and "Lost circulation" in banner and "since 0:11:" in banner
+    )  # from 700 s
+    # At its confirmation the event may not be located yet; its position follows within seconds of log.
+    dash_duo.wait_for_contains_text(
+        f"#{LiveIds.BANNER}", f"position {first['position']} (", timeout=PAGE_TIMEOUT_S
+    )
     assert "Rig state: circulating" in dash_duo.find_element(f"#{LiveIds.RIG_STATE}").text
     dash_duo.wait_for_element(f"#{LiveIds.FIGURE} .js-plotly-plot", timeout=PAGE_TIMEOUT_S)
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_live.png"))
