@@ -15,10 +15,11 @@ from drilldiag.sensors import signals
 from drilldiag.sensors.noise import ChannelNoise, relative_to_neighbours
 from drilldiag.sensors.timescales import DRIFT_WINDOW_S, SMOOTHING_S, samples
 
-#: Moving: the change over DRIFT_WINDOW_S beyond this many of its H0 σ ...
+#: Moving: the change over DRIFT_WINDOW_S beyond this many of its H0 σ. The same band ends the fault:
+#: the pressure is back, relative to its neighbours, within it of where it was before it moved (a
+#: narrower band would outlast the fault by the slow wander of minutes of transmitter noise).
 MOVING_SIGMAS = 6.0
-#: ... while each neighbour and the standpipe changed by less than this many of theirs. The same band
-#: ends the fault: the pressure is back, relative to its neighbours, where it was before it moved.
+#: Still: each neighbour and the standpipe changed by less than this many of their H0 σ.
 STILL_SIGMAS = 3.0
 
 
@@ -42,10 +43,11 @@ def drift(
     while k is not None:
         anchor = relative[k - n_lag]
         with np.errstate(invalid="ignore"):
-            back = np.abs(relative[k:] - anchor) < STILL_SIGMAS * tolerance
+            back = np.abs(relative[k:] - anchor) < MOVING_SIGMAS * tolerance
         end = k + int(np.argmax(back)) if back.any() else len(relative)
         mask[k:end] = True
-        k = _next(onset, end)
+        # The next drift is a change measured wholly after this one: the way back is not a new drift.
+        k = _next(onset, end + n_lag)
     return mask
 
 

@@ -74,10 +74,11 @@ def faulty_free(diagnoser, faulty_free_log):
 def test_every_injected_fault_is_flagged_with_its_channel_and_kind(faulty_free):
     found = faulty_free.sensor_faults
     for channel, kind, start, end in FAULTS:
-        # Flagged within 30 s of its start (a drift needs to grow past its tolerance first) and not
-        # before it; listed stretches end by the fault's end.
+        # Flagged within T_w = 60 s of its start (a drift must grow past its tolerance over one comparison
+        # window; the p_p spike at 2000 s holds p_p "moving" for 10 s of it) and not before; listed
+        # stretches end by the fault's end.
         hits = [
-            f for f in found if (f.channel, f.kind) == (channel, kind) and start <= f.start_s < start + 30
+            f for f in found if (f.channel, f.kind) == (channel, kind) and start <= f.start_s < start + 60
         ]
         assert hits, (channel, kind, start, found)
         assert all(f.end_s < end + 0.1 for f in hits)
