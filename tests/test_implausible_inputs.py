@@ -9,7 +9,6 @@ windows beyond the exact GLRT in tests/test_cli_input_checks.py, a well in mm in
 from __future__ import annotations
 
 import pytest
-from conftest import canonical_frame
 
 from drilldiag import Diagnoser, DiagnoserSettings, cli, load_well, read_log
 from drilldiag.errors import CalibrationError
@@ -26,9 +25,9 @@ def _error(capsys, argv) -> str:
     return err
 
 
-def _physical_frame():
+def _physical_frame(log_frame):
     """A canonical frame whose pressures are what the bundled loop's physics gives at 1200 L/min."""
-    frame = canonical_frame(n=N, seed=5)
+    frame = log_frame(n=N, seed=5)
     p_c = frame[columns.CHOKE_PRESSURE]
     for column, bar in expected_over_choke_bar(load_well(), 1200.0).items():
         frame[column] = p_c + bar + (frame[column] - frame[column].mean())  # keep the noise
@@ -40,16 +39,16 @@ def _calibrate(tmp_log, frame):
     return Diagnoser(load_well(), DiagnoserSettings()).calibrate(log, (0.0, 600.0))
 
 
-def test_a_pump_flow_in_gpm_declared_as_lpm_is_refused_by_the_flow_balance(tmp_log):
-    frame = _physical_frame()
+def test_a_pump_flow_in_gpm_declared_as_lpm_is_refused_by_the_flow_balance(tmp_log, log_frame):
+    frame = _physical_frame(log_frame)
     frame[columns.PUMP_FLOW] = frame[columns.PUMP_FLOW] / LPM_PER_GPM  # the stroke counter's gpm
     with pytest.raises(CalibrationError, match=r"log.csv: .*q_c_lpm is 3.7\d times the pumped flow") as err:
         _calibrate(tmp_log, frame)
     assert "column q_p_lpm looks like US gal/min" in str(err.value)
 
 
-def test_pressures_in_psi_taken_for_bar_are_refused_by_the_hydrostatics_and_friction(tmp_log):
-    frame = _physical_frame()
+def test_pressures_in_psi_taken_for_bar_are_refused_by_the_hydrostatics_and_friction(tmp_log, log_frame):
+    frame = _physical_frame(log_frame)
     for column in columns.pressures(4):
         frame[column] = frame[column] / BAR_PER_PSI  # all below 1035, so the reader's range check passes
     assert frame[columns.PUMP_PRESSURE].max() < 1035.0
@@ -57,28 +56,28 @@ def test_pressures_in_psi_taken_for_bar_are_refused_by_the_hydrostatics_and_fric
         _calibrate(tmp_log, frame)
 
 
-def test_the_same_log_in_bar_passes_the_unit_checks(tmp_log):
+def test_the_same_log_in_bar_passes_the_unit_checks(tmp_log, log_frame):
     from drilldiag.pipeline.plausibility import check_units_against_physics
 
-    log = read_log(tmp_log(_physical_frame()))
+    log = read_log(tmp_log(_physical_frame(log_frame)))
     check_units_against_physics(load_well(), log, (0.0, 600.0), 150.0)  # no error
 
 
-def test_a_last_time_stamp_of_1e308_is_an_error_naming_the_file(tmp_log, capsys):
-    frame = canonical_frame(n=300)
+def test_a_last_time_stamp_of_1e308_is_an_error_naming_the_file(tmp_log, log_frame, capsys):
+    frame = log_frame(n=300)
     frame.loc[len(frame) - 1, columns.TIME] = 1e308
     err = _error(capsys, ["diagnose", str(tmp_log(frame, name="wild.csv")), "--calibration", "0:20"])
     assert "wild.csv: sampling is too irregular" in err and "1e+308" in err
 
 
-def test_a_window_longer_than_the_log_is_refused_before_any_stage(tmp_log, capsys):
-    path = tmp_log(canonical_frame(n=1000))  # 100 s of log
+def test_a_window_longer_than_the_log_is_refused_before_any_stage(tmp_log, log_frame, capsys):
+    path = tmp_log(log_frame(n=1000))  # 100 s of log
     err = _error(capsys, ["diagnose", str(path), "--calibration", "0:99.9", "--window-detection", "1500"])
     assert "setting 'window_detection' = 1500 samples (150 s) is longer than the calibration interval" in err
 
 
-def test_a_time_column_in_milliseconds_is_refused_against_the_hydraulics(tmp_log, capsys):
-    frame = canonical_frame(n=300)
+def test_a_time_column_in_milliseconds_is_refused_against_the_hydraulics(tmp_log, log_frame, capsys):
+    frame = log_frame(n=300)
     frame[columns.TIME] = frame[columns.TIME] * 1000.0  # 10 Hz stamped in ms, read as s
     err = _error(capsys, ["diagnose", str(tmp_log(frame, name="ms.csv")), "--calibration", "0:20000"])
     assert "ms.csv: rows are 100 s apart; the hydraulics change within seconds" in err

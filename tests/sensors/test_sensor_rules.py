@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import canonical_frame
 
 from drilldiag.sensors import check_sensors, measure_noise, repaired, signals
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorCheck
@@ -18,9 +17,9 @@ H0 = (0.0, 300.0)
 MIN_FLOW = 150.0
 
 
-@pytest.fixture(scope="module")
-def clean():
-    return canonical_frame(n=N, period_s=PERIOD, seed=3)
+@pytest.fixture
+def clean(log_frame):
+    return log_frame(n=N, period_s=PERIOD, seed=3)
 
 
 def _check(frame) -> tuple[SensorCheck, np.ndarray]:
