@@ -182,8 +182,8 @@ def test_a_failed_run_clears_the_previous_plots_and_shows_the_failure(
     run's plots and shading on the page as if they were this run's."""
     _start(dash_duo, dash_app, free_port, "/?log=loss_demo&cal=0:600")
     _ready(dash_duo)
-    # One keystroke, one run: 600 -> 6000 s, past the end of the 40-minute log.
-    dash_duo.find_element("#cal-end").send_keys(Keys.END, "0")
+    # One edit, one run (the field commits on Enter): 600 -> 6000 s, past the end of the 40-minute log.
+    dash_duo.find_element("#cal-end").send_keys(Keys.END, "0", Keys.ENTER)
     dash_duo.wait_for_contains_text("#review-range", "failed", timeout=3 * TIMEOUT)
     assert "outside the log" in dash_duo.find_element("#run-status").text
     assert "error" in dash_duo.find_element("#run-status").get_attribute("class")
