@@ -102,6 +102,8 @@ def register(app: Dash, engine: Engine) -> None:
                 return no_update
             d = engine.result(run_data["key"]).diagnosis
             return list(event_window(d.events[trigger["index"]], (float(d.time_s[0]), float(d.time_s[-1]))))
+        if trigger not in relayouts:  # several inputs at once (plots redrawn after a failed run)
+            return no_update
         x_range = range_from_relayout(relayouts[trigger])
         return no_update if x_range is NO_ZOOM else (None if x_range is None else list(x_range))
 
