@@ -19,34 +19,12 @@ import json
 import sys
 
 from drilldiag import Diagnoser, DiagnoserSettings, load_well
-from drilldiag.simulate import Incident, NoiseSettings, Scenario, simulate
-from drilldiag.simulate.sensor_faults import as_log, constant, drifting, frozen, spiked
-
-
-def _scenario(duration_s: float, seed: int, losses=()) -> Scenario:
-    return Scenario(
-        duration_s=duration_s,
-        pump_lpm=((0.0, 1500.0),),
-        choke_setpoint_bar=((0.0, 15.0),),
-        incidents=tuple(
-            Incident("lost_circulation", start_s=a, end_s=b, magnitude=m, position=1, ramp_s=10.0)
-            for a, b, m in losses
-        ),
-        noise=NoiseSettings(scale=1.0),
-        seed=seed,
-    )
+from drilldiag.simulate import simulate
+from drilldiag.simulate.sensor_faults import as_log, drifting, frozen, seven_faults, steady_scenario
 
 
 def faults_log(seed: int):
-    frame = simulate(_scenario(2400.0, seed)).frame
-    frame = frozen(frame, "q_c_lpm", 700.0, 1300.0)
-    frame = constant(frame, "q_c_lpm", 1400.0, 1460.0, 0.0)
-    frame = frozen(frame, "p_p_bar", 1550.0, 1700.0)
-    frame = frozen(frame, "p_c_bar", 1800.0, 1950.0)
-    frame = spiked(frame, "p_p_bar", [650.0, 2000.0], 20.0)
-    frame = drifting(frame, "p_a2_bar", 2050.0, 2150.0, 0.3)
-    frame = drifting(frame, "p_a2_bar", 2200.0, 2300.0, -0.3)
-    return as_log(constant(frame, "p_a3_bar", 2330.0, 2360.0, float("nan"))), ()
+    return as_log(seven_faults(simulate(steady_scenario(2400.0, seed)).frame)), ()
 
 
 LOSSES = ((700.0, 850.0, 300.0), (1050.0, 1200.0, 1000.0), (1400.0, 1550.0, 300.0))
@@ -54,7 +32,7 @@ LOSSES += ((1850.0, 2150.0, 600.0), (2500.0, 2650.0, 300.0))
 
 
 def losses_log(seed: int):
-    frame = simulate(_scenario(2800.0, seed, LOSSES)).frame
+    frame = simulate(steady_scenario(2800.0, seed, LOSSES)).frame
     for a, b in ((950.0, 1250.0), (1700.0, 1900.0)):
         frame = frozen(frame, "q_c_lpm", a, b)
     return as_log(drifting(frame, "p_a2_bar", 2300.0, 2700.0, 0.3)), LOSSES
@@ -65,7 +43,7 @@ SMALL += ((1850.0, 2050.0, 100.0), (2350.0, 2550.0, 50.0))
 
 
 def small_log(seed: int):
-    frame = simulate(_scenario(2700.0, seed, SMALL)).frame
+    frame = simulate(steady_scenario(2700.0, seed, SMALL)).frame
     frame = drifting(frame, "p_a2_bar", 700.0, 1600.0, 0.1)
     for a, b in ((1700.0, 1900.0), (2200.0, 2400.0)):
         frame = frozen(frame, "q_c_lpm", a, b)

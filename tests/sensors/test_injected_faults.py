@@ -10,42 +10,25 @@ import numpy as np
 import pytest
 
 from drilldiag import Diagnoser, DiagnoserSettings, load_well
-from drilldiag.simulate import Incident, NoiseSettings, Scenario, simulate
-from drilldiag.simulate.sensor_faults import as_log, constant, drifting, frozen, spiked
+from drilldiag.simulate import simulate
+from drilldiag.simulate.sensor_faults import (
+    SEVEN_FAULTS,
+    as_log,
+    drifting,
+    frozen,
+    seven_faults,
+    steady_scenario,
+)
 
 pytestmark = pytest.mark.slow
 
 CALIBRATION = (0.0, 600.0)
-#: (channel, kind, injected start, injected end) of the incident-free log's faults.
-FAULTS = (
-    ("q_c_lpm", "frozen", 700.0, 1300.0),  # the return-flow meter frozen for 10 min
-    ("q_c_lpm", "zero_flow", 1400.0, 1460.0),  # ... reading 0 for 60 s
-    ("p_p_bar", "frozen", 1550.0, 1700.0),
-    ("p_c_bar", "frozen", 1800.0, 1950.0),
-    ("p_p_bar", "spike", 650.0, 650.1),
-    ("p_p_bar", "spike", 2000.0, 2000.1),
-    ("p_a2_bar", "drift", 2050.0, 2300.0),  # 0.5 bar up over 100 s, held, then back
-    ("p_a3_bar", "dropout", 2330.0, 2360.0),
-)
+FAULTS = SEVEN_FAULTS
 #: Lost circulation (start, end, L/min) of the second log, and its faults.
 LOSSES = ((700.0, 850.0, 300.0), (1050.0, 1200.0, 1000.0), (1400.0, 1550.0, 300.0), (1850.0, 2150.0, 600.0))
 LOSSES += ((2500.0, 2650.0, 300.0),)
 FROZEN_METER = ((950.0, 1250.0), (1700.0, 1900.0))
 DRIFT_FROM_S = 2300.0
-
-
-def _scenario(duration_s: float, losses=()) -> Scenario:
-    return Scenario(
-        duration_s=duration_s,
-        pump_lpm=((0.0, 1500.0),),
-        choke_setpoint_bar=((0.0, 15.0),),
-        incidents=tuple(
-            Incident("lost_circulation", start_s=a, end_s=b, magnitude=m, position=1, ramp_s=10.0)
-            for a, b, m in losses
-        ),
-        noise=NoiseSettings(scale=1.0),
-        seed=1,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -55,15 +38,7 @@ def diagnoser():
 
 @pytest.fixture(scope="module")
 def faulty_free_log():
-    frame = simulate(_scenario(2400.0)).frame
-    frame = frozen(frame, "q_c_lpm", 700.0, 1300.0)
-    frame = constant(frame, "q_c_lpm", 1400.0, 1460.0, 0.0)
-    frame = frozen(frame, "p_p_bar", 1550.0, 1700.0)
-    frame = frozen(frame, "p_c_bar", 1800.0, 1950.0)
-    frame = spiked(frame, "p_p_bar", [650.0, 2000.0], 20.0)
-    frame = drifting(frame, "p_a2_bar", 2050.0, 2150.0, 0.3)
-    frame = drifting(frame, "p_a2_bar", 2200.0, 2300.0, -0.3)
-    return as_log(constant(frame, "p_a3_bar", 2330.0, 2360.0, np.nan))
+    return as_log(seven_faults(simulate(steady_scenario(2400.0, seed=1)).frame))
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +77,7 @@ def test_muted_time_counts_as_unmonitored_and_detection_resumes_after(faulty_fre
 
 @pytest.fixture(scope="module")
 def losses_with_faults(diagnoser):
-    frame = simulate(_scenario(2800.0, LOSSES)).frame
+    frame = simulate(steady_scenario(2800.0, 1, LOSSES)).frame
     for a, b in FROZEN_METER:
         frame = frozen(frame, "q_c_lpm", a, b)
     log = as_log(drifting(frame, "p_a2_bar", DRIFT_FROM_S, DRIFT_FROM_S + 400.0, 0.3))
