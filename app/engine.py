@@ -97,6 +97,13 @@ class Core(Protocol):
         """The calibration of ``log`` on the H0 interval (for live replays), in a form that pickles."""
         ...
 
+    def follow(
+        self, path: Path, well: WellConfig, mapping: Mapping | None, interval_s: tuple[float, float]
+    ) -> Any:
+        """A live source (drilldiag.live.replay.FollowedFile) reading a CSV log as it is written,
+        calibrating once the log has passed ``interval_s``."""
+        ...
+
     def replay(self, log: Log, calibration: Any, well: WellConfig) -> Any:
         """A live source (drilldiag.live.replay.LogReplay) replaying ``log`` through the incremental
         diagnosis."""
@@ -165,6 +172,16 @@ class DrilldiagCore:
         from drilldiag.pipeline.serialize import to_jsonable
 
         return json.dumps(to_jsonable(Diagnoser(well, settings).calibrate(log, interval_s)))
+
+    def follow(
+        self, path: Path, well: WellConfig, mapping: Mapping | None, interval_s: tuple[float, float]
+    ) -> Any:
+        from drilldiag.live.incremental import LogMonitor
+        from drilldiag.live.replay import FollowedFile
+        from drilldiag.pipeline.diagnoser import Diagnoser
+
+        monitor = LogMonitor(Diagnoser(well), path.name, mapping, interval=interval_s)
+        return FollowedFile(str(path), monitor)
 
     def replay(self, log: Log, calibration: Any, well: WellConfig) -> Any:
         from drilldiag.live.incremental import LiveDiagnosis
@@ -779,6 +796,19 @@ class Engine:
             calibration = self.core.calibrate(log, interval_s, settings, well)
             self.cache.set(key, calibration)
         return self.core.replay(log, calibration, well)
+
+    def live_follow(self, log_id: str) -> Any:
+        """A live source following a library CSV log as it is written (like ``monitor --follow``), with
+        the log's own well and mapping and its default calibration interval (on what is there so far)."""
+        path = self.library.path(log_id)
+        if path.suffix.lower() != ".csv":
+            raise LogError(f"{path.name}: only a CSV log can be followed as it is written")
+        interval = self.default_interval(log_id)
+        if interval.start_s is None:
+            raise CalibrationError(interval.describe())
+        choice = self.choice(log_id)
+        well, mapping = self.well_config(choice.well_id), self.mapping(choice.mapping_id)
+        return self.core.follow(path, well, mapping, (interval.start_s, interval.end_s))
 
     def live_session(self, key: str, make: Callable[[], Any] | None = None) -> Any:
         """The live session ``key`` of this process, made by ``make`` when new. Sessions hold running

@@ -15,7 +15,7 @@ from ...figures.live import live_figure
 from ..ids import PageIds
 from .board import LiveBoard
 from .ids import LiveIds
-from .layout import TICK_MS, banner_view, live_choices, rig_state_text, status_text
+from .layout import FOLLOW_PREFIX, TICK_MS, banner_view, live_choices, rig_state_text, status_text
 
 #: Most rows one tick diagnoses (50× of a 10 Hz log is 500 a second): a slower machine replays slower.
 MAX_ROWS_PER_TICK = 600
@@ -40,11 +40,16 @@ def register(app: Dash, engine: Engine) -> None:
         if not source:
             return {"session": None, "stopped": True, "status": "Choose a log first."}
         try:
-            replay = engine.live_replay(source)
+            replay = (
+                engine.live_follow(source.removeprefix(FOLLOW_PREFIX))
+                if source.startswith(FOLLOW_PREFIX)
+                else engine.live_replay(source)
+            )
         except DrilldiagError as exc:
             return {"session": None, "stopped": True, "status": f"Cannot start: {exc}"}
         key = uuid.uuid4().hex
-        board = engine.live_session(key, lambda: LiveBoard(replay, engine.label(source)))
+        label = engine.label(source.removeprefix(FOLLOW_PREFIX))
+        board = engine.live_session(key, lambda: LiveBoard(replay, label))
         return {"session": {"key": key}, "stopped": False, "status": status_text(board, 0, False)}
 
     @app.callback(

@@ -109,9 +109,20 @@ def rig_state_text(state: str | None) -> str:
     return f"Rig state: {RIG_STATE_WORDS.get(state, state)}"
 
 
+#: A source value that follows a library log as it grows instead of replaying it.
+FOLLOW_PREFIX = "follow:"
+
+
 def live_choices(engine, run_data: dict | None) -> list[dict]:
-    """The bundled cases, and the page's own log when it is an upload, as the source dropdown's options."""
+    """The source dropdown's options: the bundled cases and the library's logs replayed, each library CSV
+    log also followed as it is written (value ``FOLLOW_PREFIX + log id``), and the page's own upload."""
     options = [{"label": case.title, "value": case.name} for case in engine.cases()]
+    for case in engine.library_cases():
+        options.append({"label": f"{case.title} (replay)", "value": case.name})
+        if case.file.lower().endswith(".csv"):
+            options.append(
+                {"label": f"{case.title} (follow as it is written)", "value": FOLLOW_PREFIX + case.name}
+            )
     log_id = (run_data or {}).get("log")
     if log_id and log_id not in {o["value"] for o in options}:
         options.append({"label": engine.label(log_id), "value": log_id})
