@@ -170,7 +170,7 @@ MUTATIONS = (
       "return float(1.0 - 1.0 / np.sqrt(", "return 2 * float(1.0 - 1.0 / np.sqrt(",
       f"{DIAG}::test_a_plugging_is_sized_as_the_plugged_nozzle_area"),
     m("P6", "pack-off magnitude Δθ̂_a·f_a(q_p) in bar", DECISION,
-      "return float(mean_change[2] / phi", "return 2 * float(mean_change[2] / phi",
+      "return float(relative_a * theta_a", "return 2 * float(relative_a * theta_a",
       f"{DIAG}::test_a_pack_off_is_sized_as_the_extra_annulus_loss_in_bar"),
     m("P7", "stretches less than 30 s apart merge", EVENTS,
       "merge_gap_s: float = 30.0", "merge_gap_s: float = 10.0",
