@@ -8,7 +8,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-
 from drilldiag_app.engine import Engine
 from drilldiag_app.views.live.layout import FOLLOW_PREFIX, live_choices
 
