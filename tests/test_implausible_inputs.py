@@ -111,5 +111,6 @@ def test_an_incident_inside_the_calibration_interval_gives_a_warning_in_the_cli_
     assert f"warning: {path}: calibration interval 0:600 s is not one steady condition" in err
     notices = json.loads(out.read_text())["notices"]
     assert any(
-        n.startswith("warning: calibration interval 0:600 s is not one steady condition") for n in notices
+        n.startswith(f"warning: {path}: calibration interval 0:600 s is not one steady condition")
+        for n in notices
     )

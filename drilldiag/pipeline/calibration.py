@@ -214,7 +214,9 @@ def calibrate_windows(
     loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source, layout.detection_channels)
     inflation = window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
     band = h0_band(estimates, in_h0)
-    notices = stationarity_notices(w_d[ok], settings.window_detection, (start_s, end_s))
+    notices = stationarity_notices(
+        w_d[ok], settings.window_detection, (start_s, end_s), layout.detection_channels
+    )
     sensor_noise = measure_noise(log, (start_s, end_s))
     detection = detection_glrts(t_d, g_d)
     calibrations = []

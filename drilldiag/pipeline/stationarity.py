@@ -9,6 +9,8 @@ first and the second half's blocks, at a family-wise level STATIONARITY_LEVEL (B
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from scipy import stats
 
@@ -20,17 +22,23 @@ STATIONARITY_LEVEL = 1e-3
 MIN_BLOCKS_PER_HALF = 4
 
 
-def stationarity_notices(whitened: np.ndarray, window: int, interval: tuple[float, float]) -> tuple[str, ...]:
-    """Notices (empty when stationary) for the (n, 4) whitened Θ_D residuals of the H0 samples."""
+def stationarity_notices(
+    whitened: np.ndarray,
+    window: int,
+    interval: tuple[float, float],
+    channels: Sequence[str] = DETECTION_CHANNELS,
+) -> tuple[str, ...]:
+    """Notices (empty when stationary) for the (n, len(channels)) whitened Θ_D residuals of the H0 samples
+    (``channels``: the sensor layout's detection channels, the full layout's by default)."""
     n_blocks = len(whitened) // window
     half = n_blocks // 2
     if half < MIN_BLOCKS_PER_HALF:
         return ()
     means = whitened[: n_blocks * window].reshape(n_blocks, window, -1).mean(axis=1)
     first, second = means[:half], means[half : 2 * half]
-    level = STATIONARITY_LEVEL / len(DETECTION_CHANNELS)
+    level = STATIONARITY_LEVEL / len(channels)
     moved = []
-    for c, name in enumerate(DETECTION_CHANNELS):
+    for c, name in enumerate(channels):
         t, p = stats.ttest_ind(first[:, c], second[:, c], equal_var=False)
         if np.isfinite(p) and p < level:
             moved.append(f"{name} (Welch t = {t:.1f}, p = {p:.1g})")

@@ -226,10 +226,10 @@ class FakeCore:
         """Calibration.h0_band as the core records it: (mean, σ) of each estimate over the H0 rows."""
         return {c: (float(np.nanmean(v[h0])), float(np.nanstd(v[h0]))) for c, v in estimates.items()}
 
-    def calibrate(self, log: Log, interval_s, settings: DiagnoserSettings):
+    def calibrate(self, log: Log, interval_s, settings: DiagnoserSettings, well):
         return ("fake calibration", tuple(interval_s))
 
-    def replay(self, log: Log, calibration) -> LogReplay:
+    def replay(self, log: Log, calibration, well) -> LogReplay:
         return LogReplay(log, FakeLive())
 
     def fit_weibull(self, g: np.ndarray) -> FakeWeibull:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from email.message import Message
 from pathlib import Path
 
-from conftest import callback_body
+from dash_calls import callback_body
 from drilldiag_app.views.settings.ids import SETTING_CONTROLS
 
 from drilldiag.pipeline.settings import DiagnoserSettings

@@ -55,7 +55,9 @@ def test_the_washout_case_is_diagnosed_as_its_truth_says(dash_duo, free_port, tm
     )
 
     (row,) = dash_duo.find_elements(".event-row")
-    _, kind, position, start, _, magnitude = (td.text for td in row.find_elements(By.TAG_NAME, "td"))
+    _, kind, position, start, _, magnitude, *_review = (
+        td.text for td in row.find_elements(By.TAG_NAME, "td")
+    )
     assert kind == "Drillstring washout"
     assert position.startswith(f"{truth['position']} (")
     assert truth["start_s"] <= _seconds(start) <= truth["start_s"] + START_DELAY_S, start

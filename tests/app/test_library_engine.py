@@ -128,7 +128,7 @@ def _data_url(data: bytes) -> str:
 def test_choosing_a_library_log_sets_its_well_and_a_bad_sidecar_is_plain(
     sample_dir, tmp_path, library, fake_core
 ):
-    from conftest import CallbackCaller
+    from dash_calls import CallbackCaller
 
     call = CallbackCaller(create_app(sample_dir, tmp_path / "cache", core=fake_core, library=library))
     out = call("log.value", {"log.value": FIRST}, ["log.value"])
@@ -182,7 +182,7 @@ def test_a_running_diagnosis_reports_its_progress_in_percent(sample_dir, tmp_pat
 
 
 def test_a_zoom_re_downsamples_the_recorded_lines_as_a_rebuilt_figure_would(dash_app):
-    from conftest import CallbackCaller
+    from dash_calls import CallbackCaller
 
     call = CallbackCaller(dash_app)
     key = dash_app.engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())

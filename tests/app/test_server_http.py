@@ -15,7 +15,7 @@ import socket
 import psutil
 import pytest
 from app_fakes import write_sample_dir
-from conftest import callback_body
+from dash_calls import callback_body
 from drilldiag_app import create_app
 from drilldiag_app.server.auth import hash_password
 from http_dashboard import run_diagnosis_body, running_dashboard

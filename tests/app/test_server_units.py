@@ -266,7 +266,7 @@ def test_a_second_diagnosis_of_the_same_user_is_told_busy(sample_dir, tmp_path):
     """Through Dash's endpoint and its background process: the second run, while the first still
     runs, says the user's limit in the run status instead of waiting."""
     from app_fakes import FakeCore
-    from conftest import callback_body
+    from dash_calls import callback_body
     from drilldiag_app.views.settings.ids import SETTING_CONTROLS
 
     app = create_app(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=600))
@@ -298,7 +298,7 @@ def test_a_diagnosis_whose_page_is_gone_is_stopped(sample_dir, tmp_path):
     """Started through Dash's endpoint and never polled again (the page was closed): the watchdog
     ends its process."""
     from app_fakes import FakeCore
-    from conftest import callback_body
+    from dash_calls import callback_body
     from drilldiag_app.views.settings.ids import SETTING_CONTROLS
 
     limits = ServerLimits(abandoned_after_s=1)

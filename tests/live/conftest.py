@@ -7,13 +7,9 @@ import json
 from pathlib import Path
 
 import pytest
+from live_case import CALIBRATION, ROWS, SAMPLE
 
 from drilldiag import cli
-
-SAMPLE = Path(__file__).resolve().parents[2] / "sample_data" / "lost_circulation.csv"
-#: The first 950 s: the H0 interval 0-600 s, then the 1000 L/min loss of 700-880 s, ended before the cut.
-ROWS = 9500
-CALIBRATION = "0:600"
 
 
 @pytest.fixture(scope="session")

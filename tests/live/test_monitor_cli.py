@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import CALIBRATION
+from live_case import CALIBRATION
 
 from drilldiag import cli
 

@@ -34,7 +34,9 @@ def test_a_calibration_saved_before_the_split_diagnoses_like_a_fresh_one(washout
     diagnoser, log, fresh = washout
     old = load_calibration(OLD_FILE)
     assert isinstance(old, Calibration)
-    assert old.thresholds == fresh.thresholds
+    # The compiled GLRT kernel (issue 17) sums in another order than the code that saved the file: the
+    # thresholds agree to rounding, and the events exactly.
+    assert old.thresholds == pytest.approx(fresh.thresholds, rel=1e-12)
     assert old.h0_band == fresh.h0_band
     events = diagnoser.run(log, old).events
     assert events == diagnoser.run(log, fresh).events
