@@ -17,6 +17,7 @@ from email.message import Message
 from pathlib import Path
 
 from dash_calls import callback_body
+from drilldiag_app.engine import BUNDLED_WELL, NO_MAPPING
 from drilldiag_app.views.settings.ids import SETTING_CONTROLS
 
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -39,6 +40,9 @@ def run_diagnosis_body(app, log_id: str, start_s: float, end_s: float) -> dict:
         "log.value": log_id,
         "cal-start.value": start_s,
         "cal-end.value": end_s,
+        # the log's own well and mapping, as the panel shows them for a bundled case
+        "well.value": BUNDLED_WELL,
+        "mapping.value": NO_MAPPING,
     }
     return callback_body(app, "run-status", values, ["run-button.n_clicks"])
 

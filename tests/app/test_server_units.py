@@ -266,17 +266,14 @@ def test_a_second_diagnosis_of_the_same_user_is_told_busy(sample_dir, tmp_path):
     """Through Dash's endpoint and its background process: the second run, while the first still
     runs, says the user's limit in the run status instead of waiting."""
     from app_fakes import FakeCore
-    from dash_calls import callback_body
-    from drilldiag_app.views.settings.ids import SETTING_CONTROLS
+    from http_dashboard import run_diagnosis_body
 
     app = create_app(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=600))
     client = app.server.test_client()
     manager = app._background_manager
 
     def run_body(start_s: float) -> dict:
-        values = {f"{c}.value": getattr(DiagnoserSettings(), n) for n, c in SETTING_CONTROLS.items()}
-        values |= {"run-button.n_clicks": 1, "log.value": "loss_demo", "cal-start.value": start_s}
-        return callback_body(app, "run-status", values | {"cal-end.value": 600.0}, ["run-button.n_clicks"])
+        return run_diagnosis_body(app, "loss_demo", start_s, 600.0)
 
     try:
         assert client.post("/_dash-update-component", json=run_body(0.0)).status_code == 200
@@ -298,20 +295,12 @@ def test_a_diagnosis_whose_page_is_gone_is_stopped(sample_dir, tmp_path):
     """Started through Dash's endpoint and never polled again (the page was closed): the watchdog
     ends its process."""
     from app_fakes import FakeCore
-    from dash_calls import callback_body
-    from drilldiag_app.views.settings.ids import SETTING_CONTROLS
+    from http_dashboard import run_diagnosis_body
 
     limits = ServerLimits(abandoned_after_s=1)
     app = create_app(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=600), limits=limits)
     manager = app._background_manager
-    values = {f"{c}.value": getattr(DiagnoserSettings(), n) for n, c in SETTING_CONTROLS.items()}
-    values |= {
-        "run-button.n_clicks": 1,
-        "log.value": "loss_demo",
-        "cal-start.value": 0.0,
-        "cal-end.value": 600.0,
-    }
-    body = callback_body(app, "run-status", values, ["run-button.n_clicks"])
+    body = run_diagnosis_body(app, "loss_demo", 0.0, 600.0)
     assert app.server.test_client().post("/_dash-update-component", json=body).status_code == 200
     pid = next(iter(manager._jobs))
     try:
