@@ -85,7 +85,9 @@ def test_each_library_log_is_diagnosed_with_its_own_well(dash_duo, library_app, 
     labels = _wait(
         lambda: dash_duo.driver.execute_script(
             "const g = document.querySelector('#fig-schematic .js-plotly-plot');"
-            " return g && g.layout.annotations.map(a => a.text).filter(t => t.startsWith('p_a'));"
+            # before the figure is drawn it has no layout or no annotations yet: keep waiting
+            " return g && g.layout && (g.layout.annotations || [])"
+            " .map(a => a.text).filter(t => t.startsWith('p_a'));"
         ),
         what="the schematic",
     )

@@ -42,9 +42,12 @@ def _check(data: bytes, name: str) -> None:
     assert isinstance(log, Log)
     assert np.all(np.diff(log.time_s) > 0)
     for a, b in log.segments:
-        # p_d is optional: an edit of its header leaves a valid log of the no-p_d layout.
-        present = [c for c in columns.canonical(4) if c in log.frame]
+        # p_d is optional: an edit of its header leaves a valid log of the no-p_d layout. A channel the
+        # reader takes for mud-pulse data keeps only its own samples, blank between (docs/log_formats.md).
+        present = [c for c in columns.canonical(4) if c in log.frame and c not in log.pulsed]
         assert np.isfinite(log.frame[present].iloc[a:b].to_numpy(dtype=float)).all()
+        for c in log.pulsed:
+            assert np.isfinite(log.frame[c].to_numpy(dtype=float)).any()
 
 
 @FUZZ
