@@ -13,15 +13,14 @@ nothing to say:
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
-import pandas as pd
 
 from drilldiag.detection.events import Event
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
-from drilldiag.vocabulary import DETECTION_STATISTICS, DETECTOR_LABELS, format_duration
+from drilldiag.vocabulary import DETECTOR_LABELS, format_duration
 
 #: Why detection was off, in the words of the note, for every rig state but circulating.
 OFF_REASONS: dict[str, str] = {
@@ -58,16 +57,6 @@ def monitoring_note(time_s: np.ndarray, rig_state: np.ndarray) -> str | None:
         f"monitoring was off for {100 * off_total / total:.1f} % of the log "
         f"({format_duration(off_total)} of {format_duration(total)}): {parts}"
     )
-
-
-def detector_exceeds(
-    statistics: pd.DataFrame, thresholds: Mapping[str, float], detector: str, channels: Sequence[str]
-) -> np.ndarray:
-    """Samples where the chosen detector's g (the ``g_<name>`` columns) exceeds its h (NaN: not)."""
-    name = DETECTION_STATISTICS[detector]
-    names = [f"{name}_{c}" for c in channels] if detector == "univariate" else [name]
-    above = [np.nan_to_num(statistics[f"g_{n}"].to_numpy(), nan=-np.inf) > thresholds[n] for n in names]
-    return np.any(above, axis=0)
 
 
 def unreported_note(

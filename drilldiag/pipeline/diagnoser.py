@@ -29,7 +29,7 @@ from drilldiag.estimation.observer import ObserverSettings
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
-from drilldiag.pipeline.account import detector_exceeds, monitoring_note, unreported_note
+from drilldiag.pipeline.account import monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
@@ -168,14 +168,15 @@ class Diagnoser:
                 decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
             diagnosis = _diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors)
             diagnosis = replace(diagnosis, sensor_faults=check.faults(log.time_s))
-            out.append(self._with_account(log, cal, diagnosis))
+            out.append(self._with_account(log, cal, diagnosis, alarmed))
         return out
 
-    def _with_account(self, log: Log, cal: Calibration, diagnosis: Diagnosis) -> Diagnosis:
-        """The diagnosis with its notes (:mod:`.account`) and the well-fit warnings (:mod:`.well_fit`)."""
+    def _with_account(
+        self, log: Log, cal: Calibration, diagnosis: Diagnosis, exceeds: np.ndarray
+    ) -> Diagnosis:
+        """The diagnosis with its notes (:mod:`.account`) and the well-fit warnings (:mod:`.well_fit`);
+        ``exceeds``: where the chosen detector was above its threshold (:meth:`Judge.detector_alarm`)."""
         d = diagnosis
-        channels = cal.sensor_layout.detection_channels
-        exceeds = detector_exceeds(d.statistics, d.thresholds, cal.settings.detector, channels)
         notes = (
             monitoring_note(d.time_s, d.rig_state),
             unreported_note(

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from drilldiag.detection.events import Event
 from drilldiag.pipeline.account import (
-    detector_exceeds,
     monitored_fraction,
     monitoring_note,
     unreported_note,
@@ -66,15 +64,6 @@ def test_exceedances_while_monitoring_is_off_and_a_clean_log_say_nothing():
     nothing = np.zeros(len(TIME), bool)
     assert unreported_note(TIME, exceeds, off, nothing, [], "t", 1.0) is None
     assert unreported_note(TIME, nothing, np.ones(len(TIME), bool), nothing, [], "t", 1.0) is None
-
-
-def test_the_detector_exceeds_on_its_own_statistic_and_the_univariate_one_on_any_channel():
-    stats = pd.DataFrame(
-        {"g_det_t": [1.0, 5.0, np.nan], "g_det_uni_a": [0.0, 0.0, 3.0], "g_det_uni_b": [2.0, 0.0, 0.0]}
-    )
-    h = {"det_t": 4.0, "det_uni_a": 2.5, "det_uni_b": 1.5}
-    assert detector_exceeds(stats, h, "t", ["a", "b"]).tolist() == [False, True, False]
-    assert detector_exceeds(stats, h, "univariate", ["a", "b"]).tolist() == [True, False, True]
 
 
 def test_durations_read_as_people_say_them():
