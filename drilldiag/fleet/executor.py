@@ -9,6 +9,7 @@ file itself: the workers need no shared folder with the client.
 from __future__ import annotations
 
 import os
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -42,6 +43,25 @@ class ClusterChoice:
         return f"local Dask cluster of {self.local_workers} worker processes"
 
 
+def _probe(address: str) -> None:
+    """Refuse at once a ``tcp://`` scheduler that nothing listens on.
+
+    Dask's client retries a refused connection until its 20 s timeout; a closed port answers a plain
+    TCP connect immediately, so a mistyped address is named without the wait. Other schemes (tls://,
+    ws://) and a port that does not answer at all are left to the client and its timeout.
+    """
+    scheme, _, rest = address.partition("://")
+    host, _, port = rest.rpartition(":")
+    if scheme != "tcp" or not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=5).close()
+    except ConnectionRefusedError:
+        raise ConnectionRefusedError("connection refused, nothing listens there") from None
+    except OSError:
+        return
+
+
 class FleetExecutor:
     """``with FleetExecutor(choice) as ex: for i, result in ex.map(fn, items): ...``
 
@@ -60,6 +80,7 @@ class FleetExecutor:
 
         try:
             if self.choice.scheduler is not None:
+                _probe(self.choice.scheduler)
                 self._client = Client(self.choice.scheduler, timeout="20s")
             else:
                 self._cluster = LocalCluster(
