@@ -10,7 +10,6 @@ time: the memory an upload can take is bounded by the limit, not by the limit ti
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import hashlib
 import math
 import os
@@ -24,6 +23,12 @@ from flask import Flask, Response, g, request
 from drilldiag.errors import DrilldiagError
 
 from .cachedir import PRIVATE_FILE_MODE, private_dir
+
+try:
+    import fcntl
+except ImportError:  # Windows has no fcntl: msvcrt's byte-range lock holds a slot instead
+    fcntl = None
+    import msvcrt
 
 MEGABYTE = 1024 * 1024
 #: Room for the callback's other inputs and state beside the base64 file.
@@ -105,8 +110,9 @@ class ServerBusyError(DrilldiagError):
 
 class DiagnosisSlots:
     """Slots for running diagnoses, shared by the server and its background-job processes: one lock
-    file per slot in ``folder``, held with flock while a diagnosis runs. The kernel frees a slot when
-    its process ends however it ends (a cancelled job is killed outright), so none ever leaks."""
+    file per slot in ``folder``, held with flock while a diagnosis runs (on Windows, which has no fcntl,
+    with msvcrt's lock of the file's first byte). The operating system frees a slot when its process
+    ends however it ends (a cancelled job is killed outright), so none ever leaks."""
 
     def __init__(self, folder: Path, per_server: int, per_session: int) -> None:
         self.folder = private_dir(folder)
@@ -137,14 +143,36 @@ class DiagnosisSlots:
     def _take(self, name: str, slots: int, busy: str) -> Iterator[None]:
         for slot in range(slots):
             fd = os.open(self.folder / f"{name}-{slot}.lock", os.O_RDWR | os.O_CREAT, PRIVATE_FILE_MODE)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
+            if not _lock(fd):
                 os.close(fd)
                 continue
             try:
                 yield
             finally:
-                os.close(fd)  # closing the only descriptor releases the lock
+                _unlock(fd)
             return
         raise ServerBusyError(busy)
+
+
+def _lock(fd: int) -> bool:
+    """Take the slot file's lock without waiting; False when another process holds it."""
+    if fcntl is not None:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False
+        return True
+    try:
+        msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+    except OSError:  # msvcrt names no finer error for a byte another process has locked
+        return False
+    return True
+
+
+def _unlock(fd: int) -> None:
+    """Release the slot: closing the only descriptor frees a flock; msvcrt wants the byte unlocked first."""
+    try:
+        if fcntl is None:
+            msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
+    finally:
+        os.close(fd)

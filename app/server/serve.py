@@ -1,6 +1,6 @@
 """The WSGI server: waitress, not Flask's development server; no banner naming Python; the request
-body capped before it is read; on SIGTERM (or Ctrl-C) every child process (background diagnoses)
-ends with the server.
+body capped before it is read; the answers waitress writes itself (413, 400) with the security headers;
+on SIGTERM (or Ctrl-C) every child process (background diagnoses) ends with the server.
 """
 
 from __future__ import annotations
@@ -11,9 +11,13 @@ import signal
 import sys
 
 import psutil
-import waitress
+import waitress.server
+from waitress.channel import HTTPChannel
+from waitress.task import ErrorTask
 
 from drilldiag.errors import DrilldiagError
+
+from .headers import error_headers
 
 IDENT = "drilldiag"
 THREADS = 8
@@ -58,6 +62,19 @@ def end_children(grace_s: float = CHILD_GRACE_S) -> None:
             child.kill()
 
 
+class _HeadedErrorTask(ErrorTask):
+    """Waitress's own error answer (a body over max_request_body_size, a malformed request), with the
+    headers every answer of the app carries (headers.py)."""
+
+    def execute(self) -> None:
+        self.response_headers.extend(error_headers())
+        super().execute()
+
+
+class _Channel(HTTPChannel):
+    error_task_class = _HeadedErrorTask
+
+
 def _stop(signum, frame) -> None:
     raise SystemExit(128 + signum)
 
@@ -66,16 +83,22 @@ def serve(wsgi_app, host: str, port: int, max_body_bytes: int) -> None:
     """Serve until SIGTERM or Ctrl-C; the children go with it."""
     previous = signal.signal(signal.SIGTERM, _stop)
     try:
-        waitress.serve(
+        sockets: dict = {}
+        server = waitress.server.create_server(
             wsgi_app,
+            sockets,
             host=host,
             port=port,
             ident=IDENT,
             threads=THREADS,
             max_request_body_size=max_body_bytes,
             clear_untrusted_proxy_headers=True,
-            _quiet=True,
         )
+        # One listening server per address the host resolves to, each registered in the map.
+        for listening in sockets.values():
+            if isinstance(listening, waitress.server.BaseWSGIServer):
+                listening.channel_class = _Channel  # waitress's seam for its own error answers
+        server.run()
     finally:
         signal.signal(signal.SIGTERM, previous)
         end_children()

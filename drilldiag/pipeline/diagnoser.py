@@ -33,6 +33,7 @@ from drilldiag.pipeline.account import monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
+from drilldiag.pipeline.reduced import LayoutRun, continue_on_reduced_layouts
 from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
@@ -40,6 +41,7 @@ from drilldiag.pipeline.statistics import detection_glrts, localization_glrts, t
 from drilldiag.pipeline.stream import DiagnosisStream
 from drilldiag.pipeline.well_fit import check_well_fit
 from drilldiag.sensors import SensorCheck, check_sensors, repaired
+from drilldiag.sensors.roles import detection_fed, localization_only
 from drilldiag.well import WellConfig
 
 
@@ -104,6 +106,25 @@ class Diagnoser:
         Diagnoses that share a front end share its ``estimates`` frame (read-only by convention).
         """
         cals = [with_run_settings(cal, settings) for cal, settings in runs]
+        out = []
+        for cal, run in zip(cals, self._decide_many(log, cals), strict=True):
+            decisions, state, alarmed, notes = run.decisions, run.fe.state, run.alarmed, ()
+            if run.check.masks:
+                # A fault of p_d or p_a,1 mutes the full layout: the layout without it goes on.
+                go_on = continue_on_reduced_layouts(self, log, cal, run)
+                decisions, state, alarmed, notes = go_on.decisions, go_on.state, go_on.alarmed, go_on.notes
+                # A faulty p_a,i (i >= 2) feeds only Θ_I: detection goes on, without a position.
+                unlocated = run.check.muting(localization_only(log))
+                decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
+            diagnosis = _diagnosis(
+                log, run.fe, run.stats, cal, decisions, state, self.event_rules, self.floors
+            )
+            diagnosis = replace(diagnosis, sensor_faults=run.check.faults(log.time_s))
+            out.append(self._with_account(log, cal, diagnosis, alarmed, notes))
+        return out
+
+    def _decide_many(self, log: Log, cals: Sequence[Calibration]) -> list[LayoutRun]:
+        """Stages 1-7 of :meth:`run_many` for calibrations already carrying their run settings."""
         for cal in cals:
             check_layout(log, cal)
         judges = [Judge(self.well, cal, self.floors) for cal in cals]
@@ -161,21 +182,20 @@ class Diagnoser:
             starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(judge, fe, stats, starts, alarmed)
-            check = sensors[_models_key(cal)]
-            if check.masks:
-                # A faulty p_a,i (i >= 2) feeds only Θ_I: detection goes on, without a position.
-                unlocated = check.muting(localization_only(log))
-                decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
-            diagnosis = _diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors)
-            diagnosis = replace(diagnosis, sensor_faults=check.faults(log.time_s))
-            out.append(self._with_account(log, cal, diagnosis, alarmed))
+            out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)]))
         return out
 
     def _with_account(
-        self, log: Log, cal: Calibration, diagnosis: Diagnosis, exceeds: np.ndarray
+        self,
+        log: Log,
+        cal: Calibration,
+        diagnosis: Diagnosis,
+        exceeds: np.ndarray,
+        fault_notes: tuple[str, ...] = (),
     ) -> Diagnosis:
-        """The diagnosis with its notes (:mod:`.account`) and the well-fit warnings (:mod:`.well_fit`);
-        ``exceeds``: where the chosen detector was above its threshold (:meth:`Judge.detector_alarm`)."""
+        """The diagnosis with its notes (:mod:`.account`, then ``fault_notes``: what ran during each sensor
+        fault) and the well-fit warnings (:mod:`.well_fit`); ``exceeds``: where the chosen detector was
+        above its threshold (:meth:`Judge.detector_alarm`)."""
         d = diagnosis
         notes = (
             monitoring_note(d.time_s, d.rig_state),
@@ -195,24 +215,13 @@ class Diagnoser:
         fit = check_well_fit(self.well, d.estimates, flows, h0, self.observer_settings.theta_floor_bar)
         # The calibration's own warnings first (an H0 interval that is not one steady condition).
         warnings = (*(f"{log.source}: {n}" for n in cal.notices), *fit.warnings())
-        return replace(d, notes=tuple(n for n in notes if n), warnings=warnings)
+        return replace(d, notes=(*(n for n in notes if n), *fault_notes), warnings=warnings)
 
     def stream(self, calibration: Calibration) -> DiagnosisStream:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
         return DiagnosisStream(
             self.well, with_run_settings(calibration, self.settings), self.event_rules, self.floors
         )
-
-
-def localization_only(log: Log) -> tuple[str, ...]:
-    """The transmitters that feed only Θ_I: p_a,2..p_a,N enter the segment friction θ_a,i alone, while
-    p_d and p_a,1 enter θ_d, θ_b and θ_a of Θ_D (eq. 4-7)."""
-    return columns.annulus_pressures(log.n_annulus)[1:]
-
-
-def detection_fed(log: Log) -> tuple[str, ...]:
-    """Every channel of the log whose fault mutes detection: all but :func:`localization_only`."""
-    return tuple(c for c in columns.canonical(log.n_annulus)[1:] if c not in localization_only(log))
 
 
 def _models_key(cal: Calibration) -> tuple:
@@ -244,9 +253,11 @@ def _diagnosis(
     stats: dict[str, np.ndarray],
     cal: Calibration,
     decisions: DecisionTrace,
+    state: np.ndarray,
     rules: EventRules,
     floors: ReportingFloors,
 ) -> Diagnosis:
+    """``state``: the rig state of each sample (the front end's, or spliced with a reduced layout's)."""
     d = decisions
     events = build_events(d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives)
     statistics = pd.DataFrame(
@@ -269,8 +280,8 @@ def _diagnosis(
         alarm=d.alarm,
         isolated_type=d.incident.astype(str),
         position=d.position,
-        monitoring=fe.state == rigstate.CIRCULATING,
-        rig_state=fe.state.astype(str),
+        monitoring=state == rigstate.CIRCULATING,
+        rig_state=state.astype(str),
         events=events,
         settings={**cal.settings.to_dict(), "event_rules": asdict(rules), "reporting_floors": asdict(floors)},
     )

@@ -181,7 +181,8 @@ class FrontEndStream:
         self._last_t = math.nan
         self._was_valid = False
 
-    def push(self, sample: Mapping[str, float]) -> FrontEndStep:
+    def push(self, sample: Mapping[str, float], sensor_fault: bool = False) -> FrontEndStep:
+        """``sensor_fault``: a faulty transmitter mutes this sample (as in :func:`observe`)."""
         t = float(sample[columns.TIME])
         if math.isfinite(self._last_t) and t - self._last_t > 2.0 * self.dt:
             self._observer.reset()
@@ -189,8 +190,9 @@ class FrontEndStream:
         est = self._observer.step(sample)
         raw = raw_row(est, self._layout)
         q_p = float(sample[columns.PUMP_FLOW])
-        ok = bool(observer_ok(est["adapting"], raw))
+        ok = bool(observer_ok(est["adapting"], raw)) and not sensor_fault
         state = self._rig.push(q_p, ok, float(sample.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)))
+        state = rigstate.SENSOR_FAULT if sensor_fault else state
         x = self._tracker.push(raw, q_p, state)
         valid = bool(np.all(np.isfinite(x)))
         if valid and not self._was_valid:

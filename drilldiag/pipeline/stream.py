@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from drilldiag.pipeline.statistics import (
     localization_glrts,
     window_lengths,
 )
+from drilldiag.sensors import SensorFault
+from drilldiag.sensors.live import SensorStream
+from drilldiag.sensors.roles import loses_position, mutes_detection
 from drilldiag.well import WellConfig
 
 
@@ -43,6 +46,7 @@ class StreamStep:
     position: int
     magnitude: float
     estimates: Mapping[str, float]
+    sensor_faults: frozenset[tuple[str, str]] = frozenset()  # (channel, kind) flagged at this sample
 
 
 class DiagnosisStream:
@@ -81,10 +85,19 @@ class DiagnosisStream:
         self._position: list[int] = []
         self._magnitude: list[float] = []
         self._alternatives: list[tuple[str, ...]] = []
+        layout = calibration.sensor_layout
+        self._sensors = SensorStream(
+            calibration.sensor_noise,
+            layout.n_annulus,
+            layout.bit_pressure,
+            calibration.rig.min_flow_lpm,
+            calibration.sample_period_s,
+        )
 
     def push(self, sample: Mapping[str, float]) -> StreamStep:
         t = float(sample[columns.TIME])
-        fe = self._front.push(sample)
+        flagged = self._sensors.push(sample)
+        fe = self._front.push(sample, mutes_detection(flagged, self.cal.sensor_layout))
         at_k, starts = self._statistics.push(fe.residual, fe.whitened, fe.valid)
         lengths = window_lengths(starts, len(self._time))
         if not (fe.valid and self._judge.alarmed_at(at_k)):
@@ -95,6 +108,8 @@ class DiagnosisStream:
         d = self._judge.decide(
             at_k, lengths, np.array(self._residual), np.array(self._whitened), fe.q_p, fe.noise, fe.valid
         )
+        if loses_position(flagged, self.cal.sensor_layout):
+            d = replace(d, position=0)
         self._time.append(t)
         self._alarm.append(d.alarm)
         self._kind.append(d.incident)
@@ -111,7 +126,13 @@ class DiagnosisStream:
             d.position,
             d.magnitude,
             fe.estimate,
+            flagged,
         )
+
+    @property
+    def sensor_faults(self) -> tuple[SensorFault, ...]:
+        """The sensor faults flagged so far (drilldiag.sensors.live), as ``Diagnosis.sensor_faults``."""
+        return self._sensors.faults
 
     @property
     def events(self) -> tuple[Event, ...]:

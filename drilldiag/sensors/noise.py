@@ -40,9 +40,15 @@ class ChannelNoise:
 
 
 def annulus_neighbours(log: Log) -> dict[str, tuple[str, str]]:
-    """(below, above) of each annulus pressure: p_a,i-1 or p_d under it, p_a,i+1 or p_c above it."""
-    names = columns.annulus_pressures(log.n_annulus)
-    below_first = columns.BIT_PRESSURE if columns.BIT_PRESSURE in log.frame else None
+    """(below, above) of each annulus pressure of the log (:func:`neighbours_of`)."""
+    return neighbours_of(log.n_annulus, columns.BIT_PRESSURE in log.frame)
+
+
+def neighbours_of(n_annulus: int, bit_pressure: bool) -> dict[str, tuple[str, str]]:
+    """(below, above) of each annulus pressure: p_a,i-1 or p_d under it, p_a,i+1 or p_c above it (p_a,1
+    has none without p_d)."""
+    names = columns.annulus_pressures(n_annulus)
+    below_first = columns.BIT_PRESSURE if bit_pressure else None
     out = {}
     for i, name in enumerate(names):
         below = names[i - 1] if i > 0 else below_first
@@ -75,7 +81,7 @@ def measure_noise(log: Log, interval: Sequence[float]) -> dict[str, ChannelNoise
     for c in validated_channels(log):
         x = log.column(c)
         h0 = x[rows]
-        sigma = signals.robust_sigma(np.diff(h0)) / np.sqrt(2.0)
+        sigma = white_sigma(h0)
         deviation = np.abs(signals.median_deviation(x, n_spike)[rows])
         largest = float(np.nanmax(deviation)) if np.isfinite(deviation).any() else 0.0
         relative = float("nan")
@@ -90,6 +96,22 @@ def measure_noise(log: Log, interval: Sequence[float]) -> dict[str, ChannelNoise
             relative_lag_sigma=relative,
         )
     return out
+
+
+def white_sigma(h0: np.ndarray) -> float:
+    """White-noise σ of a channel's H0 samples: robust σ of its first differences over √2."""
+    return signals.robust_sigma(np.diff(h0)) / np.sqrt(2.0)
+
+
+def measured_on(log: Log, interval: Sequence[float], noise: Mapping[str, ChannelNoise]) -> bool:
+    """Whether ``noise`` was measured on these rows of this log (every channel's white-noise σ agrees):
+    a calibration made on another log (a saved one) cannot be re-fitted on its interval here."""
+    t = log.time_s
+    rows = (t >= interval[0]) & (t <= interval[1])
+    return bool(noise) and all(
+        c in log.frame and np.isclose(white_sigma(log.column(c)[rows]), n.sigma, rtol=1e-12, equal_nan=True)
+        for c, n in noise.items()
+    )
 
 
 def noise_of(noise: Mapping[str, ChannelNoise], channel: str) -> ChannelNoise | None:

@@ -11,6 +11,7 @@ import json
 import re
 import signal
 import socket
+import sys
 
 import psutil
 import pytest
@@ -131,6 +132,41 @@ def _raw_post(url: str, declared_bytes: int, sent_bytes: int, auth=PLAIN) -> byt
     return answer
 
 
+def _answer_headers(answer: bytes) -> dict[str, str]:
+    head = answer.split(b"\r\n\r\n", 1)[0].decode("latin-1").split("\r\n")[1:]
+    return dict(line.split(": ", 1) for line in head)
+
+
+def _assert_secured(answer: bytes) -> None:
+    """The answer (waitress's own, written without the app) carries the security headers."""
+    headers = _answer_headers(answer)
+    assert headers["X-Content-Type-Options"] == "nosniff", headers
+    assert headers["X-Frame-Options"] == "DENY"
+    assert "frame-ancestors 'none'" in headers["Content-Security-Policy"]
+    assert headers["Server"] == "drilldiag" and "python" not in str(headers).lower()
+
+
+def test_the_page_config_does_not_name_the_python_version(dashboard):
+    page = dashboard.request("/", auth=PLAIN).body.decode()
+    config = json.loads(
+        re.search(r'<script id="_dash-config" type="application/json">(.*?)</script>', page).group(1)
+    )
+    assert "python_version" not in config and sys.version not in page
+    assert config["url_base_pathname"] == "/"  # the rest of the config is still there
+
+
+def test_a_malformed_request_is_answered_400_with_the_security_headers(dashboard):
+    host, port = dashboard.url.removeprefix("http://").split(":")
+    with socket.create_connection((host, int(port)), timeout=60) as s:
+        s.sendall(b"GET / HTTP/1.1\r\nHost: x\r\nContent-Length: many\r\n\r\n")
+        answer = b""
+        with contextlib.suppress(OSError):
+            while data := s.recv(65536):
+                answer += data
+    assert answer.startswith(b"HTTP/1.1 400"), answer[:200]
+    _assert_secured(answer)
+
+
 def test_a_forged_large_post_is_refused_before_it_is_held_in_memory(dashboard):
     """143 MB declared, 20 MB sent, limit 1 MB (1.3 MB of request body): 413, and the server's memory
     does not grow by the body (issue 16 saw +770 MB)."""
@@ -138,6 +174,7 @@ def test_a_forged_large_post_is_refused_before_it_is_held_in_memory(dashboard):
     before = server.memory_info().rss
     answer = _raw_post(dashboard.url, 143 * MEGABYTE, 20 * MEGABYTE)
     assert answer.startswith(b"HTTP/1.1 413"), answer[:200]
+    _assert_secured(answer)
     assert server.memory_info().rss - before < 20 * MEGABYTE
     assert dashboard.request("/", auth=PLAIN).status == 200, "the server still serves"
 
@@ -145,7 +182,9 @@ def test_a_forged_large_post_is_refused_before_it_is_held_in_memory(dashboard):
 def test_an_upload_over_the_limit_is_answered_413(dashboard):
     """An honest 3 MB body (over 1 MB × 4/3 + 1 MB); sent raw, since the server may answer and close
     before the client has finished sending."""
-    assert _raw_post(dashboard.url, 3 * MEGABYTE, 3 * MEGABYTE).startswith(b"HTTP/1.1 413")
+    answer = _raw_post(dashboard.url, 3 * MEGABYTE, 3 * MEGABYTE)
+    assert answer.startswith(b"HTTP/1.1 413")
+    _assert_secured(answer)
 
 
 def test_the_app_refuses_an_open_network_address_without_credentials(capsys, tmp_path):

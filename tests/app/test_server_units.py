@@ -4,16 +4,22 @@ the windows checked against the log before a diagnosis starts."""
 
 from __future__ import annotations
 
+import errno
+import importlib.util
+import os
 import stat
 import subprocess
 import sys
 import time
+import types
+from pathlib import Path
 
 import diskcache
 import pytest
 from app_fakes import synthetic_frame
 from drilldiag_app import create_app
 from drilldiag_app.engine import Engine
+from drilldiag_app.server import limits as limits_module
 from drilldiag_app.server.auth import Credentials, hash_password, read_auth_file, session_name
 from drilldiag_app.server.cachedir import private_dir, signing_key
 from drilldiag_app.server.jobs import WatchedDiskcacheManager
@@ -326,3 +332,37 @@ def _wait_until(predicate, attempts: int = 300):
             return value
         time.sleep(0.1)
     raise AssertionError("the condition never held")
+
+
+def test_the_slots_work_where_fcntl_is_missing(tmp_path, monkeypatch):
+    """Without fcntl (Windows) the slots lock the slot file's first byte with msvcrt.locking; here a
+    stand-in with its semantics (a byte locked by another holder raises OSError) replaces msvcrt, and
+    a copy of the module is loaded with fcntl missing."""
+    held = set()
+
+    def locking(fd, mode, nbytes):
+        key = os.fstat(fd).st_ino
+        if mode == msvcrt.LK_UNLCK:
+            held.remove(key)
+        elif key in held:
+            raise OSError(errno.EACCES, "locked")
+        else:
+            held.add(key)
+
+    msvcrt = types.SimpleNamespace(LK_NBLCK=2, LK_UNLCK=0, locking=locking)
+    monkeypatch.setitem(sys.modules, "fcntl", None)  # import fcntl now raises ImportError
+    monkeypatch.setitem(sys.modules, "msvcrt", msvcrt)
+    path = Path(limits_module.__file__)
+    spec = importlib.util.spec_from_file_location("drilldiag_app.server.limits_without_fcntl", path)
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)  # its dataclasses look themselves up there
+    spec.loader.exec_module(module)
+    assert module.fcntl is None
+    slots = module.DiagnosisSlots(tmp_path / "slots", per_server=1, per_session=1)
+    with slots.hold("user:ana"):
+        assert len(held) == 2  # the session's slot and the server's
+        with pytest.raises(module.ServerBusyError, match="server is busy"), slots.hold("user:bo"):
+            pass
+    assert not held
+    with slots.hold("user:bo"):
+        pass

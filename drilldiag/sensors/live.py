@@ -1,0 +1,168 @@
+"""The sensor rules one sample at a time, for live monitoring (:class:`SensorStream`).
+
+The same rules and tolerances as the batch :func:`~drilldiag.sensors.validate.check_sensors`, each kept
+causal with a bounded look-back: the frozen rule counts repeats, the zero-flow rule keeps the return flow
+of the last HYDRAULIC_TIME_S, the drift rule the SMOOTHING_S readings and DRIFT_WINDOW_S smoothed values
+it compares, and a drift remembers the level it left until it is back. One difference, because the
+batch spike rule reads one sample ahead: live, a spike is listed when the next sample has come back, and
+it is not repaired (its one sample has already gone through the diagnosis).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+
+import numpy as np
+
+from drilldiag.logs import columns
+from drilldiag.sensors.drift import MOVING_SIGMAS, STILL_SIGMAS
+from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorFault
+from drilldiag.sensors.frozen import NOT_CHECKED, frozen_samples
+from drilldiag.sensors.noise import ChannelNoise, neighbours_of, noise_of
+from drilldiag.sensors.spikes import BACK_FRACTION
+from drilldiag.sensors.timescales import DRIFT_WINDOW_S, HYDRAULIC_TIME_S, SMOOTHING_S, samples
+from drilldiag.sensors.zero_flow import ZERO_SIGMAS
+
+
+class _LaggedChange:
+    """signals.lagged_change one sample at a time: the trailing mean and how much it moved."""
+
+    def __init__(self, n_smooth: int, n_lag: int) -> None:
+        self._raw: deque[float] = deque(maxlen=n_smooth)
+        self._smooth: deque[float] = deque(maxlen=n_lag + 1)
+
+    def push(self, x: float) -> tuple[float, float]:
+        self._raw.append(x)
+        full = len(self._raw) == self._raw.maxlen
+        smooth = sum(self._raw) / len(self._raw) if full else math.nan
+        self._smooth.append(smooth)
+        change = smooth - self._smooth[0] if len(self._smooth) == self._smooth.maxlen else math.nan
+        return smooth, change
+
+
+class _Drift:
+    """drift.drift for one annulus pressure, one sample at a time."""
+
+    def __init__(self, tolerance: float, still: Mapping[str, float], n_smooth: int, n_lag: int) -> None:
+        self.band = MOVING_SIGMAS * tolerance
+        self.still = still  # other channel -> largest change that is "still"
+        self._relative = _LaggedChange(n_smooth, n_lag)
+        self._others = {c: _LaggedChange(n_smooth, n_lag) for c in still}
+        self._anchor: float | None = None
+        self._lag = n_lag
+        # Counts down to the first sample a new onset may count at: one comparison window after a drift,
+        # so that the way back is not a new drift.
+        self._quiet = 0
+
+    def push(self, relative: float, others: Mapping[str, float]) -> bool:
+        smooth, change = self._relative.push(relative)
+        onset = abs(change) > self.band
+        for c, limit in self.still.items():
+            onset &= abs(self._others[c].push(others[c])[1]) < limit
+        self._quiet -= 1
+        if self._anchor is None and onset and self._quiet < 0:
+            self._anchor = smooth - change
+        if self._anchor is not None and abs(smooth - self._anchor) < self.band:
+            self._anchor, self._quiet = None, self._lag - 1
+        return self._anchor is not None
+
+
+class SensorStream:
+    """``push(sample)`` returns the (channel, kind) pairs faulty at that sample; ``faults`` lists the
+    flagged stretches so far, as :meth:`SensorCheck.faults` does for a whole log."""
+
+    def __init__(
+        self,
+        noise: Mapping[str, ChannelNoise],
+        n_annulus: int,
+        bit_pressure: bool,
+        min_flow_lpm: float,
+        sample_period_s: float,
+    ) -> None:
+        self.noise, self.min_flow = noise, min_flow_lpm
+        dt = sample_period_s
+        # The channels validated are those whose noise the calibration measured (the log's channels).
+        self._channels = tuple(noise)
+        self._frozen_after = {
+            c: frozen_samples(n, dt)
+            for c in self._channels
+            if c not in NOT_CHECKED and (n := noise_of(noise, c)) is not None
+        }
+        self._holds = dict.fromkeys(self._frozen_after, 0)
+        self._n_spike = samples(HYDRAULIC_TIME_S, dt, at_least=3)
+        self._spiked = tuple(c for c in self._channels if noise_of(noise, c) is not None)
+        self._history: dict[str, deque[float]] = {c: deque(maxlen=self._n_spike + 1) for c in self._channels}
+        self._candidate: dict[str, tuple[float, float]] = {}  # channel -> (its median, time) of a spike
+        self._qc = noise_of(noise, columns.CHOKE_FLOW)
+        self._returns: deque[float] = deque(maxlen=samples(HYDRAULIC_TIME_S, dt))
+        self._zero = False
+        n_smooth, n_lag = samples(SMOOTHING_S, dt), samples(DRIFT_WINDOW_S, dt)
+        self._drift = {}
+        self._neighbours = neighbours_of(n_annulus, bit_pressure)
+        for c, pair in self._neighbours.items():
+            others = (*pair, columns.PUMP_PRESSURE)
+            tolerance = noise[c].relative_lag_sigma if noise_of(noise, c) is not None else math.nan
+            if all(noise_of(noise, o) is not None for o in others) and tolerance > 0:
+                still = {o: STILL_SIGMAS * noise[o].lag_sigma for o in others}
+                self._drift[c] = _Drift(tolerance, still, n_smooth, n_lag)
+        self._open: dict[tuple[str, str], tuple[float, float]] = {}  # (channel, kind) -> (start, last)
+        self._closed: list[SensorFault] = []
+
+    def push(self, sample: Mapping[str, float]) -> frozenset[tuple[str, str]]:
+        t = float(sample[columns.TIME])
+        x = {c: float(sample.get(c, math.nan)) for c in self._channels}
+        now = {(c, DROPOUT) for c in self._channels if not math.isfinite(x[c])}
+        for c, after in self._frozen_after.items():
+            history = self._history[c]
+            self._holds[c] = self._holds[c] + 1 if history and history[-1] == x[c] else 0
+            if self._holds[c] >= after:
+                now.add((c, FROZEN))
+        for c in self._spiked:
+            self._spike(c, t, x[c])
+        if self._qc is not None:
+            self._zero_flow(x, now)
+        for c, rule in self._drift.items():
+            below, above = self._neighbours[c]
+            if rule.push(x[c] - 0.5 * (x[below] + x[above]), x):
+                now.add((c, DRIFT))
+        for c in self._channels:
+            self._history[c].append(x[c])
+        self._record(now, t)
+        return frozenset(now)
+
+    def _spike(self, c: str, t: float, x: float) -> None:
+        limit = self.noise[c].spike_limit
+        candidate = self._candidate.pop(c, None)
+        if candidate is not None and abs(x - candidate[0]) <= BACK_FRACTION * limit:
+            self._closed.append(SensorFault(c, SPIKE, candidate[1], candidate[1]))
+        history = self._history[c]
+        if len(history) >= self._n_spike:
+            median = float(np.median(list(history)[-self._n_spike :]))
+            if abs(x - median) > limit:
+                self._candidate[c] = (median, t)
+
+    def _zero_flow(self, x: Mapping[str, float], now: set) -> None:
+        q_c, q_p = x[columns.CHOKE_FLOW], x[columns.PUMP_FLOW]
+        at_zero = abs(q_c) <= ZERO_SIGMAS * self._qc.sigma and q_p >= self.min_flow
+        recent = [q for q in self._returns if math.isfinite(q)]
+        onset = at_zero and bool(recent) and max(recent) >= self.min_flow
+        self._zero = at_zero and (self._zero or onset)
+        self._returns.append(q_c)
+        if self._zero:
+            now.add((columns.CHOKE_FLOW, ZERO_FLOW))
+
+    def _record(self, now: set, t: float) -> None:
+        for key in list(self._open):
+            if key not in now:
+                start, last = self._open.pop(key)
+                self._closed.append(SensorFault(*key, start, last))
+        for key in now:
+            self._open[key] = (self._open.get(key, (t, t))[0], t)
+
+    @property
+    def faults(self) -> tuple[SensorFault, ...]:
+        """Every flagged stretch so far (one still flagged ends at its last sample), in time order."""
+        found = [*self._closed, *(SensorFault(*key, a, b) for key, (a, b) in self._open.items())]
+        return tuple(sorted(found, key=lambda f: (f.start_s, f.channel, f.kind)))
