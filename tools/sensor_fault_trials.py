@@ -8,9 +8,13 @@ on 0-600 s (the designs of tests/sensors/test_injected_faults.py, and a third fo
 * ``losses``: five losses of 300-1000 L/min before, inside, across and after frozen-meter stretches and
   during a p_a2 drift;
 * ``small``: losses of 25, 50 and 100 L/min during a p_a2 drift (detection goes on), and losses of 50
-  and 100 L/min that begin under a frozen q_c and go on after it.
+  and 100 L/min that begin under a frozen q_c and go on after it;
+* ``reduced``: losses of 25, 50 and 100 L/min while p_d is frozen (10 min: the no_bit_pressure layout
+  runs) and while p_a1 is frozen (10 min: the bit_pressure_only layout runs), and a 300 L/min loss going
+  on when q_c freezes for 100 s (every layout needs q_c: muted; the magnitudes before and after it).
 
-    .venv/bin/python tools/sensor_fault_trials.py 2 3      # seeds; one JSON line per log, then totals
+    .venv/bin/python tools/sensor_fault_trials.py 2 3          # seeds; one JSON line per log, then totals
+    .venv/bin/python tools/sensor_fault_trials.py 2 3 reduced  # only the logs named
 """
 
 from __future__ import annotations
@@ -50,6 +54,18 @@ def small_log(seed: int):
     return as_log(frame), SMALL
 
 
+REDUCED = ((800.0, 900.0, 25.0), (950.0, 1050.0, 50.0), (1100.0, 1200.0, 100.0))
+REDUCED += ((1600.0, 1700.0, 25.0), (1750.0, 1850.0, 50.0), (1900.0, 2000.0, 100.0))
+REDUCED += ((2250.0, 2500.0, 300.0),)
+
+
+def reduced_log(seed: int):
+    frame = simulate(steady_scenario(2600.0, seed, REDUCED)).frame
+    frame = frozen(frame, "p_d_bar", 700.0, 1300.0)
+    frame = frozen(frame, "p_a1_bar", 1500.0, 2100.0)
+    return as_log(frozen(frame, "q_c_lpm", 2300.0, 2400.0)), REDUCED
+
+
 def trial(name: str, seed: int, make) -> dict:
     log, losses = make(seed)
     diagnoser = Diagnoser(load_well(), DiagnoserSettings())
@@ -66,22 +82,27 @@ def trial(name: str, seed: int, make) -> dict:
                 "start_s": a,
                 "lpm": m,
                 "detected_s": next((round(e.start_s - a, 1) for e in found if a <= e.start_s <= b), None),
-                "magnitude": next((round(e.magnitude) for e in found if a <= e.start_s <= b), None),
+                "magnitude": [round(e.magnitude) for e in found if a <= e.start_s <= b],
+                "position": next((e.position for e in found if a <= e.start_s <= b), None),
             }
             for a, b, m in losses
         ],
         "false_alarms": [(e.type, round(e.start_s), round(e.magnitude)) for e in false],
         "sensor_faults": sorted({(f.channel, f.kind) for f in d.sensor_faults}),
+        "fault_notes": [n for n in d.notes if n.startswith("sensor fault")],
         "monitored_fraction": round(float(d.monitoring.mean()), 3),
         "hours": round(float(d.time_s[-1] - d.time_s[0]) / 3600.0, 3),
     }
 
 
-def main(seeds: list[int]) -> None:
+LOGS = {"faults": faults_log, "losses": losses_log, "small": small_log, "reduced": reduced_log}
+
+
+def main(seeds: list[int], names: list[str]) -> None:
     rows = []
     for seed in seeds:
-        for name, make in (("faults", faults_log), ("losses", losses_log), ("small", small_log)):
-            rows.append(trial(name, seed, make))
+        for name in names:
+            rows.append(trial(name, seed, LOGS[name]))
             print(json.dumps(rows[-1]), flush=True)
     n_false = sum(len(r["false_alarms"]) for r in rows)
     hours = sum(r["hours"] for r in rows)
@@ -89,4 +110,6 @@ def main(seeds: list[int]) -> None:
 
 
 if __name__ == "__main__":
-    main([int(s) for s in sys.argv[1:]] or [2, 3])
+    args = sys.argv[1:]
+    seeds = [int(a) for a in args if a.isdigit()] or [2, 3]
+    main(seeds, [a for a in args if not a.isdigit()] or list(LOGS))

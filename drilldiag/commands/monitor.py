@@ -148,7 +148,10 @@ def _read(
             print(f"note: {got.restarted}; reading it again from its start", file=sys.stderr, flush=True)
             emit(monitor.restart())
             was_calibrated = monitor.calibrated
-        changes = monitor.push_lines(got.lines).changes if got.lines else ()
+        update = monitor.push_lines(got.lines) if got.lines else None
+        changes = update.changes if update is not None else ()
+        for note in update.sensor_notes if update is not None else ():
+            print(f"note: {note}", file=sys.stderr, flush=True)
         if monitor.calibrated and not was_calibrated:
             was_calibrated = True
             _calibrated(monitor, save_to)

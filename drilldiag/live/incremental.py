@@ -23,6 +23,7 @@ from drilldiag.logs.log import Log
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.stream import DiagnosisStream, StreamStep
+from drilldiag.vocabulary import format_clock
 
 #: Largest relative difference between a saved calibration's sample period and the log's.
 PERIOD_TOLERANCE = 0.01
@@ -30,10 +31,26 @@ PERIOD_TOLERANCE = 0.01
 
 @dataclass(frozen=True)
 class LiveUpdate:
-    """What a batch of new rows gave: one step per sample pushed, and the event changes."""
+    """What a batch of new rows gave: one step per sample pushed, the event changes, and a line for each
+    sensor fault flagged or cleared (drilldiag.sensors.live)."""
 
     steps: tuple[StreamStep, ...] = ()
     changes: tuple[EventChange, ...] = ()
+    sensor_notes: tuple[str, ...] = ()
+
+
+def sensor_notes(steps: Sequence[StreamStep], before: frozenset) -> tuple[str, ...]:
+    """A line where a (channel, kind) fault is flagged and where it clears, in the steps' order;
+    ``before``: what was flagged at the step before the first."""
+    notes = []
+    for step in steps:
+        at = format_clock(step.time_s)
+        for channel, kind in sorted(step.sensor_faults - before):
+            notes.append(f"sensor fault {channel} {kind.replace('_', ' ')} from {at} (not an incident)")
+        for channel, kind in sorted(before - step.sensor_faults):
+            notes.append(f"sensor fault {channel} {kind.replace('_', ' ')} cleared at {at}")
+        before = step.sensor_faults
+    return tuple(notes)
 
 
 class LiveDiagnosis:
@@ -43,6 +60,7 @@ class LiveDiagnosis:
         self.stream = stream
         self.tracker = EventTracker(stream.rules.merge_gap_s, first_id)
         self.last_time_s = float("nan")
+        self._flagged: frozenset = frozenset()
 
     @property
     def thresholds(self) -> tuple[float, float]:
@@ -55,7 +73,9 @@ class LiveDiagnosis:
         if not steps:
             return LiveUpdate()
         self.last_time_s = steps[-1].time_s
-        return LiveUpdate(steps, tuple(self.tracker.changes(self.stream.events, self.last_time_s)))
+        notes = sensor_notes(steps, self._flagged)
+        self._flagged = steps[-1].sensor_faults
+        return LiveUpdate(steps, tuple(self.tracker.changes(self.stream.events, self.last_time_s)), notes)
 
     def finish(self) -> tuple[EventChange, ...]:
         """The log is over: the last changes, and an end for every open event."""

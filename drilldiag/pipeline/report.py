@@ -55,7 +55,7 @@ def sensor_faults_table(faults: tuple[SensorFault, ...]) -> str:
         (f.channel, f.kind.replace("_", " "), format_clock(f.start_s), f"{f.end_s - f.start_s:.1f} s")
         for f in faults
     ]
-    return "sensor faults (not incidents; detection muted while flagged):\n" + text_table(
+    return "sensor faults (not incidents; the notes say what detection did during each):\n" + text_table(
         ("channel", "fault", "start", "duration"), rows
     )
 

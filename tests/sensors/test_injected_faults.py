@@ -1,8 +1,11 @@
 """Sensor faults injected into simulated logs (drilldiag.simulate): each is flagged with its channel and
-kind, none is reported as an incident, and real losses outside the faults are still found.
+kind, none is reported as an incident, real losses outside the faults are still found, and a loss during
+a fault of p_d is found by the reduced layout without it.
 
 Two simulated logs at 1500 L/min and 15 bar, the simulator's default sensor noise, calibrated on
-0-600 s: one incident-free with seven faults, one with five losses around and inside three faults."""
+0-600 s: one incident-free with seven faults, one with five losses around and inside three faults; the
+first 1000 s of the second, with p_d frozen instead, calibrated on 0-400 s. The live sensor rules are
+checked against the batch ones on the first."""
 
 from __future__ import annotations
 
@@ -10,6 +13,9 @@ import numpy as np
 import pytest
 
 from drilldiag import Diagnoser, DiagnoserSettings, load_well
+from drilldiag.live.rows import usable_samples
+from drilldiag.sensors import check_sensors
+from drilldiag.sensors.live import SensorStream
 from drilldiag.simulate import simulate
 from drilldiag.simulate.sensor_faults import (
     SEVEN_FAULTS,
@@ -42,8 +48,13 @@ def faulty_free_log():
 
 
 @pytest.fixture(scope="module")
-def faulty_free(diagnoser, faulty_free_log):
-    return diagnoser.run(faulty_free_log, diagnoser.calibrate(faulty_free_log, CALIBRATION))
+def faulty_free_calibration(diagnoser, faulty_free_log):
+    return diagnoser.calibrate(faulty_free_log, CALIBRATION)
+
+
+@pytest.fixture(scope="module")
+def faulty_free(diagnoser, faulty_free_log, faulty_free_calibration):
+    return diagnoser.run(faulty_free_log, faulty_free_calibration)
 
 
 def test_every_injected_fault_is_flagged_with_its_channel_and_kind(faulty_free):
@@ -76,8 +87,13 @@ def test_muted_time_counts_as_unmonitored_and_detection_resumes_after(faulty_fre
 
 
 @pytest.fixture(scope="module")
-def losses_with_faults(diagnoser):
-    frame = simulate(steady_scenario(2800.0, 1, LOSSES)).frame
+def losses_frame():
+    return simulate(steady_scenario(2800.0, 1, LOSSES)).frame
+
+
+@pytest.fixture(scope="module")
+def losses_with_faults(diagnoser, losses_frame):
+    frame = losses_frame
     for a, b in FROZEN_METER:
         frame = frozen(frame, "q_c_lpm", a, b)
     log = as_log(drifting(frame, "p_a2_bar", DRIFT_FROM_S, DRIFT_FROM_S + 400.0, 0.3))
@@ -110,3 +126,62 @@ def test_a_loss_during_an_annulus_drift_is_detected_without_a_position(losses_wi
     (event,) = _losses_found(d, LOSSES[4][0], LOSSES[4][0] + 30.0)
     assert event.position is None
     assert event.magnitude == pytest.approx(300.0, rel=0.25)
+
+
+def test_a_fault_of_a_channel_every_layout_needs_mutes_and_the_notes_say_so(losses_with_faults):
+    notes = [n for n in losses_with_faults.notes if n.startswith("sensor fault q_c_lpm frozen")]
+    assert len(notes) == len(FROZEN_METER)
+    assert all("no sensor layout does without q_c_lpm" in n and "detection was off" in n for n in notes)
+    (drift,) = {n for n in losses_with_faults.notes if n.startswith("sensor fault p_a2_bar drift")}
+    assert "without a position" in drift
+
+
+#: p_d frozen over the first loss (700-850 s, 300 L/min) of the losses log.
+FROZEN_BIT_PRESSURE = (650.0, 950.0)
+
+
+@pytest.fixture(scope="module")
+def loss_under_frozen_bit_pressure(diagnoser, losses_frame):
+    frame = frozen(losses_frame[losses_frame["time_s"] < 1000.0], "p_d_bar", *FROZEN_BIT_PRESSURE)
+    log = as_log(frame)
+    return diagnoser.run(log, diagnoser.calibrate(log, (0.0, 400.0)))
+
+
+def test_a_loss_during_a_bit_pressure_fault_is_found_by_the_layout_without_it(loss_under_frozen_bit_pressure):
+    """The full layout is muted from the flag on; the no_bit_pressure layout (θ_db, θ_a, Δq̂, the four
+    annulus segments), calibrated on the same interval, finds the loss, types it, places it and sizes it."""
+    d = loss_under_frozen_bit_pressure
+    (fault,) = d.sensor_faults
+    assert (fault.channel, fault.kind) == ("p_d_bar", "frozen")
+    assert FROZEN_BIT_PRESSURE[0] <= fault.start_s < FROZEN_BIT_PRESSURE[0] + 10.0
+    start, end, size = LOSSES[0]
+    (event,) = d.events
+    assert event.type == "lost_circulation" and event.position == 1 and event.alternatives == ()
+    assert start < event.start_s < start + 10.0 and event.end_s < end + 5.0
+    assert event.magnitude == pytest.approx(size, rel=0.10)
+    # Monitoring never stops: through the fault, and through the minute the full layout would have
+    # spent settling and re-referencing after it.
+    t = d.time_s
+    assert d.monitoring[(t > 620.0) & (t < 1000.0)].all()
+    (note,) = [n for n in d.notes if n.startswith("sensor fault p_d_bar frozen")]
+    assert "reduced layout no_bit_pressure" in note
+
+
+def test_the_live_sensor_rules_flag_what_the_batch_rules_flag(faulty_free_log, faulty_free_calibration):
+    cal = faulty_free_calibration
+    batch = check_sensors(faulty_free_log, cal.sensor_noise, cal.rig.min_flow_lpm)
+    live = SensorStream(cal.sensor_noise, 4, True, cal.rig.min_flow_lpm, faulty_free_log.sample_period_s)
+    for sample in usable_samples(faulty_free_log):
+        live.push(sample)
+    assert live.faults == batch.faults(faulty_free_log.time_s)
+
+
+def test_the_live_diagnosis_mutes_a_faulty_meter(diagnoser, faulty_free_log, faulty_free_calibration):
+    """DiagnosisStream over 1380-1480 s: the return-flow meter at zero from 1400 s mutes it (rig state
+    sensor_fault) and is listed, as in the batch run."""
+    stream = diagnoser.stream(faulty_free_calibration)
+    steps = [stream.push(s) for s in usable_samples(faulty_free_log) if 1380.0 <= s["time_s"] < 1480.0]
+    flagged = [s for s in steps if ("q_c_lpm", "zero_flow") in s.sensor_faults]
+    assert flagged and all(s.rig_state == "sensor_fault" and not s.alarm for s in flagged)
+    assert 1400.0 <= flagged[0].time_s < 1401.0 and flagged[-1].time_s < 1460.0
+    assert ("q_c_lpm", "zero_flow") in {(f.channel, f.kind) for f in stream.sensor_faults}

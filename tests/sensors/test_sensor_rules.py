@@ -4,11 +4,27 @@ channel and time it was put, and nothing on clean data or on what the hydraulics
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 
+from drilldiag.live.incremental import sensor_notes
+from drilldiag.logs import columns
+from drilldiag.logs.layout import SensorLayout
+from drilldiag.logs.log import Log
+from drilldiag.pipeline.reduced import plan
+from drilldiag.pipeline.stream import StreamStep
 from drilldiag.sensors import check_sensors, measure_noise, repaired, signals
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorCheck
 from drilldiag.sensors.frozen import frozen_samples
+from drilldiag.sensors.live import SensorStream
+from drilldiag.sensors.roles import (
+    droppable,
+    localization_only,
+    loses_position,
+    mutes_detection,
+    required,
+    without,
+)
 from drilldiag.sensors.spikes import hold_last_good
 from drilldiag.simulate.sensor_faults import as_log, constant, drifting, frozen, spiked
 
@@ -144,3 +160,91 @@ def test_hold_runs_and_latch_by_hand():
         1.0,
         4.0,
     ]
+
+
+def test_the_live_rules_flag_every_fault_as_the_batch_rules_do(clean):
+    """SensorStream (one sample at a time, causal) against check_sensors on one log with a fault of each
+    kind: the same stretches, to the sample."""
+    frame = frozen(clean, "p_c_bar", 320.0, 360.0)
+    frame = constant(frame, "q_c_lpm", 370.0, 380.0, 0.0)
+    frame = spiked(frame, "p_p_bar", [390.0], 20.0)
+    frame = drifting(frame, "p_a2_bar", 400.0, 450.0, 0.6)
+    frame = drifting(frame, "p_a2_bar", 500.0, 550.0, -0.6)
+    frame = constant(frame, "p_a3_bar", 580.0, 585.0, np.nan)
+    log = as_log(frame)
+    noise = measure_noise(log, H0)
+    live = SensorStream(noise, log.n_annulus, log.bit_pressure, MIN_FLOW, PERIOD)
+    for sample in log.frame.to_dict("records"):
+        live.push(sample)
+    batch = check_sensors(log, noise, MIN_FLOW).faults(log.time_s)
+    assert {(f.channel, f.kind) for f in batch} == {
+        ("p_c_bar", FROZEN),
+        ("q_c_lpm", ZERO_FLOW),
+        ("p_p_bar", SPIKE),
+        ("p_a2_bar", DRIFT),
+        ("p_a3_bar", DROPOUT),
+    } | {("q_c_lpm", FROZEN)}
+    assert live.faults == batch
+
+
+def _log_of(n: int) -> Log:
+    frame = pd.DataFrame({c: np.zeros(n) for c in columns.canonical(4)})
+    frame[columns.TIME] = np.arange(n, dtype=float)
+    return Log(frame, "plan.csv", 4, 1.0, ((0, n),), np.zeros(n, dtype=bool))
+
+
+def test_the_plan_picks_the_layout_the_faults_leave_and_covers_the_settle_after():
+    """p_d faulty 10-30, p_a1 20-40, q_c 35-45: no_bit_pressure 10-20, surface 20-30, bit_pressure_only
+    30-35 and, after q_c is back, nothing (q_c's own settle is the full layout's); p_d again 60-70, then
+    the full layout's settle and re-reference 70-80 are the reduced layout's too."""
+    n = 100
+    log = _log_of(n)
+    k = np.arange(n)
+    masks = {
+        ("p_d_bar", FROZEN): ((k >= 10) & (k < 30)) | ((k >= 60) & (k < 70)),
+        ("p_a1_bar", DRIFT): (k >= 20) & (k < 40),
+        ("q_c_lpm", FROZEN): (k >= 35) & (k < 45),
+        ("p_p_bar", SPIKE): k == 5,  # repaired, never muting
+    }
+    state = np.full(n, "circulating", dtype=object)
+    state[(k >= 10) & (k < 45) | (k >= 60) & (k < 70)] = "sensor_fault"
+    state[(k >= 45) & (k < 50)] = state[(k >= 70) & (k < 75)] = "settling"
+    state[(k >= 75) & (k < 80)] = "re_referencing"
+    got = plan(log, SensorCheck(masks, n), state)
+    rows = {layout.name: tuple(np.flatnonzero(m)) for layout, m in got.items()}
+    assert rows == {
+        "no_bit_pressure": (*range(10, 20), *range(60, 80)),
+        "surface": tuple(range(20, 30)),
+        "bit_pressure_only": tuple(range(30, 35)),
+    }
+
+
+def test_the_channel_roles():
+    """q_p, q_bpp, u_c, p_p, p_c and q_c: every layout needs them; p_d and p_a1 a reduced layout drops;
+    p_a2..p_a4 feed only the positions."""
+    log = _log_of(3)
+    assert required(log) == ("q_p_lpm", "q_bpp_lpm", "u_c_pct", "p_p_bar", "p_c_bar", "q_c_lpm")
+    assert droppable(log) == ("p_d_bar", "p_a1_bar")
+    assert localization_only(log) == ("p_a2_bar", "p_a3_bar", "p_a4_bar")
+    full = log.layout
+    assert without(full, ("p_d_bar",)) == SensorLayout(False, 4)
+    assert without(full, ("p_a1_bar",)) == SensorLayout(True, 0)
+    assert mutes_detection({("q_c_lpm", FROZEN)}, full) and not mutes_detection({("p_p_bar", SPIKE)}, full)
+    assert loses_position({("p_a3_bar", DROPOUT)}, full) and not mutes_detection(
+        {("p_a3_bar", DROPOUT)}, full
+    )
+
+
+def test_the_monitor_notes_a_fault_where_it_is_flagged_and_where_it_clears():
+    def step(t: float, *flagged) -> StreamStep:
+        return StreamStep(t, "circulating", 0.0, 0.0, False, "", 0, np.nan, {}, frozenset(flagged))
+
+    zero = ("q_c_lpm", ZERO_FLOW)
+    steps = [step(1399.9), step(1400.0, zero), step(1400.1, zero), step(1460.0)]
+    assert sensor_notes(steps, frozenset()) == (
+        "sensor fault q_c_lpm zero flow from 0:23:20 (not an incident)",
+        "sensor fault q_c_lpm zero flow cleared at 0:24:20",
+    )
+    assert sensor_notes(steps[2:], frozenset({zero})) == (
+        "sensor fault q_c_lpm zero flow cleared at 0:24:20",
+    )
