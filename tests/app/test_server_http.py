@@ -152,7 +152,7 @@ def test_the_page_config_does_not_name_the_python_version(dashboard):
         re.search(r'<script id="_dash-config" type="application/json">(.*?)</script>', page).group(1)
     )
     assert "python_version" not in config and sys.version not in page
-    assert config["url_base_pathname"] == "/"  # the rest of the config is still there
+    assert config["requests_pathname_prefix"] == "/"  # the rest of the config is still there
 
 
 def test_a_malformed_request_is_answered_400_with_the_security_headers(dashboard):
