@@ -168,10 +168,12 @@ def test_a_loss_during_a_bit_pressure_fault_is_found_by_the_layout_without_it(lo
 
 
 def test_the_live_sensor_rules_flag_what_the_batch_rules_flag(faulty_free_log, faulty_free_calibration):
+    """Every row pushed (live monitoring leaves out the rows of a gap the reader splits the log at, as
+    the p_a3 dropout here: the stream restarts there)."""
     cal = faulty_free_calibration
     batch = check_sensors(faulty_free_log, cal.sensor_noise, cal.rig.min_flow_lpm)
     live = SensorStream(cal.sensor_noise, 4, True, cal.rig.min_flow_lpm, faulty_free_log.sample_period_s)
-    for sample in usable_samples(faulty_free_log):
+    for sample in faulty_free_log.frame.to_dict("records"):
         live.push(sample)
     assert live.faults == batch.faults(faulty_free_log.time_s)
 
