@@ -20,7 +20,7 @@ from drilldiag.logs import columns
 from drilldiag.sensors.drift import MOVING_SIGMAS, STILL_SIGMAS
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorFault
 from drilldiag.sensors.frozen import NOT_CHECKED, frozen_samples
-from drilldiag.sensors.noise import ChannelNoise, neighbours_of, noise_of
+from drilldiag.sensors.noise import ChannelNoise, intermittent, neighbours_of, noise_of
 from drilldiag.sensors.spikes import BACK_FRACTION
 from drilldiag.sensors.timescales import DRIFT_WINDOW_S, HYDRAULIC_TIME_S, SMOOTHING_S, samples
 from drilldiag.sensors.zero_flow import ZERO_SIGMAS
@@ -85,6 +85,7 @@ class SensorStream:
         dt = sample_period_s
         # The channels validated are those whose noise the calibration measured (the log's channels).
         self._channels = tuple(noise)
+        self._dropouts = tuple(c for c in noise if not intermittent(noise, c))
         self._frozen_after = {
             c: frozen_samples(n, dt)
             for c in self._channels
@@ -113,7 +114,7 @@ class SensorStream:
     def push(self, sample: Mapping[str, float]) -> frozenset[tuple[str, str]]:
         t = float(sample[columns.TIME])
         x = {c: float(sample.get(c, math.nan)) for c in self._channels}
-        now = {(c, DROPOUT) for c in self._channels if not math.isfinite(x[c])}
+        now = {(c, DROPOUT) for c in self._dropouts if not math.isfinite(x[c])}
         for c, after in self._frozen_after.items():
             history = self._history[c]
             self._holds[c] = self._holds[c] + 1 if history and history[-1] == x[c] else 0

@@ -114,6 +114,13 @@ def measured_on(log: Log, interval: Sequence[float], noise: Mapping[str, Channel
     )
 
 
+def intermittent(noise: Mapping[str, ChannelNoise], channel: str) -> bool:
+    """A channel with no two readings in a row on H0: one sent by mud pulse (drilldiag.logs.pulsed),
+    blank between its own samples by design, so its blanks are no dropout."""
+    n = noise.get(channel)
+    return n is not None and not np.isfinite(n.sigma)
+
+
 def noise_of(noise: Mapping[str, ChannelNoise], channel: str) -> ChannelNoise | None:
     """The channel's noise if it was measured and is usable (a positive, finite σ)."""
     n = noise.get(channel)

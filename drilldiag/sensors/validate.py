@@ -14,19 +14,27 @@ from drilldiag.sensors.drift import drift
 from drilldiag.sensors.dropouts import dropouts
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorCheck
 from drilldiag.sensors.frozen import NOT_CHECKED, frozen
-from drilldiag.sensors.noise import ChannelNoise, annulus_neighbours, noise_of, validated_channels
+from drilldiag.sensors.noise import (
+    ChannelNoise,
+    annulus_neighbours,
+    intermittent,
+    noise_of,
+    validated_channels,
+)
 from drilldiag.sensors.spikes import hold_last_good, spikes
 from drilldiag.sensors.zero_flow import zero_flow
 
 
 def check_sensors(log: Log, noise: Mapping[str, ChannelNoise], min_flow_lpm: float) -> SensorCheck:
     """Fault masks of every validated channel. A rule that needs a channel's noise skips the channel when
-    none was measured (an older saved calibration) or it is zero (a channel constant under H0)."""
+    none was measured (an older saved calibration) or it is zero (a channel constant under H0); a mud-pulse
+    channel (:func:`~.noise.intermittent`) is not checked for dropouts."""
     dt = log.sample_period_s
     masks: dict[tuple[str, str], np.ndarray] = {}
     for c in validated_channels(log):
         x = log.column(c)
-        masks[(c, DROPOUT)] = dropouts(x)
+        if not intermittent(noise, c):
+            masks[(c, DROPOUT)] = dropouts(x)
         n = noise_of(noise, c)
         if n is None:
             continue

@@ -248,3 +248,20 @@ def test_the_monitor_notes_a_fault_where_it_is_flagged_and_where_it_clears():
     assert sensor_notes(steps[2:], frozenset({zero})) == (
         "sensor fault q_c_lpm zero flow cleared at 0:24:20",
     )
+
+
+def test_a_mud_pulse_channel_blank_between_its_samples_is_no_dropout(clean):
+    """p_a2 arriving every 10 s by mud pulse (blank between, by design: drilldiag.logs.pulsed): no fault,
+    batch or live; a dropout of a channel logged at the full rate still is one."""
+    frame = clean.copy()
+    frame.loc[frame.index % 100 != 0, "p_a2_bar"] = np.nan
+    frame = constant(frame, "p_a3_bar", 400.0, 405.0, np.nan)
+    log = as_log(frame)
+    assert log.pulsed == ("p_a2_bar",)
+    noise = measure_noise(log, H0)
+    check = check_sensors(log, noise, MIN_FLOW)
+    assert _only(check, log.time_s) == (("p_a3_bar", DROPOUT),)
+    live = SensorStream(noise, log.n_annulus, log.bit_pressure, MIN_FLOW, PERIOD)
+    for sample in log.frame.to_dict("records"):
+        live.push(sample)
+    assert live.faults == check.faults(log.time_s)
