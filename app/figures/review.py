@@ -40,6 +40,12 @@ PARAMETER_ROWS = (
     (("dq_hat",), "Flow imbalance Δq̂ [L/min]"),
     (("theta_c",), "Choke coefficient θ_c [-]"),
 )
+#: (group column, row title): a reduced sensor layout's friction groups (drilldiag.logs.layout), each
+#: drawn in place of its members, whose split the observer takes from the well's physics, not the data.
+GROUP_ROWS = (
+    ("theta_db", "Drillstring and bit friction θ_db [bar @ 1000 L/min]"),
+    ("theta_dba", "Total friction θ_dba, drillstring, bit and annulus [bar @ 1000 L/min]"),
+)
 SEGMENT_COLOURS = ("#332288", "#88CCEE", "#44AA99", "#117733", "#999933", "#DDCC77", "#882255", "#AA4499")
 #: (row title, stage): g(k) of Figs. 11-17, one trace per drawn detector (style.DASHBOARD_DETECTORS).
 STATISTIC_ROWS = (("Detection g_D(k) [-]", "det"), ("Localization g_I(k) [-]", "loc"))
@@ -198,6 +204,23 @@ def _segment_columns(diagnosis: Diagnosis) -> list[str]:
     )
 
 
+def parameter_rows(estimates: pd.DataFrame) -> list[tuple[tuple[str, ...], str]]:
+    """Fig. 8's rows for the layout the estimates come from: θ_d, θ_b, θ_a, or the friction group that
+    stands for some of them (at the first member's place), then Δq̂ and θ_c."""
+    groups = {col: title for col, title in GROUP_ROWS if col in estimates}
+    member_of = {f"theta_{part}": col for col in groups for part in col[len("theta_") :]}
+    rows: list[tuple[tuple[str, ...], str]] = []
+    for cols, title in PARAMETER_ROWS:
+        if cols[0] not in estimates:
+            continue
+        group = member_of.get(cols[0])
+        if group is None:
+            rows.append((cols, title))
+        elif (group,) not in (r[0] for r in rows):
+            rows.append(((group,), groups[group]))
+    return rows
+
+
 def parameters_figure(
     log: Log,
     diagnosis: Diagnosis,
@@ -210,12 +233,11 @@ def parameters_figure(
     ``h0_band`` is the Calibration's record {estimate column: (mean, σ) under H0}; the band drawn is
     mean ± H0_BAND_SIGMAS·σ.
     """
-    rows: list[tuple[tuple[str, ...], str]] = [
-        (cols, title) for cols, title in PARAMETER_ROWS if cols[0] in diagnosis.estimates
-    ]
+    rows = parameter_rows(diagnosis.estimates)
     segments = _segment_columns(diagnosis)
     if segments:
-        rows.insert(3, (tuple(segments), "Annulus segment friction θ_a,i [bar @ 1000 L/min]"))
+        after = next(i for i, (cols, _) in enumerate(rows) if cols[0] == "theta_a") + 1
+        rows.insert(after, (tuple(segments), "Annulus segment friction θ_a,i [bar @ 1000 L/min]"))
     for unit, refs in incident_references(log).items():
         rows.append((refs, f"Actual incident (reference, not used by the diagnosis) [{unit}]"))
     fig = _stacked([title for _, title in rows])

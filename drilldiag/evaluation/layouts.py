@@ -220,7 +220,8 @@ def main(argv: Sequence[str]) -> int:
             results.setdefault(name, []).append(r)
             outcomes = [(i.type, o.detected, o.diagnosed_type, listed) for i, o, listed in r.outcomes]
             print(
-                f"# {name} {case.name}: {outcomes} false={r.false_alarms.false_alarms} {r.error or ''}",
+                f"# {name} {case.name}: {outcomes} false={r.false_alarms.false_alarms} "
+                f"monitored={r.false_alarms.monitored_hours:.4f}h {r.error or ''}",
                 flush=True,
             )
     for name, rs in results.items():

@@ -70,6 +70,16 @@ class Log:
             pulsed=tuple(c for c in self.pulsed if c not in drop),
         )
 
+    def at_log_rate(self) -> Log:
+        """The log without its mud-pulse channels (and the annulus pressures above a pulsed one): the
+        channels the diagnosis reads. Its statistics assume a new, independent sample every row; a
+        pulsed channel has one every 5-20 s (drilldiag.logs.pulsed, docs/method.md "Mud-pulse PWD")."""
+        if not self.pulsed:
+            return self
+        annulus = columns.annulus_pressures(self.n_annulus)
+        n = next((i for i, c in enumerate(annulus) if c in self.pulsed), self.n_annulus)
+        return self.reduced(SensorLayout(self.bit_pressure and columns.BIT_PRESSURE not in self.pulsed, n))
+
     def slice_time(self, start_s: float, end_s: float) -> Log:
         """Rows with start_s <= t < end_s, segments clipped to them."""
         t = self.time_s

@@ -8,9 +8,19 @@ samples (a finite value that differs from the previous finite one, or the first)
 leaves the channel out of gap bridging and segment splitting; the observer updates the friction
 parameters that need the channel when a value arrives (drilldiag.estimation.observer).
 
-A channel is taken as pulsed when the median interval between its fresh samples is longer than the
-bridging limit (:func:`drilldiag.logs.validation.bridge_limit_s`): the reader could not bridge it, and a
-sensor sampled at the log's rate changes value far more often than that.
+A channel is taken as pulsed when its fresh samples come at a telemetry cadence (:func:`cadence_s`):
+
+1. the median interval between them is longer than the bridging limit
+   (:func:`drilldiag.logs.validation.bridge_limit_s`: the reader could not bridge it) and no longer than
+   the slowest telemetry, MAX_PULSE_PERIOD_S;
+2. the channel keeps that cadence over the log: while the pumps run (telemetry needs flow), stretches
+   with no fresh value for more than SILENT_PERIODS periods cover at most MAX_SILENT_FRACTION of the time.
+
+A channel that stays constant with a rare change — a frozen transmitter, or synthetic data — fails 1 or
+2; it is read as sampled at the log's rate, and its long constant stretches are the sensor validation's
+frozen rule to judge (drilldiag.sensors.frozen). Once a channel is read as pulsed, its silences are that
+rule's counterpart: :func:`silent` marks where the transmitter has stopped sending (the sensor
+validation reads them as dropouts of the channel).
 """
 
 from __future__ import annotations
@@ -19,6 +29,18 @@ import numpy as np
 import pandas as pd
 
 from drilldiag.logs import columns
+
+#: Mud-pulse telemetry sends one value every 5-20 s (issue 13): a slower "cadence" is not telemetry.
+MAX_PULSE_PERIOD_S = 20.0
+#: A pulsed channel with no fresh value for more than this many of its periods has stopped sending (a
+#: decoding failure, or a frozen transmitter repeating its last value); one or two values may be lost to
+#: decoding, or repeat at the recorder's resolution, in normal telemetry.
+SILENT_PERIODS = 3.0
+#: The most of the pumping time a pulsed channel may spend silent: beyond it the channel has long constant
+#: stretches, not a cadence.
+MAX_SILENT_FRACTION = 0.25
+#: Pump flow above which telemetry is expected to send (L/min); the pumps stopped silence every pulser.
+PUMPING_FLOW_LPM = 2.0
 
 
 def downhole_columns(names: list[str]) -> list[str]:
@@ -37,17 +59,48 @@ def fresh_samples(values: np.ndarray) -> np.ndarray:
     return fresh
 
 
+def _since_fresh(t: np.ndarray, fresh: np.ndarray) -> np.ndarray:
+    """Seconds since the latest fresh sample at or before each row (since the first row before any)."""
+    at = np.maximum.accumulate(np.where(fresh, np.arange(len(t)), 0))
+    return t - t[at]
+
+
+def cadence_s(t: np.ndarray, values: np.ndarray, q_p: np.ndarray, limit_s: float) -> float | None:
+    """The median interval between the channel's fresh samples if they come at a telemetry cadence (rules
+    1-2 of the module docstring), else None."""
+    fresh = fresh_samples(values)
+    if np.count_nonzero(fresh) < 2:
+        return None
+    period = float(np.median(np.diff(t[fresh])))
+    if not limit_s < period <= MAX_PULSE_PERIOD_S:
+        return None
+    pumping = q_p > PUMPING_FLOW_LPM
+    dt = np.diff(t, prepend=t[0])
+    silent_s = dt[pumping & (_since_fresh(t, fresh) > SILENT_PERIODS * period)].sum()
+    return period if silent_s <= MAX_SILENT_FRACTION * dt[pumping].sum() else None
+
+
 def find_pulsed(frame: pd.DataFrame, limit_s: float) -> dict[str, float]:
     """Pulsed downhole channels and the median interval between their fresh samples (s)."""
     t = frame[columns.TIME].to_numpy(dtype=float)
+    q_p = frame[columns.PUMP_FLOW].to_numpy(dtype=float)
     out = {}
     for c in downhole_columns(list(frame.columns)):
-        fresh = fresh_samples(frame[c].to_numpy(dtype=float))
-        if np.count_nonzero(fresh) >= 2:
-            interval = float(np.median(np.diff(t[fresh])))
-            if interval > limit_s:
-                out[c] = interval
+        period = cadence_s(t, frame[c].to_numpy(dtype=float), q_p, limit_s)
+        if period is not None:
+            out[c] = period
     return out
+
+
+def silent(t: np.ndarray, values: np.ndarray, q_p: np.ndarray) -> np.ndarray:
+    """Rows of a pulsed channel (blank between its samples) at which it has sent nothing for more than
+    SILENT_PERIODS of its periods while the pumps run: the transmitter has stopped, or repeats a frozen
+    value. Causal: a row is marked from the moment the silence has lasted that long."""
+    fresh = np.isfinite(values)
+    if np.count_nonzero(fresh) < 2:
+        return q_p > PUMPING_FLOW_LPM
+    period = float(np.median(np.diff(t[fresh])))
+    return (q_p > PUMPING_FLOW_LPM) & (_since_fresh(t, fresh) > SILENT_PERIODS * period)
 
 
 def keep_fresh(frame: pd.DataFrame, pulsed: dict[str, float], file: str) -> tuple[pd.DataFrame, list[str]]:

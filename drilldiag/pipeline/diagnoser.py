@@ -27,6 +27,7 @@ import pandas as pd
 from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.estimation.observer import ObserverSettings
 from drilldiag.logs import columns
+from drilldiag.logs.layout import keep_first_sensors
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.account import monitoring_note, unreported_note
@@ -78,8 +79,9 @@ class Diagnoser:
         same objects), so that :meth:`run_many` also computes their front end once. This is what
         choosing N_D costs (evaluation, detectability).
         """
+        log, well = self._at_log_rate(log)
         return calibrate_windows(
-            self.well,
+            well,
             log,
             interval,
             windows,
@@ -104,20 +106,24 @@ class Diagnoser:
         Diagnoses that share a front end share its ``estimates`` frame (read-only by convention).
         """
         cals = [with_run_settings(cal, settings) for cal, settings in runs]
+        # The sensor rules see every channel (a silent mud-pulse PWD is reported); the stages read the
+        # channels sampled at the log's rate.
+        every_channel = log
+        log, well = self._at_log_rate(log)
         for cal in cals:
             check_layout(log, cal)
-        judges = [Judge(self.well, cal, self.floors) for cal in cals]
+        judges = [Judge(well, cal, self.floors) for cal in cals]
         front: dict[tuple, FrontEndTrace] = {}
         sensors: dict[tuple, SensorCheck] = {}
         detection: dict[tuple, tuple[dict, dict]] = {}
         for cal in cals:
             n_d = len(cal.sensor_layout.detection_channels)
             if _models_key(cal) not in front:
-                check = check_sensors(log, cal.sensor_noise, cal.rig.min_flow_lpm)
+                check = check_sensors(every_channel, cal.sensor_noise, cal.rig.min_flow_lpm)
                 sensors[_models_key(cal)] = check
                 muted = check.muting(detection_fed(log)) if check.masks else None
                 front[_models_key(cal)] = run_front_end(
-                    self.well, repaired(log, check), cal.front_end_models, muted
+                    well, repaired(log, check), cal.front_end_models, muted
                 )
             fe = front[_models_key(cal)]
             if _detection_key(cal) not in detection:
@@ -168,11 +174,21 @@ class Diagnoser:
                 decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
             diagnosis = _diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors)
             diagnosis = replace(diagnosis, sensor_faults=check.faults(log.time_s))
-            out.append(self._with_account(log, cal, diagnosis, alarmed))
+            out.append(self._with_account(log, well, cal, diagnosis, alarmed))
         return out
 
+    def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
+        """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well with only their
+        annulus sensors."""
+        sampled = log.at_log_rate()
+        return sampled, self._well_with(sampled.n_annulus)
+
+    def _well_with(self, n_annulus: int) -> WellConfig:
+        """The well with only its first ``n_annulus`` annulus sensors (itself when it has no more)."""
+        return self.well if n_annulus == self.well.n_annulus else keep_first_sensors(self.well, n_annulus)
+
     def _with_account(
-        self, log: Log, cal: Calibration, diagnosis: Diagnosis, exceeds: np.ndarray
+        self, log: Log, well: WellConfig, cal: Calibration, diagnosis: Diagnosis, exceeds: np.ndarray
     ) -> Diagnosis:
         """The diagnosis with its notes (:mod:`.account`) and the well-fit warnings (:mod:`.well_fit`);
         ``exceeds``: where the chosen detector was above its threshold (:meth:`Judge.detector_alarm`)."""
@@ -192,16 +208,16 @@ class Diagnoser:
         start, end = cal.interval
         h0 = d.monitoring & (d.time_s >= start) & (d.time_s <= end)
         flows = (log.column(columns.PUMP_FLOW), log.column(columns.BACKPRESSURE_PUMP_FLOW))
-        fit = check_well_fit(self.well, d.estimates, flows, h0, self.observer_settings.theta_floor_bar)
+        fit = check_well_fit(well, d.estimates, flows, h0, self.observer_settings.theta_floor_bar)
         # The calibration's own warnings first (an H0 interval that is not one steady condition).
         warnings = (*(f"{log.source}: {n}" for n in cal.notices), *fit.warnings())
         return replace(d, notes=tuple(n for n in notes if n), warnings=warnings)
 
     def stream(self, calibration: Calibration) -> DiagnosisStream:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
-        return DiagnosisStream(
-            self.well, with_run_settings(calibration, self.settings), self.event_rules, self.floors
-        )
+        well = self._well_with(calibration.sensor_layout.n_annulus)
+        settings = with_run_settings(calibration, self.settings)
+        return DiagnosisStream(well, settings, self.event_rules, self.floors)
 
 
 def localization_only(log: Log) -> tuple[str, ...]:

@@ -10,6 +10,7 @@ import numpy as np
 
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
+from drilldiag.logs.pulsed import silent
 from drilldiag.sensors.drift import drift
 from drilldiag.sensors.dropouts import dropouts
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorCheck
@@ -26,7 +27,9 @@ def check_sensors(log: Log, noise: Mapping[str, ChannelNoise], min_flow_lpm: flo
     masks: dict[tuple[str, str], np.ndarray] = {}
     for c in validated_channels(log):
         x = log.column(c)
-        masks[(c, DROPOUT)] = dropouts(x)
+        # A mud-pulse channel is blank between its values by design: it drops out when it falls silent.
+        pulsed = c in log.pulsed
+        masks[(c, DROPOUT)] = silent(log.time_s, x, log.column(columns.PUMP_FLOW)) if pulsed else dropouts(x)
         n = noise_of(noise, c)
         if n is None:
             continue

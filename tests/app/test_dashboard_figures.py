@@ -130,6 +130,35 @@ def test_parameters_figure_has_h0_bands_and_the_actual_incident(case, h0_band):
     assert (theta_d.y0, theta_d.y1) == pytest.approx((lo, hi))
 
 
+@pytest.mark.parametrize(
+    ("group", "members", "segments"),
+    [("theta_db", ("theta_d", "theta_b"), True), ("theta_dba", ("theta_d", "theta_b", "theta_a"), False)],
+)
+def test_a_reduced_layout_draws_its_friction_group_in_place_of_its_members(
+    case, h0_band, group, members, segments
+):
+    """Without p_d (θ_db) or without downhole pressures (θ_dba) the observer identifies the group only:
+    the figure draws the group's estimate and H0 band under its own label, not the members' rows."""
+    log, diagnosis = case
+    estimates = diagnosis.estimates.assign(**{group: diagnosis.estimates[list(members)].sum(axis=1)})
+    if not segments:
+        estimates = estimates.drop(columns=[c for c in estimates if c[7:].isdigit()])
+    band = {**h0_band, group: (float(estimates[group].iloc[:6000].mean()), 0.01)}
+    fig = review.parameters_figure(log, dataclasses.replace(diagnosis, estimates=estimates), band)
+    titles = [a.text for a in fig.layout.annotations]
+    expected = dict(review.GROUP_ROWS)[group]
+    assert titles[0] == expected
+    assert not [t for t in titles if t.startswith(("Drillstring friction", "Bit friction"))]
+    assert ("Annulus friction θ_a [bar @ 1000 L/min]" in titles) is (group == "theta_db")
+    assert ("Annulus segment friction θ_a,i [bar @ 1000 L/min]" in titles) is segments
+    if segments:  # the segments follow the annulus friction, as with the full layout
+        assert titles.index("Annulus segment friction θ_a,i [bar @ 1000 L/min]") == 2
+    trace = next(t for t in fig.data if t.yaxis == "y" and t.name == "Estimate")
+    assert np.nanmax(trace.y) == pytest.approx(estimates[group].max())
+    shape = next(s for s in fig.layout.shapes if s.yref == "y")
+    assert (shape.y0 + shape.y1) / 2 == pytest.approx(band[group][0])
+
+
 def test_only_varying_incident_references_are_drawn(case):
     log, _ = case
     frame = log.frame.assign(

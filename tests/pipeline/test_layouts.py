@@ -1,16 +1,20 @@
 """Reduced sensor layouts end to end on the shared model-(2) loss log: the observer's group estimates
-against the log's known friction, detection, typing and size of the loss per layout, null positions
-without segments, batch equal to stream, and the layout recorded in the JSON."""
+against the log's known friction, detection, typing and size of the loss per layout (PWD by mud pulse
+too), null positions without segments, batch equal to stream, and the layout recorded in the JSON."""
 
 from __future__ import annotations
+
+import io
 
 import numpy as np
 import pytest
 
 from drilldiag.errors import CalibrationError
 from drilldiag.estimation.observer import AdaptiveObserver
+from drilldiag.evaluation.layouts import RigLayout
 from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.logs.layout import SensorLayout, keep_first_sensors
+from drilldiag.logs.reader import read_log
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json
 
@@ -101,3 +105,25 @@ def test_a_calibration_diagnoses_only_its_own_layout(runs, loss_log):
         CalibrationError, match=r"sensor layout is full .* calibration was made on no_bit_pressure"
     ):
         diagnoser.run(loss_log, calibration)
+
+
+def test_a_loss_is_detected_with_pwd_by_mud_pulse(well, loss_log, loss_case):
+    """p_a1 every 10 s, blank between: the held friction groups it would feed are one sample repeated a
+    hundred times, which the GLRTs (independent samples) cannot read; detection runs on the channels
+    sampled at the log's rate, so the loss is found as at 10 Hz, and no sensor fault mutes it."""
+    start, size, settings = loss_case
+    rig = RigLayout("pwd_mud_pulse_10s", bit_pressure=False, n_annulus=1, pulse_s=10.0)
+    buffer = io.BytesIO()
+    rig.table(loss_log.frame, well.n_annulus).to_parquet(buffer, index=False)
+    rig_well = rig.well(well)
+    log = read_log(buffer.getvalue(), well=rig_well, name="mud_pulse.parquet")
+    assert log.pulsed == ("p_a1_bar",)
+    diagnoser = Diagnoser(rig_well, settings)
+    calibration = diagnoser.calibrate(log, (0.0, 600.0))
+    assert calibration.sensor_layout.detection_channels == ("theta_dba", "dq_hat")
+    diagnosis = diagnoser.run(log, calibration)
+    assert diagnosis.sensor_faults == ()
+    (loss,) = [e for e in diagnosis.events if e.type == "lost_circulation"]
+    assert start - 5 <= loss.start_s <= start + 30
+    assert loss.magnitude == pytest.approx(size, rel=0.1)
+    assert loss.position is None
