@@ -5,8 +5,9 @@ logged at 1-10 Hz; the log then holds the channel as blanks between values, or r
 until the next arrives. Neither is a measurement: interpolating across the blanks, or reading the
 repeats, would make fake 10 Hz data. The reader therefore keeps only each such channel's *fresh*
 samples (a finite value that differs from the previous finite one, or the first), blanks the rest, and
-leaves the channel out of gap bridging and segment splitting; the observer updates the friction
-parameters that need the channel when a value arrives (drilldiag.estimation.observer).
+leaves the channel out of gap bridging and segment splitting. The diagnosis then reads only the channels
+sampled at the log's rate (:meth:`drilldiag.logs.log.Log.at_log_rate`): its GLRTs take every row as a new
+independent sample, which a held value is not (docs/method.md, "Mud-pulse PWD").
 
 A channel is taken as pulsed when its fresh samples come at a telemetry cadence (:func:`cadence_s`):
 
@@ -113,7 +114,7 @@ def keep_fresh(frame: pd.DataFrame, pulsed: dict[str, float], file: str) -> tupl
         out[c] = np.where(fresh, values, np.nan)
         notices.append(
             f"{file}: column {c} has a new value every {interval:g} s (median; {int(fresh.sum())} values): "
-            "read as mud-pulse telemetry, its own samples kept and used as they arrive, the rows between "
-            "left blank (not interpolated)"
+            "read as mud-pulse telemetry, its own samples kept and the rows between left blank (not "
+            "interpolated); the diagnosis reads the channels sampled at the log's rate, without this one"
         )
     return out, notices

@@ -107,10 +107,11 @@ def test_a_calibration_diagnoses_only_its_own_layout(runs, loss_log):
         diagnoser.run(loss_log, calibration)
 
 
-def test_a_loss_is_detected_with_pwd_by_mud_pulse(well, loss_log, loss_case):
+def test_a_loss_is_detected_with_pwd_by_mud_pulse(runs, well, loss_log, loss_case):
     """p_a1 every 10 s, blank between: the held friction groups it would feed are one sample repeated a
     hundred times, which the GLRTs (independent samples) cannot read; detection runs on the channels
-    sampled at the log's rate, so the loss is found as at 10 Hz, and no sensor fault mutes it."""
+    sampled at the log's rate, so the loss is found as at 10 Hz, no sensor fault mutes it, and the
+    events are exactly the surface layout's."""
     start, size, settings = loss_case
     rig = RigLayout("pwd_mud_pulse_10s", bit_pressure=False, n_annulus=1, pulse_s=10.0)
     buffer = io.BytesIO()
@@ -127,3 +128,4 @@ def test_a_loss_is_detected_with_pwd_by_mud_pulse(well, loss_log, loss_case):
     assert start - 5 <= loss.start_s <= start + 30
     assert loss.magnitude == pytest.approx(size, rel=0.1)
     assert loss.position is None
+    assert [e.to_dict() for e in diagnosis.events] == [e.to_dict() for e in runs["surface"][-1].events]
