@@ -10,6 +10,7 @@ import numpy as np
 
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
+from drilldiag.logs.pulsed import silent
 from drilldiag.sensors.drift import drift
 from drilldiag.sensors.dropouts import dropouts
 from drilldiag.sensors.faults import DRIFT, DROPOUT, FROZEN, SPIKE, ZERO_FLOW, SensorCheck
@@ -17,7 +18,6 @@ from drilldiag.sensors.frozen import NOT_CHECKED, frozen
 from drilldiag.sensors.noise import (
     ChannelNoise,
     annulus_neighbours,
-    intermittent,
     noise_of,
     validated_channels,
 )
@@ -28,13 +28,14 @@ from drilldiag.sensors.zero_flow import zero_flow
 def check_sensors(log: Log, noise: Mapping[str, ChannelNoise], min_flow_lpm: float) -> SensorCheck:
     """Fault masks of every validated channel. A rule that needs a channel's noise skips the channel when
     none was measured (an older saved calibration) or it is zero (a channel constant under H0); a mud-pulse
-    channel (:func:`~.noise.intermittent`) is not checked for dropouts."""
+    channel (``log.pulsed``) is a dropout only once silent (:func:`~drilldiag.logs.pulsed.silent`)."""
     dt = log.sample_period_s
     masks: dict[tuple[str, str], np.ndarray] = {}
     for c in validated_channels(log):
         x = log.column(c)
-        if not intermittent(noise, c):
-            masks[(c, DROPOUT)] = dropouts(x)
+        # A mud-pulse channel is blank between its values by design: it drops out when it falls silent.
+        pulsed = c in log.pulsed
+        masks[(c, DROPOUT)] = silent(log.time_s, x, log.column(columns.PUMP_FLOW)) if pulsed else dropouts(x)
         n = noise_of(noise, c)
         if n is None:
             continue
