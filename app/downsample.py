@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-DEFAULT_POINTS = 2000
+DEFAULT_POINTS = 1000
 
 
 def visible_slice(x: np.ndarray, x_range: tuple[float, float] | None) -> slice:

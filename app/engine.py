@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable
@@ -287,18 +288,35 @@ def _digest(*parts: bytes | str) -> str:
     return h.hexdigest()[:24]
 
 
+def _is_incident(item: Any) -> bool:
+    """A truth-file incident that can be drawn: a type and a finite [start_s, end_s]."""
+    if not isinstance(item, dict) or "type" not in item:
+        return False
+    try:
+        return bool(np.isfinite([float(item["start_s"]), float(item["end_s"])]).all())
+    except (KeyError, TypeError, ValueError):
+        return False
+
+
 class _Memory:
     """A few recent items per process, in front of the disk cache (values are immutable)."""
 
     def __init__(self, size: int = MEMORY_ITEMS) -> None:
         self.items: OrderedDict[str, Any] = OrderedDict()
         self.size = size
+        self._making: dict[str, threading.Lock] = {}
+        self._lock = threading.Lock()
 
     def get(self, key: str, make: Callable[[], Any]) -> Any:
-        if key in self.items:
-            self.items.move_to_end(key)
-            return self.items[key]
-        return self.put(key, make())
+        """The item, made once: callbacks that ask for the same new item at once (a new run's table and
+        its plots) wait for one ``make`` instead of each unpickling a day's diagnosis."""
+        with self._lock:
+            making = self._making.setdefault(key, threading.Lock())
+        with making:
+            if key in self.items:
+                self.items.move_to_end(key)
+                return self.items[key]
+            return self.put(key, make())
 
     def put(self, key: str, value: Any) -> Any:
         self.items[key] = value
@@ -533,6 +551,16 @@ class Engine:
         """The log's truth file (docs/contracts.md §2), None when it has none."""
         truth = self.choice(log_id).truth
         return read_truth(truth) if truth else None
+
+    def truth_incidents(self, log_id: str) -> list[dict]:
+        """The incidents of the log's truth file, drawn as reference in the review; none when it has no
+        truth file, or one that cannot be read (the page says so where it reads the calibration)."""
+        try:
+            truth = self.truth(log_id)
+        except LogError:
+            return []
+        incidents = (truth or {}).get("incidents")
+        return [i for i in incidents if _is_incident(i)] if isinstance(incidents, list) else []
 
     def default_interval(
         self, log_id: str, well_id: str | None = None, mapping_id: str | None = None

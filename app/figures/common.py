@@ -6,7 +6,8 @@ move it with ``Patch()`` without re-sending the figure.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+import base64
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 
@@ -57,6 +58,14 @@ def downsampled_series(
     time_s, y, max_points = series
     x, yy = downsample(time_s, y, x_range_s, max_points)
     return minutes(x), yy
+
+
+def typed_array(values: np.ndarray) -> dict:
+    """A plotly.js typed-array spec (float32, base64): a quarter of the JSON of a list of floats and no
+    number parsing in the browser; float32 keeps 7 digits, more than a screen's pixels resolve. For the
+    data of a zoom's patch (a figure's own arrays are already encoded so by plotly)."""
+    data = np.ascontiguousarray(values, dtype="<f4")
+    return {"dtype": "f4", "bdata": base64.b64encode(data.tobytes()).decode("ascii")}
 
 
 def line(
@@ -128,6 +137,30 @@ def event_shapes(events: Iterable[Event]) -> list[dict]:
         }
         for e in events
     ]
+
+
+def truth_shapes(incidents: Iterable[Mapping]) -> list[dict]:
+    """The truth file's incidents (docs/contracts.md §2) as reference: a dashed outline in the colour of
+    their type across all rows, labelled "truth: <type>", over the diagnosis's own shading."""
+    shapes = []
+    for incident in incidents:
+        kind = str(incident.get("type", ""))
+        shapes.append(
+            {
+                "type": "rect",
+                "xref": "x",
+                "yref": "paper",
+                "x0": minutes(float(incident["start_s"])),
+                "x1": minutes(float(incident["end_s"])),
+                "y0": 0,
+                "y1": 1,
+                "line": {"width": 1.5, "dash": "dash", "color": style.event_colour(kind)},
+                "layer": "above",
+                "name": f"truth:{kind}",
+                "label": {"text": f"truth: {style.event_name(kind)}", "textposition": "top left"},
+            }
+        )
+    return shapes
 
 
 def not_monitoring_shapes(time_s: np.ndarray, monitoring: np.ndarray) -> list[dict]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
@@ -23,6 +25,7 @@ from .common import (
     new_figure,
     not_monitoring_shapes,
     time_layout,
+    truth_shapes,
 )
 
 #: (measured column, estimate column, row title): Fig. 7, measured against the observer's estimate.
@@ -69,9 +72,16 @@ def _stacked(titles: list[str]) -> go.Figure:
 
 
 def _finish(
-    fig: go.Figure, diagnosis: Diagnosis, n_rows: int, x_range_s, cursor_s, extra_shapes: tuple = ()
+    fig: go.Figure,
+    diagnosis: Diagnosis,
+    n_rows: int,
+    x_range_s,
+    cursor_s,
+    extra_shapes: tuple = (),
+    incidents: Sequence[Mapping] = (),
 ) -> go.Figure:
-    """Event legend, shapes (cursor first, so it can be patched as shape 0) and the shared time layout."""
+    """Event legend, shapes (cursor first, so it can be patched as shape 0) and the shared time layout;
+    ``incidents``: a truth file's, drawn as reference (:func:`truth_shapes`)."""
     for trace in event_legend([e.type for e in diagnosis.events]):
         fig.add_trace(trace, row=1, col=1)
     # Assigned, not update_layout(shapes=...): update merges into existing shapes by index.
@@ -80,6 +90,7 @@ def _finish(
         *not_monitoring_shapes(diagnosis.time_s, diagnosis.monitoring),
         *event_shapes(diagnosis.events),
         *extra_shapes,
+        *truth_shapes(incidents),
     ]
     time_layout(fig, n_rows, x_range_s, ROW_HEIGHT)
     return fig
@@ -90,8 +101,10 @@ def measured_figure(
     diagnosis: Diagnosis,
     x_range_s: tuple[float, float] | None = None,
     cursor_s: float | None = None,
+    incidents: Sequence[Mapping] = (),
 ) -> go.Figure:
-    """Fig. 7: each measured channel against the adaptive observer's estimate, events shaded."""
+    """Fig. 7: each measured channel against the adaptive observer's estimate, events shaded (and a truth
+    file's ``incidents`` outlined)."""
     fig = _stacked([title for _, _, title in MEASURED_ROWS])
     t = log.time_s
     for row, (measured, estimate, title) in enumerate(MEASURED_ROWS, start=1):
@@ -117,9 +130,8 @@ def measured_figure(
             )
         fig.update_yaxes(title_text=title.rsplit(" ", 1)[-1], row=row, col=1)
     rows = {measured: row for row, (measured, _, _) in enumerate(MEASURED_ROWS, start=1)}
-    return _finish(
-        fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s, sensor_fault_shapes(diagnosis, rows)
-    )
+    faults = sensor_fault_shapes(diagnosis, rows)
+    return _finish(fig, diagnosis, len(MEASURED_ROWS), x_range_s, cursor_s, faults, incidents)
 
 
 def sensor_fault_shapes(diagnosis: Diagnosis, rows: dict[str, int]) -> tuple[dict, ...]:
@@ -204,8 +216,10 @@ def parameters_figure(
     h0_band: dict[str, tuple[float, float]],
     x_range_s: tuple[float, float] | None = None,
     cursor_s: float | None = None,
+    incidents: Sequence[Mapping] = (),
 ) -> go.Figure:
-    """Fig. 8: parameter estimates θ̂ with their H0 band; Fig. 9: ``ref_`` channels as "actual incident".
+    """Fig. 8: parameter estimates θ̂ with their H0 band; Fig. 9: ``ref_`` channels as "actual incident";
+    a truth file's ``incidents`` outlined.
 
     ``h0_band`` is the Calibration's record {estimate column: (mean, σ) under H0}; the band drawn is
     mean ± H0_BAND_SIGMAS·σ.
@@ -260,7 +274,7 @@ def parameters_figure(
                 )
         unit = title[title.rfind("[") :] if "[" in title else ""
         fig.update_yaxes(title_text=unit, row=row, col=1)
-    return _finish(fig, diagnosis, len(rows), x_range_s, cursor_s, tuple(bands))
+    return _finish(fig, diagnosis, len(rows), x_range_s, cursor_s, tuple(bands), incidents)
 
 
 def threshold_for(thresholds: dict[str, float], column: str) -> float | None:
@@ -269,9 +283,13 @@ def threshold_for(thresholds: dict[str, float], column: str) -> float | None:
 
 
 def statistics_figure(
-    diagnosis: Diagnosis, x_range_s: tuple[float, float] | None = None, cursor_s: float | None = None
+    diagnosis: Diagnosis,
+    x_range_s: tuple[float, float] | None = None,
+    cursor_s: float | None = None,
+    incidents: Sequence[Mapping] = (),
 ) -> go.Figure:
-    """Figs. 11-17: g(k) for detection and for localization against their thresholds h, t and Gaussian."""
+    """Figs. 11-17: g(k) for detection and for localization against their thresholds h, t and Gaussian
+    (and a truth file's ``incidents`` outlined)."""
     fig = _stacked([title for title, _ in STATISTIC_ROWS])
     t = diagnosis.time_s
     span = [minutes(float(t[0])), minutes(float(t[-1]))]
@@ -312,7 +330,7 @@ def statistics_figure(
                     col=1,
                 )
         fig.update_yaxes(type="log", title_text=title.split(" [")[0].split()[-1] + " [-]", row=row, col=1)
-    return _finish(fig, diagnosis, len(STATISTIC_ROWS), x_range_s, cursor_s)
+    return _finish(fig, diagnosis, len(STATISTIC_ROWS), x_range_s, cursor_s, incidents=incidents)
 
 
 def overview_figure(log: Log, interval_s: tuple[float, float] | None) -> go.Figure:

@@ -42,7 +42,10 @@ from drilldiag.errors import DrilldiagError
 Kernel = Callable[[np.ndarray], np.ndarray]
 """Maps windows (B, N, p) of transformed samples to g for every window start, (B, N) or (B, N, p)."""
 
-_BLOCK_ELEMENTS = 1_000_000  # samples per block B = this / N² (t) or / N (Gaussian): a few MB of work
+_BLOCK_ELEMENTS = 1_000_000  # samples per block B = this / N² (t): a few MB of work
+# Window positions per block of the Gaussian kernels, B = this / N: their (B, N, p) windows and the
+# temporaries made from them stay a few MB each (1e6 / N made 32 MB ones, 0.25 GB in flight at once).
+_BLOCK_WINDOWS_GAUSSIAN = 150_000
 _PARALLEL_MIN_WORK = 5_000_000  # n·N² below which threads cost more than they save
 
 
@@ -265,8 +268,10 @@ class Statistic:
         return (r - self.mu0) / self.scale
 
     def block(self, window: int) -> int:
-        """Samples per batch block (see ``_BLOCK_ELEMENTS``)."""
-        return max(1, _BLOCK_ELEMENTS // (window * window if self.work_per_window_squared else window))
+        """Samples per batch block (see ``_BLOCK_ELEMENTS`` and ``_BLOCK_WINDOWS_GAUSSIAN``)."""
+        if self.work_per_window_squared:
+            return max(1, _BLOCK_ELEMENTS // (window * window))
+        return max(1, _BLOCK_WINDOWS_GAUSSIAN // window)
 
 
 def t_statistic(mu0: np.ndarray, S: np.ndarray, nu: float) -> Statistic:

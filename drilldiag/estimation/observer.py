@@ -84,6 +84,8 @@ from drilldiag.well import WellConfig
 #: A pump-rate change is the stroke-counter flow leaving its PUMP_AVERAGE_S average by this fraction.
 PUMP_AVERAGE_S = 2.0
 PUMP_CHANGE_FRACTION = 0.01
+#: Rows converted to Python floats at a time by :meth:`AdaptiveObserver.run`.
+_ROWS_PER_CHUNK = 10_000
 
 
 @dataclass(frozen=True)
@@ -396,19 +398,20 @@ class AdaptiveObserver:
         ]
         if not self.layout.bit_pressure:
             cols[-1] = np.zeros(len(log))  # a missing p_d cancels in the string-and-bit difference
-        data = [c.tolist() for c in cols]
         annulus = np.column_stack([log.column(c) for c in self._pa_columns] or [np.empty((len(log), 0))])
-        annulus = annulus.tolist()
         out = np.full((len(log), len(self._names)), np.nan)
         out[:, 0] = log.time_s
         out[:, -1] = 0.0
         row_values = self._row_values
         for start, stop in log.segments:
             self.reset()
-            rows = [row_values(*(d[k] for d in data), annulus[k]) for k in range(start, stop)]
-            if rows:
-                out[start:stop] = rows
-        frame = pd.DataFrame(out, columns=list(self._names))
+            # The rows go through Python floats (the scalar update is fastest on them), a chunk at a
+            # time: lists of the whole log would cost about 1 kB per row, 0.9 GB for a day at 10 Hz.
+            for a in range(start, stop, _ROWS_PER_CHUNK):
+                b = min(a + _ROWS_PER_CHUNK, stop)
+                data = [c[a:b].tolist() for c in cols]
+                out[a:b] = [row_values(*row) for row in zip(*data, annulus[a:b].tolist(), strict=True)]
+        frame = pd.DataFrame(out, columns=list(self._names), copy=False)
         frame["adapting"] = frame["adapting"].astype(bool)
         return Estimates(frame=frame, n_annulus=self._n, settings=self.settings)
 

@@ -249,6 +249,7 @@ def _diagnosis(
 ) -> Diagnosis:
     d = decisions
     events = build_events(d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives)
+    # copy=False: the frame holds the traces themselves, not a second day's worth of them.
     statistics = pd.DataFrame(
         {
             "g_det_t": stats["det_t"],
@@ -259,7 +260,8 @@ def _diagnosis(
                 f"g_det_uni_{c}": stats["det_uni"][:, i]
                 for i, c in enumerate(cal.sensor_layout.detection_channels)
             },
-        }
+        },
+        copy=False,
     )
     return Diagnosis(
         time_s=log.time_s,
@@ -267,10 +269,10 @@ def _diagnosis(
         statistics=statistics,
         thresholds=dict(cal.thresholds),
         alarm=d.alarm,
-        isolated_type=d.incident.astype(str),
+        isolated_type=np.asarray(d.incident, dtype=str),
         position=d.position,
         monitoring=fe.state == rigstate.CIRCULATING,
-        rig_state=fe.state.astype(str),
+        rig_state=np.asarray(fe.state, dtype=str),  # no copy when it is one already
         events=events,
         settings={**cal.settings.to_dict(), "event_rules": asdict(rules), "reporting_floors": asdict(floors)},
     )

@@ -95,6 +95,7 @@ def _close(a, b):
 def blocks(request, monkeypatch):
     if request.param:  # force block boundaries and the thread pool on small data
         monkeypatch.setattr(glrt, "_BLOCK_ELEMENTS", 300)
+        monkeypatch.setattr(glrt, "_BLOCK_WINDOWS_GAUSSIAN", 300)
         monkeypatch.setattr(glrt, "_PARALLEL_MIN_WORK", 0)
     return request.param
 

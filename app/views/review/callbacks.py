@@ -12,7 +12,7 @@ from drilldiag.vocabulary import format_clock
 from ... import style
 from ...engine import Engine
 from ...figures import review
-from ...figures.common import SECONDS_PER_MINUTE, downsampled_series, recording_series
+from ...figures.common import SECONDS_PER_MINUTE, downsampled_series, recording_series, typed_array
 from ..feedback import only_triggered_by
 from ..ids import PageIds
 from ..schematic.ids import SchematicIds
@@ -40,8 +40,8 @@ def _series_patch(recorded: list, x_range_s) -> Patch:
     patch = Patch()
     for i, series in recorded:
         x, y = downsampled_series(series, x_range_s)
-        patch["data"][i]["x"] = x
-        patch["data"][i]["y"] = y
+        patch["data"][i]["x"] = typed_array(x)
+        patch["data"][i]["y"] = typed_array(y)
     _range_patch(patch, x_range_s)
     return patch
 
@@ -203,12 +203,13 @@ def register(app: Dash, engine: Engine) -> None:
         if recorded is not None:  # a zoom: re-downsample the lines only, no figure is built
             patches = {g: _series_patch(recorded[g], rng) for g in ReviewIds.GRAPHS}
             return {"figures": patches, "range_text": text, "drawn": no_update}
-        log = engine.run_log(key)
+        log, d, band = engine.run_log(key), result.diagnosis, result.h0_band
+        incidents = engine.truth_incidents(result.log_id)
         with recording_series() as series:
             figures = {
-                ReviewIds.MEASURED: review.measured_figure(log, result.diagnosis, rng),
-                ReviewIds.PARAMETERS: review.parameters_figure(log, result.diagnosis, result.h0_band, rng),
-                ReviewIds.STATISTICS: review.statistics_figure(result.diagnosis, rng),
+                ReviewIds.MEASURED: review.measured_figure(log, d, rng, incidents=incidents),
+                ReviewIds.PARAMETERS: review.parameters_figure(log, d, band, rng, incidents=incidents),
+                ReviewIds.STATISTICS: review.statistics_figure(d, rng, incidents=incidents),
             }
         engine.keep(
             f"series:{key}",
