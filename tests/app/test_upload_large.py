@@ -1,5 +1,5 @@
 """A 12 MB CSV (a 2-hour log is about 10.5 MB) uploaded over real HTTP to `drilldiag app` with its
-default upload limit (200 MB): it becomes a log choice, kept under its content hash, and is read by the server.
+default upload limit (200 MB): it becomes a log choice, kept under its content hash, read by the server.
 
 Issue 12: "an upload of a 12 MB CSV works". The body is what the browser's upload component posts (the
 file as a base64 data URL, 16 MB), through the server's body limit and Dash's callback endpoint.
