@@ -52,7 +52,7 @@ def find_pulsed(frame: pd.DataFrame, limit_s: float) -> dict[str, float]:
 
 def keep_fresh(frame: pd.DataFrame, pulsed: dict[str, float], file: str) -> tuple[pd.DataFrame, list[str]]:
     """Blank every sample of the pulsed channels but the fresh ones; the notice says so per channel."""
-    out = frame.copy()
+    out = frame.copy(deep=False)  # copy-on-write: only the blanked columns become new arrays
     notices = []
     for c, interval in pulsed.items():
         values = out[c].to_numpy(dtype=float)

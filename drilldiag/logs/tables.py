@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 from drilldiag.errors import LogError
 from drilldiag.logs.witsml import read_witsml
@@ -98,7 +99,7 @@ def _decode(data: bytes, name: str) -> str:
 
 def _read_parquet(data: bytes, name: str) -> RawTable:
     try:
-        frame = pd.read_parquet(io.BytesIO(data))
+        frame = _parquet_by_column(data)
     except Exception as exc:  # pyarrow raises many types for a damaged file; all mean "cannot read"
         raise LogError(f"{name}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
     frame.columns = [str(c).strip() for c in frame.columns]
@@ -106,6 +107,18 @@ def _read_parquet(data: bytes, name: str) -> RawTable:
     if frame.empty:
         raise LogError(f"{name}: the file has columns but no data rows")
     return RawTable(frame.reset_index(drop=True), name, "plain")
+
+
+def _parquet_by_column(data: bytes) -> pd.DataFrame:
+    """``pandas.read_parquet``, one column at a time: Arrow decodes into its own memory pool and keeps
+    what it took there, so a whole table at once (about 3× the frame: 0.45 GB for a day at 10 Hz) would
+    stay held beside the frame; a column at a time it is one column's worth."""
+    schema = pq.read_schema(io.BytesIO(data))
+    index = {c for c in (schema.pandas_metadata or {}).get("index_columns", []) if isinstance(c, str)}
+    pieces = [pd.read_parquet(io.BytesIO(data), columns=[c]) for c in schema.names if c not in index]
+    if not pieces:
+        return pd.read_parquet(io.BytesIO(data))
+    return pd.DataFrame({p.columns[0]: p.iloc[:, 0] for p in pieces}, copy=False)
 
 
 def _check_header(names: list[str], name: str) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 
+import numpy as np
 import pytest
 from drilldiag_app.views.settings import parsing
 
@@ -88,6 +89,15 @@ def test_review_figures_build_then_patch_on_zoom(call, run_data):
     assert patch["__dash_patch_update"] == "__dash_patch_update"
     ranges = [op for op in patch["operations"] if op["location"] == ["layout", "xaxis", "range"]]
     assert ranges[0]["params"]["value"] == [1100.0 / 60, 1600.0 / 60]
+    # The lines' data as float32 typed arrays (plotly.js decodes them), inside the range.
+    xs = [op["params"]["value"] for op in patch["operations"] if op["location"][-1] == "x"]
+    assert xs and all(x["dtype"] == "f4" for x in xs)
+    minutes = np.frombuffer(base64.b64decode(xs[0]["bdata"]), dtype="<f4")
+    assert minutes[1] >= 1100.0 / 60 - 0.1 and minutes[-2] <= 1600.0 / 60 + 0.1
+    # The truth file's incident is drawn as reference on the full figure.
+    assert [s["name"] for s in stats["layout"]["shapes"] if s["name"].startswith("truth:")] == [
+        "truth:lost_circulation"
+    ]
     assert "0:18:20 to 0:26:40" in zoomed["review-range"]["children"]
 
 

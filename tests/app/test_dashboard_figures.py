@@ -97,6 +97,24 @@ def test_events_are_shaded_in_their_type_colour_and_the_cursor_is_shape_zero(cas
     assert review.statistics_figure(diagnosis).layout.shapes[CURSOR_SHAPE].visible is False
 
 
+@pytest.mark.parametrize("builder", ["measured", "parameters", "statistics"])
+def test_truth_incidents_are_outlined_as_reference_in_every_review_plot(case, h0_band, builder):
+    log, diagnosis = case
+    build = {
+        "measured": lambda **kw: review.measured_figure(log, diagnosis, **kw),
+        "parameters": lambda **kw: review.parameters_figure(log, diagnosis, h0_band, **kw),
+        "statistics": lambda **kw: review.statistics_figure(diagnosis, **kw),
+    }[builder]
+    fig = build(incidents=[INCIDENT])
+    truth = [s for s in fig.layout.shapes if (s.name or "").startswith("truth:")]
+    assert len(truth) == 1 and truth[0].name == "truth:lost_circulation"
+    assert (truth[0].x0, truth[0].x1) == pytest.approx((1200.0 / 60, 1500.0 / 60))
+    assert truth[0].line.dash == "dash" and truth[0].line.color == style.EVENT_COLOURS["lost_circulation"]
+    assert truth[0].label.text == "truth: " + style.event_name("lost_circulation")
+    assert fig.layout.shapes[CURSOR_SHAPE].name == "cursor", "the cursor stays shape 0"
+    assert not [s for s in build().layout.shapes if (s.name or "").startswith("truth:")]
+
+
 def test_statistics_figure_draws_each_threshold_at_its_value(case):
     _, diagnosis = case
     fig = review.statistics_figure(diagnosis)

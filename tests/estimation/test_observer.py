@@ -10,6 +10,7 @@ import pytest
 from model2 import Noise, Operation, simulate_model2
 
 from drilldiag.errors import ConfigError
+from drilldiag.estimation import observer as observer_module
 from drilldiag.estimation.friction import fit_friction_model
 from drilldiag.estimation.observer import (
     AdaptiveObserver,
@@ -166,6 +167,17 @@ def test_batch_equals_streaming(well, friction):
     streamed = np.array([[float(r[c]) for c in names] for r in rows])
     assert np.abs(streamed - batch[names].to_numpy(dtype=float)).max() <= 1e-12
     assert not batch.isna().any().any()
+
+
+def test_rows_in_chunks_give_the_same_numbers(well, friction, monkeypatch):
+    """run() converts rows to Python floats a chunk at a time (memory of a day's log): chunk edges,
+    also inside a segment, change nothing, bit for bit."""
+    log = _steady_log(well, friction, 700.0, duration=40.0, noise=Noise(0.01, 2.0), seed=4)
+    log = replace(log, segments=((0, 150), (150, len(log))))
+    whole = AdaptiveObserver(well, None, friction).run(log).frame
+    monkeypatch.setattr(observer_module, "_ROWS_PER_CHUNK", 7)
+    chunked = AdaptiveObserver(well, None, friction).run(log).frame
+    assert chunked.equals(whole)
 
 
 def test_each_segment_restarts(well, friction):
