@@ -141,26 +141,38 @@ def event_shapes(events: Iterable[Event]) -> list[dict]:
 
 def truth_shapes(incidents: Iterable[Mapping]) -> list[dict]:
     """The truth file's incidents (docs/contracts.md §2) as reference: a dashed outline in the colour of
-    their type across all rows, labelled "truth: <type>", over the diagnosis's own shading."""
-    shapes = []
-    for incident in incidents:
-        kind = str(incident.get("type", ""))
-        shapes.append(
-            {
-                "type": "rect",
-                "xref": "x",
-                "yref": "paper",
-                "x0": minutes(float(incident["start_s"])),
-                "x1": minutes(float(incident["end_s"])),
-                "y0": 0,
-                "y1": 1,
-                "line": {"width": 1.5, "dash": "dash", "color": style.event_colour(kind)},
-                "layer": "above",
-                "name": f"truth:{kind}",
-                "label": {"text": f"truth: {style.event_name(kind)}", "textposition": "top left"},
-            }
+    their type across all rows, over the diagnosis's own shading; :func:`truth_legend` names them (a label
+    per outline would pile up on a day's view)."""
+    return [
+        {
+            "type": "rect",
+            "xref": "x",
+            "yref": "paper",
+            "x0": minutes(float(incident["start_s"])),
+            "x1": minutes(float(incident["end_s"])),
+            "y0": 0,
+            "y1": 1,
+            "line": {"width": 1.5, "dash": "dash", "color": style.event_colour(str(incident["type"]))},
+            "layer": "above",
+            "name": f"truth:{incident['type']}",
+        }
+        for incident in incidents
+    ]
+
+
+def truth_legend(kinds: Sequence[str]) -> list[go.Scatter]:
+    """Legend-only entries: "Truth: <type>", a dashed line in the colour of each type in the truth file."""
+    return [
+        go.Scatter(
+            x=[None],
+            y=[None],
+            mode="lines",
+            line={"color": style.event_colour(k), "dash": "dash", "width": 1.5},
+            name=f"Truth: {style.event_name(k)}",
+            legendgroup=f"truth:{k}",
         )
-    return shapes
+        for k in dict.fromkeys(kinds)
+    ]
 
 
 def not_monitoring_shapes(time_s: np.ndarray, monitoring: np.ndarray) -> list[dict]:

@@ -25,6 +25,7 @@ from .common import (
     new_figure,
     not_monitoring_shapes,
     time_layout,
+    truth_legend,
     truth_shapes,
 )
 
@@ -82,7 +83,11 @@ def _finish(
 ) -> go.Figure:
     """Event legend, shapes (cursor first, so it can be patched as shape 0) and the shared time layout;
     ``incidents``: a truth file's, drawn as reference (:func:`truth_shapes`)."""
-    for trace in event_legend([e.type for e in diagnosis.events]):
+    legend = [
+        *event_legend([e.type for e in diagnosis.events]),
+        *truth_legend([i["type"] for i in incidents]),
+    ]
+    for trace in legend:
         fig.add_trace(trace, row=1, col=1)
     # Assigned, not update_layout(shapes=...): update merges into existing shapes by index.
     fig.layout.shapes = [

@@ -110,7 +110,7 @@ def test_truth_incidents_are_outlined_as_reference_in_every_review_plot(case, h0
     assert len(truth) == 1 and truth[0].name == "truth:lost_circulation"
     assert (truth[0].x0, truth[0].x1) == pytest.approx((1200.0 / 60, 1500.0 / 60))
     assert truth[0].line.dash == "dash" and truth[0].line.color == style.EVENT_COLOURS["lost_circulation"]
-    assert truth[0].label.text == "truth: " + style.event_name("lost_circulation")
+    assert [t.name for t in fig.data if t.name.startswith("Truth")] == ["Truth: Lost circulation"]
     assert fig.layout.shapes[CURSOR_SHAPE].name == "cursor", "the cursor stays shape 0"
     assert not [s for s in build().layout.shapes if (s.name or "").startswith("truth:")]
 
