@@ -4,6 +4,9 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from app_fakes import FakeCore, synthetic_frame
@@ -143,3 +146,38 @@ def test_an_upload_opens_with_the_automatic_interval_and_says_so(engine):
     none = engine.default_interval(short_id)
     assert none.start_s is None and none.end_s is None
     assert none.describe().startswith("No calibration interval chosen: ") and "long enough" in none.source
+
+
+def test_callbacks_asking_for_a_new_run_at_once_load_it_once(engine, sample_dir, tmp_path, fake_core):
+    """A new run's table and its plots ask for it at the same moment: one unpickling of the diagnosis
+    (seconds for a day's log), the other waits for it and gets the same object."""
+    key = engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
+    fresh = Engine(sample_dir, tmp_path / "cache", core=fake_core)  # another process: empty memory
+    loads = []
+    real_get = fresh.cache.get
+
+    def slow_get(name, *args, **kwargs):
+        if name == f"run:{key}":
+            loads.append(name)
+            time.sleep(0.2)
+        return real_get(name, *args, **kwargs)
+
+    fresh.cache.get = slow_get
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        results = list(pool.map(lambda _: fresh.result(key), range(3)))
+    assert len(loads) == 1
+    assert results[0] is results[1] is results[2]
+
+
+def test_truth_incidents_are_the_truth_files_drawable_ones(engine, sample_dir):
+    assert [i["type"] for i in engine.truth_incidents("loss_demo")] == ["lost_circulation"]
+    truth = sample_dir / "loss_demo.truth.json"
+    kept = truth.read_text()
+    try:
+        drawable = {"type": "gas_influx", "start_s": 10, "end_s": 20}
+        truth.write_text(json.dumps({"incidents": [{"type": "washout"}, 3, drawable]}))
+        assert [i["type"] for i in engine.truth_incidents("loss_demo")] == ["gas_influx"]
+        truth.write_text("not json")
+        assert engine.truth_incidents("loss_demo") == []
+    finally:
+        truth.write_text(kept)
