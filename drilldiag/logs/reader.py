@@ -26,6 +26,7 @@ from typing import BinaryIO
 
 import numpy as np
 import pandas as pd
+import pyarrow
 
 from drilldiag.errors import LogError
 from drilldiag.logs import columns, units, validation
@@ -87,7 +88,7 @@ def read_log(
     frame, pulse_notices = keep_fresh(frame, pulsed, name)
     notices += pulse_notices
     frame, bridged, segments, gap_notices = validation.bridge_and_split(frame, sampled[1:], period, name)
-    return Log(
+    log = Log(
         frame=frame.reset_index(drop=True),
         source=name,
         n_annulus=well.n_annulus,
@@ -98,6 +99,11 @@ def read_log(
         bridged=bridged,
         notices=tuple(notices + gap_notices),
     )
+    # Arrow keeps what it decoded for its own reuse once pandas lets go of it (the raw table's columns,
+    # ~80 MB for a day at 10 Hz): let go here, then give that back.
+    del table, frame
+    pyarrow.default_memory_pool().release_unused()
+    return log
 
 
 def read_channels(
