@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import json
 
+import numpy as np
 import pytest
 from app_fakes import LONG_WELL, SHORT_WELL, FakeCore, synthetic_frame, write_library
 from drilldiag_app import create_app
@@ -198,6 +199,18 @@ def test_a_zoom_re_downsamples_the_recorded_lines_as_a_rebuilt_figure_would(dash
         fast_ops = {
             tuple(op["location"]): op["params"]["value"] for op in fast[graph]["figure"]["operations"]
         }
-        lines = {k: v for k, v in ops.items() if k[0] == "layout" or k in fast_ops}
-        assert fast_ops == lines, graph
+        lines = {k: _as_float32(v) for k, v in ops.items() if k[0] == "layout" or k in fast_ops}
+        assert {k: _as_float32(v) for k, v in fast_ops.items()}.keys() == lines.keys(), graph
+        for k, v in fast_ops.items():  # the zoom sends float32 typed arrays, a rebuilt figure lists
+            np.testing.assert_array_equal(_as_float32(v), lines[k], err_msg=f"{graph} {k}")
         assert sum(1 for k in fast_ops if k[-1] == "x") >= 2, "every line is patched"
+
+
+def _as_float32(value):
+    """A patched value to compare: a plotly.js typed array (dtype f4, bdata) decoded, a list of numbers
+    as float32, anything else (layout flags, ranges) as it is."""
+    if isinstance(value, dict) and "bdata" in value:
+        return np.frombuffer(base64.b64decode(value["bdata"]), dtype="<" + value["dtype"]).astype(np.float32)
+    if isinstance(value, list | tuple) and value and all(isinstance(v, int | float) for v in value):
+        return np.asarray(value, dtype=np.float32)
+    return value
