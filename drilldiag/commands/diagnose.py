@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from drilldiag.commands.output import output_path, write_text
@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     json_path = output_path(args.json, "--json") if args.json else None
     save_to = output_path(args.save_calibration, "--save-calibration") if args.save_calibration else None
     store = ReviewStore(args.db) if args.db else None
-    done = diagnose_from_args(args, interval, settings)
+    done = diagnose_from_args(args, interval, settings, keep_references=False)
     if save_to is not None:
         save_calibration(done.calibration, save_to)
         print(f"wrote {save_to}", file=sys.stderr)
@@ -146,12 +146,18 @@ def run(args: argparse.Namespace) -> int:
 
 
 def diagnose_from_args(
-    args: argparse.Namespace, interval: tuple[float, float] | None, settings: DiagnoserSettings
+    args: argparse.Namespace,
+    interval: tuple[float, float] | None,
+    settings: DiagnoserSettings,
+    keep_references: bool = True,
 ) -> Diagnosed:
     """Read the log (its notices to standard error), choose the interval if asked, calibrate and run;
-    the diagnosis's notes and warnings go to standard error too."""
+    the diagnosis's notes and warnings go to standard error too. ``keep_references``: keep the log's
+    ``ref_`` columns (a report plots them)."""
     well = load_well(args.well)
     log = read_log(args.log, mapping=args.mapping, well=well)
+    if not keep_references:  # ground truth for plots, never read by the diagnosis: not held through a day
+        log = replace(log, frame=log.frame.drop(columns=list(log.reference_columns())))
     for notice in log.notices:
         print(f"note: {notice}", file=sys.stderr)
     diagnoser = Diagnoser(well, settings)

@@ -72,10 +72,10 @@ class FrontEndModels:
 
 @dataclass(frozen=True)
 class FrontEndTrace:
-    """Per-sample results of stages 1-4 over a log."""
+    """Per-sample results of stages 1-4 over a log (the raw channels are the ``estimates`` columns of
+    :func:`channel_names`; not kept twice: a day at 10 Hz holds them in 53 MB)."""
 
     estimates: pd.DataFrame
-    raw: np.ndarray
     q_p: np.ndarray
     state: np.ndarray
     residual: np.ndarray
@@ -147,7 +147,7 @@ def run_front_end(
     n_d = len(models.layout.detection_channels)
     whitened = whiten(residual, models.whitening_detection, models.whitening_localization, n_d)
     valid = np.all(np.isfinite(residual), axis=1)
-    return FrontEndTrace(estimates, raw, q_p, state, residual, noise, whitened, valid)
+    return FrontEndTrace(estimates, q_p, state, residual, noise, whitened, valid)
 
 
 @dataclass(frozen=True)
