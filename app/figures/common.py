@@ -6,7 +6,8 @@ move it with ``Patch()`` without re-sending the figure.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+import base64
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 
@@ -57,6 +58,14 @@ def downsampled_series(
     time_s, y, max_points = series
     x, yy = downsample(time_s, y, x_range_s, max_points)
     return minutes(x), yy
+
+
+def typed_array(values: np.ndarray) -> dict:
+    """A plotly.js typed-array spec (float32, base64): a quarter of the JSON of a list of floats and no
+    number parsing in the browser; float32 keeps 7 digits, more than a screen's pixels resolve. For the
+    data of a zoom's patch (a figure's own arrays are already encoded so by plotly)."""
+    data = np.ascontiguousarray(values, dtype="<f4")
+    return {"dtype": "f4", "bdata": base64.b64encode(data.tobytes()).decode("ascii")}
 
 
 def line(
@@ -127,6 +136,42 @@ def event_shapes(events: Iterable[Event]) -> list[dict]:
             "name": f"event:{e.type}",
         }
         for e in events
+    ]
+
+
+def truth_shapes(incidents: Iterable[Mapping]) -> list[dict]:
+    """The truth file's incidents (docs/contracts.md §2) as reference: a dashed outline in the colour of
+    their type across all rows, over the diagnosis's own shading; :func:`truth_legend` names them (a label
+    per outline would pile up on a day's view)."""
+    return [
+        {
+            "type": "rect",
+            "xref": "x",
+            "yref": "paper",
+            "x0": minutes(float(incident["start_s"])),
+            "x1": minutes(float(incident["end_s"])),
+            "y0": 0,
+            "y1": 1,
+            "line": {"width": 1.5, "dash": "dash", "color": style.event_colour(str(incident["type"]))},
+            "layer": "above",
+            "name": f"truth:{incident['type']}",
+        }
+        for incident in incidents
+    ]
+
+
+def truth_legend(kinds: Sequence[str]) -> list[go.Scatter]:
+    """Legend-only entries: "Truth: <type>", a dashed line in the colour of each type in the truth file."""
+    return [
+        go.Scatter(
+            x=[None],
+            y=[None],
+            mode="lines",
+            line={"color": style.event_colour(k), "dash": "dash", "width": 1.5},
+            name=f"Truth: {style.event_name(k)}",
+            legendgroup=f"truth:{k}",
+        )
+        for k in dict.fromkeys(kinds)
     ]
 
 
