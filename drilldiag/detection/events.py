@@ -15,7 +15,9 @@ Rules (documented for operators):
   located most often among samples where localization succeeded, provided localization succeeded on at
   least ``min_located_share`` of the event's samples of that type (null otherwise, and for types without
   a position: a position seen in a few samples of a long event is a guess, not a location); its
-  magnitude is the median of the per-sample magnitude estimates of that type.
+  ``position_margin_nats``, the position's confidence, is the median over the samples that placed the
+  event there of the log-likelihood by which that position led the next one (None without a position);
+  its magnitude is the median of the per-sample magnitude estimates of that type.
 * Its ``alternatives`` (a reduced sensor layout only) are the other types the layout could not exclude
   on the samples of that type, most often listed first (ties: the one ranked higher more often); the
   field is left out of the JSON when empty, so the full layout's events read as before.
@@ -44,17 +46,21 @@ class Event:
     magnitude: float | None
     magnitude_unit: str
     alternatives: tuple[str, ...] = ()
+    position_margin_nats: float | None = None
 
     @property
     def duration_s(self) -> float:
         return self.end_s - self.start_s
 
     def to_dict(self) -> dict:
-        """docs/contracts.md §3; ``alternatives`` (a list) only when there are any."""
+        """docs/contracts.md §3; ``alternatives`` (a list) only when there are any, and
+        ``position_margin_nats`` only with a position (docs/contracts.md §5)."""
         out = asdict(self)
         alternatives = out.pop("alternatives")
         if alternatives:
             out["alternatives"] = list(alternatives)
+        if out["position_margin_nats"] is None:
+            del out["position_margin_nats"]
         return out
 
 
@@ -138,9 +144,11 @@ def build_events(
     magnitude: np.ndarray,
     rules: EventRules,
     alternatives: Sequence[tuple[str, ...]] | None = None,
+    position_margin: np.ndarray | None = None,
 ) -> tuple[Event, ...]:
     """Events from per-sample arrays (isolated_type "" and position 0 mean none; magnitude NaN unknown;
-    ``alternatives``: per sample, the other types not excluded, most likely first)."""
+    ``alternatives``: per sample, the other types not excluded, most likely first; ``position_margin``:
+    per sample, the nats its position led the next by, NaN where there was none)."""
     events = []
     for first, last in alarm_stretches(alarm, time_s, rules.merge_gap_s, rules.confirm_s):
         span = slice(first, last + 1)
@@ -153,6 +161,12 @@ def build_events(
         located = [int(p) for p in position[span][same] if p > 0]
         enough = len(located) >= rules.min_located_share * int(same.sum())
         where = Counter(located).most_common(1)[0][0] if located and enough else None
+        lead = None
+        if where is not None and position_margin is not None:
+            there = same & (position[span] == where)
+            leads = position_margin[span][there]
+            leads = leads[np.isfinite(leads)]
+            lead = float(np.median(leads)) if leads.size else None
         mags = magnitude[span][same]
         mags = mags[np.isfinite(mags)]
         events.append(
@@ -164,6 +178,7 @@ def build_events(
                 magnitude=float(np.median(mags)) if mags.size else None,
                 magnitude_unit=MAGNITUDE_UNITS[kind],
                 alternatives=_alternatives(alternatives, first, same) if alternatives is not None else (),
+                position_margin_nats=lead,
             )
         )
     return tuple(events)

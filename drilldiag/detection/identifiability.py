@@ -20,7 +20,7 @@ distinguishable → positions); tests/detection/test_identifiability.py checks t
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -62,7 +62,7 @@ def project(sig: Signatures, layout: SensorLayout, shares: Sequence[float]) -> S
     if layout.is_full:
         return sig
     p = projection(layout, shares)
-    return Signatures(sig.name, {t: d @ p.T for t, d in sig.detection.items()}, sig.localization)
+    return replace(sig, detection={t: d @ p.T for t, d in sig.detection.items()})
 
 
 def _same_direction(a: np.ndarray, b: np.ndarray) -> bool:

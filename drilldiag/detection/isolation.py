@@ -11,6 +11,10 @@ Both rules compare the change seen over the detector's best window [j*, k] with 
   into (the onset passes whole, later samples are scaled by the filter's step response); the best gain
   over v = 0 wins. It weighs coordinates by their noise (S) and down-weights outliers (ν), which matters
   because Δq̂ and the friction parameters have very different spreads.
+
+Where (eq. 20-22) the likelihood rule compares positions at the size Θ_D already gave
+(:func:`isolate_segments`): the mean change of Θ_I over the window since the onset, against what each
+position's flow split (or pack-off) predicts at that size, with the share of its own segment left open.
 """
 
 from __future__ import annotations
@@ -56,20 +60,45 @@ def isolate_paper(mean_change: np.ndarray, candidates: list[Candidate]) -> Choic
     return _choice(candidates, v, v)
 
 
-def isolate_window_mean(mean_change: np.ndarray, mean_cov: np.ndarray, candidates: list[Candidate]) -> Choice:
-    """Gaussian log-likelihood gain of the window's mean change along each direction (v ≥ 0).
+#: Shares f of the own segment on the incident's affected side that the segment rule tries (0.05 apart).
+SHARE_GRID = np.linspace(0.0, 1.0, 21)
 
-    mean_cov is the covariance of the window mean under H0 (long-run covariance / window length). For
-    direction d the gain is (dᵀC⁻¹m)² / (2 dᵀC⁻¹d) when dᵀC⁻¹m > 0, else 0; the magnitude is
-    dᵀC⁻¹m / dᵀC⁻¹d. Used for localization: over the 40 s localization window the mean averages out
-    the onset's transport delays between segments, which a step profile at j* does not describe.
+
+def isolate_segments(
+    mean_change: np.ndarray,
+    mean_cov: np.ndarray,
+    fixed: np.ndarray,
+    own: np.ndarray,
+    size_sd: float,
+    incident: str,
+) -> Choice:
+    """Which position explains the window's mean change of Θ_I, at the size Θ_D gave (eq. 20-22).
+
+    ``fixed`` and ``own`` (N, C): column c is the mean change the incident at position c+1 makes at its
+    estimated size (:class:`~drilldiag.detection.signatures.SegmentSignature` times the per-segment size,
+    in residual coordinates): μ_c(f, s) = s·(fixed_c + f·own_c), with f ∈ [0, 1] the unknown share of
+    the own segment on the affected side and s ≥ 0 a scale on the size with a Gaussian prior N(1, size_sd²)
+    (the size is known from Θ_D only as well as the friction characteristic is). Each position scores
+    its best Gaussian log-likelihood gain over no change, maximised over s in closed form and over f on
+    :data:`SHARE_GRID`:
+
+        gain(f, s) = s·μᵀC⁻¹m − ½ s²·μᵀC⁻¹μ − ½ (s − 1)² / size_sd²,   μ = fixed_c + f·own_c,
+
+    with C = ``mean_cov`` the H0 covariance of the window mean. With the size known, no change at all is
+    evidence too: a washout just above the bit, or a loss just below the choke, changes no segment, and
+    every other position predicts a change that is not there. ``magnitude`` is the best f.
     """
     inv = np.linalg.inv(mean_cov)
-    d = np.array([c.direction for c in candidates])
-    dm = d @ inv @ mean_change
-    dd = np.einsum("ij,jk,ik->i", d, inv, d)
-    v = np.maximum(dm, 0.0) / dd
-    return _choice(candidates, np.where(dm > 0, dm**2 / (2 * dd), 0.0), v)
+    mu = fixed.T[:, None, :] + SHARE_GRID[None, :, None] * own.T[:, None, :]  # (C, F, N)
+    a = mu @ inv @ mean_change  # (C, F)
+    b = np.einsum("cfi,ij,cfj->cf", mu, inv, mu)
+    prior = 1.0 / size_sd**2
+    scale = np.maximum((a + prior) / (b + prior), 0.0)
+    gain = scale * a - 0.5 * scale**2 * b - 0.5 * prior * (scale - 1.0) ** 2
+    best = np.argmax(gain, axis=1)
+    score = gain[np.arange(len(best)), best]
+    candidates = [Candidate(incident, c + 1, fixed[:, c]) for c in range(fixed.shape[1])]
+    return _choice(candidates, score, SHARE_GRID[best])
 
 
 def step_profile(step_response: np.ndarray, length: int) -> np.ndarray:

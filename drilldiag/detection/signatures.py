@@ -31,11 +31,25 @@ Two sets are offered.
   differs from eq. 22a there, and from eq. 17 in the
   size of the θ_b change (a washout lowers the bit's flow by the whole leak, so θ_b falls most). Gas
   influx assumes friction-dominated flow in a near-horizontal loop, as the paper does.
+
+Per segment, both sets also give :class:`SegmentSignature`: which segments an incident at position j
+changes and in which direction (``fixed``, the segments wholly on its affected side) and how its own
+segment joins in (``own``: in proportion to the share f of that segment on the affected side, f ∈ [0, 1],
+unknown). A loss at j lowers the friction of every segment above it by the same relative amount
+ρ = f_i((1 − ε)q)/f_i(q) − 1 (f_i the segment's friction characteristic, ε the lost fraction of the
+flow), and of its own segment by f·ρ; a washout the segments below it and f·ρ of its own; a pack-off
+raises its own segment only, by the extra pressure loss over the segment's H0 friction. A washout
+also lowers the drillstring friction θ_d by the share s/L_d of the string below the leak (at distance s
+from the bit) — measured across p_p − p_d, whose friction is ten times a segment's, this places a
+washout more sharply than the segments do, so it enters the washout's signature too. The size
+ε (or the pack-off's pressure) is known from Θ_D by the time the position is asked, so the localization
+rule (:func:`drilldiag.detection.isolation.isolate_segments`) compares positions at that size.
+The paper's set: Υ_I of eq. 22 as ``fixed``, ``own`` zero.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -84,17 +98,42 @@ class FrictionShares:
 
 
 @dataclass(frozen=True)
+class SegmentSignature:
+    """How an incident at position j changes the segment frictions θ_a,1..θ_a,N (eq. 22), relative to
+    each segment's H0 value, per unit of the incident's per-segment size (module docstring).
+
+    Column j of ``fixed`` (N, N) holds the change of the segments wholly on the incident's affected side
+    (±1, 0 elsewhere); column j of ``own`` the change of segment j itself when all of it lies on that
+    side; with a share f ∈ [0, 1] of it there, the change is ``fixed[:, j] + f · own[:, j]``. The
+    ``drillstring_*`` pair (washout only, None for the others) is θ_d's change at the same f.
+    """
+
+    fixed: np.ndarray
+    own: np.ndarray
+    #: (N,) each: the same for θ_d (relative), with the incident at position j: fixed + f · own.
+    drillstring_fixed: np.ndarray | None = None
+    drillstring_own: np.ndarray | None = None
+
+    def direction(self, position: int, share: float) -> np.ndarray:
+        """The change for an incident at ``position`` (1-based) with ``share`` of its segment affected."""
+        return self.fixed[:, position - 1] + share * self.own[:, position - 1]
+
+
+@dataclass(frozen=True)
 class Signatures:
     """Signature directions in the common scale (relative friction changes, Δq / q_p).
 
     ``detection[type]`` is a (n_pos, 4) array: one Θ_D direction per candidate position (one row for
     types without a position). ``localization[type]`` is (N, N): column j is the Θ_I direction for an
-    incident at position j+1 (rows θ_a,1..θ_a,N), for the localized types only.
+    incident at position j+1 (rows θ_a,1..θ_a,N), for the localized types only, mid-segment (the
+    direction eq. 21 compares); ``segments[type]`` the same with the share of the own segment left open
+    (:class:`SegmentSignature`, what the likelihood rule compares).
     """
 
     name: str
     detection: dict[str, np.ndarray]
     localization: dict[str, np.ndarray]
+    segments: dict[str, SegmentSignature] = field(default_factory=dict)
 
     def positions(self, incident: str) -> int:
         return self.detection[incident].shape[0]
@@ -131,11 +170,33 @@ def physics_signatures(well: WellConfig, shares: FrictionShares) -> Signatures:
         washout[:j, j] = -e
         washout[j, j] = -e * (1 - fraction_above_mid)
     localization = {"lost_circulation": loss, "washout": washout, "pack_off": np.eye(n)}
-    return Signatures("physics", detection, localization)
+    return Signatures(
+        "physics", detection, localization, flow_split_segments(bounds, well.drillstring.length_m)
+    )
+
+
+def flow_split_segments(
+    bounds: tuple[tuple[float, float], ...], drillstring_m: float
+) -> dict[str, SegmentSignature]:
+    """Per-segment signatures from a flow split (module docstring): a loss lowers the segments above
+    it, a washout those below it, each with the affected share of its own segment, and θ_d by the
+    share of the string below the leak; a pack-off raises its own segment. ``bounds``: each segment's
+    (start, end) distance from the bit."""
+    n = len(bounds)
+    below = np.triu(np.ones((n, n)), 1)  # [i, j] = 1 for segment i below position j
+    lo, hi = np.array(bounds, dtype=float).T
+    washout = SegmentSignature(-below, -np.eye(n), -lo / drillstring_m, -(hi - lo) / drillstring_m)
+    return {
+        "lost_circulation": SegmentSignature(-below.T, -np.eye(n)),
+        "washout": washout,
+        "pack_off": SegmentSignature(np.eye(n), np.zeros((n, n))),
+    }
 
 
 def paper_signatures(n_annulus: int) -> Signatures:
     """Eq. 16-18 and 22 as printed (K_D as in :data:`PAPER_K_D`, K_I = I)."""
     detection = {t: (PAPER_K_D @ PAPER_UPSILON_D[:, i])[None, :] for i, t in enumerate(INCIDENT_TYPES)}
     localization = {t: paper_upsilon_i(t, n_annulus) for t in LOCALIZED_TYPES}
-    return Signatures("paper", detection, localization)
+    zero = np.zeros((n_annulus, n_annulus))
+    segments = {t: SegmentSignature(d, zero) for t, d in localization.items()}
+    return Signatures("paper", detection, localization, segments)

@@ -2,8 +2,9 @@
 
 The :class:`Judge` reads the calibration's thresholds (stage 6) and, where the chosen detector alarms,
 isolates the type among the signature directions (eq. 16-19, or the likelihood rule of
-:mod:`drilldiag.detection.isolation`), locates it (eq. 20-22, with LOCALIZATION_MARGIN_NATS for the
-likelihood rule) and turns the window's mean change into the event's magnitude (the physics is in
+:mod:`drilldiag.detection.isolation`), locates it (eq. 20-22; the likelihood rule compares positions at
+the size Θ_D gives over the window since the onset, and reports one LOCALIZATION_MARGIN_NATS ahead of
+the next) and turns the window's mean change into the event's magnitude (the physics is in
 :meth:`Judge._magnitude`). :func:`decide_samples` runs it over a log; the stream calls
 :meth:`Judge.decide` per sample.
 """
@@ -18,7 +19,9 @@ from scipy import linalg
 
 from drilldiag.detection import identifiability, isolation, signatures
 from drilldiag.detection.events import ReportingFloors
+from drilldiag.estimation.tdist import MultivariateT
 from drilldiag.estimation.whitening import WhiteningFilter
+from drilldiag.friction_laws import FrictionCharacteristic
 from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.front_end import FrontEndTrace
@@ -31,6 +34,10 @@ ISOLATION_PERIOD_S = 0.5
 #: The likelihood rule reports a position only when it beats the next one by this log-likelihood
 #: (a likelihood ratio of e³ ≈ 20): a wrong position sends a crew to the wrong place, null does not.
 LOCALIZATION_MARGIN_NATS = 3.0
+#: Relative standard deviation of the size Θ_D gives, as the localization rule reads it: the segment
+#: friction characteristics' local exponent is known to about ±0.1 of 1.75-2 (±5 % of a flow split's
+#: friction change), the window's Θ_D mean carries its own noise, and θ̄_a,i its calibration error.
+LOCALIZATION_SIZE_SD = 0.05
 
 
 @dataclass(frozen=True)
@@ -44,6 +51,7 @@ class Decision:
     position: int
     magnitude: float
     alternatives: tuple[str, ...] = ()
+    position_margin: float = np.nan  # nats the best position led the next by (NaN: not located)
 
 
 NO_ALARM = Decision(False, "", 0, np.nan)
@@ -58,6 +66,7 @@ class DecisionTrace:
     position: np.ndarray
     magnitude: np.ndarray
     alternatives: tuple[tuple[str, ...], ...]  # per sample
+    position_margin: np.ndarray  # nats, NaN where localization did not run
 
 
 class Judge:
@@ -97,18 +106,24 @@ class Judge:
         self.n_d = n_d
         self.l_d = linalg.cholesky(linalg.inv(cal.t_detection.S), lower=True)
         self.step_d = _step_response(cal.whitening_detection, n_d)
-        # Long-run covariance of the Θ_I residuals: per-channel AR filters with innovation covariance
-        # Σ_e (the t law's covariance, S·ν/(ν−2)) give G⁻¹ Σ_e G⁻¹ with G = diag(1 − Σaᵢ).
-        t_i = cal.t_localization
-        innovations = t_i.S * (t_i.nu / (t_i.nu - 2.0) if t_i.nu > 2.0 else 1.0)
-        gain = np.clip(cal.whitening_localization.mean_step_gain, 1e-3, None)
-        self.long_run_cov_i = cal.localization_inflation * innovations / np.outer(gain, gain)
+        # Long-run covariance of the Θ_I residuals, and of θ_d's, for means over a window.
+        self.long_run_cov_i = cal.localization_inflation * _long_run_cov(
+            cal.t_localization, cal.whitening_localization
+        )
+        # θ_d, where measured alone, also places a washout (signatures' module docstring).
+        drill = self.part_channel[0]
+        self.drillstring_channel = drill if len(layout.friction_groups[drill]) == 1 else None
+        long_run_d = _long_run_cov(cal.t_detection, cal.whitening_detection)
+        self.long_run_var_d = cal.localization_inflation * float(long_run_d[drill, drill])
         # Type and position are re-decided every ISOLATION_PERIOD_S of an alarm and held between
         # (a decision costs a likelihood fit per candidate; an operator needs it at most twice a second).
         self._every = max(1, round(ISOLATION_PERIOD_S / cal.sample_period_s))
         self.floors = floors
         self._age = -1
-        self._last: tuple[str, int, tuple[str, ...]] = ("", 0, ())
+        # Sum and count of the residual rows since the estimated onset of the current alarm.
+        self._onset_sum = np.zeros(0)
+        self._onset_count = 0
+        self._last: tuple[str, int, tuple[str, ...], float] = ("", 0, (), np.nan)
 
     @property
     def tail_length(self) -> int:
@@ -176,6 +191,13 @@ class Judge:
             self.quiet()
             return NO_ALARM
         n_d = self.n_d
+        # The first alarmed sample dates the onset by the detector's best window; localization then
+        # averages every row from there (transport delays between segments average out, the incident's
+        # change keeps one direction whatever its ramp, and the position firms up as the alarm lasts).
+        if self._age < 0:
+            self._onset_sum, self._onset_count = residual[-m:].sum(axis=0), len(residual[-m:])
+        else:
+            self._onset_sum, self._onset_count = self._onset_sum + residual[-1], self._onset_count + 1
         mean_change = residual[-m:, :n_d].mean(axis=0)
         if self._age < 0 or self._age >= self._every:
             candidates = self._candidates(q_p, noise[:n_d])
@@ -186,22 +208,22 @@ class Judge:
                 profile = isolation.step_profile(self.step_d, m)
                 t = self.cal.t_detection
                 choice = isolation.isolate_likelihood(w_win, t.mu, self.l_d, t.nu, profile, candidates)
-            located = self._locate(choice.incident, at_k, lengths, residual, whitened, noise[n_d:])
+            located, lead = self._locate(choice.incident, at_k, lengths, residual, q_p, noise)
             open_types = self.confusable[self.s.signature_set][choice.incident]
             alternatives = tuple(t for t in choice.ranked if t in open_types)
-            self._last = (choice.incident, located, alternatives)
+            self._last = (choice.incident, located, alternatives, lead)
             self._age = 0
         self._age += 1
-        kind, position, alternatives = self._last
+        kind, position, alternatives, lead = self._last
         change = mean_change * noise[:n_d]
         magnitude = self._magnitude(kind, change, q_p)
         if not self.floors.reached(kind, magnitude, q_p, self._bit_rise_bar(change, q_p)):
             return NO_ALARM
-        return Decision(True, kind, position, magnitude, alternatives)
+        return Decision(True, kind, position, magnitude, alternatives, lead)
 
     def _candidates(self, q_p: float, noise: np.ndarray) -> list[isolation.Candidate]:
         ref = self.cal.reference
-        phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
+        phi = self._phi(q_p)
         to_residual = np.array([phi] * self.layout.flow_channel + [q_p / ref.q_bar]) / noise
         out = []
         for kind, rows in self._signatures().detection.items():
@@ -211,36 +233,82 @@ class Judge:
         return out
 
     def _locate(
-        self,
-        kind: str,
-        at_k: dict,
-        lengths: dict,
-        residual: np.ndarray,
-        whitened: np.ndarray,
-        noise: np.ndarray,
-    ) -> int:
-        """Position 1..N when the localization GLRT exceeds its threshold (eq. 20-22), else 0 (always
-        0 for a layout without segments)."""
+        self, kind: str, at_k: dict, lengths: dict, residual: np.ndarray, q_p: float, noise: np.ndarray
+    ) -> tuple[int, float]:
+        """(position 1..N or 0, the nats it led the next position by or NaN): eq. 20-22.
+
+        ``paper`` isolation: eq. 21 when the localization GLRT exceeds its threshold (eq. 20), over its
+        best window (no likelihood, so NaN for the margin). Likelihood isolation:
+        :func:`~drilldiag.detection.isolation.isolate_segments` on the mean of every row since the
+        estimated onset (θ_d's too for a washout), at the size Θ_D gives over the same rows, a position
+        reported when it leads the next by LOCALIZATION_MARGIN_NATS. It does not wait for the GLRT on
+        Θ_I: with the size known, a segment change that is absent is evidence too (module docstring of
+        :mod:`drilldiag.detection.signatures`). Always (0, NaN) for a layout without segments.
+        """
         if kind not in LOCALIZED_TYPES or not self.layout.has_positions:
-            return 0
-        name = self.localization_name
-        m = int(lengths[name])
-        if not (at_k[name] > self.cal.thresholds[name] and m > 0):
-            return 0
+            return 0, np.nan
         n_d = self.n_d
-        directions = self._signatures().localization[kind]
-        candidates = [
-            isolation.Candidate(kind, p + 1, directions[:, p] / noise) for p in range(directions.shape[1])
-        ]
+        sig = self._signatures()
         if self.s.isolation == "paper":
+            name = self.localization_name
+            m = int(lengths[name])
+            if not (at_k[name] > self.cal.thresholds[name] and m > 0):
+                return 0, np.nan
+            directions = sig.localization[kind]
+            candidates = [
+                isolation.Candidate(kind, p + 1, directions[:, p] / noise[n_d:])
+                for p in range(directions.shape[1])
+            ]
             choice = isolation.isolate_paper(residual[-m:, n_d:].mean(axis=0), candidates)
-        else:
-            choice = isolation.isolate_window_mean(
-                residual[-m:, n_d:].mean(axis=0), self.long_run_cov_i / m, candidates
+            return int(choice.position or 0), np.nan
+        mean = self._onset_sum / self._onset_count  # residual coordinates
+        change_d = mean[:n_d] * noise[:n_d]  # what the size is read from
+        segments = sig.segments[kind]
+        phi = self._phi(q_p)
+        to_residual = self._segment_sizes(kind, change_d, q_p) * phi / noise[n_d:]
+        fixed, own = segments.fixed * to_residual[:, None], segments.own * to_residual[:, None]
+        change, cov = mean[n_d:], self.long_run_cov_i
+        d = self.drillstring_channel
+        if segments.drillstring_fixed is not None and d is not None:
+            to_d = (
+                self._flow_split_change(kind, change_d, q_p, self.cal.friction.drillstring) * phi / noise[d]
             )
-            if choice.margin < LOCALIZATION_MARGIN_NATS:
-                return 0
-        return int(choice.position or 0)
+            fixed = np.vstack([segments.drillstring_fixed * to_d, fixed])
+            own = np.vstack([segments.drillstring_own * to_d, own])
+            change = np.r_[mean[d], change]
+            cov = linalg.block_diag(self.long_run_var_d, cov)
+        choice = isolation.isolate_segments(
+            change, cov / self._onset_count, fixed, own, LOCALIZATION_SIZE_SD, kind
+        )
+        located = int(choice.position) if choice.margin >= LOCALIZATION_MARGIN_NATS else 0
+        return located, choice.margin
+
+    def _segment_sizes(self, kind: str, change: np.ndarray, q_p: float) -> np.ndarray:
+        """Per segment, the relative friction change (of its H0 value) the incident of the size that the
+        Θ_D change means makes where it acts (signatures' module docstring): a flow split's
+        |f_i((1 − ε) q_p)/f_i(q_p) − 1| with the observer's own segment characteristics f_i, a pack-off's
+        extra pressure loss over each segment's H0 friction."""
+        theta_bar = np.asarray(self.cal.reference.theta_bar[self.n_d :])
+        if kind == "pack_off":
+            relative_a = self._relative(change, 2, self._phi(q_p))
+            return np.full(len(theta_bar), max(relative_a, 0.0)) * self._part_theta_bar(2) / theta_bar
+        chars = self.cal.friction.annulus_segments
+        return np.array([self._flow_split_change(kind, change, q_p, c) for c in chars])
+
+    def _flow_split_change(
+        self, kind: str, change: np.ndarray, q_p: float, char: FrictionCharacteristic
+    ) -> float:
+        """|f((1 − ε) q_p)/f(q_p) − 1|: the relative friction change of a conduit part whose flow the
+        incident (of the size the Θ_D change means) lowers by the fraction ε, read with the observer's
+        characteristic f of that part."""
+        q = max(q_p, 1e-9)
+        fraction = min(max(self._magnitude(kind, change, q_p) / q, 0.0), 0.95)
+        return 1.0 - char.value(q * (1.0 - fraction)) / char.value(q)
+
+    def _phi(self, q_p: float) -> float:
+        """(q_p / q̄)^e: what turns a relative friction change into the residual's pressure terms."""
+        ref = self.cal.reference
+        return (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
 
     def _signatures(self) -> signatures.Signatures:
         return self.physics if self.s.signature_set == "physics" else self.paper
@@ -257,7 +325,7 @@ class Judge:
     def _bit_rise_bar(self, mean_change: np.ndarray, q_p: float) -> float:
         """Extra bit pressure loss at q_p that the θ_b change means (bar)."""
         ref = self.cal.reference
-        relative_b = self._relative(mean_change, 1, (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent)
+        relative_b = self._relative(mean_change, 1, self._phi(q_p))
         return float(
             relative_b * self._part_theta_bar(1) * (q_p / REFERENCE_FLOW_LPM) ** ref.friction_exponent
         )
@@ -265,7 +333,7 @@ class Judge:
     def _magnitude(self, kind: str, mean_change: np.ndarray, q_p: float) -> float:
         """Per-sample size in the event's unit (L/min, plugged area fraction, bar)."""
         ref = self.cal.reference
-        phi = (max(q_p, 1e-9) / ref.q_bar) ** ref.friction_exponent
+        phi = self._phi(q_p)
         flow = self.layout.flow_channel
         if kind == "lost_circulation":
             return float(-mean_change[flow] * ref.q_bar)
@@ -297,6 +365,7 @@ def decide_samples(
     kinds = np.full(n, "", dtype=object)
     where = np.zeros(n, dtype=int)
     magnitude = np.full(n, np.nan)
+    margin = np.full(n, np.nan)
     alternatives: list[tuple[str, ...]] = [()] * n
     tail = judge.tail_length
     for k in range(n):
@@ -316,8 +385,16 @@ def decide_samples(
             fe.valid[k],
         )
         alarm[k], kinds[k], where[k], magnitude[k] = d.alarm, d.incident, d.position, d.magnitude
-        alternatives[k] = d.alternatives
-    return DecisionTrace(alarm, kinds, where, magnitude, tuple(alternatives))
+        alternatives[k], margin[k] = d.alternatives, d.position_margin
+    return DecisionTrace(alarm, kinds, where, magnitude, tuple(alternatives), margin)
+
+
+def _long_run_cov(t: MultivariateT, white: WhiteningFilter) -> np.ndarray:
+    """Long-run covariance of residuals the per-channel AR filters whiten to the t law ``t``: innovation
+    covariance Σ_e (the t law's covariance, S·ν/(ν−2)) through G⁻¹ Σ_e G⁻¹, G = diag(1 − Σaᵢ)."""
+    innovations = t.S * (t.nu / (t.nu - 2.0) if t.nu > 2.0 else 1.0)
+    gain = np.clip(white.mean_step_gain, 1e-3, None)
+    return innovations / np.outer(gain, gain)
 
 
 def _step_response(white: WhiteningFilter, p: int) -> np.ndarray:

@@ -248,7 +248,9 @@ def _diagnosis(
     floors: ReportingFloors,
 ) -> Diagnosis:
     d = decisions
-    events = build_events(d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives)
+    events = build_events(
+        d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives, d.position_margin
+    )
     statistics = pd.DataFrame(
         {
             "g_det_t": stats["det_t"],

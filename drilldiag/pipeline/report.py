@@ -18,11 +18,21 @@ def event_cells(e: Event) -> tuple[str, ...]:
     """One event as the CLI prints it, one text per EVENT_COLUMNS: the report shows the very same texts."""
     return (
         type_label(e.type),
-        str(e.position) if e.position is not None else "-",
+        position_cell(e),
         format_clock(e.start_s),
         f"{e.duration_s:.0f} s",
         format_magnitude(e.magnitude, e.magnitude_unit),
     )
+
+
+def position_cell(e: Event) -> str:
+    """The segment, with its confidence when known: "3 (8.4 nats)", the log-likelihood by which it led
+    the next segment (docs/method.md, "Localization"); "-" without a position."""
+    if e.position is None:
+        return "-"
+    if e.position_margin_nats is None:
+        return str(e.position)
+    return f"{e.position} ({e.position_margin_nats:.1f} nats)"
 
 
 def events_table(events: tuple[Event, ...]) -> str:

@@ -81,6 +81,7 @@ class DiagnosisStream:
         self._position: list[int] = []
         self._magnitude: list[float] = []
         self._alternatives: list[tuple[str, ...]] = []
+        self._margin: list[float] = []
 
     def push(self, sample: Mapping[str, float]) -> StreamStep:
         t = float(sample[columns.TIME])
@@ -101,6 +102,7 @@ class DiagnosisStream:
         self._position.append(d.position)
         self._magnitude.append(d.magnitude)
         self._alternatives.append(d.alternatives)
+        self._margin.append(d.position_margin)
         return StreamStep(
             t,
             fe.state,
@@ -124,4 +126,5 @@ class DiagnosisStream:
             np.array(self._magnitude, dtype=float),
             self.rules,
             self._alternatives,
+            np.array(self._margin, dtype=float),
         )

@@ -54,3 +54,32 @@ def test_short_excursions_do_not_open_events_but_join_confirmed_ones():
     alarm[180:182] = True  # alone: dropped
     assert alarm_stretches(alarm, t, 2.0, 1.0) == [(40, 81)]
     assert alarm_stretches(alarm, t, 2.0, 0.0) == [(10, 12), (40, 81), (180, 181)]
+
+
+def test_the_position_margin_is_the_median_over_the_samples_that_placed_the_event_there():
+    """events.py: "position_margin_nats ... the median over the samples that placed the event there"."""
+    n = 40
+    t = np.arange(n) * 0.1
+    alarm = np.ones(n, dtype=bool)
+    kinds = np.full(n, "washout", dtype=object)
+    pos = np.zeros(n, dtype=int)
+    pos[10:30] = 3
+    pos[30:35] = 2  # a minority elsewhere: not counted
+    margin = np.full(n, np.nan)
+    margin[:10] = 1.0  # below the reporting margin, no position: not counted
+    margin[10:30] = np.linspace(3.0, 13.0, 20)
+    margin[30:35] = 50.0
+    (event,) = build_events(alarm, t, kinds, pos, np.full(n, 80.0), EventRules(), None, margin)
+    assert event.position == 3
+    assert event.position_margin_nats == np.median(margin[10:30])
+    assert event.to_dict()["position_margin_nats"] == event.position_margin_nats
+
+
+def test_an_event_without_a_position_has_no_margin_in_its_json():
+    t = np.arange(10.0)
+    alarm = np.ones(10, dtype=bool)
+    kinds = np.full(10, "lost_circulation", dtype=object)
+    margin = np.full(10, 1.5)
+    (event,) = build_events(alarm, t, kinds, np.zeros(10, dtype=int), np.ones(10), EventRules(), None, margin)
+    assert event.position is None and event.position_margin_nats is None
+    assert "position_margin_nats" not in event.to_dict()

@@ -95,3 +95,94 @@ def test_step_profile_repeats_the_steady_gain():
     prof = isolation.step_profile(resp, 5)
     assert prof.shape == (5, 2)
     assert prof[-1].tolist() == [0.2, 0.1] and prof[0].tolist() == [1.0, 1.0]
+
+
+# ------------------------------------------------------------------ positions at the size Θ_D gives
+BOUNDS = WELL.segment_bounds_m  # (2, 350), (350, 600), (600, 900), (900, 1400)
+
+
+def _segment_friction(q_by_length, exponents):
+    """Friction of each segment of a uniform annulus as ∫ q(x)^e dx over the segment (per unit length
+    and coefficient): the flow split's truth, with a per-segment exponent."""
+    return np.array([np.mean(q**e) for q, e in zip(q_by_length, exponents, strict=True)])
+
+
+@pytest.mark.parametrize("exponents", [(1.75, 1.8, 1.85, 1.9), (1.9, 1.75, 1.9, 1.75)])
+@pytest.mark.parametrize(("kind", "distance_m"), [("lost_circulation", 480.0), ("lost_circulation", 1200.0),
+                                                  ("washout", 100.0), ("washout", 760.0)])  # fmt: skip
+def test_segment_signatures_are_the_flow_split_under_power_law_friction(kind, distance_m, exponents):
+    """Closed form: with friction ∝ q^e per segment (e 1.75-1.9), a loss (washout) of a fraction ε of
+    the flow at distance x changes segment i by (∫ over the segment of ((1 − ε·[x above/below]) q)^e)
+    / (∫ q^e) − 1, which the signature gives as ρ_i · (fixed + f · own) with ρ_i = 1 − (1 − ε)^e_i and
+    f the share of the incident's segment on its affected side."""
+    eps, q = 0.2, 1300.0
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)[kind]
+    reduced = []
+    for lo, hi in BOUNDS:
+        x = np.linspace(lo, hi, 200001)
+        affected = x > distance_m if kind == "lost_circulation" else x < distance_m
+        reduced.append(np.where(affected, (1 - eps) * q, q))
+    truth = _segment_friction(reduced, exponents) / _segment_friction([np.full(3, q)] * 4, exponents) - 1
+    j = 1 + int(np.searchsorted([b[0] for b in BOUNDS], distance_m, side="right")) - 1
+    lo, hi = BOUNDS[j - 1]
+    share = (hi - distance_m) / (hi - lo) if kind == "lost_circulation" else (distance_m - lo) / (hi - lo)
+    rho = 1 - (1 - eps) ** np.array(exponents)
+    assert rho * sig.direction(j, share) == pytest.approx(truth, abs=1e-4)
+    if kind == "washout":
+        # θ_d: the string below the leak (distance x of L_d) carries the leak less.
+        d = sig.drillstring_fixed[j - 1] + share * sig.drillstring_own[j - 1]
+        assert d == pytest.approx(-distance_m / WELL.drillstring.length_m, rel=1e-12)
+
+
+def _brute_force_segments(m, cov, fixed, own, size_sd):
+    inv = np.linalg.inv(cov)
+    scales = np.linspace(0.0, 2.0, 4001)
+    best = []
+    for c in range(fixed.shape[1]):
+        gains = []
+        for f in isolation.SHARE_GRID:
+            mu = fixed[:, c] + f * own[:, c]
+            ll = [-(m - s * mu) @ inv @ (m - s * mu) / 2 + m @ inv @ m / 2 - (s - 1) ** 2 / 2 / size_sd**2
+                  for s in scales]  # fmt: skip
+            gains.append(max(ll))
+        best.append(max(gains))
+    return np.array(best)
+
+
+def test_segment_rule_is_the_profile_likelihood_over_share_and_size():
+    """Brute force: the closed-form s and the share grid give the grid maximum of the Gaussian
+    log-likelihood gain with the size prior N(1, sd²), per position; the margin is best − next."""
+    rng = np.random.default_rng(5)
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["washout"]
+    fixed = np.vstack([sig.drillstring_fixed, sig.fixed]) * 0.1
+    own = np.vstack([sig.drillstring_own, sig.own]) * 0.1
+    a = rng.standard_normal((5, 5))
+    cov = (a @ a.T + 5 * np.eye(5)) * 1e-4
+    m = 1.1 * (fixed[:, 2] + 0.3 * own[:, 2]) + rng.multivariate_normal(np.zeros(5), cov)
+    choice = isolation.isolate_segments(m, cov, fixed, own, 0.05, "washout")
+    gains = _brute_force_segments(m, cov, fixed, own, 0.05)
+    order = np.argsort(gains)[::-1]
+    assert choice.position == 1 + order[0]
+    # The closed-form s is exact; the brute force's s grid (0.0005 apart) is within 1e-4 nats of it.
+    assert choice.score == pytest.approx(gains[order[0]], abs=1e-4)
+    assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["lost_circulation", "washout"])
+def test_with_the_size_known_a_change_that_is_absent_places_the_incident(kind):
+    """A loss just below the choke or a washout just above the bit changes no segment; with the size
+    from Θ_D every other position predicts a change that is not there, so the rule places it (the
+    free-magnitude window-mean rule it replaced scored every position 0 there)."""
+    rng = np.random.default_rng(11)
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)[kind]
+    size, sd = 0.12, 0.02
+    fixed, own = sig.fixed * size, sig.own * size
+    cov = np.eye(4) * sd**2
+    end = 4 if kind == "lost_circulation" else 1
+    placed = 0
+    for _ in range(200):
+        m = fixed[:, end - 1] + 0.05 * own[:, end - 1] + rng.normal(0, sd, 4)
+        choice = isolation.isolate_segments(m, cov, fixed, own, 0.05, kind)
+        placed += choice.position == end and choice.margin >= 3.0
+        assert choice.position == end or choice.margin < 3.0  # never placed elsewhere with confidence
+    assert placed >= 190

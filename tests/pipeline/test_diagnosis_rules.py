@@ -114,10 +114,10 @@ def test_types_are_re_decided_every_half_second_of_an_alarm(calibrated, watched,
 
 @pytest.fixture(scope="module")
 def with_margin(calibrated, watched):
-    """Diagnoses of the loss where the window-mean localization rule's margin is forced to a value."""
+    """Diagnoses of the loss where the localization rule's margin is forced to a value."""
 
     def run(margin: float):
-        real = isolation.isolate_window_mean
+        real = isolation.isolate_segments
         asked = []
 
         def forced(*args, **kwargs):
@@ -126,7 +126,7 @@ def with_margin(calibrated, watched):
             return dataclasses.replace(choice, runner_up=choice.score - margin)
 
         with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(isolation, "isolate_window_mean", forced)
+            mp.setattr(isolation, "isolate_segments", forced)
             return _run(calibrated, watched), asked
 
     return run

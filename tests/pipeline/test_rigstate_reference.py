@@ -5,7 +5,6 @@ import pytest
 from reference_models import flat_reference_model
 
 from drilldiag.detection.events import ReportingFloors
-from drilldiag.detection.isolation import Candidate, isolate_window_mean
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
 
@@ -145,23 +144,6 @@ def test_reporting_floors():
     assert f.reached("bit_plugging", 0.03, 1300.0, 0.3)
     assert not f.reached("pack_off", 0.05, 1300.0, 0.0)
     assert not f.reached("gas_influx", float("nan"), 1300.0, 0.0)
-
-
-def test_window_mean_rule_brute_force():
-    rng = np.random.default_rng(2)
-    cov = np.array([[2.0, 0.3], [0.3, 1.0]])
-    cands = [Candidate("a", 1, np.array([1.0, 0.0])), Candidate("a", 2, np.array([1.0, 1.0]))]
-    m = np.array([0.8, 0.9]) + 0.01 * rng.standard_normal(2)
-    choice = isolate_window_mean(m, cov, cands)
-    inv = np.linalg.inv(cov)
-    gains = []
-    for c in cands:
-        vs = np.linspace(0, 3, 30001)
-        ll = [-(m - v * c.direction) @ inv @ (m - v * c.direction) / 2 + m @ inv @ m / 2 for v in vs]
-        gains.append(max(ll))
-    assert choice.position == 1 + int(np.argmax(gains))
-    assert choice.score == pytest.approx(max(gains), abs=1e-6)
-    assert choice.margin == pytest.approx(abs(gains[1] - gains[0]), abs=1e-6)
 
 
 def test_a_back_pressure_pump_change_is_an_operational_change_too():

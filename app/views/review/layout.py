@@ -58,7 +58,10 @@ def position_text(event: Event, segment_bounds_m) -> str:
     if not event.position:
         return "not located"
     a, b = segment_bounds_m[event.position - 1]
-    return f"{event.position} ({a:g}-{b:g} m from the bit)"
+    text = f"{event.position} ({a:g}-{b:g} m from the bit)"
+    if event.position_margin_nats is not None:  # the position's confidence (docs/method.md)
+        text += f", {event.position_margin_nats:.1f} nats ahead of the next"
+    return text
 
 
 def alternatives_text(event: Event) -> str:

@@ -1,0 +1,209 @@
+"""Localization accuracy (issue 14, part 3): losses, washouts and pack-offs in every segment of three
+wells, simulated in steady operation and diagnosed with the default settings.
+
+Per (well, seed) four logs, one per size rank; each log: 600 s incident-free calibration, then one
+incident of every type in every segment, in a seeded random order, each 240 s long (30 s ramps) and
+60 s apart, at a seeded random point of the middle 80 % of its segment (the simulator puts it on the
+nearest grid node inside the segment, 50-100 m apart). Pump flow and choke set-point
+change with the seed (steady within a log). Wells: the bundled 1400 m loop, a 700 m loop (sensors at
+2/175/300/450 m) and a 1000 m loop (2/250/430/640 m, a smaller bit).
+
+An incident's outcome is read from the first event that starts within it: ``right`` / ``wrong`` /
+``unlocated`` position when the type is right, else ``mistyped``, or ``missed`` without an event.
+
+    .venv/bin/python tools/localization_trials.py                   # seeds 1 2, all wells
+    .venv/bin/python tools/localization_trials.py --seeds 3 --wells loop_700m --logs /tmp/loc
+    .venv/bin/python tools/localization_trials.py --sizes 1 2        # only size ranks 1 and 2 (0-based)
+
+``--logs DIR`` keeps the simulated logs there and reuses them on the next run (the diagnosis is always
+run afresh). One JSON line per incident, then the tables (``--quiet``: tables only).
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import re
+import sys
+import tempfile
+from collections import Counter
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from drilldiag import Diagnoser, read_log
+from drilldiag.simulate import Incident, Scenario, simulate
+from drilldiag.well import WellConfig, load_well
+
+TYPES = ("lost_circulation", "washout", "pack_off")
+#: Sizes per type (L/min, L/min, bar), by rank: rank r of every type goes into the same log.
+SIZES = {
+    "lost_circulation": (50.0, 100.0, 250.0, 400.0),
+    "washout": (40.0, 80.0, 120.0, 200.0),
+    "pack_off": (0.1, 0.2, 0.3, 0.5),
+}
+#: The issue's goal: these sizes and up placed in the right segment (>= 90 %), in a wrong one < 3 %.
+GOAL_FROM = {"lost_circulation": 100.0, "washout": 80.0, "pack_off": 0.2}
+#: (name, annulus length m, sensor distances from the bit m, bit nozzle area m²).
+WELLS = {
+    "bundled": (1400.0, (2.0, 350.0, 600.0, 900.0), 5.9e-4),
+    "loop_700m": (700.0, (2.0, 175.0, 300.0, 450.0), 5.9e-4),
+    "loop_1000m": (1000.0, (2.0, 250.0, 430.0, 640.0), 5.0e-4),
+}
+#: Operating point (pump L/min, choke set-point bar) by seed, cycled.
+OPERATION = ((1300.0, 15.0), (900.0, 25.0), (1500.0, 10.0), (600.0, 20.0))
+CALIBRATION_S = 600.0
+ACTIVE_S, RAMP_S, GAP_S = 240.0, 30.0, 60.0
+
+
+def make_well(name: str) -> WellConfig:
+    """The bundled flow loop with another length, sensor positions (flat) and bit."""
+    length, positions, nozzle = WELLS[name]
+    text = resources.files("drilldiag.data").joinpath("flow_loop.toml").read_text(encoding="utf-8")
+    text = re.sub(r"length_m = 1400\.0", f"length_m = {length}", text)
+    text = re.sub(r"positions_m = \[[^\]]*\]", f"positions_m = {list(positions)}", text)
+    text = re.sub(r"heights_m = \[[^\]]*\]", f"heights_m = {[-3.0] * len(positions)}", text)
+    text = re.sub(r"nozzle_area_m2 = [0-9.e-]+", f"nozzle_area_m2 = {nozzle}", text)
+    text = text.replace('name = "IRIS 1400 m horizontal flow loop"', f'name = "{name}"')
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"{name}.well.toml"
+        path.write_text(text, encoding="utf-8")
+        return load_well(path)
+
+
+@dataclass(frozen=True)
+class Planned:
+    type: str
+    position: int
+    magnitude: float
+    start_s: float
+    end_s: float
+    distance_m: float
+
+
+def plan(well: WellConfig, seed: int, rank: int) -> tuple[Planned, ...]:
+    """One incident of each type in each segment, in a random order, at random points mid-segment."""
+    rng = np.random.default_rng([seed, rank, len(well.segment_bounds_m)])
+    cases = [(t, p + 1) for t in TYPES for p in range(well.n_annulus)]
+    order = rng.permutation(len(cases))
+    out = []
+    for slot, i in enumerate(order):
+        kind, position = cases[i]
+        lo, hi = well.segment_bounds_m[position - 1]
+        start = CALIBRATION_S + 60.0 + slot * (ACTIVE_S + GAP_S)
+        distance = float(lo + (hi - lo) * rng.uniform(0.1, 0.9))
+        out.append(Planned(kind, position, SIZES[kind][rank], start, start + ACTIVE_S, distance))
+    return tuple(out)
+
+
+def simulated_log(well_name: str, well: WellConfig, seed: int, rank: int, incidents, logs: Path | None):
+    q, p_c = OPERATION[(seed - 1) % len(OPERATION)]
+    scenario = Scenario(
+        duration_s=incidents[-1].end_s + GAP_S,
+        pump_lpm=((0.0, q),),
+        choke_setpoint_bar=((0.0, p_c),),
+        incidents=tuple(
+            Incident(i.type, i.start_s, i.end_s, i.magnitude, i.position, RAMP_S, i.distance_m)
+            for i in incidents
+        ),
+        seed=seed * 100 + rank,
+    )
+    name = f"{well_name}_seed{seed}_rank{rank}.parquet"
+    path = logs / name if logs else None
+    if path is not None and path.exists():
+        data = path.read_bytes()
+    else:
+        buffer = io.BytesIO()
+        simulate(scenario, well).frame.to_parquet(buffer, index=False)
+        data = buffer.getvalue()
+        if path is not None:
+            path.write_bytes(data)
+    return read_log(data, well=well, name=name), q
+
+
+def outcome(incident: Planned, events) -> tuple[str, dict]:
+    hit = next((e for e in events if incident.start_s - 5.0 <= e.start_s <= incident.end_s), None)
+    if hit is None:
+        return "missed", {}
+    info = {
+        "event_type": hit.type,
+        "event_position": hit.position,
+        "delay_s": round(hit.start_s - incident.start_s, 1),
+    }
+    info["margin_nats"] = getattr(hit, "position_margin_nats", None)
+    if hit.type != incident.type:
+        return "mistyped", info
+    if hit.position is None:
+        return "unlocated", info
+    return ("right" if hit.position == incident.position else "wrong"), info
+
+
+def run(wells, seeds, ranks, logs: Path | None, quiet: bool) -> list[dict]:
+    rows = []
+    for well_name in wells:
+        well = make_well(well_name)
+        for seed in seeds:
+            for rank in ranks:
+                incidents = plan(well, seed, rank)
+                log, q = simulated_log(well_name, well, seed, rank, incidents, logs)
+                diagnoser = Diagnoser(well)
+                d = diagnoser.run(log, diagnoser.calibrate(log, (0.0, CALIBRATION_S)))
+                for inc in incidents:
+                    result, info = outcome(inc, d.events)
+                    row = {"well": well_name, "seed": seed, "pump_lpm": q, "type": inc.type}
+                    row |= {
+                        "size": inc.magnitude,
+                        "segment": inc.position,
+                        "distance_m": round(inc.distance_m),
+                    }
+                    row |= {"outcome": result, **info}
+                    rows.append(row)
+                    if not quiet:
+                        print(json.dumps(row), flush=True)
+    return rows
+
+
+def tables(rows: list[dict]) -> str:
+    """Counts of right / wrong / unlocated / mistyped / missed per type and size, and per type and
+    segment; then the goal line per type."""
+    frame = pd.DataFrame(rows)
+    columns = ["right", "wrong", "unlocated", "mistyped", "missed"]
+    out = []
+    for by in ("size", "segment", "well"):
+        counts = frame.groupby(["type", by])["outcome"].value_counts().unstack(fill_value=0)
+        out.append(counts.reindex(columns=columns, fill_value=0).to_string())
+    goal = frame[[s >= GOAL_FROM[t] for t, s in zip(frame["type"], frame["size"], strict=True)]]
+    for kind, part in goal.groupby("type"):
+        c = Counter(part["outcome"])
+        n = len(part)
+        out.append(
+            f"goal sizes, {kind} (>= {GOAL_FROM[kind]:g}): right {c['right']}/{n} = {c['right'] / n:.0%}, "
+            f"wrong {c['wrong']}/{n} = {c['wrong'] / n:.0%}, unlocated {c['unlocated']}, "
+            f"mistyped {c['mistyped']}, missed {c['missed']}"
+        )
+    c, n = Counter(goal["outcome"]), len(goal)
+    out.append(f"goal sizes, all: right {c['right'] / n:.1%}, wrong {c['wrong'] / n:.1%} of {n}")
+    return "\n\n".join(out)
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--wells", nargs="+", default=list(WELLS), choices=list(WELLS))
+    parser.add_argument("--sizes", type=int, nargs="+", default=[0, 1, 2, 3], help="size ranks 0-3")
+    parser.add_argument("--logs", type=Path, default=None, help="keep and reuse simulated logs here")
+    parser.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(argv)
+    if args.logs:
+        args.logs.mkdir(parents=True, exist_ok=True)
+    rows = run(args.wells, args.seeds, args.sizes, args.logs, args.quiet)
+    print(tables(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
