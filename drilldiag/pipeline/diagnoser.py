@@ -281,7 +281,9 @@ def _diagnosis(
 ) -> Diagnosis:
     """``state``: the rig state of each sample (the front end's, or spliced with a reduced layout's)."""
     d = decisions
-    events = build_events(d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives)
+    events = build_events(
+        d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives, d.position_margin
+    )
     # copy=False: the frame holds the traces themselves, not a second day's worth of them.
     statistics = pd.DataFrame(
         {

@@ -131,7 +131,7 @@ def continue_on_reduced_layouts(
         covered = {}
     d = run.decisions
     alarm, incident, position = d.alarm.copy(), d.incident.copy(), d.position.copy()
-    magnitude, alternatives = d.magnitude.copy(), list(d.alternatives)
+    magnitude, alternatives, margin = d.magnitude.copy(), list(d.alternatives), d.position_margin.copy()
     state, alarmed = run.fe.state.astype(object), run.alarmed.copy()
     used: dict[SensorLayout, np.ndarray] = {}
     failed: dict[SensorLayout, str] = {}
@@ -145,6 +145,7 @@ def continue_on_reduced_layouts(
         used[layout] = samples
         alarm[rows], incident[rows] = r.decisions.alarm[rows], r.decisions.incident[rows]
         position[rows], magnitude[rows] = r.decisions.position[rows], r.decisions.magnitude[rows]
+        margin[rows] = r.decisions.position_margin[rows]
         for k in rows:
             alternatives[k] = r.decisions.alternatives[k]
         state[rows], alarmed[rows] = r.fe.state[rows], r.alarmed[rows]
@@ -155,6 +156,7 @@ def continue_on_reduced_layouts(
         position=position,
         magnitude=magnitude,
         alternatives=tuple(alternatives),
+        position_margin=margin,
     )
     notes = fault_notes(log, run.check, used, failed, reason)
     return Continued(decisions, state, alarmed, notes)

@@ -93,6 +93,7 @@ class DiagnosisStream:
             calibration.rig.min_flow_lpm,
             calibration.sample_period_s,
         )
+        self._margin: list[float] = []
 
     def push(self, sample: Mapping[str, float]) -> StreamStep:
         t = float(sample[columns.TIME])
@@ -116,6 +117,7 @@ class DiagnosisStream:
         self._position.append(d.position)
         self._magnitude.append(d.magnitude)
         self._alternatives.append(d.alternatives)
+        self._margin.append(d.position_margin)
         return StreamStep(
             t,
             fe.state,
@@ -145,4 +147,5 @@ class DiagnosisStream:
             np.array(self._magnitude, dtype=float),
             self.rules,
             self._alternatives,
+            np.array(self._margin, dtype=float),
         )
