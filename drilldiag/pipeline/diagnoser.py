@@ -121,7 +121,11 @@ class Diagnoser:
                 decisions, state, alarmed, notes = go_on.decisions, go_on.state, go_on.alarmed, go_on.notes
                 # A faulty p_a,i (i >= 2) feeds only Θ_I: detection goes on, without a position.
                 unlocated = run.check.muting(localization_only(log))
-                decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
+                decisions = replace(
+                    decisions,
+                    position=np.where(unlocated, 0, decisions.position),
+                    position_margin=np.where(unlocated, np.nan, decisions.position_margin),
+                )
             diagnosis = _diagnosis(
                 log, run.fe, run.stats, cal, decisions, state, self.event_rules, self.floors
             )
