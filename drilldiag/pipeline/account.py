@@ -38,24 +38,41 @@ def sample_durations(time_s: np.ndarray) -> np.ndarray:
     return np.full(len(time_s), step)
 
 
-def monitored_fraction(rig_state: np.ndarray) -> float:
-    """docs/contracts.md §5: the share of the circulating time (pumps on) during which detection was on."""
+def monitored_fraction(rig_state: np.ndarray, monitoring: np.ndarray | None = None) -> float:
+    """docs/contracts.md §5: the share of the circulating time (pumps on) during which detection was on
+    (``monitoring``, the Diagnosis's mask: the GLRTs or the flow balance; default: circulating)."""
+    on = rig_state == rigstate.CIRCULATING if monitoring is None else np.asarray(monitoring, dtype=bool)
     pumps_on = rig_state != rigstate.PUMPS_OFF
-    return float(np.mean(rig_state[pumps_on] == rigstate.CIRCULATING)) if np.any(pumps_on) else 0.0
+    return float(np.mean(on[pumps_on])) if np.any(pumps_on) else 0.0
 
 
-def monitoring_note(time_s: np.ndarray, rig_state: np.ndarray) -> str | None:
-    """'monitoring was off for 6.1 % of the log (1 min 50 s of 30 min): pumps off 1 min, ...' or None."""
+def monitoring_note(
+    time_s: np.ndarray, rig_state: np.ndarray, monitoring: np.ndarray | None = None
+) -> str | None:
+    """'monitoring was off for 6.1 % of the log (1 min 50 s of 30 min): pumps off 1 min, ...' or None.
+
+    ``monitoring``: the Diagnosis's mask; samples of a transient state that the flow balance watched
+    (:mod:`drilldiag.pipeline.flow_balance`) are not off, and the note says how long it watched alone.
+    """
     dt = sample_durations(time_s)
     total = float(dt.sum())
-    off = {reason: float(dt[rig_state == state].sum()) for state, reason in OFF_REASONS.items()}
+    on = np.zeros(len(time_s), dtype=bool) if monitoring is None else np.asarray(monitoring, dtype=bool)
+    off = {reason: float(dt[(rig_state == state) & ~on].sum()) for state, reason in OFF_REASONS.items()}
     off_total = sum(off.values())
-    if off_total <= 0 or total <= 0:
+    balance_only = float(dt[on & (rig_state != rigstate.CIRCULATING)].sum())
+    if total <= 0 or (off_total <= 0 and balance_only <= 0):
         return None
+    alone = (
+        f"the flow balance alone watched {format_duration(balance_only)} of pump ramps, settling and "
+        "re-referencing"
+    )
+    if off_total <= 0:
+        return alone
     parts = ", ".join(f"{reason} {format_duration(s)}" for reason, s in off.items() if s > 0)
+    alone = f"; {alone}" if balance_only > 0 else ""
     return (
         f"monitoring was off for {100 * off_total / total:.1f} % of the log "
-        f"({format_duration(off_total)} of {format_duration(total)}): {parts}"
+        f"({format_duration(off_total)} of {format_duration(total)}): {parts}{alone}"
     )
 
 

@@ -195,7 +195,7 @@ def calibrate_windows(
         head.sample_period_s,
         reference_settings,
     )
-    residual, _ = track(raw, q_p, state, reference, reference_settings, head.sample_period_s)
+    residual, _, _ = track(raw, q_p, state, reference, reference_settings, head.sample_period_s)
     h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
     n_d = len(layout.detection_channels)
     x_d, x_i = residual[:, :n_d], residual[:, n_d:]

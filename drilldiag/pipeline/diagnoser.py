@@ -9,7 +9,8 @@ Stages (each causal, in this order, for every sample k), one module each:
 6.   thresholds from the H0 statistics (Weibull at P_FA, eq. 23-25 corrected, or a target rate per hour),
      fitted with the models by :mod:`.calibration`;
 7.   isolation of type (eq. 16-19, or the likelihood rule), position (eq. 20-22) and magnitude at alarm
-     samples (:mod:`.decision`);
+     samples (:mod:`.decision`); through pump ramps, settling and re-referencing, where the GLRTs are
+     off, the flow balance alone (:mod:`.flow_balance`);
 8.   events (:mod:`drilldiag.detection.events`).
 
 This module only orchestrates them: :meth:`Diagnoser.run_many` shares the work that several runs have in
@@ -32,6 +33,7 @@ from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.account import monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
+from drilldiag.pipeline.flow_balance import FlowBalanceSettings, check_flow_balance, combined
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
 from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis
@@ -55,6 +57,7 @@ class Diagnoser:
         reference_settings: ReferenceSettings | None = None,
         event_rules: EventRules | None = None,
         floors: ReportingFloors | None = None,
+        flow_balance: FlowBalanceSettings | None = None,
     ) -> None:
         self.well = well
         self.settings = settings or DiagnoserSettings()
@@ -63,6 +66,7 @@ class Diagnoser:
         self.reference_settings = reference_settings or ReferenceSettings()
         self.event_rules = event_rules or EventRules()
         self.floors = floors or ReportingFloors()
+        self.flow_balance = flow_balance or FlowBalanceSettings()
 
     # ------------------------------------------------------------------------------------ calibration
     def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
@@ -161,12 +165,16 @@ class Diagnoser:
             starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(judge, fe, stats, starts, alarmed)
+            balance, watched = check_flow_balance(
+                fe.flow_deviation, fe.q_p, fe.state, self.flow_balance, log.sample_period_s
+            )
+            decisions = combined(decisions, balance)
             check = sensors[_models_key(cal)]
             if check.masks:
                 # A faulty p_a,i (i >= 2) feeds only Θ_I: detection goes on, without a position.
                 unlocated = check.muting(localization_only(log))
                 decisions = replace(decisions, position=np.where(unlocated, 0, decisions.position))
-            diagnosis = _diagnosis(log, fe, stats, cal, decisions, self.event_rules, self.floors)
+            diagnosis = _diagnosis(log, fe, stats, cal, decisions, watched, self.event_rules, self.floors)
             diagnosis = replace(diagnosis, sensor_faults=check.faults(log.time_s))
             out.append(self._with_account(log, cal, diagnosis, alarmed))
         return out
@@ -178,7 +186,7 @@ class Diagnoser:
         ``exceeds``: where the chosen detector was above its threshold (:meth:`Judge.detector_alarm`)."""
         d = diagnosis
         notes = (
-            monitoring_note(d.time_s, d.rig_state),
+            monitoring_note(d.time_s, d.rig_state, d.monitoring),
             unreported_note(
                 d.time_s,
                 exceeds,
@@ -200,7 +208,11 @@ class Diagnoser:
     def stream(self, calibration: Calibration) -> DiagnosisStream:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
         return DiagnosisStream(
-            self.well, with_run_settings(calibration, self.settings), self.event_rules, self.floors
+            self.well,
+            with_run_settings(calibration, self.settings),
+            self.event_rules,
+            self.floors,
+            self.flow_balance,
         )
 
 
@@ -244,6 +256,7 @@ def _diagnosis(
     stats: dict[str, np.ndarray],
     cal: Calibration,
     decisions: DecisionTrace,
+    balance_watched: np.ndarray,
     rules: EventRules,
     floors: ReportingFloors,
 ) -> Diagnosis:
@@ -269,7 +282,7 @@ def _diagnosis(
         alarm=d.alarm,
         isolated_type=d.incident.astype(str),
         position=d.position,
-        monitoring=fe.state == rigstate.CIRCULATING,
+        monitoring=(fe.state == rigstate.CIRCULATING) | balance_watched,
         rig_state=fe.state.astype(str),
         events=events,
         settings={**cal.settings.to_dict(), "event_rules": asdict(rules), "reporting_floors": asdict(floors)},

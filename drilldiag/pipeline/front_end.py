@@ -82,6 +82,7 @@ class FrontEndTrace:
     noise: np.ndarray
     whitened: np.ndarray
     valid: np.ndarray  # every residual channel finite: the samples the GLRTs may read
+    flow_deviation: np.ndarray  # Δq̂ − μ_Δq in L/min, also through transients (.flow_balance)
 
 
 def observe(
@@ -115,15 +116,18 @@ def track(
     model: ReferenceModel,
     settings: ReferenceSettings,
     dt: float,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Stage 3: residuals (n, c) and the noise ratio in force at each sample (n, c)."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stage 3: residuals (n, c), the noise ratio in force at each sample (n, c), and the flow
+    deviation (n,) in L/min that the flow balance reads through transients."""
     tracker = ReferenceTracker(model, settings, dt)
     residual = np.empty_like(raw)
     noise = np.empty_like(raw)
+    flow = np.empty(len(raw))
     for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
         residual[k] = tracker.push(r, float(q), str(s))
         noise[k] = tracker.noise
-    return residual, noise
+        flow[k] = tracker.flow_deviation_lpm
+    return residual, noise, flow
 
 
 def whiten(
@@ -143,17 +147,19 @@ def run_front_end(
     """Stages 1-4 over a whole log (``sensor_fault``: see :func:`observe`)."""
     observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
     estimates, raw, q_p, state = observe(well, log, observer, models.rig, sensor_fault)
-    residual, noise = track(raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s)
+    residual, noise, flow = track(
+        raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s
+    )
     n_d = len(models.layout.detection_channels)
     whitened = whiten(residual, models.whitening_detection, models.whitening_localization, n_d)
     valid = np.all(np.isfinite(residual), axis=1)
-    return FrontEndTrace(estimates, raw, q_p, state, residual, noise, whitened, valid)
+    return FrontEndTrace(estimates, raw, q_p, state, residual, noise, whitened, valid, flow)
 
 
 @dataclass(frozen=True)
 class FrontEndStep:
-    """One sample through stages 1-4: rig state, residual, whitened residual, noise ratio, pump flow, and
-    the observer's estimates (one row of its Estimates frame, for live plots)."""
+    """One sample through stages 1-4: rig state, residual, whitened residual, noise ratio, pump flow, the
+    observer's estimates (one row of its Estimates frame, for live plots) and the flow deviation."""
 
     state: str
     residual: np.ndarray
@@ -162,6 +168,7 @@ class FrontEndStep:
     q_p: float
     valid: bool
     estimate: Mapping[str, float]
+    flow_deviation: float
 
 
 class FrontEndStream:
@@ -200,4 +207,6 @@ class FrontEndStream:
         self._was_valid = valid
         n_d = len(self._layout.detection_channels)
         w = np.concatenate([self._white_d.push(x[:n_d]), self._white_i.push(x[n_d:])])
-        return FrontEndStep(state, x, w, self._tracker.noise, q_p, valid, est)
+        return FrontEndStep(
+            state, x, w, self._tracker.noise, q_p, valid, est, self._tracker.flow_deviation_lpm
+        )

@@ -160,7 +160,8 @@ class ReferenceTracker:
     """Causal residuals: ``push(raw, q_p, state) -> x`` (NaN where the rig state stops monitoring).
 
     μ(k) = calibrated prediction at q_p + slow drift + the current plateau's offset; ``noise`` is the
-    current plateau's noise ratio per channel (x = deviation / (scale · noise)).
+    current plateau's noise ratio per channel (x = deviation / (scale · noise)); ``flow_deviation_lpm``
+    is Δq̂ − μ_Δq of the last sample in L/min, also through transients (NaN with the pumps off).
     """
 
     def __init__(self, model: ReferenceModel, settings: ReferenceSettings, dt: float) -> None:
@@ -184,10 +185,19 @@ class ReferenceTracker:
         # (spread of the plateau offset / H0 spread of the 30 s average)²: 0 on the calibrated reference.
         self._offset_variance = 0.0
         self.rejected_references = 0
+        self.flow_deviation_lpm = np.nan
 
     def push(self, raw: np.ndarray, q_p: float, state: str) -> np.ndarray:
         s = self.settings
         nan = np.full(self.model.n_channels, np.nan)
+        flow = self.model.flow_channel
+        # The flow balance (:mod:`.flow_balance`) reads this in every state with the pumps on, against
+        # the reference in force before this sample (in L/min, not scaled by the noise ratio).
+        self.flow_deviation_lpm = (
+            float(raw[flow] - self.model.prediction(q_p)[flow] - self.drift[flow] - self.plateau[flow])
+            if state not in (rigstate.PUMPS_OFF, rigstate.SENSOR_FAULT) and np.all(np.isfinite(raw))
+            else np.nan
+        )
         if state == rigstate.RE_REFERENCING and np.all(np.isfinite(raw)):
             deviation = raw - (self.model.prediction(q_p) + self.drift)
             self._ref_sum += deviation

@@ -75,7 +75,7 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
         "thresholds": dict(diagnosis.thresholds),
         "log": log.source,
         "notices": [*log.notices, *diagnosis.notes, *(f"warning: {w}" for w in diagnosis.warnings)],
-        "monitored_fraction": monitored_fraction(diagnosis.rig_state),
+        "monitored_fraction": monitored_fraction(diagnosis.rig_state, diagnosis.monitoring),
         "sensor_faults": [f.to_dict() for f in diagnosis.sensor_faults],
     }
 

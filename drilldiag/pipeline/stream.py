@@ -19,6 +19,7 @@ from drilldiag.detection.events import Event, EventRules, ReportingFloors, build
 from drilldiag.logs import columns
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.decision import Judge
+from drilldiag.pipeline.flow_balance import FlowBalanceCheck, FlowBalanceSettings
 from drilldiag.pipeline.front_end import FrontEndStream
 from drilldiag.pipeline.statistics import (
     StatisticsStream,
@@ -54,12 +55,14 @@ class DiagnosisStream:
         calibration: Calibration,
         rules: EventRules | None = None,
         floors: ReportingFloors | None = None,
+        flow_balance: FlowBalanceSettings | None = None,
     ) -> None:
         self.well, self.cal = well, calibration
         self.rules = rules or EventRules()
         s = calibration.settings
         self._judge = Judge(well, calibration, floors or ReportingFloors())
         self._front = FrontEndStream(well, calibration.front_end_models, calibration.sample_period_s)
+        self._balance = FlowBalanceCheck(flow_balance or FlowBalanceSettings(), calibration.sample_period_s)
         self._statistics = StatisticsStream(
             detection_glrts(calibration.t_detection, calibration.gauss_detection),
             localization_glrts(calibration.t_localization, calibration.gauss_localization),
@@ -95,6 +98,9 @@ class DiagnosisStream:
         d = self._judge.decide(
             at_k, lengths, np.array(self._residual), np.array(self._whitened), fe.q_p, fe.noise, fe.valid
         )
+        balance = self._balance.push(fe.flow_deviation, fe.q_p, fe.state)
+        if balance.alarm and not d.alarm:  # the GLRTs are off where the flow balance watches
+            d = balance
         self._time.append(t)
         self._alarm.append(d.alarm)
         self._kind.append(d.incident)

@@ -1,0 +1,96 @@
+"""Flow balance through operating transients: losses and influxes seen while the GLRTs wait.
+
+The GLRTs stay off through a pump ramp, its settling and its re-referencing (:mod:`.rigstate`): there
+the friction residuals move by 5-20 % of their H0 friction (the friction characteristic's error across
+the flow range, the choke loop settling, adaptation held during the ramp) — far more than the incidents
+the GLRTs detect. The flow residual does not: the observer's Δq̂ is corrected for the compression flows
+(eq. 5-7), and its deviation from the calibrated prediction μ_Δq = c·q_p (plus the tracked drift and the
+last plateau's offset, :mod:`.reference`) stayed within a few L/min through every ramp, settling and
+restart of the simulated busy operation (``tools/transient_trials.py``, docs/method.md "Detection
+through transients"). So in those states the diagnosis watches the flow balance alone:
+
+* the mean of the flow residual over ``window_s`` (a running mean, restarted whenever the check is off);
+* an alarm when that mean is beyond ``limit_lpm`` + ``limit_fraction``·q_p — returns short of the pumps
+  are a ``lost_circulation`` of that size, returns above them a ``gas_influx``; no position.
+
+Washouts, pluggings and pack-offs do not move Δq̂ and are left to the GLRTs after the re-reference (the
+reference guard keeps an incident begun in the transient out of the new plateau, so they see it then).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.decision import NO_ALARM, Decision, DecisionTrace
+
+#: The rig states in which the flow balance watches (the GLRTs are off in them).
+WATCHED_STATES = (rigstate.PUMP_RAMP, rigstate.SETTLING, rigstate.RE_REFERENCING)
+
+
+@dataclass(frozen=True)
+class FlowBalanceSettings:
+    """Window (s) and alarm limit (L/min, fraction of the pump flow) of the flow-balance check."""
+
+    window_s: float = 3.0
+    limit_lpm: float = 15.0
+    limit_fraction: float = 0.01
+
+
+class FlowBalanceCheck:
+    """Causal: ``push(deviation_lpm, q_p, state)`` returns the sample's :class:`Decision`;
+    ``watching`` says whether the check was on for that sample."""
+
+    def __init__(self, settings: FlowBalanceSettings, sample_period_s: float) -> None:
+        self.settings = settings
+        self._window: deque[float] = deque(maxlen=max(1, round(settings.window_s / sample_period_s)))
+        self.watching = False
+
+    def push(self, deviation_lpm: float, q_p: float, state: str) -> Decision:
+        self.watching = state in WATCHED_STATES and np.isfinite(deviation_lpm)
+        if not self.watching:
+            self._window.clear()
+            return NO_ALARM
+        self._window.append(deviation_lpm)
+        if len(self._window) < self._window.maxlen:
+            return NO_ALARM
+        mean = sum(self._window) / len(self._window)
+        s = self.settings
+        if abs(mean) <= s.limit_lpm + s.limit_fraction * abs(q_p):
+            return NO_ALARM
+        return Decision(True, "lost_circulation" if mean < 0 else "gas_influx", 0, abs(mean))
+
+
+def check_flow_balance(
+    deviation_lpm: np.ndarray,
+    q_p: np.ndarray,
+    state: np.ndarray,
+    settings: FlowBalanceSettings,
+    sample_period_s: float,
+) -> tuple[DecisionTrace, np.ndarray]:
+    """:class:`FlowBalanceCheck` over a log: its decisions and where it watched."""
+    check = FlowBalanceCheck(settings, sample_period_s)
+    n = len(q_p)
+    alarm, watching = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    kinds = np.full(n, "", dtype=object)
+    magnitude = np.full(n, np.nan)
+    for k in range(n):
+        d = check.push(float(deviation_lpm[k]), float(q_p[k]), str(state[k]))
+        alarm[k], kinds[k], magnitude[k], watching[k] = d.alarm, d.incident, d.magnitude, check.watching
+    return DecisionTrace(alarm, kinds, np.zeros(n, dtype=int), magnitude, ((),) * n), watching
+
+
+def combined(glrt: DecisionTrace, balance: DecisionTrace) -> DecisionTrace:
+    """The GLRT decisions, with the flow balance's where the GLRTs raise no alarm (they are off there)."""
+    use = balance.alarm & ~glrt.alarm
+    alternatives = tuple(() if u else a for u, a in zip(use, glrt.alternatives, strict=True))
+    return DecisionTrace(
+        glrt.alarm | balance.alarm,
+        np.where(use, balance.incident, glrt.incident),
+        np.where(use, balance.position, glrt.position),
+        np.where(use, balance.magnitude, glrt.magnitude),
+        alternatives,
+    )

@@ -1,0 +1,203 @@
+"""Detection through operating transients (issue 14): monitored share, delay by onset context, false alarms.
+
+Busy operation from :mod:`drilldiag.simulate.busy` (an operating change every 3-7 minutes, two
+connections an hour, a 10 °C temperature swing). Two kinds of trial, calibration on the first 600 s:
+
+* ``incidents [SEEDS [KIND_MAGNITUDE ...]]`` — one incident per log, its onset placed in an operating
+  context: ``steady`` (mid-plateau), ``ramp_up`` / ``ramp_down`` (mid-way along a pump step),
+  ``restart`` (15 s after a connection's pumps start again), ``setpoint`` (mid-way along a choke
+  set-point move), ``slow_ramp``, ``steps`` (amid pump steps every 60-120 s). Prints per trial the delay
+  of the first event overlapping the incident and its type, then the median delay and typed share per
+  context.
+* ``h0 HOURS [PROFILE]`` — incident-free hours of the profile ``busy`` (270-1500 L/min), ``low``
+  (270-500 L/min) or ``noisy`` (noise scale 2): events per hour and the monitored share of pumps-on time.
+
+Simulated logs are cached under ``$TRANSIENT_CACHE`` (default /tmp/transient_trials_cache), so that a
+changed diagnosis is re-measured on the same logs without simulating again.
+
+    .venv/bin/python tools/transient_trials.py incidents 1
+    .venv/bin/python tools/transient_trials.py incidents 1 lost_circulation_50 gas_influx_60
+    .venv/bin/python tools/transient_trials.py h0 4 busy
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import statistics
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from drilldiag import Diagnoser, load_well, read_log
+from drilldiag.logs import columns
+from drilldiag.simulate.busy import (
+    CONNECTION,
+    PUMP_STEP,
+    SETPOINT_MOVE,
+    SLOW_RAMP,
+    BusyProfile,
+    Operation,
+    busy_schedule,
+    with_incident,
+)
+from drilldiag.simulate.run import simulate
+from drilldiag.simulate.scenario import Incident, Scenario
+
+CACHE = Path(os.environ.get("TRANSIENT_CACHE", "/tmp/transient_trials_cache"))
+PROFILES = {
+    "busy": BusyProfile(),
+    "low": BusyProfile(flow_range_lpm=(270.0, 500.0), calibration_flow_lpm=400.0),
+    "noisy": BusyProfile(noise_scale=2.0),
+}
+CONTEXTS = ("steady", "ramp_up", "ramp_down", "restart", "setpoint", "slow_ramp", "steps")
+#: (type, magnitude, position, ramp_s) of the incident trials.
+INCIDENTS = (
+    ("lost_circulation", 150.0, 2, 10.0),
+    ("lost_circulation", 50.0, 3, 10.0),
+    ("washout", 100.0, 2, 10.0),
+    ("gas_influx", 60.0, None, 10.0),
+    ("bit_plugging", 0.3, None, 10.0),
+    ("pack_off", 0.5, 3, 10.0),
+)
+INCIDENT_S = 240.0
+
+
+def diagnose(scenario: Scenario):
+    """(log, diagnosis) of a scenario, the simulated log cached as parquet."""
+    well = load_well()
+    CACHE.mkdir(parents=True, exist_ok=True)
+    path = CACHE / f"{scenario.name}.parquet"
+    if not path.exists():
+        buf = io.BytesIO()
+        simulate(scenario, well).frame.to_parquet(buf, index=False)
+        path.write_bytes(buf.getvalue())
+    log = read_log(path.read_bytes(), well=well, name=path.name)
+    diagnoser = Diagnoser(well)
+    calibration = diagnoser.calibrate(log, (0.0, scenario.calibration_s))
+    return log, diagnoser.run(log, calibration)
+
+
+def monitored_share(log, diagnosis) -> float:
+    """Share of the pumps-on samples (q_p ≥ the rig state's 150 L/min) with detection on."""
+    on = log.column(columns.PUMP_FLOW) >= 150.0
+    return float(np.mean(np.asarray(diagnosis.monitoring)[on]))
+
+
+def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | None:
+    """Onset time of the context in the schedule, or None when the schedule has none."""
+
+    def q_at(t: float) -> float:
+        times, values = zip(*flows, strict=True)
+        return float(np.interp(t, times, values))
+
+    for i, op in enumerate(ops):
+        if op.start_s < after_s:
+            continue
+        mid = 0.5 * (op.start_s + op.end_s)
+        if context in ("ramp_up", "ramp_down", "steps") and op.kind == PUMP_STEP:
+            rising = q_at(op.end_s) > q_at(op.start_s)
+            if (context == "ramp_down") != rising and op.end_s - op.start_s >= 6.0:
+                return mid
+        elif (context == "slow_ramp" and op.kind == SLOW_RAMP) or (
+            context == "setpoint" and op.kind == SETPOINT_MOVE and op.end_s - op.start_s >= 10.0
+        ):
+            return mid
+        elif context == "restart" and op.kind == CONNECTION:
+            return op.restart_s + 15.0
+        elif context == "steady":
+            nxt = ops[i + 1].start_s if i + 1 < len(ops) else op.end_s + 400.0
+            if op.kind != SETPOINT_MOVE and nxt - op.end_s >= 240.0:
+                return op.end_s + 120.0
+    return None
+
+
+def incident_trial(context: str, spec: tuple, seed: int) -> dict | None:
+    kind, magnitude, position, ramp = spec
+    profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
+    if context == "restart":
+        profile = replace(profile, connections_per_hour=4.0)
+    scenario, ops = busy_schedule(profile, seed, name=f"ctx_{context}")
+    t0 = onset(context, ops, scenario.pump_lpm, profile.calibration_s + 120.0)
+    if t0 is None:
+        return None
+    t0 = round(t0, 1)
+    incident = Incident(kind, t0, t0 + INCIDENT_S, magnitude, position, ramp)
+    tag = f"{kind}_{magnitude:g}"
+    scenario = replace(with_incident(scenario, incident), duration_s=t0 + INCIDENT_S + 60.0)
+    scenario = replace(scenario, name=f"{scenario.name}_{tag}")
+    _, diagnosis = diagnose(scenario)
+    hits = [e for e in diagnosis.events if e.end_s >= t0 and e.start_s <= t0 + INCIDENT_S]
+    false = [e for e in diagnosis.events if e.end_s < t0 or e.start_s > t0 + INCIDENT_S + 30.0]
+    first = min(hits, key=lambda e: e.start_s) if hits else None
+    return {
+        "context": context,
+        "incident": tag,
+        "onset_s": t0,
+        "delay_s": round(first.start_s - t0, 1) if first else None,
+        "type": first.type if first else None,
+        "typed": bool(first and first.type == kind),
+        "false_events": len(false),
+    }
+
+
+def incidents(seeds: int, kinds: list[str]) -> None:
+    rows = []
+    for context in CONTEXTS:
+        for spec in INCIDENTS:
+            if kinds and f"{spec[0]}_{spec[1]:g}" not in kinds:
+                continue
+            for seed in range(1, seeds + 1):
+                row = incident_trial(context, spec, seed)
+                if row:
+                    rows.append(row)
+                    print(row, flush=True)
+    for context in CONTEXTS:
+        mine = [r for r in rows if r["context"] == context]
+        seen = [r["delay_s"] for r in mine if r["delay_s"] is not None]
+        loss = [r for r in mine if r["incident"].startswith("lost_circulation")]
+        print(
+            f"{context}: {len(seen)}/{len(mine)} detected, median delay "
+            f"{statistics.median(seen) if seen else float('nan'):.1f} s, typed "
+            f"{sum(r['typed'] for r in mine)}/{len(mine)}, losses within 30 s "
+            f"{sum(r['delay_s'] is not None and r['delay_s'] <= 30 for r in loss)}/{len(loss)}, "
+            f"false events {sum(r['false_events'] for r in mine)}"
+        )
+    transient = [r for r in rows if r["context"] != "steady"]
+    seen = [r["delay_s"] for r in transient if r["delay_s"] is not None]
+    print(
+        f"in transients: {len(seen)}/{len(transient)} detected, median delay "
+        f"{statistics.median(seen) if seen else float('nan'):.1f} s, typed "
+        f"{sum(r['typed'] for r in transient)}/{len(transient)}"
+    )
+
+
+def h0(hours: int, profile_name: str) -> None:
+    profile = PROFILES[profile_name]
+    events, shares = 0, []
+    for seed in range(1, hours + 1):
+        scenario, _ = busy_schedule(profile, seed, name=f"h0_{profile_name}")
+        log, diagnosis = diagnose(scenario)
+        share = monitored_share(log, diagnosis)
+        shares.append(share)
+        events += len(diagnosis.events)
+        found = [(e.type, round(e.start_s), round(e.magnitude or 0, 3)) for e in diagnosis.events]
+        print(f"{scenario.name}: monitored {share:.3f}, events {found}", flush=True)
+    print(
+        f"{profile_name}: {events} events in {hours} h ({events / hours:.2f} per hour), "
+        f"monitored share {np.mean(shares):.3f} (min {min(shares):.3f})"
+    )
+
+
+def main() -> None:
+    what = sys.argv[1] if len(sys.argv) > 1 else "incidents"
+    if what == "incidents":
+        incidents(int(sys.argv[2]) if len(sys.argv) > 2 else 1, sys.argv[3:])
+    else:
+        h0(int(sys.argv[2]) if len(sys.argv) > 2 else 4, sys.argv[3] if len(sys.argv) > 3 else "busy")
+
+
+if __name__ == "__main__":
+    main()
