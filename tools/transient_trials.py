@@ -12,6 +12,9 @@ connections an hour, a 10 °C temperature swing). Two kinds of trial, calibratio
 * ``h0 HOURS [PROFILE]`` — incident-free hours of the profile ``busy`` (270-1500 L/min), ``low``
   (270-500 L/min) or ``noisy`` (noise scale 2): events per hour and the monitored share of pumps-on time.
 
+``--contexts=ramp_up,restart`` limits the incident trials to those contexts; ``--glrt-only`` turns
+the flow balance off: the diagnosis as it was before it (the baseline).
+
 Simulated logs are cached under ``$TRANSIENT_CACHE`` (default /tmp/transient_trials_cache), so that a
 changed diagnosis is re-measured on the same logs without simulating again.
 
@@ -23,6 +26,7 @@ changed diagnosis is re-measured on the same logs without simulating again.
 from __future__ import annotations
 
 import io
+import math
 import os
 import statistics
 import sys
@@ -33,6 +37,8 @@ import numpy as np
 
 from drilldiag import Diagnoser, load_well, read_log
 from drilldiag.logs import columns
+from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.flow_balance import FlowBalanceSettings
 from drilldiag.simulate.busy import (
     CONNECTION,
     PUMP_STEP,
@@ -65,8 +71,9 @@ INCIDENTS = (
 INCIDENT_S = 240.0
 
 
-def diagnose(scenario: Scenario):
-    """(log, diagnosis) of a scenario, the simulated log cached as parquet."""
+def diagnose(scenario: Scenario, balance: bool = True):
+    """(log, diagnosis) of a scenario, the simulated log cached as parquet; ``balance=False`` turns the
+    flow balance off (the GLRTs alone: the diagnosis before issue 14)."""
     well = load_well()
     CACHE.mkdir(parents=True, exist_ok=True)
     path = CACHE / f"{scenario.name}.parquet"
@@ -75,15 +82,18 @@ def diagnose(scenario: Scenario):
         simulate(scenario, well).frame.to_parquet(buf, index=False)
         path.write_bytes(buf.getvalue())
     log = read_log(path.read_bytes(), well=well, name=path.name)
-    diagnoser = Diagnoser(well)
+    off = FlowBalanceSettings(limit_lpm=math.inf)
+    diagnoser = Diagnoser(well, flow_balance=None if balance else off)
     calibration = diagnoser.calibrate(log, (0.0, scenario.calibration_s))
     return log, diagnoser.run(log, calibration)
 
 
-def monitored_share(log, diagnosis) -> float:
-    """Share of the pumps-on samples (q_p ≥ the rig state's 150 L/min) with detection on."""
+def monitored_share(log, diagnosis, balance: bool = True) -> float:
+    """Share of the pumps-on samples (q_p ≥ the rig state's 150 L/min) with detection on (with
+    ``balance=False``: with the GLRTs on, i.e. circulating)."""
     on = log.column(columns.PUMP_FLOW) >= 150.0
-    return float(np.mean(np.asarray(diagnosis.monitoring)[on]))
+    watched = diagnosis.monitoring if balance else diagnosis.rig_state == rigstate.CIRCULATING
+    return float(np.mean(np.asarray(watched)[on]))
 
 
 def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | None:
@@ -114,7 +124,7 @@ def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | 
     return None
 
 
-def incident_trial(context: str, spec: tuple, seed: int) -> dict | None:
+def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict | None:
     kind, magnitude, position, ramp = spec
     profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
     if context == "restart":
@@ -128,7 +138,7 @@ def incident_trial(context: str, spec: tuple, seed: int) -> dict | None:
     tag = f"{kind}_{magnitude:g}"
     scenario = replace(with_incident(scenario, incident), duration_s=t0 + INCIDENT_S + 60.0)
     scenario = replace(scenario, name=f"{scenario.name}_{tag}")
-    _, diagnosis = diagnose(scenario)
+    _, diagnosis = diagnose(scenario, balance)
     hits = [e for e in diagnosis.events if e.end_s >= t0 and e.start_s <= t0 + INCIDENT_S]
     false = [e for e in diagnosis.events if e.end_s < t0 or e.start_s > t0 + INCIDENT_S + 30.0]
     first = min(hits, key=lambda e: e.start_s) if hits else None
@@ -143,18 +153,18 @@ def incident_trial(context: str, spec: tuple, seed: int) -> dict | None:
     }
 
 
-def incidents(seeds: int, kinds: list[str]) -> None:
+def incidents(seeds: int, kinds: list[str], balance: bool, contexts: tuple[str, ...]) -> None:
     rows = []
-    for context in CONTEXTS:
+    for context in contexts:
         for spec in INCIDENTS:
             if kinds and f"{spec[0]}_{spec[1]:g}" not in kinds:
                 continue
             for seed in range(1, seeds + 1):
-                row = incident_trial(context, spec, seed)
+                row = incident_trial(context, spec, seed, balance)
                 if row:
                     rows.append(row)
                     print(row, flush=True)
-    for context in CONTEXTS:
+    for context in contexts:
         mine = [r for r in rows if r["context"] == context]
         seen = [r["delay_s"] for r in mine if r["delay_s"] is not None]
         loss = [r for r in mine if r["incident"].startswith("lost_circulation")]
@@ -174,13 +184,13 @@ def incidents(seeds: int, kinds: list[str]) -> None:
     )
 
 
-def h0(hours: int, profile_name: str) -> None:
+def h0(hours: int, profile_name: str, balance: bool) -> None:
     profile = PROFILES[profile_name]
     events, shares = 0, []
     for seed in range(1, hours + 1):
         scenario, _ = busy_schedule(profile, seed, name=f"h0_{profile_name}")
-        log, diagnosis = diagnose(scenario)
-        share = monitored_share(log, diagnosis)
+        log, diagnosis = diagnose(scenario, balance)
+        share = monitored_share(log, diagnosis, balance)
         shares.append(share)
         events += len(diagnosis.events)
         found = [(e.type, round(e.start_s), round(e.magnitude or 0, 3)) for e in diagnosis.events]
@@ -192,11 +202,14 @@ def h0(hours: int, profile_name: str) -> None:
 
 
 def main() -> None:
-    what = sys.argv[1] if len(sys.argv) > 1 else "incidents"
+    balance = "--glrt-only" not in sys.argv
+    contexts = next((a.split("=")[1].split(",") for a in sys.argv if a.startswith("--contexts=")), CONTEXTS)
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    what = args[0] if args else "incidents"
     if what == "incidents":
-        incidents(int(sys.argv[2]) if len(sys.argv) > 2 else 1, sys.argv[3:])
+        incidents(int(args[1]) if len(args) > 1 else 1, args[2:], balance, tuple(contexts))
     else:
-        h0(int(sys.argv[2]) if len(sys.argv) > 2 else 4, sys.argv[3] if len(sys.argv) > 3 else "busy")
+        h0(int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy", balance)
 
 
 if __name__ == "__main__":
