@@ -19,22 +19,26 @@ LOSS_LPM = 150.0
 
 @pytest.fixture(scope="module")
 def busy_loss():
-    """(log, loss onset s, diagnoser, calibration, diagnosis): pump steps every 60-120 s after a 600 s
+    """(log, loss onset s, diagnoser, calibration, diagnosis): pump steps every 60-120 s after a 300 s
     calibration; a 150 L/min loss from mid-way along the first pump step."""
     well = load_well()
     profile = BusyProfile(
-        duration_s=1000.0, hold_s=(60.0, 120.0), connections_per_hour=0.0, setpoint_share=0.0
+        duration_s=700.0,
+        calibration_s=300.0,
+        hold_s=(60.0, 120.0),
+        connections_per_hour=0.0,
+        setpoint_share=0.0,
     )
     scenario, ops = busy_schedule(profile, seed=5)
     step = next(o for o in ops if o.kind == PUMP_STEP and o.end_s - o.start_s >= 10.0)
     onset = round(0.5 * (step.start_s + step.end_s), 1)
     loss = Incident("lost_circulation", onset, onset + 200.0, LOSS_LPM, position=2, ramp_s=5.0)
-    scenario = replace(with_incident(scenario, loss), duration_s=min(1000.0, onset + 260.0))
+    scenario = replace(with_incident(scenario, loss), duration_s=min(700.0, onset + 200.0))
     buf = io.BytesIO()
     simulate(scenario, well).frame.to_parquet(buf, index=False)
     log = read_log(buf.getvalue(), well=well, name="busy_loss.parquet")
     diagnoser = Diagnoser(well)
-    calibration = diagnoser.calibrate(log, (0.0, 600.0))
+    calibration = diagnoser.calibrate(log, (0.0, 300.0))
     return log, onset, diagnoser, calibration, diagnoser.run(log, calibration)
 
 
