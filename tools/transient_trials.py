@@ -129,9 +129,13 @@ def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict 
     profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
     if context == "restart":
         profile = replace(profile, connections_per_hour=4.0)
-    scenario, ops = busy_schedule(profile, seed, name=f"ctx_{context}")
-    t0 = onset(context, ops, scenario.pump_lpm, profile.calibration_s + 120.0)
-    if t0 is None:
+    # The first schedule from the seed on (in steps of 100) that has the context.
+    for draw in range(seed, seed + 500, 100):
+        scenario, ops = busy_schedule(profile, draw, name=f"ctx_{context}")
+        t0 = onset(context, ops, scenario.pump_lpm, profile.calibration_s + 120.0)
+        if t0 is not None:
+            break
+    else:
         return None
     t0 = round(t0, 1)
     incident = Incident(kind, t0, t0 + INCIDENT_S, magnitude, position, ramp)
