@@ -2,7 +2,9 @@
 
 A run description holds everything that determines its result (scenario, calibration interval and the
 Diagnoser variants), so its hash keys the result file and a finished run is never redone (runner.py).
-Incident logs: one incident on the grid of the spec. Incident-free (H0) logs: the operational changes
+Incident logs: one incident on the grid of the spec. Transient incident logs (kind "transient", scored
+like incident logs and aggregated apart from them): one incident whose onset falls inside a pump ramp, a
+restart or a choke set-point move. Incident-free (H0) logs: the operational changes
 that cause false alarms on rigs — pump-rate steps, choke set-point moves, a pump stop — at random times
 drawn from the log's seed, spread over the part of the log after calibration.
 """
@@ -26,6 +28,12 @@ PUMP_STEP_BAND = (0.75, 1.25)
 CHOKE_MOVE_BAND = (0.6, 1.4)
 PUMP_RAMP_S = (20.0, 60.0)
 PUMP_STOP_S = (120.0, 300.0)
+#: A transient incident log's onset comes this long after calibration: room for a pump stop before it.
+TRANSIENT_LEAD_S = 240.0
+#: Pump ramps of the transient contexts (s), and the flow steps of the ramps up and down.
+TRANSIENT_RAMP_S = 20.0
+RESTART_RAMP_S = 40.0
+TRANSIENT_STEP = {"ramp_up": 1.25, "ramp_down": 0.75}
 
 
 def run_key(run: dict) -> str:
@@ -70,35 +78,79 @@ def _operating_point(op: OperatingPoint) -> dict:
     return {"name": op.name, "pump_flow_lpm": op.pump_flow_lpm, "choke_pressure_bar": op.choke_pressure_bar}
 
 
+def _incident_run(spec: EvaluationSpec, seed: int, noise: float, op: OperatingPoint, incident: dict) -> dict:
+    """An incident log's description: ``incident`` is (type, position, magnitude, onset s)."""
+    layout = spec.incident_log
+    kind, position, magnitude, onset = incident
+    return {
+        "kind": "incident",
+        "seed": seed,
+        "noise_scale": noise,
+        "operating_point": _operating_point(op),
+        "duration_s": onset + layout.duration_s + layout.tail_s,
+        "calibration": [0.0, layout.calibration_s],
+        "incident": {
+            "type": kind,
+            "position": position,
+            "magnitude": magnitude,
+            "start_s": onset,
+            "end_s": onset + layout.duration_s,
+            "ramp_s": layout.ramp_s,
+        },
+        "pump_changes": [],
+        "choke_changes": [],
+        **_plan(spec, "incident"),
+    }
+
+
 def incident_runs(spec: EvaluationSpec) -> list[dict]:
     """One run per seed × type × position × magnitude × noise scale × operating point."""
-    layout = spec.incident_log
-    plan = _plan(spec, "incident")
+    onset = spec.incident_log.onset_s
     runs = []
     for grid in spec.incidents:
         # magnitudes vary fastest, so that a partial evaluation covers whole P_D curves
         for seed, noise, op, position, magnitude in itertools.product(
             spec.seeds, spec.noise_scales, spec.operating_points, grid.positions, grid.magnitudes
         ):
+            runs.append(_incident_run(spec, seed, noise, op, (grid.type, position, magnitude, onset)))
+    return runs
+
+
+def transient_changes(context: str, op: OperatingPoint, onset_s: float) -> tuple[list[dict], list[dict]]:
+    """Pump and choke changes that put ``onset_s`` in the context (spec.ONSET_CONTEXTS): mid-way along a
+    20 s pump ramp to 1.25 or 0.75 times the flow, 15 s after the pumps restart (40 s ramp) from a
+    160 s stop, or mid-way along a choke set-point move to 1.4 times the set-point."""
+    q = op.pump_flow_lpm
+    if context in TRANSIENT_STEP:
+        half = TRANSIENT_RAMP_S / 2
+        return [{"time_s": onset_s - half, "flow_lpm": q * TRANSIENT_STEP[context], "ramp_s": TRANSIENT_RAMP_S}], []
+    if context == "restart":
+        stop = {"time_s": onset_s - 195.0, "flow_lpm": 0.0, "ramp_s": TRANSIENT_RAMP_S}
+        return [stop, {"time_s": onset_s - 15.0, "flow_lpm": q, "ramp_s": RESTART_RAMP_S}], []
+    return [], [{"time_s": onset_s - 5.0, "set_point_bar": op.choke_pressure_bar * 1.4}]
+
+
+def transient_incident_runs(spec: EvaluationSpec) -> list[dict]:
+    """``[transient_incidents]``: per context, seed, noise scale and operating point, each incident grid
+    at its first position and its largest magnitudes; kind "transient"."""
+    plan = spec.transient_incidents
+    if plan is None:
+        return []
+    onset = spec.incident_log.calibration_s + TRANSIENT_LEAD_S
+    runs = []
+    for context, grid in itertools.product(plan.contexts, spec.incidents):
+        for seed, noise, op, magnitude in itertools.product(
+            spec.seeds, spec.noise_scales, spec.operating_points, sorted(grid.magnitudes)[-plan.largest :]
+        ):
+            run = _incident_run(spec, seed, noise, op, (grid.type, grid.positions[0], magnitude, onset))
+            pump, choke = transient_changes(context, op, onset)
             runs.append(
                 {
-                    "kind": "incident",
-                    "seed": seed,
-                    "noise_scale": noise,
-                    "operating_point": _operating_point(op),
-                    "duration_s": layout.length_s,
-                    "calibration": [0.0, layout.calibration_s],
-                    "incident": {
-                        "type": grid.type,
-                        "position": position,
-                        "magnitude": magnitude,
-                        "start_s": layout.onset_s,
-                        "end_s": layout.onset_s + layout.duration_s,
-                        "ramp_s": layout.ramp_s,
-                    },
-                    "pump_changes": [],
-                    "choke_changes": [],
-                    **plan,
+                    **run,
+                    "kind": "transient",
+                    "onset_context": context,
+                    "pump_changes": pump,
+                    "choke_changes": choke,
                 }
             )
     return runs
@@ -189,7 +241,7 @@ def h0_runs(spec: EvaluationSpec) -> list[dict]:
 def all_runs(spec: EvaluationSpec) -> list[dict]:
     """Incident and H0 logs interleaved, incident logs seed by seed, so that a partial evaluation (see
     ``drilldiag evaluate --report-only``) already covers every type."""
-    return interleave(h0_runs(spec), incident_runs(spec))
+    return interleave(h0_runs(spec), incident_runs(spec) + transient_incident_runs(spec))
 
 
 def interleave(h0: list[dict], incidents: list[dict]) -> list[dict]:

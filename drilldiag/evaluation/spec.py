@@ -22,6 +22,9 @@ from drilldiag.tomlfile import parse_toml, read_toml
 from drilldiag.vocabulary import DETECTORS, INCIDENT_TYPES, THRESHOLD_METHODS
 
 BUNDLED = ("small", "full")
+#: Where a transient incident log's onset falls (scenarios.transient_incident_runs): mid-way along a pump
+#: ramp up or down, 15 s after the pumps restart from a stop, mid-way along a choke set-point move.
+ONSET_CONTEXTS = ("ramp_up", "ramp_down", "restart", "setpoint")
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,15 @@ class IncidentLogLayout:
     @property
     def length_s(self) -> float:
         return self.onset_s + self.duration_s + self.tail_s
+
+
+@dataclass(frozen=True)
+class TransientIncidents:
+    """Incident logs whose onset falls inside an operating transient (issue 14): every context × every
+    incident grid's first position × its ``largest`` largest magnitudes."""
+
+    contexts: tuple[str, ...]
+    largest: int
 
 
 @dataclass(frozen=True)
@@ -98,6 +110,7 @@ class EvaluationSpec:
     detection_only_window_localization: int | None
     settle_s: float
     detection_target: float
+    transient_incidents: TransientIncidents | None = None
 
 
 def _require(table: dict, key: str, where: str) -> Any:
@@ -195,6 +208,17 @@ def _incident_log(doc: dict, source: str) -> IncidentLogLayout:
     return layout
 
 
+def _transient_incidents(doc: dict, source: str) -> TransientIncidents | None:
+    if "transient_incidents" not in doc:
+        return None
+    where = f"{source} [transient_incidents]"
+    table = doc["transient_incidents"]
+    largest = table.get("largest", 1)
+    if isinstance(largest, bool) or not isinstance(largest, int) or largest < 1:
+        raise ConfigError(f"{where}: key 'largest' must be a whole number of at least 1, got {largest!r}")
+    return TransientIncidents(_choices(table, "contexts", ONSET_CONTEXTS, where), largest)
+
+
 def _h0_plan(doc: dict, source: str) -> H0Plan:
     where = f"{source} [h0]"
     h0 = _require(doc, "h0", source)
@@ -257,6 +281,7 @@ def parse_spec(doc: dict, source: str) -> EvaluationSpec:
         detection_only_window_localization=variants.get("detection_only_window_localization"),
         settle_s=_number(metrics.get("settle_s", 30.0), "settle_s", where_m, positive=False),
         detection_target=_number(metrics.get("detection_target", 0.9), "detection_target", where_m),
+        transient_incidents=_transient_incidents(doc, source),
     )
 
 

@@ -4,12 +4,21 @@ import io
 import json
 from importlib import resources
 
+import numpy as np
 import pytest
 
 from drilldiag.errors import ConfigError
 from drilldiag.evaluation import runner
-from drilldiag.evaluation.scenarios import all_runs, h0_runs, incident_runs, operational_changes, run_key
+from drilldiag.evaluation.scenarios import (
+    all_runs,
+    h0_runs,
+    incident_runs,
+    operational_changes,
+    run_key,
+    transient_incident_runs,
+)
 from drilldiag.evaluation.spec import OperatingPoint, load_spec
+from drilldiag.evaluation.trial import scenario_for
 
 
 def test_bundled_specs_load_and_the_full_one_has_100_h0_hours():
@@ -46,7 +55,8 @@ def test_h0_runs_diagnose_every_full_run_at_the_base_window_with_their_own_local
 def test_interleaving_spreads_h0_logs_and_takes_types_in_turn():
     spec = load_spec("full")
     runs = all_runs(spec)
-    assert sorted(map(run_key, runs)) == sorted(map(run_key, h0_runs(spec) + incident_runs(spec)))
+    both = h0_runs(spec) + incident_runs(spec) + transient_incident_runs(spec)
+    assert sorted(map(run_key, runs)) == sorted(map(run_key, both))
     first = [r["incident"]["type"] for r in runs[:12] if r["incident"] is not None]
     assert len(set(first)) == len(spec.incidents)
     kinds = [r["kind"] for r in runs]
@@ -127,3 +137,40 @@ def test_a_failing_run_stops_the_evaluation_and_leaves_the_others_stored(tmp_pat
         runner.run_all(runs, tmp_path, fail_on_three, workers=2, progress=None)
     assert not runner.result_path(tmp_path, runs[3]).exists()
     assert len(runner.finished(runs, tmp_path)) >= 1
+
+
+def _at(points):
+    """The schedule's value at a time (linear between breakpoints, as the simulator reads it)."""
+    times, values = zip(*points, strict=True)
+    return lambda t: float(np.interp(t, times, values))
+
+
+def test_transient_incident_runs_put_the_onset_inside_the_transient():
+    """scenarios.transient_changes: mid-way along a 20 s ramp to 1.25 (0.75) times the flow, 15 s after a
+    40 s restart ramp, mid-way along a 10 s set-point move to 1.4 times the set-point."""
+    spec = load_spec("full")
+    runs = transient_incident_runs(spec)
+    assert {r["onset_context"] for r in runs} == {"ramp_up", "ramp_down", "restart", "setpoint"}
+    assert len(runs) == 4 * len(spec.incidents) * len(spec.noise_scales) * len(spec.operating_points)
+    assert {r["kind"] for r in runs} == {"transient"}
+    for run in runs:
+        scenario = scenario_for(run)
+        onset = run["incident"]["start_s"]
+        assert onset == spec.incident_log.calibration_s + 240.0
+        q = run["operating_point"]["pump_flow_lpm"]
+        p = run["operating_point"]["choke_pressure_bar"]
+        pump_at = _at(scenario.pump_lpm)
+        choke_at = _at(scenario.choke_setpoint_bar)
+        curve, value = {
+            "ramp_up": (pump_at, 1.125 * q),
+            "ramp_down": (pump_at, 0.875 * q),
+            "restart": (pump_at, q * 15.0 / 40.0),
+            "setpoint": (choke_at, 1.2 * p),
+        }[run["onset_context"]]
+        assert curve(onset) == pytest.approx(value)
+        start = spec.incident_log.calibration_s
+        assert pump_at(start) == q and choke_at(start) == p
+        if run["onset_context"] == "restart":
+            assert pump_at(onset - 16.0) == 0.0
+    # The steady incident logs are what they were: no context, no operating change.
+    assert all("onset_context" not in r and not r["pump_changes"] for r in incident_runs(spec))
