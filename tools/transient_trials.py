@@ -4,11 +4,13 @@ Busy operation from :mod:`drilldiag.simulate.busy` (an operating change every 3-
 connections an hour, a 10 °C temperature swing). Two kinds of trial, calibration on the first 600 s:
 
 * ``incidents [SEEDS [KIND_MAGNITUDE ...]]`` — one incident per log, its onset placed in an operating
-  context: ``steady`` (mid-plateau), ``ramp_up`` / ``ramp_down`` (mid-way along a pump step),
-  ``restart`` (15 s after a connection's pumps start again), ``setpoint`` (mid-way along a choke
-  set-point move), ``slow_ramp``, ``steps`` (amid pump steps every 60-120 s). Prints per trial the delay
-  of the first event overlapping the incident and its type, then the median delay and typed share per
-  context.
+  context. ``ramp_up`` / ``ramp_down`` (mid-way along a 20 s pump ramp), ``restart`` (15 s after the
+  pumps restart from a stop), ``setpoint`` (mid-way along a choke set-point move): the evaluation's
+  transient incident logs (``scenarios.transient_changes``; 1200 L/min and 15 bar for odd seeds, 800 L/min
+  and 25 bar for even ones). On busy schedules: ``steady`` (mid-plateau), ``slow_ramp`` (2-5 L/min/s),
+  ``steps`` (amid pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart).
+  Prints per trial the delay of the first event overlapping the incident and its type, then the median
+  delay and typed share per context.
 * ``h0 HOURS [PROFILE]`` — incident-free hours of the profile ``busy`` (270-1500 L/min), ``low``
   (270-500 L/min) or ``noisy`` (noise scale 2): events per hour and the monitored share of pumps-on time.
 
@@ -36,6 +38,9 @@ from pathlib import Path
 import numpy as np
 
 from drilldiag import Diagnoser, load_well, read_log
+from drilldiag.evaluation.scenarios import transient_incident_runs
+from drilldiag.evaluation.spec import ONSET_CONTEXTS, load_spec
+from drilldiag.evaluation.trial import scenario_for
 from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings
@@ -58,7 +63,7 @@ PROFILES = {
     "low": BusyProfile(flow_range_lpm=(270.0, 500.0), calibration_flow_lpm=400.0),
     "noisy": BusyProfile(noise_scale=2.0),
 }
-CONTEXTS = ("steady", "ramp_up", "ramp_down", "restart", "setpoint", "slow_ramp", "steps")
+CONTEXTS = ("steady", "ramp_up", "ramp_down", "restart", "setpoint", "slow_ramp", "steps", "busy_restart")
 #: (type, magnitude, position, ramp_s) of the incident trials.
 INCIDENTS = (
     ("lost_circulation", 150.0, 2, 10.0),
@@ -115,7 +120,7 @@ def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | 
             context == "setpoint" and op.kind == SETPOINT_MOVE and op.end_s - op.start_s >= 10.0
         ):
             return mid
-        elif context == "restart" and op.kind == CONNECTION:
+        elif context == "busy_restart" and op.kind == CONNECTION:
             return op.restart_s + 15.0
         elif context == "steady":
             nxt = ops[i + 1].start_s if i + 1 < len(ops) else op.end_s + 400.0
@@ -124,14 +129,37 @@ def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | 
     return None
 
 
+def spec_scenario(context: str, spec: tuple, seed: int) -> tuple[Scenario, float]:
+    """The evaluation's transient incident log (scenarios.transient_incident_runs of the full spec) for
+    the context, with this incident, at the nominal operating point (odd seeds) or the low-flow one."""
+    kind, magnitude, position, ramp = spec
+    full = load_spec("full")
+    op = full.operating_points[(seed - 1) % len(full.operating_points)].name
+    run = next(
+        r
+        for r in transient_incident_runs(full)
+        if r["onset_context"] == context
+        and r["incident"]["type"] == kind
+        and r["operating_point"]["name"] == op
+        and r["noise_scale"] == 1.0
+    )
+    incident = {**run["incident"], "magnitude": magnitude, "position": position, "ramp_s": ramp}
+    tag = f"{kind}_{magnitude:g}"
+    scenario = scenario_for({**run, "seed": seed, "incident": incident})
+    return replace(scenario, name=f"spec_{context}_{seed}_{tag}"), incident["start_s"]
+
+
 def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict | None:
     kind, magnitude, position, ramp = spec
+    if context in ONSET_CONTEXTS:
+        scenario, t0 = spec_scenario(context, spec, seed)
+        return score(scenario, context, kind, t0, spec, balance)
     profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
-    if context == "restart":
+    if context == "busy_restart":
         profile = replace(profile, connections_per_hour=4.0)
     # The first schedule from the seed on (in steps of 100) that has the context.
     for draw in range(seed, seed + 500, 100):
-        scenario, ops = busy_schedule(profile, draw, name=f"ctx_{context}")
+        scenario, ops = busy_schedule(profile, draw, name=f"ctx_{context.removeprefix('busy_')}")
         t0 = onset(context, ops, scenario.pump_lpm, profile.calibration_s + 120.0)
         if t0 is not None:
             break
@@ -141,14 +169,20 @@ def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict 
     incident = Incident(kind, t0, t0 + INCIDENT_S, magnitude, position, ramp)
     tag = f"{kind}_{magnitude:g}"
     scenario = replace(with_incident(scenario, incident), duration_s=t0 + INCIDENT_S + 60.0)
-    scenario = replace(scenario, name=f"{scenario.name}_{tag}")
+    return score(replace(scenario, name=f"{scenario.name}_{tag}"), context, kind, t0, spec, balance)
+
+
+def score(scenario: Scenario, context: str, kind: str, t0: float, spec: tuple, balance: bool) -> dict:
+    """Diagnose the log: delay and type of the first event overlapping the incident, other events."""
+    incident = next(i for i in scenario.incidents if i.type == kind)
     _, diagnosis = diagnose(scenario, balance)
-    hits = [e for e in diagnosis.events if e.end_s >= t0 and e.start_s <= t0 + INCIDENT_S]
-    false = [e for e in diagnosis.events if e.end_s < t0 or e.start_s > t0 + INCIDENT_S + 30.0]
+    end = incident.end_s
+    hits = [e for e in diagnosis.events if e.end_s >= t0 and e.start_s <= end]
+    false = [e for e in diagnosis.events if e.end_s < t0 or e.start_s > end + 30.0]
     first = min(hits, key=lambda e: e.start_s) if hits else None
     return {
         "context": context,
-        "incident": tag,
+        "incident": f"{kind}_{spec[1]:g}",
         "onset_s": t0,
         "delay_s": round(first.start_s - t0, 1) if first else None,
         "type": first.type if first else None,

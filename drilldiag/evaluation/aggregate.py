@@ -57,11 +57,14 @@ def detection_outcomes(trials: list[StoredTrial]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def run_outcomes(trials: list[StoredTrial]) -> pd.DataFrame:
-    """One row per incident × full Diagnoser run: every metrics outcome."""
+def run_outcomes(trials: list[StoredTrial], kind: str = "incident") -> pd.DataFrame:
+    """One row per incident × full Diagnoser run: every metrics outcome; ``kind="transient"``: the
+    transient incident logs, with their ``onset_context``."""
     rows = []
-    for trial in (t for t in trials if t.kind == "incident"):
+    for trial in (t for t in trials if t.kind == kind):
         scenario = _scenario(trial)
+        if kind == "transient":
+            scenario["onset_context"] = trial.run["onset_context"]
         for v in trial.result.runs:
             for truth, outcome in zip(trial.result.truth, v.outcomes, strict=True):
                 rows.append(
@@ -353,6 +356,23 @@ def product_table(trials: list[StoredTrial], runs: pd.DataFrame) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
+def context_delay_table(transient: pd.DataFrame, steady: pd.DataFrame) -> pd.DataFrame:
+    """Per full run × type × onset context (``steady``: the incident logs of the same types and
+    magnitudes): logs, detected share, median and largest delay (s), typed share of the detected."""
+    sizes = transient[["type", "magnitude"]].drop_duplicates()
+    same = steady.merge(sizes, on=["type", "magnitude"]).assign(onset_context="steady")
+    both = pd.concat([same, transient], ignore_index=True)
+    g = both.groupby(["variant", "type", "onset_context"], sort=True)
+    table = g.agg(
+        logs=("detected", "size"),
+        detected=("detected", "mean"),
+        median_delay_s=("delay_s", "median"),
+        max_delay_s=("delay_s", "max"),
+    )
+    typed = both[both["detected"]].groupby(["variant", "type", "onset_context"])["type_correct"].mean()
+    return table.assign(typed=typed).reset_index()
+
+
 def summarize(trials: list[StoredTrial], target: float = 0.9) -> dict[str, pd.DataFrame]:
     """Every table of the report, keyed by its file name stem."""
     detections = detection_outcomes(trials)
@@ -382,6 +402,9 @@ def summarize(trials: list[StoredTrial], target: float = 0.9) -> dict[str, pd.Da
             localization=localization_table(runs),
             magnitude_error=magnitude_table(runs),
         )
+    transient = run_outcomes(trials, "transient")
+    if not transient.empty and not runs.empty:
+        tables.update(transient_outcomes=transient, context_delays=context_delay_table(transient, runs))
     roc = roc_table(trials)
     tables["roc"] = roc
     tables["equal_rate"] = equal_rate_table(roc) if not roc.empty else pd.DataFrame()

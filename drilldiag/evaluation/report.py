@@ -367,8 +367,25 @@ def _detectability(tables: dict[str, pd.DataFrame], images: _Images) -> list[str
     ]
 
 
+def _onset_contexts(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
+    """Detection delay by onset context (the spec's [transient_incidents]; issue 14)."""
+    if "context_delays" not in tables:
+        return []
+    return [
+        "## Detection delay by onset context",
+        "",
+        "Incidents whose onset falls mid-way along a pump ramp up or down, 15 s after the pumps restart, "
+        "or mid-way along a choke set-point move, against the same types and magnitudes begun in steady "
+        "operation (`steady`). Through pump ramps, settling and re-referencing only the flow balance "
+        'watches (docs/method.md, "Detection through transients"): losses and influxes are seen there, '
+        "the other types after the re-reference.",
+        "",
+        markdown_table(tables["context_delays"]),
+    ]
+
+
 #: The report's sections after the introduction and the scoring rules, in order.
-SECTIONS = (_detection, _false_alarms, _equal_rate, _isolation, _detectability)
+SECTIONS = (_detection, _false_alarms, _equal_rate, _isolation, _detectability, _onset_contexts)
 
 
 def write_report(

@@ -123,7 +123,9 @@ def transient_changes(context: str, op: OperatingPoint, onset_s: float) -> tuple
     q = op.pump_flow_lpm
     if context in TRANSIENT_STEP:
         half = TRANSIENT_RAMP_S / 2
-        return [{"time_s": onset_s - half, "flow_lpm": q * TRANSIENT_STEP[context], "ramp_s": TRANSIENT_RAMP_S}], []
+        return [
+            {"time_s": onset_s - half, "flow_lpm": q * TRANSIENT_STEP[context], "ramp_s": TRANSIENT_RAMP_S}
+        ], []
     if context == "restart":
         stop = {"time_s": onset_s - 195.0, "flow_lpm": 0.0, "ramp_s": TRANSIENT_RAMP_S}
         return [stop, {"time_s": onset_s - 15.0, "flow_lpm": q, "ramp_s": RESTART_RAMP_S}], []

@@ -3,7 +3,9 @@
 A spec is a TOML file (bundled ones in ``drilldiag/evaluation/specs/``: ``small`` for the tests, ``full``
 for ``make evaluate``). Incident logs form the grid seeds × incident types × positions × magnitudes ×
 noise scales × operating points; incident-free (H0) logs with pump-rate steps, choke set-point moves and
-a pump stop add up to ``[h0] hours``. ``[variants]`` names the full Diagnoser runs (detector/isolation)
+a pump stop add up to ``[h0] hours``; ``[transient_incidents]`` (optional) adds incident logs whose onset
+falls inside a pump ramp, a restart or a set-point move (``contexts`` from ONSET_CONTEXTS, each grid's
+``largest`` magnitudes). ``[variants]`` names the full Diagnoser runs (detector/isolation)
 and the detection variants (detector × threshold method); ``[detectability]`` the N_D × P_FA grid.
 """
 
