@@ -232,7 +232,8 @@ def h0(hours: int, profile_name: str, balance: bool) -> None:
         shares.append(share)
         events += len(diagnosis.events)
         found = [(e.type, round(e.start_s), round(e.magnitude or 0, 3)) for e in diagnosis.events]
-        print(f"{scenario.name}: monitored {share:.3f}, events {found}", flush=True)
+        glrt = monitored_share(log, diagnosis, balance=False)
+        print(f"{scenario.name}: monitored {share:.3f} (GLRTs {glrt:.3f}), events {found}", flush=True)
     print(
         f"{profile_name}: {events} events in {hours} h ({events / hours:.2f} per hour), "
         f"monitored share {np.mean(shares):.3f} (min {min(shares):.3f})"

@@ -198,7 +198,8 @@ class Diagnoser:
             ),
         )
         start, end = cal.interval
-        h0 = d.monitoring & (d.time_s >= start) & (d.time_s <= end)
+        # The GLRTs' samples (not those the flow balance alone watched): the observer's steady estimates.
+        h0 = (d.rig_state == rigstate.CIRCULATING) & (d.time_s >= start) & (d.time_s <= end)
         flows = (log.column(columns.PUMP_FLOW), log.column(columns.BACKPRESSURE_PUMP_FLOW))
         fit = check_well_fit(self.well, d.estimates, flows, h0, self.observer_settings.theta_floor_bar)
         # The calibration's own warnings first (an H0 interval that is not one steady condition).
