@@ -9,7 +9,8 @@ Stages (each causal, in this order, for every sample k), one module each:
 6.   thresholds from the H0 statistics (Weibull at P_FA, eq. 23-25 corrected, or a target rate per hour),
      fitted with the models by :mod:`.calibration`;
 7.   isolation of type (eq. 16-19, or the likelihood rule), position (eq. 20-22) and magnitude at alarm
-     samples (:mod:`.decision`);
+     samples (:mod:`.decision`); through pump ramps, settling and re-referencing, where the GLRTs are
+     off, the flow balance alone (:mod:`.flow_balance`);
 8.   events (:mod:`drilldiag.detection.events`).
 
 This module only orchestrates them: :meth:`Diagnoser.run_many` shares the work that several runs have in
@@ -33,6 +34,7 @@ from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.account import monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
+from drilldiag.pipeline.flow_balance import FlowBalanceSettings, check_flow_balance, combined
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
 from drilldiag.pipeline.reduced import LayoutRun, continue_on_reduced_layouts
 from drilldiag.pipeline.reference import ReferenceSettings
@@ -58,6 +60,7 @@ class Diagnoser:
         reference_settings: ReferenceSettings | None = None,
         event_rules: EventRules | None = None,
         floors: ReportingFloors | None = None,
+        flow_balance: FlowBalanceSettings | None = None,
     ) -> None:
         self.well = well
         self.settings = settings or DiagnoserSettings()
@@ -66,6 +69,7 @@ class Diagnoser:
         self.reference_settings = reference_settings or ReferenceSettings()
         self.event_rules = event_rules or EventRules()
         self.floors = floors or ReportingFloors()
+        self.flow_balance = flow_balance or FlowBalanceSettings()
 
     # ------------------------------------------------------------------------------------ calibration
     def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
@@ -114,11 +118,23 @@ class Diagnoser:
         log, well = self._at_log_rate(log)
         out = []
         for cal, run in zip(cals, self._decide_many(log, cals, every_channel), strict=True):
-            decisions, state, alarmed, notes = run.decisions, run.fe.state, run.alarmed, ()
+            decisions, state, alarmed, watched, notes = (
+                run.decisions,
+                run.fe.state,
+                run.alarmed,
+                run.watched,
+                (),
+            )
             if run.check.masks:
                 # A fault of p_d or p_a,1 mutes the full layout: the layout without it goes on.
-                go_on = continue_on_reduced_layouts(self, log, cal, run)
-                decisions, state, alarmed, notes = go_on.decisions, go_on.state, go_on.alarmed, go_on.notes
+                go = continue_on_reduced_layouts(self, log, cal, run)
+                decisions, state, alarmed, watched, notes = (
+                    go.decisions,
+                    go.state,
+                    go.alarmed,
+                    go.watched,
+                    go.notes,
+                )
                 # A faulty p_a,i (i >= 2) feeds only Θ_I: detection goes on, without a position.
                 unlocated = run.check.muting(localization_only(log))
                 decisions = replace(
@@ -127,7 +143,7 @@ class Diagnoser:
                     position_margin=np.where(unlocated, np.nan, decisions.position_margin),
                 )
             diagnosis = _diagnosis(
-                log, run.fe, run.stats, cal, decisions, state, self.event_rules, self.floors
+                log, run.fe, run.stats, cal, decisions, state, watched, self.event_rules, self.floors
             )
             diagnosis = replace(diagnosis, sensor_faults=run.check.faults(log.time_s))
             out.append(self._with_account(log, well, cal, diagnosis, alarmed, notes))
@@ -197,7 +213,11 @@ class Diagnoser:
             starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(judge, fe, stats, starts, alarmed)
-            out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)]))
+            balance, watched = check_flow_balance(
+                fe.flow_deviation, fe.q_p, fe.state, self.flow_balance, log.sample_period_s
+            )
+            decisions = combined(decisions, balance)
+            out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
         return out
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
@@ -224,7 +244,7 @@ class Diagnoser:
         above its threshold (:meth:`Judge.detector_alarm`)."""
         d = diagnosis
         notes = (
-            monitoring_note(d.time_s, d.rig_state),
+            monitoring_note(d.time_s, d.rig_state, d.monitoring),
             unreported_note(
                 d.time_s,
                 exceeds,
@@ -236,7 +256,8 @@ class Diagnoser:
             ),
         )
         start, end = cal.interval
-        h0 = d.monitoring & (d.time_s >= start) & (d.time_s <= end)
+        # The GLRTs' samples (not those the flow balance alone watched): the observer's steady estimates.
+        h0 = (d.rig_state == rigstate.CIRCULATING) & (d.time_s >= start) & (d.time_s <= end)
         flows = (log.column(columns.PUMP_FLOW), log.column(columns.BACKPRESSURE_PUMP_FLOW))
         fit = check_well_fit(well, d.estimates, flows, h0, self.observer_settings.theta_floor_bar)
         # The calibration's own warnings first (an H0 interval that is not one steady condition).
@@ -247,7 +268,7 @@ class Diagnoser:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
         well = self._well_with(calibration.sensor_layout.n_annulus)
         settings = with_run_settings(calibration, self.settings)
-        return DiagnosisStream(well, settings, self.event_rules, self.floors)
+        return DiagnosisStream(well, settings, self.event_rules, self.floors, self.flow_balance)
 
 
 def _models_key(cal: Calibration) -> tuple:
@@ -280,10 +301,12 @@ def _diagnosis(
     cal: Calibration,
     decisions: DecisionTrace,
     state: np.ndarray,
+    balance_watched: np.ndarray,
     rules: EventRules,
     floors: ReportingFloors,
 ) -> Diagnosis:
-    """``state``: the rig state of each sample (the front end's, or spliced with a reduced layout's)."""
+    """``state``: the rig state of each sample (the front end's, or spliced with a reduced layout's);
+    ``balance_watched``: where the flow balance (:mod:`.flow_balance`) watched for the muted GLRTs."""
     d = decisions
     events = build_events(
         d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives, d.position_margin
@@ -310,7 +333,7 @@ def _diagnosis(
         alarm=d.alarm,
         isolated_type=np.asarray(d.incident, dtype=str),
         position=d.position,
-        monitoring=state == rigstate.CIRCULATING,
+        monitoring=(state == rigstate.CIRCULATING) | balance_watched,
         rig_state=np.asarray(state, dtype=str),  # no copy when it is one already
         events=events,
         settings={**cal.settings.to_dict(), "event_rules": asdict(rules), "reporting_floors": asdict(floors)},

@@ -55,6 +55,7 @@ class LayoutRun:
     decisions: DecisionTrace
     alarmed: np.ndarray  # the chosen detector above its threshold
     check: SensorCheck
+    watched: np.ndarray  # where the flow balance watched (the GLRTs off in a transient)
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class Continued:
     decisions: DecisionTrace
     state: np.ndarray
     alarmed: np.ndarray
+    watched: np.ndarray
     notes: tuple[str, ...]
 
 
@@ -132,7 +134,7 @@ def continue_on_reduced_layouts(
     d = run.decisions
     alarm, incident, position = d.alarm.copy(), d.incident.copy(), d.position.copy()
     magnitude, alternatives, margin = d.magnitude.copy(), list(d.alternatives), d.position_margin.copy()
-    state, alarmed = run.fe.state.astype(object), run.alarmed.copy()
+    state, alarmed, watched = run.fe.state.astype(object), run.alarmed.copy(), run.watched.copy()
     used: dict[SensorLayout, np.ndarray] = {}
     failed: dict[SensorLayout, str] = {}
     for layout, samples in covered.items():
@@ -148,7 +150,7 @@ def continue_on_reduced_layouts(
         margin[rows] = r.decisions.position_margin[rows]
         for k in rows:
             alternatives[k] = r.decisions.alternatives[k]
-        state[rows], alarmed[rows] = r.fe.state[rows], r.alarmed[rows]
+        state[rows], alarmed[rows], watched[rows] = r.fe.state[rows], r.alarmed[rows], r.watched[rows]
     decisions = replace(
         d,
         alarm=alarm,
@@ -159,7 +161,7 @@ def continue_on_reduced_layouts(
         position_margin=margin,
     )
     notes = fault_notes(log, run.check, used, failed, reason)
-    return Continued(decisions, state, alarmed, notes)
+    return Continued(decisions, state, alarmed, watched, notes)
 
 
 def fault_notes(

@@ -19,6 +19,7 @@ from drilldiag.detection.events import Event, EventRules, ReportingFloors, build
 from drilldiag.logs import columns
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.decision import Judge
+from drilldiag.pipeline.flow_balance import FlowBalanceCheck, FlowBalanceSettings
 from drilldiag.pipeline.front_end import FrontEndStream
 from drilldiag.pipeline.statistics import (
     StatisticsStream,
@@ -58,12 +59,14 @@ class DiagnosisStream:
         calibration: Calibration,
         rules: EventRules | None = None,
         floors: ReportingFloors | None = None,
+        flow_balance: FlowBalanceSettings | None = None,
     ) -> None:
         self.well, self.cal = well, calibration
         self.rules = rules or EventRules()
         s = calibration.settings
         self._judge = Judge(well, calibration, floors or ReportingFloors())
         self._front = FrontEndStream(well, calibration.front_end_models, calibration.sample_period_s)
+        self._balance = FlowBalanceCheck(flow_balance or FlowBalanceSettings(), calibration.sample_period_s)
         self._statistics = StatisticsStream(
             detection_glrts(calibration.t_detection, calibration.gauss_detection),
             localization_glrts(calibration.t_localization, calibration.gauss_localization),
@@ -85,6 +88,7 @@ class DiagnosisStream:
         self._position: list[int] = []
         self._magnitude: list[float] = []
         self._alternatives: list[tuple[str, ...]] = []
+        self._margin: list[float] = []
         layout = calibration.sensor_layout
         self._sensors = SensorStream(
             calibration.sensor_noise,
@@ -93,7 +97,6 @@ class DiagnosisStream:
             calibration.rig.min_flow_lpm,
             calibration.sample_period_s,
         )
-        self._margin: list[float] = []
 
     def push(self, sample: Mapping[str, float]) -> StreamStep:
         t = float(sample[columns.TIME])
@@ -109,8 +112,11 @@ class DiagnosisStream:
         d = self._judge.decide(
             at_k, lengths, np.array(self._residual), np.array(self._whitened), fe.q_p, fe.noise, fe.valid
         )
+        balance = self._balance.push(fe.flow_deviation, fe.q_p, fe.state)
+        if balance.alarm and not d.alarm:  # the GLRTs are off where the flow balance watches
+            d = balance
         if loses_position(flagged, self.cal.sensor_layout):
-            d = replace(d, position=0)
+            d = replace(d, position=0, position_margin=np.nan)
         self._time.append(t)
         self._alarm.append(d.alarm)
         self._kind.append(d.incident)
