@@ -221,10 +221,11 @@ class Diagnoser:
         return out
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
-        """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well with only their
-        annulus sensors."""
+        """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well without the
+        annulus sensors that this left out. Only those: a log that lacks annulus columns the well has is
+        not trimmed to fit, so that the layout check names both (docs/contracts.md §5)."""
         sampled = log.at_log_rate()
-        return sampled, self._well_with(sampled.n_annulus)
+        return sampled, self._well_with(self.well.n_annulus - (log.n_annulus - sampled.n_annulus))
 
     def _well_with(self, n_annulus: int) -> WellConfig:
         """The well with only its first ``n_annulus`` annulus sensors (itself when it has no more)."""

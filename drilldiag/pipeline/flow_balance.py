@@ -13,6 +13,11 @@ through transients"). So in those states the diagnosis watches the flow balance 
 * an alarm when that mean is beyond ``limit_lpm`` + ``limit_fraction``·q_p — returns short of the pumps
   are a ``lost_circulation`` of that size, returns above them a ``gas_influx``; no position.
 
+After a sensor fault (rig state ``sensor_fault``) the check waits for ``circulating``: the settling and
+re-referencing that follow a fault are not a pump transient, and the observer's Δq̂ is still
+re-converging from the faulty readings there (a return-flow meter at zero for 60 s left a 170 L/min
+flow residual for 10 s after it, measured on the injected-fault log of tests/sensors).
+
 Washouts, pluggings and pack-offs do not move Δq̂ and are left to the GLRTs after the re-reference (the
 reference guard keeps an incident begun in the transient out of the new plateau, so they see it then).
 """
@@ -48,9 +53,12 @@ class FlowBalanceCheck:
         self.settings = settings
         self._window: deque[float] = deque(maxlen=max(1, round(settings.window_s / sample_period_s)))
         self.watching = False
+        self._after_fault = False
 
     def push(self, deviation_lpm: float, q_p: float, state: str) -> Decision:
-        self.watching = state in WATCHED_STATES and np.isfinite(deviation_lpm)
+        if state in (rigstate.SENSOR_FAULT, rigstate.CIRCULATING):
+            self._after_fault = state == rigstate.SENSOR_FAULT
+        self.watching = state in WATCHED_STATES and not self._after_fault and np.isfinite(deviation_lpm)
         if not self.watching:
             self._window.clear()
             return NO_ALARM

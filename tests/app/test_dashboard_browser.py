@@ -77,7 +77,8 @@ def test_open_a_case_review_it_and_jump_to_an_event(dash_duo, dash_app, free_por
     )
     shown = _wait(
         lambda: dash_duo.driver.execute_script(
-            "const x = document.querySelector('#fig-measured .js-plotly-plot').data[0].x;"
+            # _fullData: plotly.js decodes the zoom patch's typed arrays there (data keeps their spec).
+            "const x = document.querySelector('#fig-measured .js-plotly-plot')._fullData[0].x;"
             " return x[0] > 20.9 && x[x.length - 1] < 22.1 ? x.length : 0"
         ),
         what="re-downsampled data",

@@ -73,6 +73,7 @@ def test_glrt_decisions_win_and_the_flow_balance_fills_in_where_they_are_off():
         np.array([2, 0, 0, 0]),
         np.array([80.0, np.nan, np.nan, np.nan]),
         (("x",), (), (), ()),
+        np.array([4.0, np.nan, np.nan, np.nan]),
     )
     balance = DecisionTrace(
         np.array([True, True, False, False]),
@@ -80,6 +81,7 @@ def test_glrt_decisions_win_and_the_flow_balance_fills_in_where_they_are_off():
         np.zeros(n, dtype=int),
         np.array([40.0, 41.0, np.nan, np.nan]),
         ((),) * n,
+        np.full(n, np.nan),
     )
     both = combined(glrt, balance)
     assert both.alarm.tolist() == [True, True, False, False]
@@ -87,6 +89,9 @@ def test_glrt_decisions_win_and_the_flow_balance_fills_in_where_they_are_off():
     assert both.position.tolist() == [2, 0, 0, 0]
     assert both.magnitude[:2].tolist() == [80.0, 41.0]
     assert both.alternatives[0] == ("x",)
+    assert both.position_margin[0] == 4.0 and np.isnan(
+        both.position_margin[1]
+    )  # no margin without a position
 
 
 def test_monitored_fraction_counts_what_the_flow_balance_watched():
@@ -103,3 +108,18 @@ def test_monitored_fraction_counts_what_the_flow_balance_watched():
         "monitoring was off for 25.0 % of the log (25 s of 1 min 40 s): pumps off 20 s, pump ramps 5 s; "
         "the flow balance alone watched 15 s of pump ramps, settling and re-referencing"
     )
+
+
+def test_after_a_sensor_fault_the_flow_balance_waits_for_circulating():
+    """The settling and re-referencing after a fault are not a pump transient: the check stays off
+    until the next circulating sample, then watches the next ramp again."""
+    state = np.array(
+        [rigstate.SENSOR_FAULT] * 10
+        + [rigstate.SETTLING] * 50
+        + [rigstate.CIRCULATING] * 10
+        + [rigstate.PUMP_RAMP] * 50,
+        dtype=object,
+    )
+    trace, watching = _run(np.full(len(state), -100.0), 500.0, state)
+    assert not watching[:70].any() and watching[70:].all()
+    assert not trace.alarm[:70].any() and trace.alarm[70:].any()
