@@ -117,7 +117,7 @@ class Diagnoser:
         every_channel = log
         log, well = self._at_log_rate(log)
         out = []
-        for cal, run in zip(cals, self._decide_many(log, cals, every_channel), strict=True):
+        for cal, run in zip(cals, self._decide_many(log, cals, well, every_channel), strict=True):
             decisions, state, alarmed, watched, notes = (
                 run.decisions,
                 run.fe.state,
@@ -150,12 +150,11 @@ class Diagnoser:
         return out
 
     def _decide_many(
-        self, log: Log, cals: Sequence[Calibration], sensed: Log | None = None
+        self, log: Log, cals: Sequence[Calibration], well: WellConfig, sensed: Log | None = None
     ) -> list[LayoutRun]:
         """Stages 1-7 of :meth:`run_many` for calibrations already carrying their run settings, on a log of
-        channels sampled at its rate; ``sensed``: the log whose every channel the sensor rules check
-        (``log`` itself by default)."""
-        well = self._well_with(log.n_annulus)
+        channels sampled at its rate and the well of those channels (:meth:`_at_log_rate`); ``sensed``:
+        the log whose every channel the sensor rules check (``log`` itself by default)."""
         for cal in cals:
             check_layout(log, cal)
         judges = [Judge(well, cal, self.floors) for cal in cals]

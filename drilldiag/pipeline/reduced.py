@@ -119,7 +119,7 @@ def reduced_run(
     sibling.well = well
     t = small.time_s
     head = small.slice_time(t[0], t[last] + 0.5 * small.sample_period_s)
-    return sibling._decide_many(head, [reduced_cal])[0]
+    return sibling._decide_many(head, [reduced_cal], well)[0]
 
 
 def continue_on_reduced_layouts(
