@@ -22,6 +22,35 @@ os.environ["XDG_DATA_HOME"] = _DATA_HOME
 atexit.register(shutil.rmtree, _DATA_HOME, ignore_errors=True)
 
 
+#: Session fixtures that cost a simulation or a diagnosis (tests/pipeline/ and tests/live/ conftest.py),
+#: named by the one the others build on (``diagnosis`` and ``calibrated`` read ``loss_log``).
+SHARED_SESSION_WORK = ("loss_log", "incident_batch")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Tests that share costly work run on one xdist worker (``--dist loadgroup``).
+
+    xdist hands tests out one by one, so a module-scoped fixture (a simulated log, a diagnosis) was built
+    once on each worker, and so was every costly session fixture: each test of a module with module-scoped
+    fixtures joins its module's group, and each other test that reads a costly session fixture joins that
+    fixture's group (fixture names include what a fixture builds on). A test with its own
+    ``xdist_group`` keeps it.
+    """
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None and (group := _shared_work(item)):
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
+def _shared_work(item: pytest.Item) -> str | None:
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:  # not a python test function (none in this suite)
+        return None
+    if any(defs[-1].scope == "module" for defs in info.name2fixturedefs.values()):
+        return f"module:{item.nodeid.split('::')[0]}"
+    return next((f"session:{name}" for name in SHARED_SESSION_WORK if name in item.fixturenames), None)
+
+
 def canonical_frame(n: int = 200, period_s: float = 0.1, n_annulus: int = 4, seed: int = 0) -> pd.DataFrame:
     """A small, valid, incident-free canonical log: pumps at ~1200 L/min, choke ~30 %, plausible bar."""
     rng = np.random.default_rng(seed)

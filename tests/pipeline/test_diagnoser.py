@@ -106,11 +106,16 @@ def test_shared_calibration_and_runs_equal_separate_ones(calibrated, loss_log):
     diagnoser, _ = calibrated
     windows = (60, SETTINGS.window_detection)
     shared = diagnoser.calibrate_windows(loss_log, (0.0, 600.0), windows)
-    variants = [("t", "likelihood"), ("gaussian", "paper"), ("univariate", "likelihood")]
+    # Every detector and both isolation rules, on both shared calibrations: each pair once, not the
+    # product (each is checked against a calibration and run of its own).
+    variants = [
+        (0, "t", "likelihood"),
+        (1, "gaussian", "paper"),
+        (0, "univariate", "likelihood"),
+        (1, "t", "paper"),
+    ]
     pairs = [
-        (cal, dataclasses.replace(cal.settings, detector=d, isolation=i))
-        for cal in shared
-        for d, i in variants
+        (shared[c], dataclasses.replace(shared[c].settings, detector=d, isolation=i)) for c, d, i in variants
     ]
     together = diagnoser.run_many(loss_log, pairs)
     for (cal, settings), got in zip(pairs, together, strict=True):
