@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import threading
+import weakref
 import time
 from collections import OrderedDict
 from collections.abc import Callable
@@ -304,6 +306,10 @@ class _Memory:
     def __init__(self, size: int = MEMORY_ITEMS) -> None:
         self.items: OrderedDict[str, Any] = OrderedDict()
         self.size = size
+        self._new_locks()
+        _memories.add(self)
+
+    def _new_locks(self) -> None:
         self._making: dict[str, threading.Lock] = {}
         self._lock = threading.Lock()
 
@@ -326,6 +332,23 @@ class _Memory:
 
     def peek(self, key: str) -> Any | None:
         return self.items.get(key)
+
+
+#: Every _Memory of this process, so that a forked copy of it can be given fresh locks.
+_memories: weakref.WeakSet[_Memory] = weakref.WeakSet()
+
+
+def _new_locks_in_child() -> None:
+    """A background diagnosis runs in a fork of the server (Dash's DiskcacheManager). A lock that another
+    server thread held at the fork (the overview strip reading the log with a newly chosen well) stays
+    held in the copy with no thread to release it: the job would wait on it for ever, and the page would
+    never show the run's result or its error. The copy starts with no lock held instead."""
+    for memory in list(_memories):
+        memory._new_locks()
+
+
+if hasattr(os, "register_at_fork"):  # no fork on Windows
+    os.register_at_fork(after_in_child=_new_locks_in_child)
 
 
 class Engine:

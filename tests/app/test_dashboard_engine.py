@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import multiprocessing
+import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -167,6 +170,41 @@ def test_callbacks_asking_for_a_new_run_at_once_load_it_once(engine, sample_dir,
         results = list(pool.map(lambda _: fresh.result(key), range(3)))
     assert len(loads) == 1
     assert results[0] is results[1] is results[2]
+
+
+def _read_in_fork(engine: Engine, done) -> None:
+    done.put(len(engine.log("loss_demo")))
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="background jobs are forked only where fork exists")
+def test_a_background_job_forked_while_a_log_is_being_read_reads_it_too(engine, fake_core):
+    """Dash runs a background diagnosis in a fork of the server. When the fork happens while another
+    server thread holds the lock of the item it reads (the overview strip reading the log with a newly
+    chosen well), the job must not wait for ever on a lock that no thread of its own will release."""
+    reading, release = threading.Event(), threading.Event()
+    real_read = fake_core.read_log
+
+    def held_read(*args, **kwargs):
+        if threading.current_thread().name == "overview":
+            reading.set()
+            release.wait()
+        return real_read(*args, **kwargs)
+
+    fake_core.read_log = held_read
+    holder = threading.Thread(target=engine.log, args=("loss_demo",), name="overview")
+    holder.start()
+    assert reading.wait(10)
+    fork = multiprocessing.get_context("fork")
+    done = fork.Queue()
+    job = fork.Process(target=_read_in_fork, args=(engine, done))
+    job.start()
+    job.join(60)  # a hang guard, not a timing check: the job reads 2400 rows
+    release.set()
+    holder.join()
+    if job.is_alive():
+        job.kill()
+    assert job.exitcode == 0, "the forked job waited on the lock its parent's thread held"
+    assert done.get(timeout=10) == len(engine.log("loss_demo"))
 
 
 def test_truth_incidents_are_the_truth_files_drawable_ones(engine, sample_dir):

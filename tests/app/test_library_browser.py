@@ -95,12 +95,6 @@ def test_each_library_log_is_diagnosed_with_its_own_well(dash_duo, library_app, 
     assert [e for e in dash_duo.get_logs() if e.get("level") == "SEVERE"] == []
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open bug since the merge of 9b0e0ab: after a well upload the core's mismatch message reaches "
-    "#run-status (seen 20 s after the upload) but a 60 s poll for it from the upload does not see it; "
-    "the CLI gives the message (tests/pipeline/test_layouts.py); see the stop note, issue 12",
-)
 def test_a_switched_or_broken_well_is_said_plainly(
     dash_duo, library_app, free_port, tmp_path, screenshot_dir
 ):
@@ -117,7 +111,12 @@ def test_a_switched_or_broken_well_is_said_plainly(
     dash_duo.find_element("#well-upload input[type=file]").send_keys(str(upload))
     _wait(lambda: "Rig 7 1000 m loop" in _text(dash_duo, "#well-text"), what="the uploaded well")
     assert "uploaded Rig 7 copy.toml" in _text(dash_duo, "#well-text")
-    message = _wait(lambda: "annulus" in _text(dash_duo, "#run-status") and _text(dash_duo, "#run-status"))
+    # The run after the upload is a forked background job: it once hung on a lock another server thread
+    # held at the fork (tests/app/test_dashboard_engine.py has the unit test).
+    message = _wait(
+        lambda: "annulus" in _text(dash_duo, "#run-status") and _text(dash_duo, "#run-status"),
+        what="the core's message",
+    )
     assert "first.csv" in message and "3 annulus pressure column(s)" in message
     assert "4 annulus sensors" in message and "Traceback" not in message
 
