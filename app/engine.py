@@ -21,8 +21,8 @@ import hashlib
 import json
 import os
 import threading
-import weakref
 import time
+import weakref
 from collections import OrderedDict
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
