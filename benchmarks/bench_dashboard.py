@@ -177,6 +177,26 @@ requestAnimationFrame(tick);
 """
 
 
+# The page's callback requests between "Diagnosis ready" and the review drawn: where the time goes.
+REQUESTS_JS = """
+const [ready, drawn] = arguments;
+return performance.getEntriesByType('resource')
+  .filter(e => e.name.includes('_dash-update-component') && e.startTime >= ready - 50 && e.startTime < drawn)
+  .map(e => [e.startTime - ready, e.responseEnd - e.startTime, e.transferSize]);
+"""
+
+
+def _print_requests(driver, bench: dict) -> None:
+    requests = driver.execute_script(REQUESTS_JS, bench["ready"], bench["drawn"])
+    last = max((start + took for start, took, _ in requests), default=0.0)
+    print(
+        f"  {len(requests)} callback requests after 'Diagnosis ready'; the last answered at {last / 1000:.2f} s,"
+        f" the plots drawn {(bench['drawn'] - bench['ready'] - last) / 1000:.2f} s after it; longest:"
+    )
+    for start, took, size in sorted(requests, key=lambda r: -r[1])[:4]:
+        print(f"    sent at {start / 1000:.2f} s, {took / 1000:.2f} s to answer, {size / 1e3:.0f} kB")
+
+
 def _range_time(driver, minutes: tuple[float, float], act) -> float:
     driver.execute_script(WATCH_RANGE_JS, list(minutes))
     act()
@@ -228,6 +248,7 @@ def one_day() -> None:
             " (target < 3 s)"
         )
         print(f"status: {driver.find_element(By.ID, 'run-status').text}")
+        _print_requests(driver, bench)
         time.sleep(2.0)
         zooms = []
         for i in range(ZOOMS):

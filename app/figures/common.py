@@ -13,6 +13,7 @@ from contextvars import ContextVar
 
 import numpy as np
 import plotly.graph_objects as go
+import plotly.io as pio
 
 from drilldiag.masks import true_runs
 from drilldiag.pipeline.results import Event
@@ -26,9 +27,17 @@ CURSOR_SHAPE = 0
 TEMPLATE = "plotly_white"
 
 
+#: Whether plotly checks every property the builders set. Off: on a day's log the check of ~100 event
+#: shapes per review figure and of make_subplots' axes was half of building the three figures (about
+#: 1 s of 2), and the builders set only properties that tests/app/test_dashboard_figures.py shows give
+#: the same figure JSON with the check on.
+VALIDATE = False
+
+
 def new_figure() -> go.Figure:
-    """An empty figure in the light template, set once at construction (re-templating costs ~0.1 s)."""
-    return go.Figure(layout={"template": TEMPLATE})
+    """An empty figure in the light template, set once at construction (re-templating costs ~0.1 s); the
+    template is plotly's object, which the check would have put there for its name."""
+    return go.Figure(layout={"template": pio.templates[TEMPLATE]}, _validate=VALIDATE)
 
 
 def minutes(seconds: np.ndarray | float) -> np.ndarray | float:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -244,3 +245,31 @@ def test_statistic_time_figure_has_threshold_first_and_both_intervals(case):
     assert fig.layout.shapes[0].name == "threshold" and fig.layout.shapes[0].y0 == 42.0
     assert [s.name for s in fig.layout.shapes[1:]] == ["H0 (calibration)", "H1 (selected)"]
     assert fig.layout.shapes[2].x0 == pytest.approx(INCIDENT["start_s"] / 60)
+
+
+def test_figures_built_without_plotly_checks_are_the_checked_ones(case, h0_band, monkeypatch):
+    """The builders skip plotly's property checks (common.VALIDATE, for a day's log): with the checks on,
+    every figure is the same JSON object, so nothing they set is one the checks would change or refuse."""
+    from drilldiag_app.figures import common
+
+    log, diagnosis = case
+    well = load_well()
+
+    def built() -> list[dict]:
+        figures = [
+            review.measured_figure(log, diagnosis, cursor_s=1300.0, incidents=[INCIDENT]),
+            review.parameters_figure(log, diagnosis, h0_band, (600.0, 1800.0), incidents=[INCIDENT]),
+            review.statistics_figure(diagnosis, incidents=[INCIDENT]),
+            review.review_figure_empty("Diagnosis failed: nothing to show"),
+            schematic.schematic_figure(
+                well, schematic.SchematicState(1300.0, "lost_circulation", 2, 120.0, "lpm")
+            ),
+            tuning.statistic_time_figure(
+                diagnosis.time_s, diagnosis.statistics["g_det_t"].to_numpy(), 42.0, "g", (0.0, 600.0), None
+            ),
+        ]
+        return [json.loads(f.to_json()) for f in figures]  # the browser's view: key order aside
+
+    unchecked = built()
+    monkeypatch.setattr(common, "VALIDATE", True)
+    assert built() == unchecked
