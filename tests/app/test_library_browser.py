@@ -71,6 +71,8 @@ def test_each_library_log_is_diagnosed_with_its_own_well(dash_duo, library_app, 
     _open(dash_duo, "long/day.parquet")
     assert _diagnosed(dash_duo, "Rig 7 1000 m loop") == "2 (250-430 m from the bit)"
     assert "day.well.toml" in _text(dash_duo, "#well-text")
+    # The table comes before the plots (a new run's figures take longer): the screenshot waits for both.
+    _wait(lambda: "to 6:00:00" in _text(dash_duo, "#review-range"), what="the 6-hour log's plots")
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_library_review.png"))
 
     # A day is navigable: a typed time shows five minutes either side of it.
