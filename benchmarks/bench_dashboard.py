@@ -190,8 +190,9 @@ def _print_requests(driver, bench: dict) -> None:
     requests = driver.execute_script(REQUESTS_JS, bench["ready"], bench["drawn"])
     last = max((start + took for start, took, _ in requests), default=0.0)
     print(
-        f"  {len(requests)} callback requests after 'Diagnosis ready'; the last answered at {last / 1000:.2f} s,"
-        f" the plots drawn {(bench['drawn'] - bench['ready'] - last) / 1000:.2f} s after it; longest:"
+        f"  {len(requests)} callback requests after 'Diagnosis ready'; the last answered at"
+        f" {last / 1000:.2f} s, the plots drawn {(bench['drawn'] - bench['ready'] - last) / 1000:.2f} s"
+        " after it; longest:"
     )
     for start, took, size in sorted(requests, key=lambda r: -r[1])[:4]:
         print(f"    sent at {start / 1000:.2f} s, {took / 1000:.2f} s to answer, {size / 1e3:.0f} kB")
