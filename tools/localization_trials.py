@@ -2,7 +2,8 @@
 wells, simulated in steady operation and diagnosed with the default settings.
 
 Per (well, seed) four logs, one per size rank; each log: 600 s incident-free calibration, then one
-incident of every type in every segment, in a seeded random order, each 240 s long (30 s ramps) and
+incident of every type in every segment, in a seeded random order, each 240 s long (30 s ramps; other
+lengths with ``--active-s`` and ``--ramp-s``) and
 60 s apart, at a seeded random point of the middle 80 % of its segment (the simulator puts it on the
 nearest grid node inside the segment, 50-100 m apart). Pump flow and choke set-point
 change with the seed (steady within a log). Wells: the bundled 1400 m loop, a 700 m loop (sensors at
@@ -14,6 +15,7 @@ An incident's outcome is read from the first event that starts within it: ``righ
     .venv/bin/python tools/localization_trials.py                   # seeds 1 2, all wells
     .venv/bin/python tools/localization_trials.py --seeds 3 --wells loop_700m --logs /tmp/loc
     .venv/bin/python tools/localization_trials.py --sizes 1 2        # only size ranks 1 and 2 (0-based)
+    .venv/bin/python tools/localization_trials.py --active-s 60 --ramp-s 10   # short incidents
 
 ``--logs DIR`` keeps the simulated logs there and reuses them on the next run (the diagnosis is always
 run afresh). One JSON line per incident, then the tables (``--quiet``: tables only).
@@ -83,9 +85,12 @@ class Planned:
     start_s: float
     end_s: float
     distance_m: float
+    ramp_s: float = RAMP_S
 
 
-def plan(well: WellConfig, seed: int, rank: int) -> tuple[Planned, ...]:
+def plan(
+    well: WellConfig, seed: int, rank: int, active_s: float = ACTIVE_S, ramp_s: float = RAMP_S
+) -> tuple[Planned, ...]:
     """One incident of each type in each segment, in a random order, at random points mid-segment."""
     rng = np.random.default_rng([seed, rank, len(well.segment_bounds_m)])
     cases = [(t, p + 1) for t in TYPES for p in range(well.n_annulus)]
@@ -94,9 +99,9 @@ def plan(well: WellConfig, seed: int, rank: int) -> tuple[Planned, ...]:
     for slot, i in enumerate(order):
         kind, position = cases[i]
         lo, hi = well.segment_bounds_m[position - 1]
-        start = CALIBRATION_S + 60.0 + slot * (ACTIVE_S + GAP_S)
+        start = CALIBRATION_S + 60.0 + slot * (active_s + GAP_S)
         distance = float(lo + (hi - lo) * rng.uniform(0.1, 0.9))
-        out.append(Planned(kind, position, SIZES[kind][rank], start, start + ACTIVE_S, distance))
+        out.append(Planned(kind, position, SIZES[kind][rank], start, start + active_s, distance, ramp_s))
     return tuple(out)
 
 
@@ -107,12 +112,13 @@ def simulated_log(well_name: str, well: WellConfig, seed: int, rank: int, incide
         pump_lpm=((0.0, q),),
         choke_setpoint_bar=((0.0, p_c),),
         incidents=tuple(
-            Incident(i.type, i.start_s, i.end_s, i.magnitude, i.position, RAMP_S, i.distance_m)
+            Incident(i.type, i.start_s, i.end_s, i.magnitude, i.position, i.ramp_s, i.distance_m)
             for i in incidents
         ),
         seed=seed * 100 + rank,
     )
-    name = f"{well_name}_seed{seed}_rank{rank}.parquet"
+    length = f"_{incidents[0].end_s - incidents[0].start_s:g}s{incidents[0].ramp_s:g}" if incidents else ""
+    name = f"{well_name}_seed{seed}_rank{rank}{length}.parquet"
     path = logs / name if logs else None
     if path is not None and path.exists():
         data = path.read_bytes()
@@ -142,13 +148,15 @@ def outcome(incident: Planned, events) -> tuple[str, dict]:
     return ("right" if hit.position == incident.position else "wrong"), info
 
 
-def run(wells, seeds, ranks, logs: Path | None, quiet: bool) -> list[dict]:
+def run(
+    wells, seeds, ranks, logs: Path | None, quiet: bool, active_s: float = ACTIVE_S, ramp_s: float = RAMP_S
+) -> list[dict]:
     rows = []
     for well_name in wells:
         well = make_well(well_name)
         for seed in seeds:
             for rank in ranks:
-                incidents = plan(well, seed, rank)
+                incidents = plan(well, seed, rank, active_s, ramp_s)
                 log, q = simulated_log(well_name, well, seed, rank, incidents, logs)
                 diagnoser = Diagnoser(well)
                 d = diagnoser.run(log, diagnoser.calibrate(log, (0.0, CALIBRATION_S)))
@@ -196,11 +204,13 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--wells", nargs="+", default=list(WELLS), choices=list(WELLS))
     parser.add_argument("--sizes", type=int, nargs="+", default=[0, 1, 2, 3], help="size ranks 0-3")
     parser.add_argument("--logs", type=Path, default=None, help="keep and reuse simulated logs here")
+    parser.add_argument("--active-s", type=float, default=ACTIVE_S, help="incident length, ramps included")
+    parser.add_argument("--ramp-s", type=float, default=RAMP_S, help="incident ramp up (and down) length")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
     if args.logs:
         args.logs.mkdir(parents=True, exist_ok=True)
-    rows = run(args.wells, args.seeds, args.sizes, args.logs, args.quiet)
+    rows = run(args.wells, args.seeds, args.sizes, args.logs, args.quiet, args.active_s, args.ramp_s)
     print(tables(rows))
     return 0
 

@@ -71,6 +71,7 @@ def isolate_segments(
     own: np.ndarray,
     size_sd: float,
     incident: str,
+    model_sd: float = 0.0,
 ) -> Choice:
     """Which position explains the window's mean change of Θ_I, at the size Θ_D gave (eq. 20-22).
 
@@ -78,23 +79,38 @@ def isolate_segments(
     estimated size (:class:`~drilldiag.detection.signatures.SegmentSignature` times the per-segment size,
     in residual coordinates): μ_c(f, s) = s·(fixed_c + f·own_c), with f ∈ [0, 1] the unknown share of
     the own segment on the affected side and s ≥ 0 a scale on the size with a Gaussian prior N(1, size_sd²)
-    (the size is known from Θ_D only as well as the friction characteristic is). Each position scores
-    its best Gaussian log-likelihood gain over no change, maximised over s in closed form and over f on
-    :data:`SHARE_GRID`:
+    (the size is known from Θ_D only as well as the friction characteristic is). Each coordinate's
+    predicted change is itself known only to a relative ``model_sd`` (how well the observer's segment
+    estimates follow a flow split, independently per coordinate), so the mean is compared with the
+    prediction under Σ = C + model_sd²·diag(μ²), C = ``mean_cov`` the H0 covariance of the window mean.
+    Each position scores its best Gaussian log-likelihood gain over no change, maximised over s in
+    closed form and over f on :data:`SHARE_GRID`:
 
-        gain(f, s) = s·μᵀC⁻¹m − ½ s²·μᵀC⁻¹μ − ½ (s − 1)² / size_sd²,   μ = fixed_c + f·own_c,
+        gain(f, s) = s·μᵀΣ⁻¹m − ½ s²·μᵀΣ⁻¹μ − ½ mᵀ(Σ⁻¹ − C⁻¹)m − ½ log(|Σ|/|C|) − ½ (s − 1)² / size_sd²,
 
-    with C = ``mean_cov`` the H0 covariance of the window mean. With the size known, no change at all is
-    evidence too: a washout just above the bit, or a loss just below the choke, changes no segment, and
-    every other position predicts a change that is not there. ``magnitude`` is the best f.
+    μ = fixed_c + f·own_c (Σ = C, and the two middle terms vanish, with ``model_sd`` 0). With the size
+    known, no change at all is evidence too: a washout just above the bit, or a loss just below the
+    choke, changes no segment, and every other position predicts a change that is not there.
+    ``magnitude`` is the best f.
     """
-    inv = np.linalg.inv(mean_cov)
     mu = fixed.T[:, None, :] + SHARE_GRID[None, :, None] * own.T[:, None, :]  # (C, F, N)
-    a = mu @ inv @ mean_change  # (C, F)
-    b = np.einsum("cfi,ij,cfj->cf", mu, inv, mu)
+    sigma = mean_cov + model_sd**2 * (mu[..., :, None] ** 2 * np.eye(len(mean_change)))  # (C, F, N, N)
+    inv = np.linalg.inv(sigma)
+    a = np.einsum("cfi,cfij,j->cf", mu, inv, mean_change)
+    b = np.einsum("cfi,cfij,cfj->cf", mu, inv, mu)
+    # What the model error costs the data's fit (0 without it): ½ mᵀ(C⁻¹ − Σ⁻¹)m − ½ log(|Σ|/|C|).
+    quad = np.einsum("i,cfij,j->cf", mean_change, inv, mean_change)
+    quad0 = mean_change @ np.linalg.solve(mean_cov, mean_change)
+    logdet = np.linalg.slogdet(sigma)[1] - np.linalg.slogdet(mean_cov)[1]
     prior = 1.0 / size_sd**2
     scale = np.maximum((a + prior) / (b + prior), 0.0)
-    gain = scale * a - 0.5 * scale**2 * b - 0.5 * prior * (scale - 1.0) ** 2
+    gain = (
+        scale * a
+        - 0.5 * scale**2 * b
+        - 0.5 * prior * (scale - 1.0) ** 2
+        + 0.5 * (quad0 - quad)
+        - 0.5 * logdet
+    )
     best = np.argmax(gain, axis=1)
     score = gain[np.arange(len(best)), best]
     candidates = [Candidate(incident, c + 1, fixed[:, c]) for c in range(fixed.shape[1])]

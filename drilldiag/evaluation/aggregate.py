@@ -215,6 +215,32 @@ def localization_table(outcomes: pd.DataFrame) -> pd.DataFrame:
     ).reset_index()
 
 
+#: How a detected incident with a true position came out: placed right, placed wrong, or not placed.
+PLACEMENTS = ("right", "wrong", "not_located")
+
+
+def localization_accuracy(outcomes: pd.DataFrame, by: str) -> pd.DataFrame:
+    """Shares of detected, position-scored incidents placed right, wrong and not at all, per run × type
+    × ``by`` ("magnitude" or "position"); the first located event in the incident's window counts
+    (metrics rule 5), so a wrong placement is one a crew would have been sent to."""
+    scored = outcomes[outcomes["detected"] & outcomes["position_scored"]]
+    placed = np.where(
+        scored["located_position"].isna(),
+        "not_located",
+        np.where(scored["position_correct"].fillna(False).astype(bool), "right", "wrong"),
+    )
+    counts = (
+        scored.assign(placement=placed)
+        .groupby(["variant", "type", by, "placement"], sort=True)
+        .size()
+        .unstack(fill_value=0)
+        .reindex(columns=list(PLACEMENTS), fill_value=0)
+    )
+    total = counts.sum(axis=1)
+    out = counts.div(total, axis=0).assign(detected=total)
+    return out[["detected", *PLACEMENTS]].reset_index().rename_axis(columns=None)
+
+
 def magnitude_table(outcomes: pd.DataFrame) -> pd.DataFrame:
     """Magnitude error per run × type: median relative and absolute errors."""
     est = outcomes[outcomes["magnitude_estimate"].notna()]

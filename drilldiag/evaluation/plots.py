@@ -225,3 +225,38 @@ def plot_detectability(grid: pd.DataFrame, magnitudes: dict, path: Path, images:
         ax.grid(alpha=0.3, which="both")
         ax.set_ylabel(f"smallest with P_D ≥ 0.9 ({sub['unit'].iloc[0]})", fontsize=8)
     _save(fig, path, images, legend_from=axes[0][0], legend_columns=9)
+
+
+#: Colour of each placement in the localization plot (aggregate.PLACEMENTS).
+PLACEMENT_COLOURS = {"right": "tab:green", "wrong": "tab:red", "not_located": "lightgrey"}
+
+
+def plot_localization(
+    by_size: pd.DataFrame, by_segment: pd.DataFrame, variant: str, path: Path, images: list[Path]
+) -> None:
+    """Per localized type, stacked shares placed right / wrong / not located, against the incident's
+    size (left) and its true segment (right), for one full run; each bar is labelled with its count."""
+    size, segment = by_size[by_size["variant"] == variant], by_segment[by_segment["variant"] == variant]
+    kinds = _types(size)
+    fig = Figure(figsize=(7.2, 1.9 * max(len(kinds), 1) + 0.6))
+    axes = np.atleast_2d(fig.subplots(max(len(kinds), 1), 2, squeeze=False))
+    for row, kind in enumerate(kinds):
+        for ax, frame, by, label in (
+            (axes[row, 0], size, "magnitude", "size"),
+            (axes[row, 1], segment, "position", "true segment"),
+        ):
+            sub = frame[frame["type"] == kind].sort_values(by)
+            x = np.arange(len(sub))
+            bottom = np.zeros(len(sub))
+            for placement, colour in PLACEMENT_COLOURS.items():
+                share = sub[placement].to_numpy(dtype=float)
+                ax.bar(x, share, bottom=bottom, color=colour, label=placement.replace("_", " "))
+                bottom += share
+            for xi, n in zip(x, sub["detected"], strict=True):
+                ax.text(xi, 1.02, f"{int(n)}", ha="center", va="bottom", fontsize=7)
+            ax.set_xticks(x, [f"{v:g}" for v in sub[by]], fontsize=8)
+            ax.set_ylim(0, 1.15)
+            ax.set_ylabel(kind.replace("_", " "), fontsize=8)
+            ax.set_xlabel(label, fontsize=8)
+    fig.suptitle(f"localization, run {variant} (count of detected incidents above each bar)", fontsize=9)
+    _save(fig, path, images, legend_from=axes[0, 0])

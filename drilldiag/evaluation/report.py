@@ -384,8 +384,43 @@ def _onset_contexts(tables: dict[str, pd.DataFrame], images: _Images) -> list[st
     ]
 
 
+def _localization_accuracy(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
+    """Localization accuracy per type, size and segment: right, wrong and not located (issue 14)."""
+    runs = tables.get("run_outcomes", pd.DataFrame())
+    if runs.empty or not (runs["detected"] & runs["position_scored"]).any():
+        return []
+    by_size = aggregate.localization_accuracy(runs, "magnitude")
+    by_segment = aggregate.localization_accuracy(runs, "position")
+    names = {
+        name: f"eval_localization_{FullRun.parse(name).file_stem}.png" for name in by_size["variant"].unique()
+    }
+    for name, file_name in names.items():
+        plots.plot_localization(by_size, by_segment, name, images.path(file_name), images.written)
+    return [
+        "## Localization accuracy per type, size and segment",
+        "",
+        *[images.link(f"localization {name}", file_name) for name, file_name in names.items()],
+        "",
+        "Detected incidents with a true position, by the first located event in the incident's window: "
+        "placed in the `right` segment, in a `wrong` one, or `not_located` (no event carried a position: "
+        'the rule abstains where the evidence is short of its margin, docs/method.md "Localization").',
+        "",
+        markdown_table(by_size),
+        "",
+        markdown_table(by_segment),
+    ]
+
+
 #: The report's sections after the introduction and the scoring rules, in order.
-SECTIONS = (_detection, _false_alarms, _equal_rate, _isolation, _detectability, _onset_contexts)
+SECTIONS = (
+    _detection,
+    _false_alarms,
+    _equal_rate,
+    _isolation,
+    _detectability,
+    _onset_contexts,
+    _localization_accuracy,
+)
 
 
 def write_report(

@@ -38,6 +38,11 @@ LOCALIZATION_MARGIN_NATS = 3.0
 #: friction characteristics' local exponent is known to about ±0.1 of 1.75-2 (±5 % of a flow split's
 #: friction change), the window's Θ_D mean carries its own noise, and θ̄_a,i its calibration error.
 LOCALIZATION_SIZE_SD = 0.05
+#: Relative standard deviation of each coordinate's predicted change (θ_d, θ_a,1..θ_a,N) about the flow
+#: split's: how closely the observer's per-segment estimates follow the physics, segment by segment
+#: (the observer's coupling between neighbouring segments and θ_d/θ_b is not in the signature). Measured
+#: on independent simulations, docs/method.md "Localization: the signature's own error".
+LOCALIZATION_MODEL_SD = 0.1
 
 
 @dataclass(frozen=True)
@@ -278,7 +283,13 @@ class Judge:
             change = np.r_[mean[d], change]
             cov = linalg.block_diag(self.long_run_var_d, cov)
         choice = isolation.isolate_segments(
-            change, cov / self._onset_count, fixed, own, LOCALIZATION_SIZE_SD, kind
+            change,
+            cov / self._onset_count,
+            fixed,
+            own,
+            LOCALIZATION_SIZE_SD,
+            kind,
+            LOCALIZATION_MODEL_SD,
         )
         located = int(choice.position) if choice.margin >= LOCALIZATION_MARGIN_NATS else 0
         return located, choice.margin

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy import stats
 
 from drilldiag.detection import isolation, signatures
 from drilldiag.well import load_well
@@ -134,16 +135,21 @@ def test_segment_signatures_are_the_flow_split_under_power_law_friction(kind, di
         assert d == pytest.approx(-distance_m / WELL.drillstring.length_m, rel=1e-12)
 
 
-def _brute_force_segments(m, cov, fixed, own, size_sd):
-    inv = np.linalg.inv(cov)
+def _brute_force_segments(m, cov, fixed, own, size_sd, model_sd=0.0):
     scales = np.linspace(0.0, 2.0, 4001)
+    h0 = stats.multivariate_normal(np.zeros(len(m)), cov).logpdf(m)
     best = []
     for c in range(fixed.shape[1]):
         gains = []
         for f in isolation.SHARE_GRID:
             mu = fixed[:, c] + f * own[:, c]
-            ll = [-(m - s * mu) @ inv @ (m - s * mu) / 2 + m @ inv @ m / 2 - (s - 1) ** 2 / 2 / size_sd**2
-                  for s in scales]  # fmt: skip
+            sigma = cov + model_sd**2 * np.diag(mu**2)
+            ll = [stats.multivariate_normal(s * mu, sigma).logpdf(m) - h0 - (s - 1) ** 2 / 2 / size_sd**2
+                  for s in scales[::20]]  # fmt: skip
+            s0 = scales[::20][int(np.argmax(ll))]  # refine around the coarse grid's best
+            fine = scales[(scales >= s0 - 0.01) & (scales <= s0 + 0.01)]
+            ll += [stats.multivariate_normal(s * mu, sigma).logpdf(m) - h0 - (s - 1) ** 2 / 2 / size_sd**2
+                   for s in fine]  # fmt: skip
             gains.append(max(ll))
         best.append(max(gains))
     return np.array(best)
@@ -166,6 +172,51 @@ def test_segment_rule_is_the_profile_likelihood_over_share_and_size():
     # The closed-form s is exact; the brute force's s grid (0.0005 apart) is within 1e-4 nats of it.
     assert choice.score == pytest.approx(gains[order[0]], abs=1e-4)
     assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=1e-4)
+
+
+def test_with_a_model_error_the_rule_is_the_gaussian_likelihood_with_the_predictions_own_spread():
+    """Brute force (scipy's multivariate normal): with ``model_sd`` each coordinate's prediction carries
+    a relative spread, Σ = C + model_sd²·diag(μ²), and the gain is log N(m; sμ, Σ) − log N(m; 0, C)
+    less the size prior, maximised over s and f."""
+    rng = np.random.default_rng(6)
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["lost_circulation"]
+    fixed, own = sig.fixed * 0.1, sig.own * 0.1
+    a = rng.standard_normal((4, 4))
+    cov = (a @ a.T + 5 * np.eye(4)) * 1e-4
+    m = fixed[:, 1] + 0.4 * own[:, 1] + rng.multivariate_normal(np.zeros(4), cov)
+    choice = isolation.isolate_segments(m, cov, fixed, own, 0.05, "lost_circulation", 0.1)
+    gains = _brute_force_segments(m, cov, fixed, own, 0.05, 0.1)
+    order = np.argsort(gains)[::-1]
+    assert choice.position == 1 + order[0]
+    assert choice.score == pytest.approx(gains[order[0]], abs=1e-4)
+    assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=1e-4)
+
+
+def test_with_a_model_error_segments_off_their_prediction_rarely_place_a_loss_wrongly():
+    """Monte Carlo, 400 losses at random positions and shares: each segment's change off its flow-split
+    prediction by a factor N(1, 0.2²) — twice the spread measured on simulations (docs/method.md) —
+    with noise that puts a fully affected segment's change 4-40 standard deviations out (bit to
+    choke, as on the flow loop after a minute of a 250 L/min loss). Without the model error the
+    likelihood is overconfident and places about 6 % in a wrong segment by 3 nats or more (binomial
+    sd 1.2 %); with ``model_sd`` 0.1 at most 1 % (expected 0.25-0.5 %), at a cost of under 15 % of the
+    right placements."""
+    rng = np.random.default_rng(12)
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["lost_circulation"]
+    fixed, own = sig.fixed * 0.1, sig.own * 0.1
+    sd = 0.1 / np.array([4.0, 8.0, 18.0, 40.0])
+    cov = np.diag(sd**2)
+    wrong, right, trials = {0.0: 0, 0.1: 0}, {0.0: 0, 0.1: 0}, 400
+    for _ in range(trials):
+        true = int(rng.integers(1, 5))
+        mu = fixed[:, true - 1] + rng.uniform(0.1, 0.9) * own[:, true - 1]
+        m = mu * rng.normal(1.0, 0.2, 4) + rng.normal(0, sd)
+        for model_sd in wrong:
+            choice = isolation.isolate_segments(m, cov, fixed, own, 0.05, "lost_circulation", model_sd)
+            wrong[model_sd] += choice.position != true and choice.margin >= 3.0
+            right[model_sd] += choice.position == true and choice.margin >= 3.0
+    assert wrong[0.0] >= 0.03 * trials
+    assert wrong[0.1] <= 0.01 * trials
+    assert right[0.1] >= 0.85 * right[0.0]
 
 
 @pytest.mark.parametrize("kind", ["lost_circulation", "washout"])

@@ -197,3 +197,48 @@ def test_report_writes_markdown_and_pngs(summary, tmp_path):
     assert (tmp_path / "tables" / "summary.json").exists() and (
         tmp_path / "tables" / "detection.csv"
     ).exists()
+
+
+def test_localization_accuracy_counts_right_wrong_and_not_located_per_size_and_segment():
+    """Brute force on a hand-made outcome table: per run × type × size (or segment) the three shares
+    are the counts over the detected, position-scored incidents, and they sum to one."""
+    rows = [
+        # detected, position_scored, true position, located position, size
+        (True, True, 1, 1, 100.0),
+        (True, True, 1, 2, 100.0),
+        (True, True, 1, None, 100.0),
+        (True, True, 2, 2, 250.0),
+        (False, True, 2, None, 250.0),  # missed: not scored
+        (True, False, None, None, 250.0),  # no true position: not scored
+    ]
+    outcomes = pd.DataFrame(
+        [
+            {
+                "variant": "t/likelihood",
+                "type": "lost_circulation",
+                "detected": d,
+                "position_scored": s,
+                "position": p,
+                "located_position": loc,
+                "position_correct": (loc == p) if s and d else None,
+                "magnitude": size,
+            }
+            for d, s, p, loc, size in rows
+        ]
+    )
+    by_size = aggregate.localization_accuracy(outcomes, "magnitude").set_index("magnitude")
+    assert by_size.loc[100.0, ["detected", "right", "wrong", "not_located"]].tolist() == pytest.approx(
+        [3, 1 / 3, 1 / 3, 1 / 3]
+    )
+    assert by_size.loc[250.0, ["detected", "right", "wrong", "not_located"]].tolist() == [1, 1.0, 0.0, 0.0]
+    by_segment = aggregate.localization_accuracy(outcomes, "position").set_index("position")
+    assert by_segment.loc[2.0, "detected"] == 1 and by_segment.loc[1.0, "wrong"] == pytest.approx(1 / 3)
+
+
+def test_the_report_has_the_localization_accuracy_section(summary, tmp_path):
+    spec, _, tables = summary
+    meta = ReportMeta(1, 1, 1, 0, 1.0, 0.1, 0.1, 1, "x")
+    images = write_report(tables, spec, meta, tmp_path / "evaluation.md", tmp_path / "img")
+    text = (tmp_path / "evaluation.md").read_text()
+    assert "## Localization accuracy per type, size and segment" in text
+    assert any(i.name.startswith("eval_localization_") for i in images)
