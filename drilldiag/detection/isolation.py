@@ -14,7 +14,8 @@ Both rules compare the change seen over the detector's best window [j*, k] with 
 
 Where (eq. 20-22) the likelihood rule compares positions at the size Θ_D already gave
 (:func:`isolate_segments`): the mean change of Θ_I over the window since the onset, against what each
-position's flow split (or pack-off) predicts at that size, with the share of its own segment left open.
+position's flow split (or pack-off) predicts at that size, with the share of its own segment left open
+and each coordinate's prediction known only to a relative model error.
 """
 
 from __future__ import annotations
