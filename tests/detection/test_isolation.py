@@ -144,13 +144,8 @@ def _brute_force_segments(m, cov, fixed, own, size_sd, model_sd=0.0):
         for f in isolation.SHARE_GRID:
             mu = fixed[:, c] + f * own[:, c]
             sigma = cov + model_sd**2 * np.diag(mu**2)
-            ll = [stats.multivariate_normal(s * mu, sigma).logpdf(m) - h0 - (s - 1) ** 2 / 2 / size_sd**2
-                  for s in scales[::20]]  # fmt: skip
-            s0 = scales[::20][int(np.argmax(ll))]  # refine around the coarse grid's best
-            fine = scales[(scales >= s0 - 0.01) & (scales <= s0 + 0.01)]
-            ll += [stats.multivariate_normal(s * mu, sigma).logpdf(m) - h0 - (s - 1) ** 2 / 2 / size_sd**2
-                   for s in fine]  # fmt: skip
-            gains.append(max(ll))
+            fit = stats.multivariate_normal(np.zeros(len(m)), sigma).logpdf(m - scales[:, None] * mu)
+            gains.append(np.max(fit - h0 - (scales - 1) ** 2 / 2 / size_sd**2))
         best.append(max(gains))
     return np.array(best)
 
