@@ -19,8 +19,9 @@ Rules (documented for operators):
   event there of the log-likelihood by which that position led the next one (None without a position);
   its magnitude is the median of the per-sample magnitude estimates of that type.
 * Its ``alternatives`` (a reduced sensor layout only) are the other types the layout could not exclude
-  on the samples of that type, most often listed first (ties: the one ranked higher more often); the
-  field is left out of the JSON when empty, so the full layout's events read as before.
+  on the samples of that type, most often listed first (ties: the one ranked higher more often), less
+  those its last sample of that type excludes (a mud-pulse PWD's arrivals exclude a type as the alarm
+  goes on); the field is left out of the JSON when empty, so the full layout's events read as before.
 * start_s is the first alarm sample, end_s the last.
 """
 
@@ -187,7 +188,10 @@ def build_events(
 def _alternatives(per_sample: Sequence[tuple[str, ...]], first: int, same: np.ndarray) -> tuple[str, ...]:
     """The event's alternatives from its samples of its type (see the module docstring)."""
     listed = [per_sample[first + i] for i in np.flatnonzero(same)]
-    count = Counter(t for alts in listed for t in alts)
+    # Evidence grows while an alarm lasts (a mud-pulse value arriving, drilldiag.detection.arrivals):
+    # a type the event's last sample of its type excludes is excluded.
+    still_open = set(listed[-1]) if listed else set()
+    count = Counter(t for alts in listed for t in alts if t in still_open)
     rank = Counter()
     for alts in listed:
         for r, t in enumerate(alts):

@@ -17,12 +17,19 @@ import numpy as np
 import pandas as pd
 
 from drilldiag.detection import thresholds
+from drilldiag.detection.arrivals import (
+    MIN_ARRIVALS,
+    ArrivalModel,
+    annulus_friction_at_arrivals,
+    fit_arrival_model,
+)
 from drilldiag.errors import CalibrationError
 from drilldiag.estimation.friction import fit_friction_model
 from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
 from drilldiag.estimation.tdist import MultivariateT, fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.friction_laws import FrictionModel
+from drilldiag.logs import columns
 from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
@@ -90,6 +97,9 @@ class Calibration:
     observer_settings: ObserverSettings = field(default_factory=ObserverSettings)
     sensor_noise: dict[str, ChannelNoise] = field(default_factory=dict)
     layout: SensorLayout | None = None
+    #: The H0 relation of a mud-pulse p_a1 to the surface readings (drilldiag.detection.arrivals), which
+    #: the judge reads on its arrivals to tell a pack-off from a plugging; None without one.
+    arrivals: ArrivalModel | None = None
 
     @property
     def sensor_layout(self) -> SensorLayout:
@@ -157,11 +167,14 @@ def calibrate_windows(
     observer_settings: ObserverSettings,
     rig_settings: rigstate.RigStateSettings,
     reference_settings: ReferenceSettings,
+    pulsed_pwd: tuple[str, np.ndarray, float] | None = None,
 ) -> tuple[Calibration, ...]:
     """One Calibration per detection window N_D in ``windows`` (the other settings from ``settings``).
 
     Only the detection thresholds depend on N_D: the models are fitted once and shared (the very same
-    objects), so that a run over several of them computes their front end once.
+    objects), so that a run over several of them computes their front end once. ``pulsed_pwd``: a
+    mud-pulse p_a1 that ``log`` leaves out — (its column, its values on the log's rows, NaN between
+    arrivals, and the well's G_a for it) — whose H0 relation is fitted on the arrivals (``arrivals``).
     """
     start_s, end_s = check_calibration_interval(log, interval)
     longest = {
@@ -218,6 +231,10 @@ def calibrate_windows(
         w_d[ok], settings.window_detection, (start_s, end_s), layout.detection_channels
     )
     sensor_noise = measure_noise(log, (start_s, end_s))
+    arrivals = None
+    if pulsed_pwd is not None:
+        arrivals, note = _fit_arrivals(pulsed_pwd, head, estimates, in_h0, friction, settings)
+        notices = (*notices, *note)
     detection = detection_glrts(t_d, g_d)
     calibrations = []
     for window_settings in per_window:
@@ -250,9 +267,35 @@ def calibrate_windows(
                 sensor_noise=sensor_noise,
                 notices=notices,
                 layout=layout,
+                arrivals=arrivals,
             )
         )
     return tuple(calibrations)
+
+
+def _fit_arrivals(
+    pulsed_pwd: tuple[str, np.ndarray, float],
+    head: Log,
+    estimates: pd.DataFrame,
+    in_h0: np.ndarray,
+    friction: FrictionModel,
+    settings: DiagnoserSettings,
+) -> tuple[ArrivalModel | None, tuple[str, ...]]:
+    """The arrival model of a mud-pulse p_a1 on the calibration rows (and a notice when too few came)."""
+    channel, values, hydrostatic = pulsed_pwd
+    p_a1 = values[: len(head)]
+    q_bit = estimates["q_bit_hat"].to_numpy(dtype=float)
+    f_q = annulus_friction_at_arrivals(p_a1, q_bit, friction.annulus.scalar())
+    p_c = head.column(columns.CHOKE_PRESSURE)
+    model = fit_arrival_model(channel, p_a1, p_c, f_q, in_h0, hydrostatic, settings.p_fa_localization)
+    if model is not None:
+        return model, ()
+    n = int(np.count_nonzero(in_h0 & np.isfinite(p_a1)))
+    return None, (
+        f"{channel} by mud pulse: {n} value(s) arrived in steady circulation in the calibration interval, "
+        f"fewer than the {MIN_ARRIVALS} its H0 relation needs; bit plugging and pack-off stay each other's "
+        "alternative",
+    )
 
 
 def check_layout(log: Log, cal: Calibration) -> None:

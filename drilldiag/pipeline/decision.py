@@ -18,6 +18,7 @@ import numpy as np
 from scipy import linalg
 
 from drilldiag.detection import identifiability, isolation, signatures
+from drilldiag.detection.arrivals import TOLD_APART, excluded_types
 from drilldiag.detection.events import ReportingFloors
 from drilldiag.estimation.tdist import MultivariateT
 from drilldiag.estimation.whitening import WhiteningFilter
@@ -123,6 +124,9 @@ class Judge:
         # Sum and count of the residual rows since the estimated onset of the current alarm.
         self._onset_sum = np.zeros(0)
         self._onset_count = 0
+        # A mud-pulse p_a1's residuals (drilldiag.detection.arrivals) since the same onset: sum and count.
+        self.arrivals = cal.arrivals
+        self._arrival_sum, self._arrival_count = 0.0, 0
         self._last: tuple[str, int, tuple[str, ...], float] = ("", 0, (), np.nan)
 
     @property
@@ -179,12 +183,15 @@ class Judge:
         q_p: float,
         noise: np.ndarray,
         valid: bool,
+        pwd_residual: np.ndarray | None = None,
     ) -> Decision:
         """Alarm, type, position (0 = none) and magnitude at sample k.
 
         at_k: each statistic's value at k; lengths: each statistic's best window length at k;
         residual, whitened: the latest rows up to and including k (at least the longest window);
-        noise: the reference tracker's noise ratios at k (residual = deviation / (scale · noise)).
+        noise: the reference tracker's noise ratios at k (residual = deviation / (scale · noise));
+        pwd_residual: with a mud-pulse p_a1 (``cal.arrivals``), its residuals on the same rows as
+        ``residual`` (NaN where no value arrived).
         """
         on, m = self._detector(at_k, lengths)
         if not (on and valid and m > 0):
@@ -198,6 +205,13 @@ class Judge:
             self._onset_sum, self._onset_count = residual[-m:].sum(axis=0), len(residual[-m:])
         else:
             self._onset_sum, self._onset_count = self._onset_sum + residual[-1], self._onset_count + 1
+        if self.arrivals is not None and pwd_residual is not None:
+            came = pwd_residual[-m:] if self._age < 0 else pwd_residual[-1:]
+            came = came[np.isfinite(came)]
+            if self._age < 0:
+                self._arrival_sum, self._arrival_count = 0.0, 0
+            self._arrival_sum += float(came.sum())
+            self._arrival_count += len(came)
         mean_change = residual[-m:, :n_d].mean(axis=0)
         if self._age < 0 or self._age >= self._every:
             candidates = self._candidates(q_p, noise[:n_d])
@@ -210,8 +224,10 @@ class Judge:
                 choice = isolation.isolate_likelihood(w_win, t.mu, self.l_d, t.nu, profile, candidates)
             located, lead = self._locate(choice.incident, at_k, lengths, residual, q_p, noise)
             open_types = self.confusable[self.s.signature_set][choice.incident]
-            alternatives = tuple(t for t in choice.ranked if t in open_types)
-            self._last = (choice.incident, located, alternatives, lead)
+            kind, alternatives = self._by_arrivals(
+                choice.incident, tuple(t for t in choice.ranked if t in open_types), q_p, noise[:n_d]
+            )
+            self._last = (kind, located, alternatives, lead)
             self._age = 0
         self._age += 1
         kind, position, alternatives, lead = self._last
@@ -220,6 +236,21 @@ class Judge:
         if not self.floors.reached(kind, magnitude, q_p, self._bit_rise_bar(change, q_p)):
             return NO_ALARM
         return Decision(True, kind, position, magnitude, alternatives, lead)
+
+    def _by_arrivals(
+        self, kind: str, alternatives: tuple[str, ...], q_p: float, noise: np.ndarray
+    ) -> tuple[str, tuple[str, ...]]:
+        """The type and alternatives less those the mud-pulse arrivals since the onset exclude
+        (:func:`~drilldiag.detection.arrivals.excluded_types`; the pack-off's size from the Θ_D change
+        over the same rows); unchanged without arrivals, or when they would exclude every type."""
+        ranked = (kind, *alternatives)
+        if self.arrivals is None or not set(TOLD_APART) <= set(ranked):
+            return kind, alternatives
+        change = self._onset_sum[: self.n_d] / self._onset_count * noise
+        size = self._magnitude("pack_off", change, q_p)
+        out = excluded_types(self.arrivals, self._arrival_sum, self._arrival_count, size)
+        kept = tuple(t for t in ranked if t not in out)
+        return (kept[0], kept[1:]) if kept else (kind, alternatives)
 
     def _candidates(self, q_p: float, noise: np.ndarray) -> list[isolation.Candidate]:
         ref = self.cal.reference
@@ -358,8 +389,10 @@ def decide_samples(
     stats: Mapping[str, np.ndarray],
     starts: Mapping[str, np.ndarray],
     alarmed: np.ndarray,
+    pwd_residual: np.ndarray | None = None,
 ) -> DecisionTrace:
-    """:meth:`Judge.decide` over the samples of a log; ``alarmed``: where the detector alarms."""
+    """:meth:`Judge.decide` over the samples of a log; ``alarmed``: where the detector alarms;
+    ``pwd_residual``: a mud-pulse p_a1's residuals per row (see :meth:`Judge.decide`)."""
     n = len(alarmed)
     alarm = np.zeros(n, dtype=bool)
     kinds = np.full(n, "", dtype=object)
@@ -383,6 +416,7 @@ def decide_samples(
             fe.q_p[k],
             fe.noise[k],
             fe.valid[k],
+            None if pwd_residual is None else pwd_residual[lo : k + 1],
         )
         alarm[k], kinds[k], where[k], magnitude[k] = d.alarm, d.incident, d.position, d.magnitude
         alternatives[k], margin[k] = d.alternatives, d.position_margin

@@ -25,6 +25,7 @@ from dataclasses import asdict, replace
 import numpy as np
 import pandas as pd
 
+from drilldiag.detection.arrivals import annulus_friction_at_arrivals, arrival_residuals
 from drilldiag.detection.events import EventRules, ReportingFloors, build_events
 from drilldiag.estimation.observer import ObserverSettings
 from drilldiag.logs import columns
@@ -85,16 +86,17 @@ class Diagnoser:
         same objects), so that :meth:`run_many` also computes their front end once. This is what
         choosing N_D costs (evaluation, detectability).
         """
-        log, well = self._at_log_rate(log)
+        sampled, well = self._at_log_rate(log)
         return calibrate_windows(
             well,
-            log,
+            sampled,
             interval,
             windows,
             self.settings,
             self.observer_settings,
             self.rig_settings,
             self.reference_settings,
+            self._pulsed_pwd(log, sampled),
         )
 
     # ---------------------------------------------------------------------------------------- batch
@@ -211,7 +213,9 @@ class Diagnoser:
             stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
             starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
-            decisions = decide_samples(judge, fe, stats, starts, alarmed)
+            decisions = decide_samples(
+                judge, fe, stats, starts, alarmed, _pwd_residual(cal, sensed or log, log, fe)
+            )
             balance, watched = check_flow_balance(
                 fe.flow_deviation, fe.q_p, fe.state, self.flow_balance, log.sample_period_s
             )
@@ -225,6 +229,15 @@ class Diagnoser:
         not trimmed to fit, so that the layout check names both (docs/contracts.md §5)."""
         sampled = log.at_log_rate()
         return sampled, self._well_with(self.well.n_annulus - (log.n_annulus - sampled.n_annulus))
+
+    def _pulsed_pwd(self, log: Log, sampled: Log) -> tuple[str, np.ndarray, float] | None:
+        """A mud-pulse p_a1 that the at-log-rate log ``sampled`` leaves with no annulus pressure: its
+        column, values and the well's G_a for it (the arrival model's inputs,
+        :func:`~drilldiag.pipeline.calibration.calibrate_windows`); None otherwise."""
+        p_a1 = columns.annulus_pressure(1)
+        if sampled.n_annulus or p_a1 not in log.pulsed:
+            return None
+        return p_a1, log.column(p_a1), self._well_with(1).G_a_bar
 
     def _well_with(self, n_annulus: int) -> WellConfig:
         """The well with only its first ``n_annulus`` annulus sensors (itself when it has no more)."""
@@ -269,6 +282,18 @@ class Diagnoser:
         well = self._well_with(calibration.sensor_layout.n_annulus)
         settings = with_run_settings(calibration, self.settings)
         return DiagnosisStream(well, settings, self.event_rules, self.floors, self.flow_balance)
+
+
+def _pwd_residual(cal: Calibration, sensed: Log, log: Log, fe: FrontEndTrace) -> np.ndarray | None:
+    """The residuals of the calibration's mud-pulse p_a1 on its arrivals (drilldiag.detection.arrivals),
+    from the surface observer's bit flow; None without an arrival model."""
+    model = cal.arrivals
+    if model is None or model.channel not in sensed.frame.columns:
+        return None
+    p_a1 = sensed.column(model.channel)
+    q_bit = fe.estimates["q_bit_hat"].to_numpy(dtype=float)
+    f_q = annulus_friction_at_arrivals(p_a1, q_bit, cal.friction.annulus.scalar())
+    return arrival_residuals(model, p_a1, log.column(columns.CHOKE_PRESSURE), f_q)
 
 
 def _models_key(cal: Calibration) -> tuple:

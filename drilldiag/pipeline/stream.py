@@ -82,6 +82,10 @@ class DiagnosisStream:
         tail = self._judge.tail_length
         self._residual: deque[np.ndarray] = deque(maxlen=tail)
         self._whitened: deque[np.ndarray] = deque(maxlen=tail)
+        # A mud-pulse p_a1's residuals on its arrivals (drilldiag.detection.arrivals), NaN between them.
+        self._arrivals = calibration.arrivals
+        self._annulus_friction = calibration.friction.annulus.scalar()
+        self._pwd_residual: deque[float] = deque(maxlen=tail)
         self._time: list[float] = []
         self._alarm: list[bool] = []
         self._kind: list[str] = []
@@ -109,8 +113,23 @@ class DiagnosisStream:
             at_k["loc_t"] = at_k["loc_gauss"] = np.nan
         self._residual.append(fe.residual)
         self._whitened.append(fe.whitened)
+        pwd = None
+        if self._arrivals is not None:
+            p_a1 = float(sample.get(self._arrivals.channel, np.nan))
+            f_q = self._annulus_friction(float(fe.estimate["q_bit_hat"])) if np.isfinite(p_a1) else np.nan
+            self._pwd_residual.append(
+                self._arrivals.residual(p_a1, float(sample[columns.CHOKE_PRESSURE]), f_q)
+            )
+            pwd = np.array(self._pwd_residual)
         d = self._judge.decide(
-            at_k, lengths, np.array(self._residual), np.array(self._whitened), fe.q_p, fe.noise, fe.valid
+            at_k,
+            lengths,
+            np.array(self._residual),
+            np.array(self._whitened),
+            fe.q_p,
+            fe.noise,
+            fe.valid,
+            pwd,
         )
         balance = self._balance.push(fe.flow_deviation, fe.q_p, fe.state)
         if balance.alarm and not d.alarm:  # the GLRTs are off where the flow balance watches

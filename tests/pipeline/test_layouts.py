@@ -129,3 +129,54 @@ def test_a_loss_is_detected_with_pwd_by_mud_pulse(runs, well, loss_log, loss_cas
     assert loss.magnitude == pytest.approx(size, rel=0.1)
     assert loss.position is None
     assert [e.to_dict() for e in diagnosis.events] == [e.to_dict() for e in runs["surface"][-1].events]
+
+
+def _mud_pulse_case(kind: str, size: float):
+    """A layouts-spec incident log (60 s incident after 240 s of calibration), with PWD every 10 s."""
+    from drilldiag.evaluation.scenarios import all_runs
+    from drilldiag.evaluation.spec import load_spec
+    from drilldiag.evaluation.trial import scenario_for
+    from drilldiag.simulate import simulate
+    from drilldiag.well import load_well
+
+    well = load_well()
+    spec = load_spec("drilldiag/evaluation/specs/layouts.toml")
+    (run,) = [
+        r
+        for r in all_runs(spec)
+        if r["incident"] and r["incident"]["type"] == kind and r["incident"]["magnitude"] == size
+    ]
+    simulated = simulate(scenario_for(run), well=well)
+    rig = RigLayout("pwd_mud_pulse_10s", bit_pressure=False, n_annulus=1, pulse_s=10.0)
+    buffer = io.BytesIO()
+    rig.table(simulated.frame, well.n_annulus).to_parquet(buffer, index=False)
+    rig_well = rig.well(well)
+    log = read_log(buffer.getvalue(), well=rig_well, name=f"{kind}.parquet")
+    diagnoser = Diagnoser(rig_well)
+    calibration = diagnoser.calibrate(log, tuple(run["calibration"]))
+    return log, diagnoser, calibration, diagnoser.run(log, calibration)
+
+
+@pytest.mark.parametrize(("kind", "size"), [("bit_plugging", 0.05), ("pack_off", 0.5)])
+def test_mud_pulse_arrivals_tell_a_plugging_from_a_pack_off(kind, size):
+    """The surface layout leaves each the other's alternative; p_a1 on its arrivals excludes the one
+    whose pressure at the bit disagrees (a 5 % plugging, read as a 0.7 bar pack-off, leaves p_a1 as it
+    was; a 0.5 bar pack-off raises it by 0.5 bar, 12 σ). Batch equals stream on the plugging (the
+    stream's per-sample loop is the slow part; one case checks it)."""
+    log, diagnoser, calibration, diagnosis = _mud_pulse_case(kind, size)
+    assert calibration.arrivals is not None and calibration.arrivals.n_arrivals >= 15
+    (event,) = [e for e in diagnosis.events if e.type in ("bit_plugging", "pack_off")]
+    assert event.type == kind
+    assert event.alternatives == ()
+    assert event.magnitude == pytest.approx(size, rel=0.1)
+    if kind != "bit_plugging":
+        return
+    stream = diagnoser.stream(calibration)
+    steps = [stream.push(row) for row in log.frame.to_dict("records")]
+    np.testing.assert_array_equal([s.incident for s in steps], diagnosis.isolated_type)
+    np.testing.assert_array_equal([s.alarm for s in steps], diagnosis.alarm)
+    # An event's median of per-sample magnitudes can differ in its last bits between the two (measured
+    # on a pack-off of this spec without the arrival model too); everything else is equal.
+    for s, b in zip(stream.events, diagnosis.events, strict=True):
+        assert s.to_dict() | {"magnitude": 0} == b.to_dict() | {"magnitude": 0}
+        assert s.magnitude == pytest.approx(b.magnitude, rel=1e-12)
