@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -221,9 +221,10 @@ def _segment_columns(diagnosis: Diagnosis) -> list[str]:
     )
 
 
-def parameter_rows(estimates: pd.DataFrame) -> list[tuple[tuple[str, ...], str]]:
-    """Fig. 8's rows for the layout the estimates come from: θ_d, θ_b, θ_a, or the friction group that
-    stands for some of them (at the first member's place), then Δq̂ and θ_c."""
+def parameter_rows(estimates: Collection[str] | pd.DataFrame) -> list[tuple[tuple[str, ...], str]]:
+    """Fig. 8's rows for the layout the estimates come from (their columns, or a history's keys): θ_d,
+    θ_b, θ_a, or the friction group that stands for some of them (at the first member's place), then Δq̂
+    and θ_c; the Live view draws the same rows (:func:`.live.live_rows`)."""
     groups = {col: title for col, title in GROUP_ROWS if col in estimates}
     member_of = {f"theta_{part}": col for col in groups for part in col[len("theta_") :]}
     rows: list[tuple[tuple[str, ...], str]] = []

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from drilldiag_app.figures.live import LIVE_ROWS, live_figure
+from drilldiag_app.figures.live import live_figure, live_rows
 from drilldiag_app.views.live.board import LiveBoard
 from drilldiag_app.views.live.ids import LiveIds
 from drilldiag_app.views.live.layout import banner_view, live_choices, status_text
@@ -120,12 +120,30 @@ def test_the_rolling_figure_draws_each_row_the_thresholds_and_the_events():
     thresholds = [tr for tr in fig.data if tr.name == "Threshold h"]
     assert [tuple(tr.y) for tr in thresholds] == [(10.0, 10.0), (5.0, 5.0)]
     assert [tr.x[0] * 60 for tr in thresholds] == [100.0, 100.0]  # from the oldest row shown, in minutes
-    n = len(LIVE_ROWS)
+    n = len(live_rows(board.history()))
+    assert n == 5  # θ_b, θ_a, Δq̂, g_D, g_I
     assert fig.layout[f"yaxis{n}"].type == "log" and fig.layout[f"yaxis{n - 1}"].type == "log"
     assert fig.layout.yaxis.type != "log"
     (shade,) = fig.layout.shapes
     assert (shade.x0 * 60, shade.x1 * 60) == pytest.approx((100.0, 110.0))
     assert live_figure(LiveBoard(ScriptedSource([]), "x").history(), None, []).data  # empty: no error
+
+
+def test_a_reduced_layout_draws_its_friction_group_as_the_review_does():
+    """Surface sensors only: the stream estimates θ_dba (its members θ_d, θ_b, θ_a read the well's
+    physics split, not the data); the Live view draws θ_dba and Δq̂, the review's rows less θ_d/θ_c."""
+    surface = {"dq_hat": 0.0, "theta_d": 1.0, "theta_b": 2.0, "theta_a": 3.0, "theta_dba": 6.0}
+    steps = tuple(
+        StreamStep(float(t), "circulating", 1.0, math.nan, False, "", 0, math.nan, surface) for t in range(50)
+    )
+    board = LiveBoard(ScriptedSource([LiveUpdate(steps)]), "surface")
+    board.advance(50, 600)
+    history = board.history()
+    keys = [key for key, _ in live_rows(history)]
+    assert keys == ["theta_dba", "dq_hat", "g_detection", "g_localization"]
+    fig = live_figure(history, (10.0, 5.0), [])
+    assert fig.layout.annotations[0].text.startswith("Total friction θ_dba")
+    assert list(fig.data[0].y) == [6.0] * 50
 
 
 def test_the_choices_are_the_cases_and_an_uploaded_log(dash_app):

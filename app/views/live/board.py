@@ -27,8 +27,11 @@ HISTORY_S = 300.0
 TICK_BUDGET_S = 0.4
 #: Rows of the first tick, before any speed is measured.
 FIRST_ROWS = 50
-#: Estimate columns the rolling plots draw (docs/method.md: Δq̂ for the flows, θ̂ for the frictions).
+#: Estimate columns the rolling plots draw (docs/method.md: Δq̂ for the flows, θ̂ for the frictions)...
 ESTIMATE_COLUMNS = ("dq_hat", "theta_d", "theta_b", "theta_a")
+#: ...and a reduced layout's friction group, which they draw in place of its members when the stream
+#: estimates one (drilldiag.logs.layout).
+GROUP_COLUMNS = ("theta_db", "theta_dba")
 
 
 @dataclass(frozen=True)
@@ -109,6 +112,7 @@ class LiveBoard:
             "g_localization": np.array([s.g_localization for s in steps], dtype=float),
             "alarm": np.array([s.alarm for s in steps], dtype=bool),
         }
-        for column in ESTIMATE_COLUMNS:
+        groups = [c for c in GROUP_COLUMNS if steps and c in steps[-1].estimates]
+        for column in (*ESTIMATE_COLUMNS, *groups):
             out[column] = np.array([float(s.estimates.get(column, np.nan)) for s in steps], dtype=float)
         return out
