@@ -5,9 +5,10 @@ logged at 1-10 Hz; the log then holds the channel as blanks between values, or r
 until the next arrives. Neither is a measurement: interpolating across the blanks, or reading the
 repeats, would make fake 10 Hz data. The reader therefore keeps only each such channel's *fresh*
 samples (a finite value that differs from the previous finite one, or the first), blanks the rest, and
-leaves the channel out of gap bridging and segment splitting. The diagnosis then reads only the channels
-sampled at the log's rate (:meth:`drilldiag.logs.log.Log.at_log_rate`): its GLRTs take every row as a new
-independent sample, which a held value is not (docs/method.md, "Mud-pulse PWD").
+leaves the channel out of gap bridging and segment splitting. The GLRTs then read only the channels
+sampled at the log's rate (:meth:`drilldiag.logs.log.Log.at_log_rate`): they take every row as a new
+independent sample, which a held value is not (docs/method.md, "Mud-pulse PWD"); a pulsed p_a1 is read
+on its arrivals only (drilldiag.detection.arrivals).
 
 A channel is taken as pulsed when its fresh samples come at a telemetry cadence (:func:`cadence_s`):
 
@@ -115,6 +116,7 @@ def keep_fresh(frame: pd.DataFrame, pulsed: dict[str, float], file: str) -> tupl
         notices.append(
             f"{file}: column {c} has a new value every {interval:g} s (median; {int(fresh.sum())} values): "
             "read as mud-pulse telemetry, its own samples kept and the rows between left blank (not "
-            "interpolated); the diagnosis reads the channels sampled at the log's rate, without this one"
+            "interpolated); the GLRTs read the channels sampled at the log's rate, without this one (a p_a1 "
+            "is read on its arrivals to tell a pack-off from a bit plugging)"
         )
     return out, notices
