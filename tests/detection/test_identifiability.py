@@ -70,10 +70,18 @@ def _events(alternatives):
 
 
 def test_an_event_lists_its_alternatives_most_often_listed_first():
-    per_sample = [("bit_plugging",)] * 20 + [("bit_plugging", "washout")] * 5 + [()] * 5
+    per_sample = [("washout",)] * 5 + [("bit_plugging",)] * 15 + [("washout", "bit_plugging")] * 10
     (event,) = _events(per_sample)
     assert event.alternatives == ("bit_plugging", "washout")
     assert event.to_dict()["alternatives"] == ["bit_plugging", "washout"]
+
+
+def test_a_type_the_last_sample_excludes_is_no_alternative():
+    """Evidence grows while the alarm lasts (a mud-pulse value arriving): the last sample's word holds."""
+    (event,) = _events([("bit_plugging", "washout")] * 20 + [("washout",)] * 10)
+    assert event.alternatives == ("washout",)
+    (event,) = _events([("bit_plugging",)] * 20 + [()] * 10)
+    assert event.alternatives == ()
 
 
 def test_an_event_without_alternatives_keeps_the_contract_fields_only():
