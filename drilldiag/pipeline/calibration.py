@@ -23,6 +23,7 @@ from drilldiag.estimation.observer import AdaptiveObserver, ObserverSettings
 from drilldiag.estimation.tdist import MultivariateT, fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.friction_laws import FrictionModel
+from drilldiag.logs import columns
 from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
@@ -194,6 +195,7 @@ def calibrate_windows(
         NOISE_FRICTION_EXPONENT,
         head.sample_period_s,
         reference_settings,
+        pressure_transmitter_noise(head, in_h0),
     )
     residual, _, _ = track(raw, q_p, state, reference, reference_settings, head.sample_period_s)
     h0 = in_h0 & np.all(np.isfinite(residual), axis=1)
@@ -276,6 +278,26 @@ def with_run_settings(cal: Calibration, settings: DiagnoserSettings) -> Calibrat
             "method than this run asks for: calibrate again with these settings"
         )
     return replace(cal, settings=settings)
+
+
+def pressure_transmitter_noise(log: Log, rows: np.ndarray) -> float:
+    """White noise of the choke and downhole pressure transmitters on ``rows``, in bar: the median over
+    them of the standard deviation of first differences between consecutive rows, / √2.
+
+    The pump pressure is left out (pump pulsation is not transmitter noise). First differences cancel
+    the slow part of the signal (set-point moves, drift) and keep the white noise, √2 times over.
+    """
+    pair = rows[1:] & rows[:-1]
+    names = [columns.CHOKE_PRESSURE, *columns.annulus_pressures(log.n_annulus)]
+    if log.bit_pressure:
+        names.append(columns.BIT_PRESSURE)
+    sigmas = []
+    for name in names:
+        step = np.diff(log.column(name))[pair]
+        step = step[np.isfinite(step)]
+        if len(step) > 1:
+            sigmas.append(float(np.std(step) / np.sqrt(2.0)))
+    return float(np.median(sigmas))
 
 
 def h0_band(estimates: pd.DataFrame, in_h0: np.ndarray) -> dict[str, tuple[float, float]]:

@@ -16,16 +16,23 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
 3. **Re-references** after each pump-rate change, once the rig state machine has let the transients
    settle: the mean deviation from the calibrated prediction over ``reference_s`` becomes the plateau's
    offset — but only when it is no larger than an operating change can explain (a transmitter zero
-   error ``guard_pressure_bar`` on a friction parameter, in pressure at the new flow; ``guard_flow_lpm``
+   error ``guard_pressure_bar`` on a friction parameter, in pressure at the new flow, for transmitters
+   whose white noise is ``guard_noise_bar``; noisier ones, as measured on the calibration interval
+   (``ReferenceModel.pressure_noise_bar``), are allowed a zero error larger in proportion; ``guard_flow_lpm``
    plus ``guard_flow_fraction`` of the flow's distance from the calibration flow on Δq) plus what the
    reference window's own noise can explain (``guard_sigmas`` standard deviations of an H0 mean over
    that window, at the plateau's noise ratio: the test is on a short mean, and on a noisy rig a
    re-reference rejected for its noise leaves the whole plateau biased by it — measured on simulated
    logs at twice the default noise: a 0.101 bar rejection against a 0.1 bar guard gave fourteen 0.10-0.12 bar
-   pack-off events in 25 minutes). A larger shift is an incident that began during the ramp: the
-   plateau keeps the calibrated prediction, so that it is detected. The guard is measured from the
-   calibration, never from the previous plateau, so that offsets do not accumulate over a sequence of
-   rate changes.
+   pack-off events in 25 minutes). The zero-error allowance grows with the transmitters' noise because a
+   zero error cannot be seen at one flow (the calibration absorbs it into θ̄) but appears as
+   b·(1 − f(q)/f(q̄)) at every other flow: measured at twice the default noise (zero errors of 0.04 bar
+   per transmitter), a 0.158 bar θ_d offset at 500 L/min, calibrated at 1300, was rejected against
+   0.13 bar and its 400 s plateau raised four 11-20 L/min washouts; at the default noise the same draws
+   gave 0.076 bar, accepted (``tools/transient_trials.py h0 2 noisy``). A larger shift is an incident
+   that began during the ramp: the plateau keeps the calibrated prediction, so that it is detected. The
+   guard is measured from the calibration, never from the previous plateau, so that offsets do not
+   accumulate over a sequence of rate changes.
 4. **Re-scales the noise** at each re-reference: how noisy an estimate is depends on the operating point
    (transmitter noise divided by friction, pump pulsation growing with flow, the choke loop's activity),
    and a GLRT calibrated at one point and fed noisier residuals at another raises false alarms. The
@@ -57,6 +64,7 @@ class ReferenceSettings:
     """Re-referencing guards and drift tracking (times in s)."""
 
     guard_pressure_bar: float = 0.1
+    guard_noise_bar: float = 0.03
     guard_flow_lpm: float = 5.0
     guard_flow_fraction: float = 0.02
     guard_sigmas: float = 3.0
@@ -74,7 +82,10 @@ class ReferenceModel:
     ``flow_channel``: index of Δq̂ among the channels. ``q_bar``: calibration pump flow (L/min).
     ``dq_per_q``: c in μ_Δq = c·q_p. ``friction_exponent``: e. ``short_sigma``: H0 spread of the 30 s
     average of each residual channel (for the change-pending test). ``step_spread``: H0 mean absolute
-    sample-to-sample change of each residual channel (for the noise ratio).
+    sample-to-sample change of each residual channel (for the noise ratio). ``pressure_noise_bar``: white
+    noise of the downhole and choke pressure transmitters on the calibration interval (median over
+    them of the standard deviation of first differences / √2), which scales the guard's zero-error
+    allowance (:meth:`zero_error_bar`).
     """
 
     theta_bar: tuple[float, ...]
@@ -84,6 +95,13 @@ class ReferenceModel:
     friction_exponent: float
     short_sigma: tuple[float, ...]
     step_spread: tuple[float, ...]
+    pressure_noise_bar: float = 0.03
+
+    def zero_error_bar(self, settings: ReferenceSettings) -> float:
+        """Transmitter zero error a re-reference may take into a friction offset, in bar: the guard's
+        ``guard_pressure_bar`` for transmitters of ``guard_noise_bar`` white noise, in proportion for
+        noisier ones (a transmitter's accuracy class bounds its zero error and its noise together)."""
+        return settings.guard_pressure_bar * max(1.0, self.pressure_noise_bar / settings.guard_noise_bar)
 
     @property
     def n_channels(self) -> int:
@@ -114,8 +132,10 @@ def fit_reference(
     friction_exponent: float,
     dt: float,
     settings: ReferenceSettings,
+    pressure_noise_bar: float = 0.03,
 ) -> ReferenceModel:
-    """Fit the reference on H0 rows (raw: (n, c) estimates of monitored samples, q_p: (n,))."""
+    """Fit the reference on H0 rows (raw: (n, c) estimates of monitored samples, q_p: (n,));
+    ``pressure_noise_bar``: the pressure transmitters' white noise on those rows (ReferenceModel)."""
     theta_bar = raw.mean(axis=0)
     q_bar = float(q_p.mean())
     dq_per_q = float(raw[:, flow_channel].sum() / q_p.sum())
@@ -144,6 +164,7 @@ def fit_reference(
         friction_exponent,
         tuple(float(max(s, 1e-12)) for s in sigma),
         tuple(float(max(s, 1e-12)) for s in spread),
+        float(pressure_noise_bar),
     )
 
 
@@ -240,7 +261,7 @@ class ReferenceTracker:
         sigma = self._sigma * np.sqrt(self._offset_variance) * self.noise * self.model.scale(q)
         to_bar = (q / REFERENCE_FLOW_LPM) ** self.model.friction_exponent
         pressure = np.abs(mean[self._friction]) * to_bar
-        pressure_limit = s.guard_pressure_bar + s.guard_sigmas * sigma[self._friction] * to_bar
+        pressure_limit = self.model.zero_error_bar(s) + s.guard_sigmas * sigma[self._friction] * to_bar
         flow = self.model.flow_channel
         flow_limit = (
             s.guard_flow_lpm

@@ -1,11 +1,14 @@
 """Rig-state machine and the operating-point reference: known sequences, guards, floors."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from reference_models import flat_reference_model
 
 from drilldiag.detection.events import ReportingFloors
+from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.calibration import pressure_transmitter_noise
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
 
 DT = 0.1
@@ -98,6 +101,40 @@ def test_the_guard_allows_for_the_noise_of_the_reference_window():
         _feed(tr, raw, 1000.0, rigstate.CIRCULATING, 1)
         assert tr.noise == pytest.approx(1.0)
         assert tr.rejected_references == rejected
+
+
+@pytest.mark.parametrize(
+    ("noise_bar", "offset_bar", "rejected"),
+    [(0.03, 0.095, 0), (0.03, 0.105, 1), (0.015, 0.105, 1), (0.06, 0.195, 0), (0.06, 0.205, 1)],
+)
+def test_the_zero_error_allowance_grows_with_the_transmitters_noise(noise_bar, offset_bar, rejected):
+    """reference.py 3: the guard's 0.1 bar zero error is for transmitters of 0.03 bar white noise;
+    twice as noisy ones are allowed 0.2 bar, quieter ones never less than 0.1 bar (θ_a at 1000 L/min,
+    a noise-free window: the window-noise term is ~0)."""
+    model = ReferenceModel(**{**_noisy_model(1e-9).__dict__, "pressure_noise_bar": noise_bar})
+    assert model.zero_error_bar(ReferenceSettings()) == pytest.approx(0.1 * max(1.0, noise_bar / 0.03))
+    tr = ReferenceTracker(model, ReferenceSettings(drift_time_s=1e12), DT)
+    raw = np.array(model.prediction(1000.0))
+    raw[2] += offset_bar
+    _reference_window(tr, raw, 1000.0)
+    _feed(tr, raw, 1000.0, rigstate.CIRCULATING, 1)
+    assert tr.rejected_references == rejected
+
+
+def test_the_transmitter_noise_is_the_white_noise_of_the_downhole_and_choke_pressures():
+    """pressure_transmitter_noise: std of first differences / √2 is σ for white noise (here 0.05 bar on
+    every pressure but p_p, which carries a large pump pulsation and is left out), whatever the slow
+    signal (a 0.2 bar/s set-point move changes a 10 Hz difference by 0.02 bar, a constant)."""
+    rng = np.random.default_rng(5)
+    n = 20000
+    t = np.arange(n) * DT
+    frame = {"time_s": t, "p_p_bar": 30.0 + 3.0 * np.sin(t * 20.0)}
+    for name in ("p_c_bar", "p_d_bar", "p_a1_bar", "p_a2_bar"):
+        frame[name] = 10.0 + 0.2 * t + 0.05 * rng.standard_normal(n)
+    log = Log(pd.DataFrame(frame), "synthetic.csv", 2, DT, ((0, n),), np.zeros(n, bool))
+    rows = np.ones(n, bool)
+    # The std of n−1 differences has relative standard error ≈ 1/√(2n): 0.5 % here; 3 % is ~6 of it.
+    assert pressure_transmitter_noise(log, rows) == pytest.approx(0.05, rel=0.03)
 
 
 def test_drift_tracking_allows_for_the_error_of_a_re_referenced_offset():
