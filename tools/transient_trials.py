@@ -8,14 +8,16 @@ connections an hour, a 10 °C temperature swing). Two kinds of trial, calibratio
   pumps restart from a stop), ``setpoint`` (mid-way along a choke set-point move): the evaluation's
   transient incident logs (``scenarios.transient_changes``; 1200 L/min and 15 bar for odd seeds, 800 L/min
   and 25 bar for even ones). On busy schedules: ``steady`` (mid-plateau), ``slow_ramp`` (2-5 L/min/s),
-  ``steps`` (amid pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart).
+  ``steps`` (amid pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart),
+  ``connection`` (60 s into a connection's stop, the pumps off).
   Prints per trial the delay of the first event overlapping the incident and its type, then the median
   delay and typed share per context.
-* ``h0 HOURS [PROFILE]`` — incident-free hours of the profile ``busy`` (270-1500 L/min), ``low``
-  (270-500 L/min) or ``noisy`` (noise scale 2): events per hour and the monitored share of pumps-on time.
+* ``h0 HOURS [PROFILE] [--first-seed=N]`` — incident-free hours (seeds N to N + HOURS − 1) of the
+  profile ``busy`` (270-1500 L/min), ``low`` (270-500 L/min) or ``noisy`` (noise scale 2): events per
+  hour and the monitored share of pumps-on time.
 
 ``--contexts=ramp_up,restart`` limits the incident trials to those contexts; ``--glrt-only`` turns
-the flow balance off: the diagnosis as it was before it (the baseline).
+the flow balance and the connection check off: the diagnosis as it was before them (the baseline).
 
 Simulated logs are cached under ``$TRANSIENT_CACHE`` (default /tmp/transient_trials_cache), so that a
 changed diagnosis is re-measured on the same logs without simulating again.
@@ -43,6 +45,7 @@ from drilldiag.evaluation.spec import ONSET_CONTEXTS, load_spec
 from drilldiag.evaluation.trial import scenario_for
 from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.connections import ConnectionSettings
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings
 from drilldiag.simulate.busy import (
     CONNECTION,
@@ -63,7 +66,17 @@ PROFILES = {
     "low": BusyProfile(flow_range_lpm=(270.0, 500.0), calibration_flow_lpm=400.0),
     "noisy": BusyProfile(noise_scale=2.0),
 }
-CONTEXTS = ("steady", "ramp_up", "ramp_down", "restart", "setpoint", "slow_ramp", "steps", "busy_restart")
+CONTEXTS = (
+    "steady",
+    "ramp_up",
+    "ramp_down",
+    "restart",
+    "setpoint",
+    "slow_ramp",
+    "steps",
+    "busy_restart",
+    "connection",
+)
 #: (type, magnitude, position, ramp_s) of the incident trials.
 INCIDENTS = (
     ("lost_circulation", 150.0, 2, 10.0),
@@ -78,7 +91,7 @@ INCIDENT_S = 240.0
 
 def diagnose(scenario: Scenario, balance: bool = True):
     """(log, diagnosis) of a scenario, the simulated log cached as parquet; ``balance=False`` turns the
-    flow balance off (the GLRTs alone: the diagnosis before issue 14)."""
+    flow balance and the connection check off (the GLRTs alone: the diagnosis before issue 14)."""
     well = load_well()
     CACHE.mkdir(parents=True, exist_ok=True)
     path = CACHE / f"{scenario.name}.parquet"
@@ -88,7 +101,8 @@ def diagnose(scenario: Scenario, balance: bool = True):
         path.write_bytes(buf.getvalue())
     log = read_log(path.read_bytes(), well=well, name=path.name)
     off = FlowBalanceSettings(limit_lpm=math.inf)
-    diagnoser = Diagnoser(well, flow_balance=None if balance else off)
+    shut = ConnectionSettings(limit_lpm=math.inf)
+    diagnoser = Diagnoser(well, flow_balance=None if balance else off, connections=None if balance else shut)
     calibration = diagnoser.calibrate(log, (0.0, scenario.calibration_s))
     return log, diagnoser.run(log, calibration)
 
@@ -122,6 +136,8 @@ def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | 
             return mid
         elif context == "busy_restart" and op.kind == CONNECTION:
             return op.restart_s + 15.0
+        elif context == "connection" and op.kind == CONNECTION:
+            return op.start_s + 20.0 + 60.0  # ramped down in 20 s, off for 120-300 s
         elif context == "steady":
             nxt = ops[i + 1].start_s if i + 1 < len(ops) else op.end_s + 400.0
             if op.kind != SETPOINT_MOVE and nxt - op.end_s >= 240.0:
@@ -155,7 +171,7 @@ def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict 
         scenario, t0 = spec_scenario(context, spec, seed)
         return score(scenario, context, kind, t0, spec, balance)
     profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
-    if context == "busy_restart":
+    if context in ("busy_restart", "connection"):
         profile = replace(profile, connections_per_hour=4.0)
     # The first schedule from the seed on (in steps of 100) that has the context.
     for draw in range(seed, seed + 500, 100):
@@ -222,10 +238,10 @@ def incidents(seeds: int, kinds: list[str], balance: bool, contexts: tuple[str, 
     )
 
 
-def h0(hours: int, profile_name: str, balance: bool) -> None:
+def h0(hours: int, profile_name: str, balance: bool, first: int = 1) -> None:
     profile = PROFILES[profile_name]
     events, shares = 0, []
-    for seed in range(1, hours + 1):
+    for seed in range(first, first + hours):
         scenario, _ = busy_schedule(profile, seed, name=f"h0_{profile_name}")
         log, diagnosis = diagnose(scenario, balance)
         share = monitored_share(log, diagnosis, balance)
@@ -248,7 +264,8 @@ def main() -> None:
     if what == "incidents":
         incidents(int(args[1]) if len(args) > 1 else 1, args[2:], balance, tuple(contexts))
     else:
-        h0(int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy", balance)
+        first = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--first-seed=")), 1)
+        h0(int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy", balance, first)
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.account import monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
+from drilldiag.pipeline.connections import ConnectionSettings, check_connections
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings, check_flow_balance, combined
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
@@ -61,6 +62,7 @@ class Diagnoser:
         event_rules: EventRules | None = None,
         floors: ReportingFloors | None = None,
         flow_balance: FlowBalanceSettings | None = None,
+        connections: ConnectionSettings | None = None,
     ) -> None:
         self.well = well
         self.settings = settings or DiagnoserSettings()
@@ -70,6 +72,7 @@ class Diagnoser:
         self.event_rules = event_rules or EventRules()
         self.floors = floors or ReportingFloors()
         self.flow_balance = flow_balance or FlowBalanceSettings()
+        self.connections = connections or ConnectionSettings()
 
     # ------------------------------------------------------------------------------------ calibration
     def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
@@ -216,6 +219,8 @@ class Diagnoser:
                 fe.flow_deviation, fe.q_p, fe.state, self.flow_balance, log.sample_period_s
             )
             decisions = combined(decisions, balance)
+            # With the pumps off (connections) the volume balance against the shut choke watches.
+            decisions = combined(decisions, check_connections(log, fe.state, well, self.connections)[0])
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
         return out
 
@@ -268,7 +273,9 @@ class Diagnoser:
         """A :class:`~drilldiag.pipeline.stream.DiagnosisStream` for live monitoring."""
         well = self._well_with(calibration.sensor_layout.n_annulus)
         settings = with_run_settings(calibration, self.settings)
-        return DiagnosisStream(well, settings, self.event_rules, self.floors, self.flow_balance)
+        return DiagnosisStream(
+            well, settings, self.event_rules, self.floors, self.flow_balance, self.connections
+        )
 
 
 def _models_key(cal: Calibration) -> tuple:

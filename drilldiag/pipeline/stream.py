@@ -18,6 +18,7 @@ import numpy as np
 from drilldiag.detection.events import Event, EventRules, ReportingFloors, build_events
 from drilldiag.logs import columns
 from drilldiag.pipeline.calibration import Calibration
+from drilldiag.pipeline.connections import ConnectionCheck, ConnectionSettings, WellCompliance
 from drilldiag.pipeline.decision import Judge
 from drilldiag.pipeline.flow_balance import FlowBalanceCheck, FlowBalanceSettings
 from drilldiag.pipeline.front_end import FrontEndStream
@@ -60,6 +61,7 @@ class DiagnosisStream:
         rules: EventRules | None = None,
         floors: ReportingFloors | None = None,
         flow_balance: FlowBalanceSettings | None = None,
+        connections: ConnectionSettings | None = None,
     ) -> None:
         self.well, self.cal = well, calibration
         self.rules = rules or EventRules()
@@ -67,6 +69,12 @@ class DiagnosisStream:
         self._judge = Judge(well, calibration, floors or ReportingFloors())
         self._front = FrontEndStream(well, calibration.front_end_models, calibration.sample_period_s)
         self._balance = FlowBalanceCheck(flow_balance or FlowBalanceSettings(), calibration.sample_period_s)
+        layout = calibration.sensor_layout
+        self._connection = ConnectionCheck(
+            connections or ConnectionSettings(),
+            WellCompliance.of(well, layout.bit_pressure, layout.n_annulus),
+            calibration.sample_period_s,
+        )
         self._statistics = StatisticsStream(
             detection_glrts(calibration.t_detection, calibration.gauss_detection),
             localization_glrts(calibration.t_localization, calibration.gauss_localization),
@@ -89,7 +97,6 @@ class DiagnosisStream:
         self._magnitude: list[float] = []
         self._alternatives: list[tuple[str, ...]] = []
         self._margin: list[float] = []
-        layout = calibration.sensor_layout
         self._sensors = SensorStream(
             calibration.sensor_noise,
             layout.n_annulus,
@@ -115,6 +122,9 @@ class DiagnosisStream:
         balance = self._balance.push(fe.flow_deviation, fe.q_p, fe.state)
         if balance.alarm and not d.alarm:  # the GLRTs are off where the flow balance watches
             d = balance
+        connection = self._connection.push(sample, fe.state)
+        if connection.alarm and not d.alarm:  # and off with the pumps off, where this one watches
+            d = connection
         if loses_position(flagged, self.cal.sensor_layout):
             d = replace(d, position=0, position_margin=np.nan)
         self._time.append(t)
