@@ -16,7 +16,8 @@ earlier connections of the same log**: how long after their stop r took to settl
 alarm limit for a whole window (their flow-back; the median over the incident-free stops so far), plus
 the window. Until a connection has been seen, ``first_hold_off_s``.
 
-The check is a running ``window_s`` mean of r against ``limit_lpm`` (the flow balance's limit at zero
+The check is a running ``window_s`` mean of r (the pressures' rate of change as the least-squares slope
+over the window) against ``limit_lpm`` (the flow balance's limit at zero
 pump flow, :mod:`.flow_balance`): an alarm is a ``gas_influx`` (r > 0) or a ``lost_circulation``
 (r < 0) of size |r̄|, no position. It watches only in ``pumps_off`` with the pump flow no more than the
 alarm limit (the pumps fully off; a sensor fault mutes it, as it mutes the rest) and restarts at every
@@ -86,7 +87,10 @@ class ConnectionCheck:
     def __init__(self, settings: ConnectionSettings, compliance: WellCompliance, dt: float) -> None:
         self.settings, self.compliance, self.dt = settings, compliance, dt
         self._n = max(1, round(settings.window_s / dt))
-        self._stored: deque[float] = deque(maxlen=self._n + 1)
+        self._stored: deque[float] = deque(maxlen=self._n)
+        # Least-squares slope over the window: Σ(k − k̄)·V_k / Σ(k − k̄)², k in samples.
+        lag = np.arange(self._n) - 0.5 * (self._n - 1)
+        self._slope_weights = lag / (float(lag @ lag) * dt) if self._n > 1 else np.zeros(1)
         self._returns: deque[float] = deque(maxlen=self._n)
         self._flow_backs: list[float] = []
         self._off_s = -1.0  # time since the stop; < 0 while the pumps run
@@ -115,10 +119,12 @@ class ConnectionCheck:
         self._off_s = 0.0 if self._off_s < 0 else self._off_s + self.dt
         self._stored.append(stored)
         self._returns.append(inputs[2] - q_p - (q_bpp if np.isfinite(q_bpp) else 0.0))
-        if len(self._stored) <= self._n:
+        if len(self._stored) < self._n:
             self.watching = False
             return NO_ALARM
-        released = (self._stored[0] - self._stored[-1]) / (self._n * self.dt) * S_PER_MIN
+        # The least-squares slope, not the window's end points: at twice the default noise (t-tailed,
+        # 0.06 bar) an end-point difference gave one 16.5 L/min false loss in 24 stops.
+        released = -float(self._slope_weights @ np.fromiter(self._stored, float, self._n)) * S_PER_MIN
         balance = sum(self._returns) / self._n - released
         if abs(balance) > 0.5 * self.settings.limit_lpm:
             self._quiet_since_s = None

@@ -71,9 +71,9 @@ def test_the_check_watches_only_with_the_pumps_off_and_restarts_at_each_stop(com
     # A pump still turning (above the alarm limit) in pumps_off is not watched either.
     check.push(_sample(14.0, 40.0, q_p=100.0), OFF)
     assert not check.watching
-    # The 3 s window must fill again after the stop.
+    # The 3 s window (30 samples) must fill again after the stop.
     decisions = _run(check, np.full(40, 14.0), np.full(40, 40.0))
-    assert [d.alarm for d in decisions].index(True) == 30
+    assert [d.alarm for d in decisions].index(True) == 29
 
 
 def test_the_hold_off_is_the_fingerprint_of_earlier_incident_free_stops(compliance):
