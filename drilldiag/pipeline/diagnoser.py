@@ -10,7 +10,8 @@ Stages (each causal, in this order, for every sample k), one module each:
      fitted with the models by :mod:`.calibration`;
 7.   isolation of type (eq. 16-19, or the likelihood rule), position (eq. 20-22) and magnitude at alarm
      samples (:mod:`.decision`); through pump ramps, settling and re-referencing, where the GLRTs are
-     off, the flow balance alone (:mod:`.flow_balance`);
+     off, the flow balance alone (:mod:`.flow_balance`); with the pumps off (connections), the volume
+     balance against the shut choke (:mod:`.connections`);
 8.   events (:mod:`drilldiag.detection.events`).
 
 This module only orchestrates them: :meth:`Diagnoser.run_many` shares the work that several runs have in
