@@ -79,15 +79,31 @@ def check_flow_balance(
     settings: FlowBalanceSettings,
     sample_period_s: float,
 ) -> tuple[DecisionTrace, np.ndarray]:
-    """:class:`FlowBalanceCheck` over a log: its decisions and where it watched."""
-    check = FlowBalanceCheck(settings, sample_period_s)
+    """:class:`FlowBalanceCheck` over a log, vectorised: its decisions and where it watched, the very
+    numbers of ``push`` sample by sample (tests/pipeline/test_flow_balance_batch.py)."""
+    deviation_lpm, q_p, state = np.asarray(deviation_lpm, float), np.asarray(q_p, float), np.asarray(state)
     n = len(q_p)
-    alarm, watching = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    m = max(1, round(settings.window_s / sample_period_s))
+    # After a sensor fault the check waits for circulating: the last of the two states decides.
+    marks = np.isin(state, (rigstate.SENSOR_FAULT, rigstate.CIRCULATING))
+    last_mark = np.maximum.accumulate(np.where(marks, np.arange(n), -1))
+    after_fault = (last_mark >= 0) & (state[np.maximum(last_mark, 0)] == rigstate.SENSOR_FAULT)
+    watching = np.isin(state, WATCHED_STATES) & ~after_fault & np.isfinite(deviation_lpm)
+    # The window is cleared whenever the check is off: a full one needs m watched samples in a row.
+    run_start = np.maximum.accumulate(np.where(watching, -1, np.arange(n))) + 1
+    full = watching & (np.arange(n) - run_start + 1 >= m)
+    mean = np.full(n, np.nan)
+    k = np.flatnonzero(full)
+    if len(k):
+        # Left to right, as Python's sum over the window does, so that the means are the stream's bits.
+        total = deviation_lpm[k - m + 1].copy()
+        for j in range(m - 2, -1, -1):
+            total += deviation_lpm[k - j]
+        mean[k] = total / m
+    alarm = full & ~(np.abs(mean) <= settings.limit_lpm + settings.limit_fraction * np.abs(q_p))
     kinds = np.full(n, "", dtype=object)
-    magnitude = np.full(n, np.nan)
-    for k in range(n):
-        d = check.push(float(deviation_lpm[k]), float(q_p[k]), str(state[k]))
-        alarm[k], kinds[k], magnitude[k], watching[k] = d.alarm, d.incident, d.magnitude, check.watching
+    kinds[alarm] = np.where(mean[alarm] < 0, "lost_circulation", "gas_influx")
+    magnitude = np.where(alarm, np.abs(mean), np.nan)
     none = np.zeros(n, dtype=int)
     return DecisionTrace(alarm, kinds, none, magnitude, ((),) * n, np.full(n, np.nan)), watching
 
