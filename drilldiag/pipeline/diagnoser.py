@@ -208,8 +208,12 @@ class Diagnoser:
         for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
             det_g, det_start = detection[_detection_key(cal)]
             loc_g, loc_start = localization[_localization_key(cal)]
-            stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
-            starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
+            key = _localization_key(cal)
+            if wanted[key] is alarmed:  # computed where this run alarms only: already NaN elsewhere
+                stats, starts = {**det_g, **loc_g}, {**det_start, **loc_start}
+            else:
+                stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
+                starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(judge, fe, stats, starts, alarmed)
             balance, watched = check_flow_balance(
@@ -217,7 +221,11 @@ class Diagnoser:
             )
             decisions = combined(decisions, balance)
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
-        return out
+        # What follows the decisions reads the estimates and the rig state only: the residual, whitened
+        # and noise traces go (about 200 B a row, the largest part of a long log's peak memory).
+        decided = {key: fe.decided() for key, fe in front.items()}
+        front.clear()
+        return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
         """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well without the

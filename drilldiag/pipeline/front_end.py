@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -71,18 +71,52 @@ class FrontEndModels:
 
 
 @dataclass(frozen=True)
+class NoiseSteps:
+    """The noise ratio in force at each sample of a log, (c,) per sample, held as its steps: it changes
+    only where the tracker accepts a re-reference (:class:`ReferenceTracker`), so a day at 10 Hz needs a
+    few hundred rows instead of 864,000 (55 MB with 8 channels). ``noise[k]`` is sample k's ratio."""
+
+    starts: np.ndarray  # (m,) the first sample of each step, ascending; starts[0] == 0 for a non-empty log
+    values: np.ndarray  # (m, c) the ratio from that sample on
+    n: int  # samples
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        if not -self.n <= k < self.n:
+            raise IndexError(f"sample {k} outside a trace of {self.n}")
+        return self.values[np.searchsorted(self.starts, k % self.n, side="right") - 1]
+
+    def to_array(self) -> np.ndarray:
+        """(n, c) every sample's ratio (for tests and plots: a day's worth is 55 MB)."""
+        lengths = np.diff(np.append(self.starts, self.n))
+        return np.repeat(self.values, lengths, axis=0)
+
+
+@dataclass(frozen=True)
 class FrontEndTrace:
     """Per-sample results of stages 1-4 over a log (the raw channels are the ``estimates`` columns of
-    :func:`channel_names`; not kept twice: a day at 10 Hz holds them in 53 MB)."""
+    :func:`channel_names`; not kept twice: a day at 10 Hz holds them in 53 MB).
+
+    The residual, whitened and noise traces are what stages 5-7 read; once a run has decided,
+    :meth:`decided` drops them (the Diagnosis does not hold them)."""
 
     estimates: pd.DataFrame
     q_p: np.ndarray
     state: np.ndarray
     residual: np.ndarray
-    noise: np.ndarray
+    noise: NoiseSteps
     whitened: np.ndarray
     valid: np.ndarray  # every residual channel finite: the samples the GLRTs may read
     flow_deviation: np.ndarray  # Δq̂ − μ_Δq in L/min, also through transients (.flow_balance)
+
+    def decided(self) -> FrontEndTrace:
+        """The trace without the residual, whitened and noise traces (no sample of them: 200 B a row
+        with the full layout, 170 MB for a day at 10 Hz), for what follows the decisions."""
+        c = self.residual.shape[1]
+        empty = np.empty((0, c))
+        return replace(self, residual=empty, whitened=empty, noise=NoiseSteps(np.zeros(0, int), empty, 0))
 
 
 def observe(
@@ -117,17 +151,22 @@ def track(
     settings: ReferenceSettings,
     dt: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Stage 3: residuals (n, c), the noise ratio in force at each sample (n, c), and the flow
+    """Stage 3: residuals (n, c), the noise ratio in force at each sample (its steps), and the flow
     deviation (n,) in L/min that the flow balance reads through transients."""
     tracker = ReferenceTracker(model, settings, dt)
     residual = np.empty_like(raw)
-    noise = np.empty_like(raw)
     flow = np.empty(len(raw))
+    # The tracker replaces its noise array when the ratio changes (never writes into it).
+    starts, values, current = [], [], None
     for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
         residual[k] = tracker.push(r, float(q), str(s))
-        noise[k] = tracker.noise
+        if tracker.noise is not current:
+            current = tracker.noise
+            starts.append(k)
+            values.append(current.copy())
         flow[k] = tracker.flow_deviation_lpm
-    return residual, noise, flow
+    steps = np.array(values).reshape(len(values), raw.shape[1])
+    return residual, NoiseSteps(np.array(starts, dtype=int), steps, len(raw)), flow
 
 
 def whiten(
@@ -150,6 +189,7 @@ def run_front_end(
     residual, noise, flow = track(
         raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s
     )
+    del raw  # the estimates hold these channels
     n_d = len(models.layout.detection_channels)
     whitened = whiten(residual, models.whitening_detection, models.whitening_localization, n_d)
     valid = np.all(np.isfinite(residual), axis=1)

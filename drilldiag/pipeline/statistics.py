@@ -74,7 +74,9 @@ def traces(
         def kernel(a: int, b: int, ok: np.ndarray, statistic=statistic, x=x):
             return glrt.glrt(statistic, x[a:b], window, min_window, ok)
 
-        g[name], start[name] = _where(kernel, valid, window, mask)
+        g[name], starts = _where(kernel, valid, window, mask)
+        # int32 holds any row of a log (2³¹ rows is 7 years at 10 Hz) in half the memory of int64.
+        start[name] = starts.astype(np.int32)
     return g, start
 
 

@@ -61,7 +61,7 @@ def repaired(log: Log, check: SensorCheck) -> Log:
     spiked = {c for c, kind in check.masks if kind == SPIKE}
     if not spiked:
         return log
-    frame = log.frame.copy()
+    frame = log.frame.copy(deep=False)  # the other columns are shared, not copied (a day: 100 B a row)
     for c in spiked:
         frame[c] = hold_last_good(frame[c].to_numpy(dtype=float), check.channel_mask(c, (SPIKE,)))
     return replace(log, frame=frame)
