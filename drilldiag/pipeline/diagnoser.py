@@ -221,8 +221,8 @@ class Diagnoser:
             )
             decisions = combined(decisions, balance)
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
-        # What follows the decisions reads the estimates and the rig state only: the residual, whitened
-        # and noise traces go (about 200 B a row, the largest part of a long log's peak memory).
+        # What follows the decisions reads the estimates and the rig state only: the residual and whitened
+        # traces go (128 B a row with the full layout) before the Diagnosis builds its own arrays.
         decided = {key: fe.decided() for key, fe in front.items()}
         front.clear()
         return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]

@@ -112,8 +112,8 @@ class FrontEndTrace:
     flow_deviation: np.ndarray  # Δq̂ − μ_Δq in L/min, also through transients (.flow_balance)
 
     def decided(self) -> FrontEndTrace:
-        """The trace without the residual, whitened and noise traces (no sample of them: 200 B a row
-        with the full layout, 170 MB for a day at 10 Hz), for what follows the decisions."""
+        """The trace without the residual, whitened and noise traces (no sample of them: 128 B a row
+        with the full layout, 110 MB for a day at 10 Hz), for what follows the decisions."""
         c = self.residual.shape[1]
         empty = np.empty((0, c))
         return replace(self, residual=empty, whitened=empty, noise=NoiseSteps(np.zeros(0, int), empty, 0))
