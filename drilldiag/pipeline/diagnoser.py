@@ -214,8 +214,12 @@ class Diagnoser:
         for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
             det_g, det_start = detection[_detection_key(cal)]
             loc_g, loc_start = localization[_localization_key(cal)]
-            stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
-            starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
+            key = _localization_key(cal)
+            if wanted[key] is alarmed:  # computed where this run alarms only: already NaN elsewhere
+                stats, starts = {**det_g, **loc_g}, {**det_start, **loc_start}
+            else:
+                stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
+                starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = front[_models_key(cal)]
             decisions = decide_samples(
                 judge, fe, stats, starts, alarmed, _pwd_residual(cal, sensed or log, log, fe)
@@ -227,7 +231,11 @@ class Diagnoser:
             # With the pumps off (connections) the volume balance against the shut choke watches.
             decisions = combined(decisions, check_connections(log, fe.state, well, self.connections)[0])
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
-        return out
+        # What follows the decisions reads the estimates and the rig state only: the residual and whitened
+        # traces go (128 B a row with the full layout) before the Diagnosis builds its own arrays.
+        decided = {key: fe.decided() for key, fe in front.items()}
+        front.clear()
+        return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
         """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well without the
