@@ -10,7 +10,9 @@ retried a few times (:func:`retrying`) before it becomes a plain error naming th
 from __future__ import annotations
 
 import itertools
+import os
 import time
+import weakref
 from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
@@ -56,7 +58,25 @@ def open_engine(url: str) -> Engine:
         raise ConfigError(f"--db {where}: not a usable database URL ({exc})") from None
     if engine.dialect.name == "sqlite":
         _sqlite_wal_and_immediate(engine)
+    _engines.add(engine)
     return engine
+
+
+#: Every engine this process opened, so that a forked copy of the process can leave their pools alone.
+_engines: weakref.WeakSet[Engine] = weakref.WeakSet()
+
+
+def _fresh_pools_in_child() -> None:
+    """A background diagnosis runs in a fork of the dashboard's server and records its run. A pooled
+    connection (or the pool's lock, held by another server thread at the fork) must not be shared with
+    the parent: the copy starts with empty pools and leaves the parent's connections open (SQLAlchemy's
+    rule for ``os.fork``: ``Engine.dispose(close=False)`` in the child)."""
+    for engine in list(_engines):
+        engine.dispose(close=False)
+
+
+if hasattr(os, "register_at_fork"):  # no fork on Windows
+    os.register_at_fork(after_in_child=_fresh_pools_in_child)
 
 
 def _sqlite_wal_and_immediate(engine: Engine) -> None:
