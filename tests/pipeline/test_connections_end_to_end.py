@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 
 import pytest
+from stream_checks import assert_stream_equals_batch
 
 from drilldiag import Diagnoser, load_well, read_log
 from drilldiag.simulate import Incident, simulate
@@ -68,10 +69,4 @@ def test_an_incident_during_a_connection_is_seen_within_15_s_typed_and_sized(cas
 
 def test_the_stream_raises_the_same_alarms_through_the_connections(loss):
     log, diagnoser, calibration, diagnosis = loss
-    stream = diagnoser.stream(calibration)
-    steps = [stream.push(row) for row in log.frame.to_dict("records")]
-    assert [s.alarm for s in steps] == list(diagnosis.alarm)
-    assert [s.incident for s in steps] == list(diagnosis.isolated_type)
-    assert [(e.type, e.start_s, e.end_s) for e in stream.events] == [
-        (e.type, e.start_s, e.end_s) for e in diagnosis.events
-    ]
+    assert_stream_equals_batch(diagnoser, calibration, log, diagnosis)

@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from stream_checks import assert_stream_equals_batch
 
 from drilldiag import Diagnoser, load_well, read_log
 from drilldiag.pipeline.account import monitored_fraction
@@ -60,10 +61,4 @@ def test_the_monitored_share_of_the_pumps_on_time_is_at_least_95_percent(busy_lo
 
 def test_the_stream_raises_the_same_alarms_through_the_transient(busy_loss):
     log, _, diagnoser, calibration, diagnosis = busy_loss
-    stream = diagnoser.stream(calibration)
-    steps = [stream.push(row) for row in log.frame.to_dict("records")]
-    assert [s.alarm for s in steps] == list(diagnosis.alarm)
-    assert [s.incident for s in steps] == list(diagnosis.isolated_type)
-    assert [(e.type, e.start_s, e.end_s) for e in stream.events] == [
-        (e.type, e.start_s, e.end_s) for e in diagnosis.events
-    ]
+    assert_stream_equals_batch(diagnoser, calibration, log, diagnosis)
