@@ -110,10 +110,12 @@ class ConnectionCheck:
         q_bpp = sample.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)
         # Only with the pumps fully off: a pump starting into a well holding gas compresses the gas, which
         # the liquid's V/β does not cover (measured: a 50 L/min "loss" at the restart after an influx).
-        stopped = state == rigstate.PUMPS_OFF and q_p <= self.settings.limit_lpm
+        if not (state == rigstate.PUMPS_OFF and q_p <= self.settings.limit_lpm):
+            self._end_of_stop()
+            return NO_ALARM
         stored = self.compliance.stored_l(sample)
         inputs = (q_p, q_bpp, sample[columns.CHOKE_FLOW], stored)
-        if not stopped or not np.all(np.isfinite(inputs)):
+        if not np.all(np.isfinite(inputs)):
             self._end_of_stop()
             return NO_ALARM
         self._off_s = 0.0 if self._off_s < 0 else self._off_s + self.dt
@@ -172,7 +174,10 @@ def check_connections(
     alarm, watching = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     kinds = np.full(n, "", dtype=object)
     magnitude = np.full(n, np.nan)
-    for k in range(n):
+    # With the pumps running ``push`` only ends a stop (no alarm, not watching): on a day's log only the
+    # stopped samples and the one after each stretch of them need it.
+    stopped = (np.asarray(state) == rigstate.PUMPS_OFF) & (data[columns.PUMP_FLOW] <= settings.limit_lpm)
+    for k in np.flatnonzero(stopped | np.r_[False, stopped[:-1]]):
         d = check.push({c: float(v[k]) for c, v in data.items()}, str(state[k]))
         alarm[k], kinds[k], magnitude[k], watching[k] = d.alarm, d.incident, d.magnitude, check.watching
     none = np.zeros(n, dtype=int)
