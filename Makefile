@@ -39,10 +39,11 @@ browser:
 run: $(STAMP)
 	$(BIN)/drilldiag app --host $(HOST) --port $(PORT) $(if $(AUTH_FILE),--auth-file $(AUTH_FILE))
 
+# --durations=80 prints the lines tests/durations.txt holds (the slowest first: tests/conftest.py).
 test: $(STAMP) browser
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports
-	$(BIN)/python -m pytest -n 2 --dist loadgroup -q
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -q --durations=80
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -43,10 +43,10 @@ def _warnings(log_path, well_path) -> tuple[str, ...]:
     return diagnoser.run(log, diagnoser.calibrate(log, (0.0, 600.0))).warnings
 
 
+# The bundled log with its own file and with the smaller bit's is diagnosed by the CLI test below.
 @pytest.mark.slow
-@pytest.mark.parametrize("true_well", ["bundled", "loop_700m"])
-def test_the_right_well_file_gives_no_warning(logs, true_well):
-    assert _warnings(*logs[true_well]) == ()
+def test_the_right_well_file_gives_no_warning(logs):
+    assert _warnings(*logs["loop_700m"]) == ()
 
 
 @pytest.mark.slow
@@ -55,7 +55,6 @@ def test_the_right_well_file_gives_no_warning(logs, true_well):
     [
         ("bundled", "loop_700m", ["drillstring friction θ_d", "annulus friction θ_a"]),
         ("loop_700m", "bundled", ["drillstring friction θ_d", "annulus friction θ_a"]),
-        ("bundled", "smaller_bit", ["bit pressure loss θ_b"]),
         ("bundled", "wider_choke", ["choke coefficient θ_c"]),
         ("bundled", "narrow_drillstring", ["drillstring friction θ_d"]),
     ],
@@ -65,8 +64,11 @@ def test_a_wrong_well_file_warns_naming_the_file_and_what_does_not_fit(
 ):
     log_path, _ = logs[true_well]
     wrong = write_well_file(tmp_path, wrong_well)
-    warnings = _warnings(log_path, wrong)
-    assert warnings, f"{wrong_well} file on a {true_well} log gave no warning"
+    _assert_names(_warnings(log_path, wrong), wrong, wrong_well, named)
+
+
+def _assert_names(warnings, wrong, wrong_well: str, named: list[str]) -> None:
+    assert warnings, f"{wrong_well} file gave no warning"
     assert all(str(wrong) in w and f"({wrong_well})" in w and "does not fit this log" in w for w in warnings)
     for what in named:
         assert any(what in w for w in warnings), (what, warnings)
@@ -138,6 +140,8 @@ def test_a_layout_without_some_parameters_checks_the_others_and_no_h0_sample_che
 
 @pytest.mark.slow
 def test_the_cli_prints_the_warning_and_the_json_carries_it_in_its_notices(logs, tmp_path, capsys):
+    """The bundled log with the smaller bit's file warns on θ_b alone; with its own file, not at all (the
+    two cases of the tests above that this one's diagnoses stand for)."""
     from drilldiag.cli import main
 
     log_path, _ = logs["bundled"]
@@ -146,7 +150,10 @@ def test_the_cli_prints_the_warning_and_the_json_carries_it_in_its_notices(logs,
     args = ["diagnose", str(log_path), "--calibration", "0:600", "--json", str(out)]
     assert main([*args, "--well", str(wrong)]) == 0
     warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
-    assert len(warned) == 1 and str(wrong) in warned[0] and "θ_b" in warned[0]
+    assert len(warned) == 1 and "θ_b" in warned[0]
+    _assert_names(
+        [w.removeprefix("warning: ") for w in warned], wrong, "smaller_bit", ["bit pressure loss θ_b"]
+    )
     assert [n for n in json.loads(out.read_text())["notices"] if n.startswith("warning:")] == warned
     assert main(args) == 0  # the bundled well is this log's well
     assert "warning:" not in capsys.readouterr().err
