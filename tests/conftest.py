@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from slowest_first import slowest_first
 
 from drilldiag.logs import columns
 
@@ -27,8 +28,8 @@ atexit.register(shutil.rmtree, _DATA_HOME, ignore_errors=True)
 SHARED_SESSION_WORK = ("loss_log", "incident_batch")
 
 
-#: The slowest setups and calls of a whole-suite run (``pytest -n 2 --dist loadgroup --durations=80``'s
-#: lines, pasted as printed; refresh it when the slow tests change). Only their order is used.
+#: The slowest setups and calls of a whole-suite run (``make test`` prints them: ``--durations=80``),
+#: pasted as printed; refresh it when the slow tests change. Only their order is used.
 DURATIONS = Path(__file__).with_name("durations.txt")
 
 
@@ -46,46 +47,12 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     once on each worker, and so was every costly session fixture: each test of a module with module-scoped
     fixtures joins its module's group, and each other test that reads a costly session fixture joins that
     fixture's group (fixture names include what a fixture builds on). A test with its own
-    ``xdist_group`` keeps it.
+    ``xdist_group`` keeps it. Then the slowest groups and tests go first (tests/slowest_first.py).
     """
     for item in items:
         if item.get_closest_marker("xdist_group") is None and (group := _shared_work(item)):
             item.add_marker(pytest.mark.xdist_group(group))
-    _slowest_first(items)
-
-
-def _slowest_first(items: list[pytest.Item]) -> None:
-    """The slowest work units first: xdist hands out whole groups, in collection order.
-
-    Two workers take units off one queue; with the longest first, the run does not end on one long test
-    alone while the other worker idles (the longest-processing-time-first rule of scheduling). A unit is
-    an ``xdist_group`` or, without one, a single test; its weight is the sum of its tests' recorded
-    seconds (``DURATIONS``); units not recorded keep their collection order after the recorded ones.
-    """
-    seconds = _recorded_seconds()
-    weight: dict[str, float] = {}
-    for item in items:
-        unit = _work_unit(item)
-        weight[unit] = weight.get(unit, 0.0) + seconds.get(item.nodeid, 0.0)
-    items.sort(key=lambda item: -weight[_work_unit(item)])  # stable: each unit's tests keep their order
-
-
-def _recorded_seconds() -> dict[str, float]:
-    seconds: dict[str, float] = {}
-    for line in DURATIONS.read_text().splitlines() if DURATIONS.exists() else []:
-        parts = line.split()
-        if len(parts) == 3 and parts[0].endswith("s") and parts[1] in ("setup", "call", "teardown"):
-            seconds[parts[2]] = seconds.get(parts[2], 0.0) + float(parts[0][:-1])
-    return seconds
-
-
-def _work_unit(item: pytest.Item) -> str:
-    """xdist's unit of a test: its group names joined as xdist joins them, else the test itself."""
-    names = {
-        str(m.args[0] if m.args else m.kwargs.get("name", "default"))
-        for m in item.iter_markers("xdist_group")
-    }
-    return "_".join(sorted(names)) if names else item.nodeid
+    slowest_first(items, DURATIONS)
 
 
 def _shared_work(item: pytest.Item) -> str | None:
