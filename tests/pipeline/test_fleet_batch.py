@@ -53,14 +53,17 @@ def batch_out(library, tmp_path_factory):
     return code, out
 
 
-def test_batch_on_two_local_workers_gives_the_events_of_diagnose(batch_out, library, tmp_path):
+@pytest.fixture(scope="module")
+def truth_events(library, tmp_path_factory) -> list[dict]:
+    """``drilldiag diagnose``'s events of truth.csv on 0:600 s, which both batch runs must give."""
+    return _diagnosed_events(tmp_path_factory.mktemp("diagnose"), library / "truth.csv", "0:600")
+
+
+def test_batch_on_two_local_workers_gives_the_events_of_diagnose(batch_out, library, truth_events, tmp_path):
     _, out = batch_out
     rows = _summary(out)
     assert rows["truth.csv"]["status"] == rows["auto.csv"]["status"] == "ok"
-    assert (
-        _diagnosed_events(tmp_path, library / "truth.csv", "0:600")
-        == json.loads((out / "truth.json").read_text())["events"]
-    )
+    assert truth_events == json.loads((out / "truth.json").read_text())["events"]
     auto = json.loads((out / "auto.json").read_text())
     assert auto["settings"]["calibration_chosen"].startswith("auto: ")
     assert _diagnosed_events(tmp_path, library / "auto.csv", "auto") == auto["events"]
@@ -94,7 +97,7 @@ def test_a_failing_log_is_reported_and_the_others_go_on(batch_out):
     assert rows["broken.csv"]["json"] == ""
 
 
-def test_batch_runs_on_the_cluster_whose_scheduler_address_it_is_given(library, tmp_path):
+def test_batch_runs_on_the_cluster_whose_scheduler_address_it_is_given(library, truth_events, tmp_path):
     from dask.distributed import LocalCluster
 
     one = tmp_path / "one"
@@ -106,9 +109,7 @@ def test_batch_runs_on_the_cluster_whose_scheduler_address_it_is_given(library, 
         args = ["batch", str(one), "--out", str(out), "--scheduler", cluster.scheduler_address, "--quiet"]
         assert main([*args, *SETTINGS]) == 0
     assert _summary(out)["truth.csv"]["status"] == "ok"
-    assert json.loads((out / "truth.json").read_text())["events"] == _diagnosed_events(
-        tmp_path, one / "truth.csv", "0:600"
-    )
+    assert json.loads((out / "truth.json").read_text())["events"] == truth_events  # one/truth.csv: a copy
 
 
 def test_an_unreachable_scheduler_and_an_empty_folder_are_plain_errors(tmp_path, capsys):
