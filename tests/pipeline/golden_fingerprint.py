@@ -9,6 +9,7 @@ and for the other detectors and rules a run may choose without recalibrating.
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 from dataclasses import replace
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drilldiag import Diagnoser, DiagnoserSettings, load_well, read_log
+from drilldiag import Calibration, Diagnoser, DiagnoserSettings, load_well, read_log
 
 HERE = Path(__file__).parent
 SAMPLES = HERE.parents[1] / "sample_data"
@@ -43,6 +44,13 @@ def case_names() -> list[str]:
 
 def fingerprint(name: str) -> dict:
     """Events, thresholds and per-column digests of every variant's diagnosis of one bundled case."""
+    return calibrated_fingerprint(name)[1]
+
+
+@functools.cache
+def calibrated_fingerprint(name: str) -> tuple[Calibration, dict]:
+    """(the case's default calibration on its truth file's interval, :func:`fingerprint`), made once per
+    process: tests of other files that need the same calibration share it (in the case's xdist group)."""
     entry = next(e for e in json.loads((SAMPLES / "index.json").read_text()) if e["name"] == name)
     path = SAMPLES / entry["file"]
     truth = json.loads(path.with_name(path.stem + ".truth.json").read_text())
@@ -64,7 +72,7 @@ def fingerprint(name: str) -> dict:
             "monitoring": int(np.sum(diagnosis.monitoring)),
             "positions": int(np.sum(diagnosis.position)),
         }
-    return out
+    return calibration, out
 
 
 if __name__ == "__main__":

@@ -14,7 +14,6 @@ and rules, exactly. A change that is meant to alter the diagnosis regenerates th
 
 from __future__ import annotations
 
-import functools
 import json
 
 import pytest
@@ -26,14 +25,10 @@ EARLIEST_S = 5.0
 LATEST_S = 30.0
 MAGNITUDE_TOLERANCE = 0.10
 
-#: Both tests of a case run on one xdist worker (``--dist loadgroup``), so the case is diagnosed once.
+#: Both tests of a case run on one xdist worker (``--dist loadgroup``), so the case is diagnosed once
+#: (``fingerprint`` is cached; test_saved_calibration.py joins the washout's group for its calibration).
 CASES = [pytest.param(n, marks=pytest.mark.xdist_group(n)) for n in case_names()]
 pytestmark = pytest.mark.slow
-
-
-@functools.cache
-def diagnosed(name: str) -> dict:
-    return fingerprint(name)
 
 
 def _truth(name: str) -> list[dict]:
@@ -44,7 +39,7 @@ def _truth(name: str) -> list[dict]:
 
 @pytest.mark.parametrize("name", CASES)
 def test_bundled_case_matches_its_truth(name):
-    events = diagnosed(name)["default"]["events"]
+    events = fingerprint(name)["default"]["events"]
     incidents = _truth(name)
     assert len(events) == len(incidents), [(e["type"], e["start_s"]) for e in events]
     for event, incident in zip(sorted(events, key=lambda e: e["start_s"]), incidents, strict=True):
@@ -59,4 +54,4 @@ def test_bundled_case_matches_its_truth(name):
 @pytest.mark.parametrize("name", CASES)
 def test_bundled_case_equals_its_golden_record(name):
     golden = json.loads(GOLDEN.read_text())[name]
-    assert diagnosed(name) == golden
+    assert fingerprint(name) == golden

@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 import pytest
+from golden_fingerprint import calibrated_fingerprint
 
 from drilldiag import Calibration, Diagnoser, DiagnoserSettings, load_well, read_log
 from drilldiag.errors import DrilldiagError
@@ -22,16 +23,26 @@ OLD_FILE = HERE / "golden" / "calibration_f82c439.json"
 WASHOUT = HERE.parents[1] / "sample_data" / "washout.csv"
 
 
+#: The bundled-case tests' washout run (same log, defaults, 0-600 s): its calibration and events are made
+#: once on the worker of its group (golden_fingerprint.calibrated_fingerprint), not again here.
+pytestmark = pytest.mark.xdist_group("washout")
+
+
 @pytest.fixture(scope="module")
 def washout():
+    """(diagnoser, log, fresh calibration on 0-600 s, the events of a run with it), the defaults."""
     well = load_well()
-    diagnoser = Diagnoser(well, DiagnoserSettings())
-    log = read_log(WASHOUT, well=well)
-    return diagnoser, log, diagnoser.calibrate(log, (0.0, 600.0))
+    fresh, runs = calibrated_fingerprint("washout")
+    return (
+        Diagnoser(well, DiagnoserSettings()),
+        read_log(WASHOUT, well=well),
+        fresh,
+        runs["default"]["events"],
+    )
 
 
 def test_a_calibration_saved_before_the_split_diagnoses_like_a_fresh_one(washout):
-    diagnoser, log, fresh = washout
+    diagnoser, log, fresh, fresh_events = washout
     old = load_calibration(OLD_FILE)
     assert isinstance(old, Calibration)
     # The compiled GLRT kernel (issue 17) sums in another order than the code that saved the file: the
@@ -39,12 +50,12 @@ def test_a_calibration_saved_before_the_split_diagnoses_like_a_fresh_one(washout
     assert old.thresholds == pytest.approx(fresh.thresholds, rel=1e-12)
     assert old.h0_band == fresh.h0_band
     events = diagnoser.run(log, old).events
-    assert events == diagnoser.run(log, fresh).events
+    assert [e.to_dict() for e in events] == fresh_events
     assert [(e.type, e.position) for e in events] == [("washout", 3)]
 
 
 def test_a_saved_calibration_names_its_format_version_and_reloads(washout, tmp_path):
-    _, _, fresh = washout
+    _, _, fresh, _ = washout
     path = tmp_path / "cal.json"
     save_calibration(fresh, path)
     assert json.loads(path.read_text())["format_version"] == FORMAT_VERSION
