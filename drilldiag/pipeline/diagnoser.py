@@ -41,7 +41,7 @@ from drilldiag.pipeline.flow_balance import FlowBalanceSettings, check_flow_bala
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
 from drilldiag.pipeline.reduced import LayoutRun, continue_on_reduced_layouts
 from drilldiag.pipeline.reference import ReferenceSettings
-from drilldiag.pipeline.results import Diagnosis
+from drilldiag.pipeline.results import Diagnosis, compact_names
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.statistics import detection_glrts, localization_glrts, traces
 from drilldiag.pipeline.stream import DiagnosisStream
@@ -372,10 +372,10 @@ def _diagnosis(
         statistics=statistics,
         thresholds=dict(cal.thresholds),
         alarm=d.alarm,
-        isolated_type=np.asarray(d.incident, dtype=str),
+        isolated_type=compact_names(d.incident),
         position=d.position,
         monitoring=(state == rigstate.CIRCULATING) | balance_watched,
-        rig_state=np.asarray(state, dtype=str),  # no copy when it is one already
+        rig_state=compact_names(state),
         events=events,
         settings={**cal.settings.to_dict(), "event_rules": asdict(rules), "reporting_floors": asdict(floors)},
     )

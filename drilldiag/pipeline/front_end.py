@@ -29,6 +29,7 @@ from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
+from drilldiag.pipeline.results import compact_names
 from drilldiag.well import WellConfig
 
 #: Θ_D of eq. 4 with the full layout, the detection channels, in the order of every residual array.
@@ -104,7 +105,7 @@ class FrontEndTrace:
 
     estimates: pd.DataFrame
     q_p: np.ndarray
-    state: np.ndarray
+    state: pd.Categorical  # rig state, one byte a sample (compact_names)
     residual: np.ndarray
     noise: NoiseSteps
     whitened: np.ndarray
@@ -125,8 +126,9 @@ def observe(
     observer: AdaptiveObserver,
     rig: rigstate.RigStateSettings,
     sensor_fault: np.ndarray | None = None,
-) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, np.ndarray]:
-    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample.
+) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, pd.Categorical]:
+    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample (held
+    compactly: :func:`~drilldiag.pipeline.results.compact_names`).
 
     ``sensor_fault``: samples where a faulty transmitter mutes the diagnosis (drilldiag.sensors); the rig
     state machine reads them as the observer's condition failing, and they are labelled ``sensor_fault``.
@@ -140,7 +142,7 @@ def observe(
     state = rigstate.classify(q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW))
     if sensor_fault is not None:
         state = np.where(sensor_fault, rigstate.SENSOR_FAULT, state)
-    return estimates, raw, q_p, state
+    return estimates, raw, q_p, compact_names(state)
 
 
 def track(

@@ -15,7 +15,16 @@ import pandas as pd
 from drilldiag.detection.events import Event
 from drilldiag.sensors import SensorFault
 
-__all__ = ["Diagnosis", "Event"]
+__all__ = ["Diagnosis", "Event", "compact_names"]
+
+
+def compact_names(names: np.ndarray | pd.Categorical) -> pd.Categorical:
+    """Per-sample names (the rig state, the isolated type) as one-byte codes over the names that occur,
+    decoded where read: ``== name`` gives a bool mask (all False for a name that does not occur), an
+    element or an iteration gives the name (a ``str``), ``np.asarray`` the names. Lossless: the codes
+    index the log's own names. A day at 10 Hz holds its rig states in 0.9 MB instead of 48 MB as
+    ``'<U14'`` strings, and its isolated types in 0.9 MB instead of up to 66 MB."""
+    return pd.Categorical(names)
 
 
 @dataclass(frozen=True)
@@ -25,7 +34,8 @@ class Diagnosis:
     Arrays have one entry per log row. ``estimates`` holds the observer outputs (columns p_p_hat, p_c_hat,
     q_bit_hat, q_c_hat, theta_c, theta_d, theta_b, theta_a, theta_a1..theta_aN, dq_hat). ``statistics``
     holds the GLRT traces g(k): g_det_t, g_det_gauss, g_loc_t, g_loc_gauss (NaN where not computed).
-    ``isolated_type`` is "" where there is no alarm; ``position`` is 0 where none is located.
+    ``isolated_type`` and ``rig_state`` are held compactly (:func:`compact_names`; ``np.asarray`` gives
+    the names). ``isolated_type`` is "" where there is no alarm; ``position`` is 0 where none is located.
     ``monitoring`` is False where detection is suppressed (observer condition (8) failed, pump stopped,
     re-referencing after an operational change, a faulty transmitter); ``rig_state`` names why.
     ``sensor_faults``: the stretches :mod:`drilldiag.sensors` flagged, in time order.
@@ -38,10 +48,10 @@ class Diagnosis:
     statistics: pd.DataFrame
     thresholds: dict[str, float]
     alarm: np.ndarray
-    isolated_type: np.ndarray
+    isolated_type: pd.Categorical
     position: np.ndarray
     monitoring: np.ndarray
-    rig_state: np.ndarray
+    rig_state: pd.Categorical
     events: tuple[Event, ...]
     settings: dict = field(default_factory=dict)
     notes: tuple[str, ...] = ()

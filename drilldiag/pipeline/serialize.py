@@ -23,7 +23,7 @@ import pandas as pd
 
 from drilldiag.errors import DrilldiagError
 from drilldiag.pipeline.calibration import Calibration
-from drilldiag.pipeline.results import Diagnosis
+from drilldiag.pipeline.results import Diagnosis, compact_names
 
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -175,10 +175,10 @@ def load_diagnosis(path: str | Path) -> Diagnosis:
         statistics=frame[meta["statistic_columns"]].reset_index(drop=True),
         thresholds=meta["thresholds"],
         alarm=frame["alarm"].to_numpy(dtype=bool),
-        isolated_type=frame["isolated_type"].to_numpy(dtype=str),
+        isolated_type=compact_names(frame["isolated_type"].to_numpy(dtype=str)),
         position=frame["position"].to_numpy(dtype=int),
         monitoring=frame["monitoring"].to_numpy(dtype=bool),
-        rig_state=frame["rig_state"].to_numpy(dtype=str),
+        rig_state=compact_names(frame["rig_state"].to_numpy(dtype=str)),
         events=tuple(meta["events"]),
         settings=meta["settings"],
         sensor_faults=tuple(meta.get("sensor_faults", ())),
