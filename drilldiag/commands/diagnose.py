@@ -13,6 +13,7 @@ from drilldiag.commands.review import add_db_argument
 from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
 from drilldiag.logs.log import Log
+from drilldiag.memory import keep_large_arrays_mapped, release_freed_memory
 from drilldiag.pipeline.auto_interval import ChosenInterval, choose_calibration_interval
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.diagnoser import Diagnoser
@@ -154,10 +155,12 @@ def diagnose_from_args(
     """Read the log (its notices to standard error), choose the interval if asked, calibrate and run;
     the diagnosis's notes and warnings go to standard error too. ``keep_references``: keep the log's
     ``ref_`` columns (a report plots them)."""
+    keep_large_arrays_mapped()  # a long log's freed arrays go back whole (drilldiag.memory)
     well = load_well(args.well)
     log = read_log(args.log, mapping=args.mapping, well=well)
     if not keep_references:  # ground truth for plots, never read by the diagnosis: not held through a day
         log = replace(log, frame=log.frame.drop(columns=list(log.reference_columns())))
+        release_freed_memory()  # their pages, which Arrow's pool would keep (82 MB of a day at 10 Hz)
     for notice in log.notices:
         print(f"note: {notice}", file=sys.stderr)
     diagnoser = Diagnoser(well, settings)

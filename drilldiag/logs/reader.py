@@ -26,7 +26,6 @@ from typing import BinaryIO
 
 import numpy as np
 import pandas as pd
-import pyarrow
 
 from drilldiag.errors import LogError
 from drilldiag.logs import columns, units, validation
@@ -34,6 +33,7 @@ from drilldiag.logs.log import Log
 from drilldiag.logs.mapping import Mapping, check_unit, load_mapping
 from drilldiag.logs.pulsed import find_pulsed, keep_fresh
 from drilldiag.logs.tables import RawTable, format_of, read_table
+from drilldiag.memory import release_freed_memory
 from drilldiag.well import WellConfig, load_well
 
 Source = str | Path | bytes | BinaryIO
@@ -100,9 +100,9 @@ def read_log(
         notices=tuple(notices + gap_notices),
     )
     # Arrow keeps what it decoded for its own reuse once pandas lets go of it (the raw table's columns,
-    # ~80 MB for a day at 10 Hz): let go here, then give that back.
+    # ~80 MB for a day at 10 Hz), and malloc the validation's temporaries (20 MB): let go, give back.
     del table, frame
-    pyarrow.default_memory_pool().release_unused()
+    release_freed_memory()
     return log
 
 
