@@ -177,9 +177,11 @@ def whiten(
     """Stage 4: Θ_D (the first n_d channels) and Θ_I residuals whitened, each monitored stretch with a
     fresh warm start."""
     segments = true_runs(np.all(np.isfinite(residual), axis=1))
-    return np.hstack(
-        [detection.apply(residual[:, :n_d], segments), localization.apply(residual[:, n_d:], segments)]
-    )
+    # Filled half by half: an hstack of the halves would hold the trace twice (55 MB more on a day).
+    out = np.empty_like(residual)
+    out[:, :n_d] = detection.apply(residual[:, :n_d], segments)
+    out[:, n_d:] = localization.apply(residual[:, n_d:], segments)
+    return out
 
 
 def run_front_end(
