@@ -3,7 +3,7 @@
 Without it glibc raises the threshold to the size of each mmapped block freed, so the next arrays of
 that size come from the heap and stay resident once freed while a live allocation sits above them. The
 child process allocates 24 arrays of 7 MB (a channel of a day at 10 Hz), each followed by a small array
-that stays alive, then frees the large ones: pinned, their 168 MB are returned (resident size falls by
+that stays alive, then frees the large ones: pinned, their 158 MiB are returned (resident size falls by
 at least 90 % of it); left to glibc, most of it stays. Run in a child: the setting is process-wide.
 """
 
