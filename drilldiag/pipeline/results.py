@@ -23,7 +23,7 @@ def compact_names(names: np.ndarray | pd.Categorical) -> pd.Categorical:
     decoded where read: ``== name`` gives a bool mask (all False for a name that does not occur), an
     element or an iteration gives the name (a ``str``), ``np.asarray`` the names. Lossless: the codes
     index the log's own names. A day at 10 Hz holds its rig states in 0.9 MB instead of 48 MB as
-    ``'<U14'`` strings, and its isolated types in 0.9 MB instead of up to 66 MB."""
+    ``'<U14'`` strings, and its isolated types in 0.9 MB instead of up to 55 MB (``'<U16'``)."""
     return pd.Categorical(names)
 
 
