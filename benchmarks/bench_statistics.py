@@ -2,16 +2,21 @@
 
 Run: ``.venv/bin/python -m benchmarks bench_statistics``. The "vectorised-log bound" is the time of the
 N(N+1)/2 logarithms per sample that the exact eq. 14 needs, done by np.log1p on a preallocated array
-in the same run: no exact implementation can beat it by much on one core. The compiled kernel
-(numba) runs on the machine's cores (two threads), the bound on one.
+in the same run (the issue's definition). The compiled kernel (numba) runs on the machine's cores
+(two threads), the bound on one. numpy's log1p is the C library's, one value at a time, and the kernel
+now evaluates its logarithms four at a time (drilldiag/detection/simd_log.py), so it can beat that
+bound; the second bound, the same logarithms by simd_log on one core, is the one it cannot beat by
+much.
 """
 
 from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 
+from drilldiag.detection import simd_log
 from drilldiag.detection.glrt import GlrtStream, glrt_t, t_statistic
 from drilldiag.estimation.tdist import fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
@@ -26,10 +31,21 @@ def _seconds(fn, repeat: int = 1) -> float:
     return best
 
 
-def _log_bound_seconds(window: int, n_samples: int) -> float:
+@numba.njit(error_model="numpy")
+def _simd_log1p(terms: np.ndarray, reps: int) -> None:
+    for _ in range(reps):
+        for i in range(terms.size):
+            terms[i] = simd_log.log1p(terms[i])
+
+
+def _log_bound_seconds(window: int, n_samples: int, simd: bool = False) -> float:
     terms = np.full(window * (window + 1) // 2, 0.5)
     reps = 300
-    per_sample = _seconds(lambda: [np.log1p(terms, out=terms) for _ in range(reps)], repeat=3) / reps
+    if simd:
+        _simd_log1p(terms, 1)  # compile outside the timing
+        per_sample = _seconds(lambda: _simd_log1p(terms, reps), repeat=3) / reps
+    else:
+        per_sample = _seconds(lambda: [np.log1p(terms, out=terms) for _ in range(reps)], repeat=3) / reps
     return per_sample * n_samples
 
 
@@ -45,9 +61,11 @@ def main() -> None:
     for window in (150, 400):
         t = 10 * _seconds(lambda w=window: glrt_t(piece, mu0, S, 4.0, w, 10), repeat=3)
         bound = _log_bound_seconds(window, n)
+        simd_bound = _log_bound_seconds(window, n, simd=True)
         print(
             f"t-GLRT exact, p={p}, n={n}, N={window}: {t:.2f} s ({t / n * 1e3:.3f} ms/sample); "
-            f"vectorised-log bound (1 core): {bound:.2f} s; bound / time = {bound / t:.2f} (goal >= 0.5)"
+            f"vectorised-log bound (np.log1p, 1 core): {bound:.2f} s; bound / time = {bound / t:.2f} "
+            f"(goal >= 0.5); simd_log bound (1 core): {simd_bound:.2f} s, / time = {simd_bound / t:.2f}"
         )
     stream = GlrtStream(t_statistic(mu0, S, 4.0), 400, 10)
     for row in x[:400]:

@@ -20,14 +20,14 @@ How it is computed. Samples are transformed once, yᵢ = Lᵀ(Θᵢ−μ₀) wit
 every quadratic form is a squared norm. Each sample k sees the N most recent rows (zero-padded before
 the start); inside that window suffix sums give every window mean ȳⱼ, and the compiled kernel (numba,
 IEEE arithmetic, no fastmath) evaluates exactly the N(N+1)/2 terms ln(1 + |yᵢ − ȳⱼ|²/ν), i ≥ j, that
-eq. 14 needs — the logarithms are the whole cost. Consecutive samples are processed in blocks, shared
-over a small thread pool (the compiled kernels release the GIL). Nothing is approximated: the streaming
-classes run the same kernel on their ring buffer.
+eq. 14 needs — the logarithms are the whole cost, so they are done four at a time (``simd_log``,
+the C library's algorithm in SIMD form, within one ulp of it). Consecutive samples are processed in
+blocks, shared over a small thread pool (the compiled kernels release the GIL). Nothing is
+approximated: the streaming classes run the same kernel on their ring buffer.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -37,6 +37,7 @@ import numba
 import numpy as np
 from scipy import linalg
 
+from drilldiag.detection import simd_log
 from drilldiag.errors import DrilldiagError
 
 Kernel = Callable[[np.ndarray], np.ndarray]
@@ -60,13 +61,15 @@ def _suffix_sums(a: np.ndarray) -> np.ndarray:
 def _compiled(fn: Callable) -> Callable:
     """``fn`` compiled by numba, no fastmath (IEEE order kept), GIL released for the thread pool.
 
+    ``error_model="numpy"``: Python's zero-divisor check on every division is a branch that keeps
+    the loops from vectorising; no divisor in these kernels can be zero (ν > 0, counts ≥ 1).
     The machine code is cached beside the module, or in the user's cache folder when the install is
     read-only (numba's own fallback); with no writable place at all it is compiled once per process.
     """
     try:
-        return numba.njit(cache=True, nogil=True)(fn)
+        return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     except RuntimeError:  # numba: "cannot cache function ...: no locator available"
-        return numba.njit(nogil=True)(fn)
+        return numba.njit(nogil=True, error_model="numpy")(fn)
 
 
 @_compiled
@@ -75,14 +78,18 @@ def _t_window_values(w: np.ndarray, nu: float) -> np.ndarray:  # pragma: no cove
 
     Exactly N(N+1)/2 + N logarithms per window. d(μ̂₁) is translation invariant, so the rows are
     centred on the newest one first: a large step inside the window then costs no accuracy.
+    Row i is visited once and its term added to every window j ≤ i that holds it: the loops over j
+    are elementwise, so they compile to SIMD code (four logarithms at a time, see simd_log), while
+    each window's sum still runs over i in increasing order.
     """
     b, n_win, p = w.shape
     out = np.empty((b, n_win))
     z = np.empty((n_win, p))
-    zbar = np.empty((n_win, p))
+    zbar = np.empty((p, n_win))  # by component, so that the loops over j read it contiguously
     total = np.empty(p)
     log_h0 = np.empty(n_win)
-    d_over_nu = np.empty(n_win)
+    log_h1 = np.empty(n_win)
+    d = np.empty(n_win)
     for s in range(b):
         total[:] = 0.0
         acc = 0.0
@@ -93,22 +100,22 @@ def _t_window_values(w: np.ndarray, nu: float) -> np.ndarray:  # pragma: no cove
                 q += v * v
                 z[m, c] = v - w[s, n_win - 1, c]
                 total[c] += z[m, c]
-            acc += math.log1p(q / nu)
+            acc += simd_log.log1p(q / nu)
             log_h0[m] = acc
             for c in range(p):
-                zbar[m, c] = total[c] / (n_win - m)
+                zbar[c, m] = total[c] / (n_win - m)
+        log_h1[:] = 0.0
+        for i in range(n_win):
+            d[: i + 1] = 0.0
+            for c in range(p):
+                zc = z[i, c]
+                for j in range(i + 1):
+                    e = zc - zbar[c, j]
+                    d[j] += e * e
+            for j in range(i + 1):
+                log_h1[j] += simd_log.log1p(d[j] / nu)
         for j in range(n_win):
-            # The distances first, in a loop of their own that the compiler vectorises; then the logs.
-            for i in range(j, n_win):
-                d = 0.0
-                for c in range(p):
-                    e = z[i, c] - zbar[j, c]
-                    d += e * e
-                d_over_nu[i] = d / nu
-            log_h1 = 0.0
-            for i in range(j, n_win):
-                log_h1 += math.log1p(d_over_nu[i])
-            out[s, j] = 0.5 * (p + nu) * (log_h0[j] - log_h1)
+            out[s, j] = 0.5 * (p + nu) * (log_h0[j] - log_h1[j])
     return out
 
 
