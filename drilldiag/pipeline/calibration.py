@@ -224,7 +224,11 @@ def calibrate_windows(
     s = settings
     valid = np.all(np.isfinite(residual), axis=1)
     fs = 1.0 / head.sample_period_s
-    loc, _ = traces(localization_glrts(t_i, g_i), w_i, x_i, valid, s.window_localization, s.min_window)
+    # Only the H0 samples' statistics are fitted: the traces are computed there alone (exactly, each
+    # stretch with its window's history), not over the whole head of the log before the interval.
+    loc, _ = traces(
+        localization_glrts(t_i, g_i), w_i, x_i, valid, s.window_localization, s.min_window, mask=h0
+    )
     loc_fits, loc_h = fit_thresholds(s, loc, h0, fs, log.source, layout.detection_channels)
     inflation = window_mean_inflation(_longest_run(x_i, ok), white_i, t_i, s.window_localization)
     band = h0_band(estimates, in_h0)
@@ -240,7 +244,7 @@ def calibrate_windows(
     calibrations = []
     for window_settings in per_window:
         det, _ = traces(
-            detection, w_d, x_d, valid, window_settings.window_detection, window_settings.min_window
+            detection, w_d, x_d, valid, window_settings.window_detection, window_settings.min_window, h0
         )
         fits, hs = fit_thresholds(window_settings, det, h0, fs, log.source, layout.detection_channels)
         calibrations.append(

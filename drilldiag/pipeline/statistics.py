@@ -90,7 +90,9 @@ def _where(
     n = len(valid)
     if mask is None:
         return kernel(0, n, valid)
-    g, start = np.full(n, np.nan), np.full(n, -1, dtype=int)
+    # (n,), or (n, p) for the univariate statistic: the shape of the kernel's output on no rows.
+    shape = (n, *kernel(0, 0, valid[:0])[0].shape[1:])
+    g, start = np.full(shape, np.nan), np.full(shape, -1, dtype=int)
     for a, b in true_runs(mask):
         lo = max(0, a - window + 1)
         gs, ss = kernel(lo, b, valid[lo:b])
