@@ -1,4 +1,6 @@
-"""Diagnoser speed: calibrate and run on the bundled incident-free hour; streaming cost per sample."""
+"""Diagnoser speed: calibrate and run on the bundled incident-free hour and on the lost-circulation
+case (45 min, three large losses: the t-GLRT's localization runs while alarmed); streaming cost per
+sample. CPU seconds (process time, both threads of the GLRT pool counted)."""
 
 from __future__ import annotations
 
@@ -7,7 +9,9 @@ from pathlib import Path
 
 from drilldiag import Diagnoser, load_well, read_log
 
-SAMPLE = Path(__file__).resolve().parent.parent / "sample_data" / "incident_free_1h.parquet"
+SAMPLES = Path(__file__).resolve().parent.parent / "sample_data"
+SAMPLE = SAMPLES / "incident_free_1h.parquet"
+INCIDENTS = SAMPLES / "lost_circulation.csv"
 
 
 def main() -> None:
@@ -23,6 +27,13 @@ def main() -> None:
     print(
         f"run on {len(log)} samples ({len(log) * log.sample_period_s / 3600:.2f} h): {t2 - t1:.2f} s CPU, "
         f"{len(diagnosis.events)} events"
+    )
+    incidents = read_log(INCIDENTS, well=well)
+    t0 = time.process_time()
+    diagnosis = diagnoser.run(incidents, diagnoser.calibrate(incidents, (0.0, 600.0)))
+    print(
+        f"calibrate (0:600) and run on {INCIDENTS.name}, {len(incidents)} samples: "
+        f"{time.process_time() - t0:.2f} s CPU, {len(diagnosis.events)} events"
     )
     stream = diagnoser.stream(calibration)
     rows = log.frame.iloc[:3000].to_dict("records")
