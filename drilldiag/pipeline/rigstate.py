@@ -24,9 +24,9 @@ operating point that does not change costs nothing.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 CIRCULATING = "circulating"
@@ -73,58 +73,115 @@ class RigStateMachine:
         self._n_settle = round(settings.settle_s / sample_period_s)
         self._n_ref = round(settings.reference_s / sample_period_s)
         self._n_slow = max(1, round(settings.slow_window_s / sample_period_s))
+        self._limits = np.array(
+            [
+                settings.min_flow_lpm,
+                settings.ramp_threshold_lpm,
+                settings.ramp_threshold_fraction,
+                settings.operating_change_fraction,
+            ]
+        )
+        self._durations = np.array([self._n_settle, self._n_ref], dtype=np.int64)
         self.reset()
 
     def reset(self) -> None:
-        self._raw: deque[tuple[float, float]] = deque(maxlen=self._n_smooth)
-        self._smooth: deque[tuple[float, float]] = deque(maxlen=self._n_lag + 1)
-        self._slow: deque[tuple[float, float]] = deque(maxlen=self._n_slow + 1)
-        self._reference_flow = (np.nan, np.nan)
-        self._state = PUMPS_OFF
-        self._countdown = 0
-        self._first = True
+        # The last n_smooth raw flows, the last n_lag + 1 and n_slow + 1 smoothed ones (rings of
+        # (q_p, q_bpp) rows), and the flow of the last reference.
+        self._raw = np.zeros((self._n_smooth, 2))
+        self._smooth = np.zeros((self._n_lag + 1, 2))
+        self._slow = np.zeros((self._n_slow + 1, 2))
+        self._reference_flow = np.full(2, np.nan)
+        self._counters = np.array([0, _CODES[PUMPS_OFF], 0], dtype=np.int64)  # pushes, state, countdown
 
     def push(self, q_p: float, observer_ok: bool, q_bpp: float = 0.0) -> str:
-        s = self.settings
-        q_p = q_p if np.isfinite(q_p) else 0.0
-        q_bpp = q_bpp if np.isfinite(q_bpp) else 0.0
-        self._raw.append((q_p, q_bpp))
-        q_bar = sum(r[0] for r in self._raw) / len(self._raw)
-        bpp_bar = sum(r[1] for r in self._raw) / len(self._raw)
-        self._smooth.append((q_bar, bpp_bar))
-        limit = max(s.ramp_threshold_lpm, s.ramp_threshold_fraction * abs(q_bar))
-        first, last = self._smooth[0], self._smooth[-1]
-        moving = len(self._smooth) > 1 and (
-            abs(last[0] - first[0]) > limit or abs(last[1] - first[1]) > limit
+        code = self.run(np.array([q_p], dtype=float), np.array([observer_ok]), np.array([q_bpp], dtype=float))
+        return RIG_STATES[code[0]]
+
+    def run(self, q_p: np.ndarray, observer_ok: np.ndarray, q_bpp: np.ndarray) -> np.ndarray:
+        """The state codes (indices into RIG_STATES) of these samples, continuing from the last push."""
+        return _advance(
+            np.ascontiguousarray(q_p, dtype=float),
+            np.ascontiguousarray(observer_ok, dtype=np.bool_),
+            np.ascontiguousarray(q_bpp, dtype=float),
+            self._raw,
+            self._smooth,
+            self._slow,
+            self._reference_flow,
+            self._counters,
+            self._limits,
+            self._durations,
         )
-        self._slow.append((q_bar, bpp_bar))
-        if self._state == CIRCULATING:
-            old, ref = self._slow[0], self._reference_flow
-            band = s.operating_change_fraction * max(abs(ref[0]), s.min_flow_lpm)
-            moving = moving or any(
-                abs(last[i] - old[i]) > limit or abs(last[i] - ref[i]) > band for i in (0, 1)
+
+
+_CODES = {name: i for i, name in enumerate(RIG_STATES)}
+_C, _RAMP, _SETTLE, _REF, _OFF = (_CODES[s] for s in RIG_STATES[:5])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _advance(
+    q_p, observer_ok, q_bpp, raw, smooth, slow, reference, counters, limits, durations
+):  # pragma: no cover - compiled
+    """The machine of :class:`RigStateMachine` over these samples; its memory is updated in place.
+
+    Compiled (the batch form runs it over every row of a log), with Python's float arithmetic in
+    Python's order: the flow averages summed oldest first, as ``sum`` over a deque did.
+    """
+    min_flow, ramp_lpm, ramp_fraction, change_fraction = limits[0], limits[1], limits[2], limits[3]
+    n_settle, n_ref = durations[0], durations[1]
+    pushes, state, countdown = counters[0], counters[1], counters[2]
+    codes = np.empty(len(q_p), dtype=np.int8)
+    for k in range(len(q_p)):
+        q = q_p[k] if np.isfinite(q_p[k]) else 0.0
+        b = q_bpp[k] if np.isfinite(q_bpp[k]) else 0.0
+        raw[pushes % len(raw)] = q, b
+        smooth_at, slow_at = pushes % len(smooth), pushes % len(slow)
+        pushes += 1
+        n_raw, first_raw = min(pushes, len(raw)), (pushes - min(pushes, len(raw))) % len(raw)
+        q_sum, b_sum = 0.0, 0.0
+        for i in range(n_raw):
+            q_sum += raw[(first_raw + i) % len(raw), 0]
+            b_sum += raw[(first_raw + i) % len(raw), 1]
+        q_bar, b_bar = q_sum / n_raw, b_sum / n_raw
+        smooth[smooth_at] = q_bar, b_bar
+        slow[slow_at] = q_bar, b_bar
+        limit = max(ramp_lpm, ramp_fraction * abs(q_bar))
+        first = (pushes - min(pushes, len(smooth))) % len(smooth)
+        moving = pushes > 1 and (
+            abs(q_bar - smooth[first, 0]) > limit or abs(b_bar - smooth[first, 1]) > limit
+        )
+        old = (pushes - min(pushes, len(slow))) % len(slow)
+        if state == _C:
+            band = change_fraction * max(abs(reference[0]), min_flow)
+            moving = (
+                moving
+                or abs(q_bar - slow[old, 0]) > limit
+                or abs(q_bar - reference[0]) > band
+                or abs(b_bar - slow[old, 1]) > limit
+                or abs(b_bar - reference[1]) > band
             )
-        if q_bar < s.min_flow_lpm or not observer_ok:
-            self._state = PUMPS_OFF
+        if q_bar < min_flow or not observer_ok[k]:
+            state = _OFF
         elif moving:
-            self._state = PUMP_RAMP
-        elif self._state in (PUMP_RAMP, PUMPS_OFF):
+            state = _RAMP
+        elif state in (_RAMP, _OFF):
             # The first steady sample of a log counts as after a ramp: the observer is still starting.
-            self._state, self._countdown = SETTLING, self._n_settle
-        if self._state == SETTLING:
-            if self._countdown <= 0:
-                self._state, self._countdown = RE_REFERENCING, self._n_ref
-            self._countdown -= 1
-        elif self._state == RE_REFERENCING:
-            if self._countdown <= 0:
-                still_moving = any(abs(last[i] - self._slow[0][i]) > limit for i in (0, 1))
+            state, countdown = _SETTLE, n_settle
+        if state == _SETTLE:
+            if countdown <= 0:
+                state, countdown = _REF, n_ref
+            countdown -= 1
+        elif state == _REF:
+            if countdown <= 0:
+                still_moving = abs(q_bar - slow[old, 0]) > limit or abs(b_bar - slow[old, 1]) > limit
                 if still_moving:  # a slow ramp goes on: settle and re-reference again
-                    self._state, self._countdown = SETTLING, self._n_settle
+                    state, countdown = _SETTLE, n_settle
                 else:
-                    self._state = CIRCULATING
-                    self._reference_flow = (q_bar, bpp_bar)
-            self._countdown -= 1
-        return self._state
+                    state = _C
+                    reference[0], reference[1] = q_bar, b_bar
+            countdown -= 1
+        codes[k] = state
+    counters[0], counters[1], counters[2] = pushes, state, countdown
+    return codes
 
 
 def classify(
@@ -137,6 +194,4 @@ def classify(
     """Rig state of every sample (batch form of :class:`RigStateMachine`, same numbers)."""
     machine = RigStateMachine(settings, dt)
     bpp = np.zeros(len(q_p)) if q_bpp is None else q_bpp
-    return np.array(
-        [machine.push(float(q), bool(ok), float(b)) for q, ok, b in zip(q_p, observer_ok, bpp, strict=True)]
-    )
+    return np.array(RIG_STATES)[machine.run(np.asarray(q_p, dtype=float), observer_ok, bpp)]
