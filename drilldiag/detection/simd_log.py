@@ -13,7 +13,8 @@ Against glibc's ``log1p`` it differs by at most one unit in the last place, on a
 
 Only for t ≥ 0 (u ≥ 1 is then a normal number): the t-GLRT's d/ν. ``+inf`` gives ``+inf``.
 Compile callers with ``error_model="numpy"``: Python's check for a zero divisor on every division is
-a branch that stops the vectoriser (no divisor here can be zero).
+a branch that stops the vectoriser (no divisor here can be zero). numba inlines this function into
+its callers and their cache does not see an edit here: touch the callers' modules after one.
 """
 
 from __future__ import annotations
