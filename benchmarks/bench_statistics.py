@@ -22,12 +22,12 @@ from drilldiag.estimation.tdist import fit_multivariate_t
 from drilldiag.estimation.whitening import WhiteningFilter
 
 
-def _seconds(fn, repeat: int = 1) -> float:
+def _seconds(fn, repeat: int = 1, clock=time.perf_counter) -> float:
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
@@ -38,15 +38,19 @@ def _simd_log1p(terms: np.ndarray, reps: int) -> None:
             terms[i] = simd_log.log1p(terms[i])
 
 
-def _log_bound_seconds(window: int, n_samples: int, simd: bool = False) -> float:
+def _log_bound_seconds(window: int, n_samples: int, simd: bool = False, clock=time.perf_counter) -> float:
     terms = np.full(window * (window + 1) // 2, 0.5)
     reps = 300
-    if simd:
-        _simd_log1p(terms, 1)  # compile outside the timing
-        per_sample = _seconds(lambda: _simd_log1p(terms, reps), repeat=3) / reps
-    else:
-        per_sample = _seconds(lambda: [np.log1p(terms, out=terms) for _ in range(reps)], repeat=3) / reps
-    return per_sample * n_samples
+    _simd_log1p(terms, 1)  # compile outside the timing
+
+    def run() -> None:
+        if simd:
+            _simd_log1p(terms, reps)
+        else:
+            for _ in range(reps):
+                np.log1p(terms, out=terms)
+
+    return _seconds(run, repeat=3, clock=clock) / reps * n_samples
 
 
 def main() -> None:
@@ -66,6 +70,15 @@ def main() -> None:
             f"t-GLRT exact, p={p}, n={n}, N={window}: {t:.2f} s ({t / n * 1e3:.3f} ms/sample); "
             f"vectorised-log bound (np.log1p, 1 core): {bound:.2f} s; bound / time = {bound / t:.2f} "
             f"(goal >= 0.5); simd_log bound (1 core): {simd_bound:.2f} s, / time = {simd_bound / t:.2f}"
+        )
+        # CPU seconds (the kernel's two threads summed): what the neighbours of a shared machine leave
+        # alone. bound / CPU is the work per core; with two idle cores the wall ratio is up to twice it.
+        cpu = 10 * _seconds(lambda w=window: glrt_t(piece, mu0, S, 4.0, w, 10), 3, time.process_time)
+        cpu_bound = _log_bound_seconds(window, n, clock=time.process_time)
+        cpu_simd = _log_bound_seconds(window, n, simd=True, clock=time.process_time)
+        print(
+            f"  CPU-s: kernel {cpu:.2f}, np.log1p bound {cpu_bound:.2f} (/ kernel {cpu_bound / cpu:.2f}), "
+            f"simd_log bound {cpu_simd:.2f} (/ kernel {cpu_simd / cpu:.2f})"
         )
     stream = GlrtStream(t_statistic(mu0, S, 4.0), 400, 10)
     for row in x[:400]:
