@@ -61,6 +61,9 @@ friction; Δq̂ and the states keep running.
 Initial guess: unless given, θ̂ is the running mean of the algebraic solutions r_j/λ_j of eq. 2e-2i
 over the first ``initial_solve_s`` of informative data in each segment (causal), then the gradient
 update takes over. Before any flow is seen θ̂ is the well file's physics (nominal_theta).
+
+The per-sample update is compiled (:mod:`drilldiag.estimation.observer_step`, Python's arithmetic in
+Python's order); this class keeps the settings, the well's constants and the memory between samples.
 """
 
 from __future__ import annotations
@@ -74,18 +77,19 @@ import pandas as pd
 from scipy.linalg import expm
 
 from drilldiag.errors import ConfigError
-from drilldiag.friction_laws import FrictionModel, physics_friction_model
-from drilldiag.hydraulics.model import ScalarChoke, ScaledWell, nominal_theta, scaled_well
+from drilldiag.estimation import observer_step
+from drilldiag.estimation.observer_step import PUMP_AVERAGE_S, PUMP_CHANGE_FRACTION, ObserverArrays
+from drilldiag.friction_laws import FrictionModel, darcy_factor, physics_friction_model
+from drilldiag.hydraulics.model import ScaledWell, nominal_theta, scaled_well
 from drilldiag.logs import columns
 from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
+from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 from drilldiag.well import WellConfig
 
-#: A pump-rate change is the stroke-counter flow leaving its PUMP_AVERAGE_S average by this fraction.
-PUMP_AVERAGE_S = 2.0
-PUMP_CHANGE_FRACTION = 0.01
-#: Rows converted to Python floats at a time by :meth:`AdaptiveObserver.run`.
-_ROWS_PER_CHUNK = 10_000
+__all__ = ["PUMP_AVERAGE_S", "PUMP_CHANGE_FRACTION"]  # defined beside the compiled update
+#: Rows gathered into one array at a time by :meth:`AdaptiveObserver.run` (8 floats each).
+_ROWS_PER_CHUNK = 100_000
 
 
 @dataclass(frozen=True)
@@ -189,7 +193,8 @@ class ParameterGroups:
     with the same exact normalised-gradient step as a single parameter. Each member then reads
     θ_j = κ θ⁰_j: the group's relative change is identified, its split is the physics'. Parameters
     measured on their own (θ_c, a part between two sensors, every segment) are groups of one with
-    weight 1, which leaves their arithmetic exactly as without groups.
+    weight 1, which leaves their arithmetic exactly as without groups. The update reads them as arrays
+    (observer_step: ``members``, ``weights``, ``merged``).
     """
 
     def __init__(self, layout: SensorLayout, nominal: list[float]) -> None:
@@ -198,33 +203,6 @@ class ParameterGroups:
         self.members = [(0,), *parts, *((4 + i,) for i in range(n))]
         self.weights = [tuple(nominal[j] for j in g) if len(g) > 1 else (1.0,) for g in self.members]
         self.merged = [k for k, g in enumerate(self.members) if len(g) > 1]
-
-    def weighted(self, values: list[float]) -> list[float]:
-        """Σ_j θ⁰_j v_j per group (regressors λ of the free parameters)."""
-        return [
-            sum(w * values[j] for w, j in zip(ws, g, strict=True))
-            for ws, g in zip(self.weights, self.members, strict=True)
-        ]
-
-    def summed(self, values: list[float]) -> list[float]:
-        """Σ_j v_j per group (the group's measured pressure difference)."""
-        return [sum(values[j] for j in g) for g in self.members]
-
-    def expand(self, free: list[float]) -> list[float]:
-        """θ from the free parameters (θ_j = κ θ⁰_j)."""
-        theta = [0.0] * sum(len(g) for g in self.members)
-        for k, ws, g in zip(free, self.weights, self.members, strict=True):
-            for w, j in zip(ws, g, strict=True):
-                theta[j] = k * w
-        return theta
-
-    def free(self, theta: list[float]) -> list[float]:
-        """The free parameters of θ (a group's κ from its first member)."""
-        return [theta[g[0]] / ws[0] for ws, g in zip(self.weights, self.members, strict=True)]
-
-    def group_values(self, theta: list[float]) -> list[float]:
-        """θ of each merged group as a whole (Σ_j θ_j, bar at 1000 L/min)."""
-        return [sum(theta[j] for j in self.members[k]) for k in self.merged]
 
 
 @dataclass(frozen=True)
@@ -329,51 +307,108 @@ class AdaptiveObserver:
         # Constant part of each measured friction loss: hydrostatics of eq. 2f-2i minus the offset.
         statics = [sw.G_d, 0.0, -sw.G_a, *(-g for g in sw.G_ai)]
         self._constants = [g - c for g, c in zip(statics, self._offsets, strict=True)]
-        self._shapes = [c.scalar() for c in chars]
         self._static_drop = sw.G_a - sw.G_d  # p_p − p_c at rest
         self._total_inertia = sw.inertia
         self._total_offset = sum(self._offsets[:3])
-        self._transitions: dict[float, list[list[float]]] = {}
-        self._choke = ScalarChoke(well.choke)
+        self._transitions: dict[float, np.ndarray] = {}
+        self._arrays = self._as_arrays(chars)
         self.reset()
+
+    def _as_arrays(self, chars: tuple) -> ObserverArrays:
+        """The constants of the update as the compiled one takes them (observer_step)."""
+        s, sw = self.settings, self._sw
+        codes = {"orifice": observer_step.ORIFICE, "power": observer_step.POWER, "darcy": observer_step.DARCY}
+        shape_constants = [
+            [
+                c.exponent,
+                c.reynolds_per_lpm,
+                c.relative_roughness,
+                c.relative_roughness / 3.7,
+                1.0 / darcy_factor(c.reynolds_per_lpm * REFERENCE_FLOW_LPM, c.relative_roughness)
+                if c.shape == "darcy"
+                else 1.0,
+            ]
+            for c in chars
+        ]
+        if self._groups is None:  # every parameter free on its own: groups of one, weight 1
+            members = [(j,) for j in range(4 + self._n)]
+            weights = [(1.0,)] * len(members)
+            merged: list[int] = []
+        else:
+            members, weights, merged = self._groups.members, self._groups.weights, self._groups.merged
+        width = max(len(g) for g in members)
+        return ObserverArrays(
+            limits=np.array(
+                [
+                    s.flow_floor_lpm,
+                    s.max_pressure_bar,
+                    s.settling_time_s,
+                    s.transient_flow_fraction,
+                    s.initial_solve_s,
+                    s.parameter_time_s,
+                    s.theta_floor_bar,
+                    s.choke_band[0],
+                    s.choke_band[1],
+                    self._static_drop,
+                    self._total_inertia,
+                    self._total_offset,
+                    sw.compliance_a,
+                    self.well.choke.downstream_pressure_bar,
+                ],
+                dtype=float,
+            ),
+            choke_opening=np.array(self.well.choke.opening_pct, dtype=float),
+            choke_coefficient=np.array(self.well.choke.coefficient_lpm_per_sqrt_bar, dtype=float),
+            shape=np.array([codes[c.shape] for c in chars], dtype=np.int64),
+            shape_constants=np.array(shape_constants, dtype=float).reshape(len(chars), 5),
+            flow_fractions=np.array(self._flow_fractions, dtype=float),
+            inertia=np.array(self._inertia, dtype=float),
+            constants=np.array(self._constants, dtype=float),
+            eps=np.array(self._eps, dtype=float),
+            members=np.array([list(g) + [-1] * (width - len(g)) for g in members], dtype=np.int64),
+            weights=np.array([list(w) + [0.0] * (width - len(w)) for w in weights], dtype=float),
+            merged=np.array(merged, dtype=np.int64),
+        )
 
     # -- streaming ---------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the states (next sample starts a new contiguous stretch); θ̂ restarts as configured."""
-        self._x: list[float] | None = None
-        self._t = math.nan
-        self._theta = list(self._initial_theta or self._nominal)
-        self._free = self._theta if self._groups is None else self._groups.free(self._theta)
-        self._initialised = self._initial_theta is not None
-        self._init_sums = [0.0] * len(self._free)
-        self._init_counts = [0] * len(self._free)
-        self._init_count = 0
+        n_free = len(self._arrays.eps)
+        self._x = np.zeros(5)  # [p̂_p, q̂_bit, b̂, p̂_c, q̂_loss], once flags[HAS_STATE]
+        self._theta = np.array(self._initial_theta or self._nominal, dtype=float)
+        first = self._arrays.members[:, 0]
+        self._free = self._theta[first] / self._arrays.weights[:, 0]  # θ itself for groups of one
+        self._regressors = np.array([math.nan] + [0.0] * (3 + self._n))  # λ of eq. 6g, last sample
+        self._flags = np.zeros(4, dtype=np.int64)  # observer_step.HAS_STATE, INITIALISED, ...
+        self._flags[observer_step.INITIALISED] = self._initial_theta is not None
+        # observer_step.LAST_T, INFORMATIVE_SINCE, Q_P_SLOW, PUMP_MOVED_AT, INIT_START, COMPRESSION
+        self._clock = np.array([math.nan, math.nan, math.nan, -math.inf, math.nan, math.nan])
+        self._init_sums = np.zeros(n_free)
+        self._init_counts = np.zeros(n_free, dtype=np.int64)
         # Time since each free parameter's last update while its measurement was missing (mud pulse).
-        self._waiting_s = [0.0] * len(self._free)
-        self._informative_since = math.nan
-        self._seen_stop = False
-        self._q_p_slow = math.nan
-        self._pump_moved_at = -math.inf
-        self._init_start = math.nan
-        self._regressors = [math.nan] + [0.0] * (3 + self._n)  # λ of eq. 6g at the previous sample
-        self._compression = math.nan
+        self._waiting_s = np.zeros(n_free)
 
     def step(self, row: Mapping[str, float]) -> dict[str, float | bool]:
         """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict."""
-        values = self._row_values(
-            float(row[columns.TIME]),
-            float(row[columns.PUMP_FLOW]),
-            float(row.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)),
-            float(row[columns.CHOKE_OPENING]),
-            float(row[columns.PUMP_PRESSURE]),
-            float(row[columns.CHOKE_PRESSURE]),
-            float(row[columns.CHOKE_FLOW]),
-            float(row[columns.BIT_PRESSURE]) if self.layout.bit_pressure else 0.0,
-            [float(row[c]) for c in self._pa_columns],
+        surface = np.array(
+            [
+                [
+                    float(row[columns.TIME]),
+                    float(row[columns.PUMP_FLOW]),
+                    float(row.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)),
+                    float(row[columns.CHOKE_OPENING]),
+                    float(row[columns.PUMP_PRESSURE]),
+                    float(row[columns.CHOKE_PRESSURE]),
+                    float(row[columns.CHOKE_FLOW]),
+                    float(row[columns.BIT_PRESSURE]) if self.layout.bit_pressure else 0.0,
+                ]
+            ]
         )
-        out: dict[str, float | bool] = dict(zip(self._names, values, strict=True))
-        out["adapting"] = bool(out["adapting"])
-        return out
+        annulus = np.array([[float(row[c]) for c in self._pa_columns]]).reshape(1, self._n)
+        out = self._advance(surface, annulus)
+        values: dict[str, float | bool] = dict(zip(self._names, out[0].tolist(), strict=True))
+        values["adapting"] = bool(values["adapting"])
+        return values
 
     # -- batch -------------------------------------------------------------------------------------
     def run(self, log: Log) -> Estimates:
@@ -402,184 +437,67 @@ class AdaptiveObserver:
         out = np.full((len(log), len(self._names)), np.nan)
         out[:, 0] = log.time_s
         out[:, -1] = 0.0
-        row_values = self._row_values
         for start, stop in log.segments:
             self.reset()
-            # The rows go through Python floats (the scalar update is fastest on them), a chunk at a
-            # time: lists of the whole log would cost about 1 kB per row, 0.9 GB for a day at 10 Hz.
+            # A chunk of rows at a time: the gathered inputs of a day at 10 Hz would be 55 MB.
             for a in range(start, stop, _ROWS_PER_CHUNK):
                 b = min(a + _ROWS_PER_CHUNK, stop)
-                data = [c[a:b].tolist() for c in cols]
-                out[a:b] = [row_values(*row) for row in zip(*data, annulus[a:b].tolist(), strict=True)]
+                surface = np.column_stack([c[a:b] for c in cols])
+                out[a:b] = self._advance(surface, np.ascontiguousarray(annulus[a:b], dtype=float))
         frame = pd.DataFrame(out, columns=list(self._names), copy=False)
         frame["adapting"] = frame["adapting"].astype(bool)
         return Estimates(frame=frame, n_annulus=self._n, settings=self.settings)
 
     # -- the update --------------------------------------------------------------------------------
-    def _transition(self, dt: float) -> list[list[float]]:
-        """Rows [Φ_i | Γ_i] of the exact discretisation for this sample period (cached)."""
+    def _transition(self, dt: float) -> np.ndarray:
+        """[Φ | Γ] (5, 10) of the exact discretisation for this sample period (cached)."""
         key = round(dt, 9)
         if key not in self._transitions:
             Phi, Gam = _state_transition(self._sw, self.settings, key)
-            self._transitions[key] = [p + g for p, g in zip(Phi, Gam, strict=True)]
+            self._transitions[key] = np.hstack([np.array(Phi), np.array(Gam)])
         return self._transitions[key]
 
-    def _row_values(
-        self,
-        t: float,
-        q_p: float,
-        q_bpp: float,
-        u_c: float,
-        p_p: float,
-        p_c: float,
-        q_c: float,
-        p_d: float,
-        p_a: list[float],
-    ) -> list[float]:
-        s, th = self.settings, self._theta
-        q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
-        if not math.isfinite(t + q_p + p_p + q_bpp + p_c + u_c + q_c):
-            # A missing surface value: hold states and parameters (the log reader bridges short gaps).
-            # A missing downhole pressure (mud pulse between values) holds only the parameters that need
-            # it (_adapt).
-            return self._output(t, self._x or [math.nan] * 5, self._regressors[0], False)
-        q_choke_model = self._choke.flow_lpm(p_c, u_c)  # q_c(p_c, u_c) of eq. 2e, θ_c = 1
-        net_choke_side = q_bpp - th[0] * q_choke_model
-        dq_bit_dt, dt, annulus_slowdown = 0.0, math.nan, 0.0
-        if self._x is None:
-            self._x = [p_p, q_p, 0.0, p_c, 0.0]  # steady start: no compression flow, no loss
-        else:
-            dt = t - self._t
-            x0, x1, x2, x3, x4 = self._x
-            rows = self._transition(dt)
-            u4 = self._momentum(x1, p_p - p_c, dt)
-            self._x = [
-                r[0] * x0
-                + r[1] * x1
-                + r[2] * x2
-                + r[3] * x3
-                + r[4] * x4
-                + r[5] * q_p
-                + r[6] * p_p
-                + r[7] * net_choke_side
-                + r[8] * p_c
-                + r[9] * u4
-                for r in rows
-            ]
-            dq_bit_dt = (self._x[1] - x1) / dt
-            # Annulus compression flow C_a dp̂_c/dt from the filtered p̂_c and its rate of change: the
-            # annulus flow at fraction s of its length slows by s times that rate (its inertia in 2h-2i).
-            compression = self._sw.compliance_a * (self._x[3] - x3) / dt
-            if math.isfinite(self._compression):
-                annulus_slowdown = (compression - self._compression) / dt
-            self._compression = compression
-        self._t = t
-        q_bit, q_loss = self._x[1], self._x[4]
-        compression_a = q_bit + net_choke_side - q_loss  # C_a ṗ̂_c
-        flows = [0.5 * (q_p + q_bit), q_bit] + [q_bit - compression_a * f for f in self._flow_fractions]
-        regressors = [q_choke_model] + [f(q) for f, q in zip(self._shapes, flows, strict=True)]
-        self._regressors = regressors
+    def _advance(self, surface: np.ndarray, annulus: np.ndarray) -> np.ndarray:
+        """observer_step.advance over consecutive rows of one stretch, from the current memory.
 
-        # Pump-rate change: the stroke-counter flow leaves its 2 s average by more than 1 %. Only then
-        # does a compression flow mean "friction read at the wrong flow"; a compression flow with a
-        # steady pump is an incident (a plugging or a washout moving p_p) that θ̂ must follow.
-        alpha = min(1.0, dt / PUMP_AVERAGE_S) if math.isfinite(dt) else 1.0
-        self._q_p_slow = (
-            q_p if math.isnan(self._q_p_slow) else self._q_p_slow + alpha * (q_p - self._q_p_slow)
-        )
-        if abs(q_p - self._q_p_slow) > PUMP_CHANGE_FRACTION * max(self._q_p_slow, s.flow_floor_lpm):
-            self._pump_moved_at = t
-        pump_settling = t - self._pump_moved_at < s.settling_time_s
-        informative = (
-            min(q_p, q_bit, q_choke_model) >= s.flow_floor_lpm
-            and p_p <= s.max_pressure_bar
-            and not (pump_settling and abs(q_p - q_bit) > s.transient_flow_fraction * q_bit)
-        )
-        if not informative:
-            self._informative_since = math.nan
-            self._seen_stop = True
-        elif math.isnan(self._informative_since):
-            # A segment starting in steady flow needs no settling; flow returning after a stop does.
-            self._informative_since = t if self._seen_stop else t - s.settling_time_s
-        adapting = informative and t - self._informative_since >= s.settling_time_s - 1e-9
-        if adapting:
-            # Without p_a1 (or p_d) the missing pressure is 0 here and cancels in its group's sum.
-            p_a1 = p_a[0] if p_a else 0.0
-            upstream = [p_p, p_d, p_a1, *p_a]
-            downstream = [p_d, p_a1, p_c, *p_a[1:], p_c][: 3 + self._n]
-            accelerations = [dq_bit_dt, 0.0] + [
-                dq_bit_dt - annulus_slowdown * f for f in self._flow_fractions
-            ]
-            measured = [q_c] + [
-                up - down + k - m * a
-                for up, down, k, m, a in zip(
-                    upstream, downstream, self._constants, self._inertia, accelerations, strict=True
-                )
-            ]
-            self._adapt(regressors, measured, t, dt)
-        return self._output(t, self._x, q_choke_model, adapting)
-
-    def _momentum(self, q_bit: float, p_p_minus_p_c: float, dt: float) -> float:
-        """dq_bit/dt of eq. 2c, M⁻¹(p_p − p_c − ΔG − F(θ̂, q̂)), linearly implicit over the sample.
-
-        F is taken at the previous sample's flows (its regressors). F'(q) ≈ 2 F/q (exact for q², an
-        upper bound for flatter shapes) in the denominator makes the step stable for any dt, as the
-        continuous term is (dF/dq ≥ 0 only adds damping).
+        Each sample with every surface value steps the states over the time since the last such
+        sample (or starts them, the first time after a reset): the transitions for those periods
+        are computed here, the only part that needs scipy.
         """
-        th, lam = self._theta, self._regressors
-        friction = th[1] * lam[1] + th[2] * lam[2] + th[3] * lam[3]
-        drive = p_p_minus_p_c - self._static_drop - friction - self._total_offset
-        slope = 2.0 * abs(friction) / max(abs(q_bit), self.settings.flow_floor_lpm)
-        return drive / (self._total_inertia + dt * slope)
-
-    def _adapt(self, regressors: list[float], measured: list[float], t: float, dt: float) -> None:
-        """Initial algebraic solve (running mean of r/λ), then the exact normalised-gradient step, on the
-        free parameters (θ itself, or a reduced layout's group scale factors).
-
-        A parameter whose measured difference is missing (a mud-pulse pressure between two values) is
-        held, and its next step spans the whole time since its last one: the exact solution over that
-        interval, the same update a log sampled at the pulse rate would give.
-        """
-        s = self.settings
-        groups = self._groups
-        if groups is not None:
-            regressors, measured = groups.weighted(regressors), groups.summed(measured)
-        solutions = [r / lam for r, lam in zip(measured, regressors, strict=True)]
-        if not self._initialised:
-            if self._init_count == 0:
-                self._init_start = t
-            self._init_count += 1
-            sums, counts = self._init_sums, self._init_counts
-            for j, sol in enumerate(solutions):
-                if sol == sol:  # not NaN: a measurement
-                    sums[j] += sol
-                    counts[j] += 1
-            theta = [v / c if c else th for v, c, th in zip(sums, counts, self._free, strict=True)]
-            self._initialised = t - self._init_start >= s.initial_solve_s - 1e-9
-        elif math.isfinite(dt):
-            exp, waiting = math.exp, self._waiting_s
-            theta = []
-            for j, (th, lam, eps, sol) in enumerate(
-                zip(self._free, regressors, self._eps, solutions, strict=True)
-            ):
-                if sol != sol:  # NaN: no measurement this sample
-                    waiting[j] += dt
-                    theta.append(th)
-                    continue
-                rate = -(dt + waiting[j]) / s.parameter_time_s
-                waiting[j] = 0.0
-                theta.append(th + (1.0 - exp(rate * lam * lam / (lam * lam + eps))) * (sol - th))
-        else:
-            return
-        lo, hi = s.choke_band
-        floor = s.theta_floor_bar
-        theta[0] = min(max(theta[0], lo), hi)
-        self._free = [theta[0]] + [v if v > floor else floor for v in theta[1:]]
-        self._theta = self._free if groups is None else groups.expand(self._free)
-
-    def _output(self, t: float, x: list[float], q_choke_model: float, adapting: bool) -> list[float]:
-        p_p_hat, q_bit, _, p_c_hat, q_loss = x
-        th = self._theta
-        # Δq̂ = q̂_c − q_p − q_bpp + C_d ṗ̂_p + C_a ṗ̂_c, which the state equations make equal to −q̂_loss.
-        merged = self._groups.group_values(th) if self._groups is not None else []
-        return [t, p_p_hat, p_c_hat, q_bit, th[0] * q_choke_model, *th, -q_loss, *merged, float(adapting)]
+        t = surface[:, 0]
+        q_bpp = np.where(np.isnan(surface[:, 2]), 0.0, surface[:, 2])
+        complete = np.isfinite(
+            t + surface[:, 1] + surface[:, 4] + q_bpp + surface[:, 5] + surface[:, 3] + surface[:, 6]
+        )
+        rows = np.flatnonzero(complete)
+        previous = np.concatenate(([self._clock[observer_step.LAST_T]], t[rows[:-1]]))
+        has_state = np.ones(len(rows), dtype=bool)
+        has_state[0:1] = bool(self._flags[observer_step.HAS_STATE])
+        periods = t[rows] - previous
+        keys: dict[float, int] = {}
+        index = np.full(len(t), -1, dtype=np.int64)
+        for r, dt, stepped in zip(rows.tolist(), periods.tolist(), has_state.tolist(), strict=True):
+            if stepped:
+                index[r] = keys.setdefault(round(dt, 9), len(keys))
+        table = np.array([self._transition(k) for k in keys]).reshape(len(keys), 5, 10)
+        if not len(keys):
+            table = np.zeros((1, 5, 10))
+        out = np.empty((len(t), len(self._names)))
+        observer_step.advance(
+            self._arrays,
+            np.ascontiguousarray(surface, dtype=float),
+            annulus,
+            index,
+            table,
+            self._x,
+            self._theta,
+            self._free,
+            self._regressors,
+            self._flags,
+            self._clock,
+            self._init_sums,
+            self._init_counts,
+            self._waiting_s,
+            out,
+        )
+        return out
