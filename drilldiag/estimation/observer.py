@@ -204,6 +204,13 @@ class ParameterGroups:
         self.weights = [tuple(nominal[j] for j in g) if len(g) > 1 else (1.0,) for g in self.members]
         self.merged = [k for k, g in enumerate(self.members) if len(g) > 1]
 
+    def weighted(self, values: list[float]) -> list[float]:
+        """Σ_j θ⁰_j v_j per group (regressors λ of the free parameters)."""
+        return [
+            sum(w * values[j] for w, j in zip(ws, g, strict=True))
+            for ws, g in zip(self.weights, self.members, strict=True)
+        ]
+
 
 @dataclass(frozen=True)
 class Estimates:
