@@ -33,10 +33,10 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from scipy import linalg
 
+from drilldiag.compiled import compiled
 from drilldiag.detection import simd_log
 from drilldiag.errors import DrilldiagError
 
@@ -59,17 +59,8 @@ def _suffix_sums(a: np.ndarray) -> np.ndarray:
 
 
 def _compiled(fn: Callable) -> Callable:
-    """``fn`` compiled by numba, no fastmath (IEEE order kept), GIL released for the thread pool.
-
-    ``error_model="numpy"``: Python's zero-divisor check on every division is a branch that keeps
-    the loops from vectorising; no divisor in these kernels can be zero (ν > 0, counts ≥ 1).
-    The machine code is cached beside the module, or in the user's cache folder when the install is
-    read-only (numba's own fallback); with no writable place at all it is compiled once per process.
-    """
-    try:
-        return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
-    except RuntimeError:  # numba: "cannot cache function ...: no locator available"
-        return numba.njit(nogil=True, error_model="numpy")(fn)
+    """``fn`` compiled (drilldiag.compiled), GIL released for the thread pool."""
+    return compiled(fn, nogil=True)
 
 
 @_compiled

@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from drilldiag.compiled import compiled
 from drilldiag.friction_laws import LAMINAR_REYNOLDS, TURBULENT_REYNOLDS
 from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 
@@ -60,7 +60,7 @@ class ObserverArrays(NamedTuple):
     two: float = 2.0
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _darcy_factor(reynolds, relative_roughness, two):  # pragma: no cover - compiled
     """friction_laws.darcy_factor, the same expressions."""
     if reynolds <= LAMINAR_REYNOLDS:
@@ -74,7 +74,7 @@ def _darcy_factor(reynolds, relative_roughness, two):  # pragma: no cover - comp
     return (1.0 - w) * 64.0 / LAMINAR_REYNOLDS + w * turbulent
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _shape(kind, c, q, two):  # pragma: no cover - compiled
     """f(q) of friction_laws._scalar_shape; c = that part's row of shape_constants."""
     inv_ref = 1.0 / REFERENCE_FLOW_LPM
@@ -91,7 +91,7 @@ def _shape(kind, c, q, two):  # pragma: no cover - compiled
     return factor * c[4] * r * abs(r)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _choke_flow(a, p_c, u):  # pragma: no cover - compiled
     """hydraulics.model.ScalarChoke.flow_lpm: q_c(p_c, u_c) of eq. 2e with θ_c = 1."""
     us, gs = a.choke_opening, a.choke_coefficient
@@ -108,17 +108,17 @@ def _choke_flow(a, p_c, u):  # pragma: no cover - compiled
     return math.copysign(g * math.sqrt(abs(dp)), dp)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _py_max(a, b):  # pragma: no cover - compiled
     return b if b > a else a  # Python's max(a, b)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _py_min(a, b):  # pragma: no cover - compiled
     return b if b < a else a  # Python's min(a, b)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _group_sum(values, members, weights, k, weighted):  # pragma: no cover - compiled
     """Σ_j θ⁰_j v_j (weighted) or Σ_j v_j over free parameter k's members, from 0 as Python's sum."""
     acc = 0.0
@@ -130,7 +130,7 @@ def _group_sum(values, members, weights, k, weighted):  # pragma: no cover - com
     return acc
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _adapt(
     a, theta, free, regressors, measured, t, dt, flags, clock, sums, counts, waiting
 ):  # pragma: no cover
@@ -178,7 +178,7 @@ def _adapt(
             theta[j] = free[k] * a.weights[k, m]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def advance(
     a,
     surface,

@@ -26,8 +26,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from drilldiag.compiled import compiled
 
 CIRCULATING = "circulating"
 PUMP_RAMP = "pump_ramp"
@@ -117,7 +118,7 @@ _CODES = {name: i for i, name in enumerate(RIG_STATES)}
 _C, _RAMP, _SETTLE, _REF, _OFF = (_CODES[s] for s in RIG_STATES[:5])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@compiled
 def _advance(
     q_p, observer_ok, q_bpp, raw, smooth, slow, reference, counters, limits, durations
 ):  # pragma: no cover - compiled
