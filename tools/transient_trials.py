@@ -207,12 +207,25 @@ def score(scenario: Scenario, context: str, kind: str, t0: float, spec: tuple, b
     }
 
 
+def incident_specs(kinds: list[str]) -> tuple[tuple, ...]:
+    """The INCIDENTS named ``type_magnitude`` (all when none is named); a magnitude not among them takes
+    the position and ramp of that type's entry (``washout_80``)."""
+    if not kinds:
+        return INCIDENTS
+    chosen = []
+    for name in kinds:
+        kind, _, size = name.rpartition("_")
+        base = next((spec for spec in INCIDENTS if spec[0] == kind), None)
+        if base is None:
+            raise SystemExit(f"unknown incident {name!r}: the type must be one of INCIDENTS")
+        chosen.append((kind, float(size), *base[2:]))
+    return tuple(chosen)
+
+
 def incidents(seeds: int, kinds: list[str], balance: bool, contexts: tuple[str, ...]) -> None:
     rows = []
     for context in contexts:
-        for spec in INCIDENTS:
-            if kinds and f"{spec[0]}_{spec[1]:g}" not in kinds:
-                continue
+        for spec in incident_specs(kinds):
             for seed in range(1, seeds + 1):
                 row = incident_trial(context, spec, seed, balance)
                 if row:
