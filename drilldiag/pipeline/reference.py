@@ -47,10 +47,20 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    reference that happened to land ~3 H0 spreads off halts drift tracking for the whole plateau and
    keeps its bias (measured at twice the default noise: a 0.057 bar bias for 30 minutes, 0.1 bar
    pack-off events whenever the detector fired).
+6. **Gives an early verdict** on a plateau that holds an incident begun in the transient: from the first
+   sample after a ramp, the guard's friction test on the mean of the last ``verdict_window_s``, with
+   ``verdict_sigmas`` spreads of that shorter mean (4 rather than 3: the test is repeated over the minute
+   of settling and re-referencing, ~6 windows × 7 channels, and 4σ keeps a false verdict per stretch
+   under 1 %). When it fails the reference is rejected there instead of at the end of re-referencing, and
+   the residuals flow to the GLRTs from that sample on, through the rest of settling and re-referencing
+   (a washout, plugging or pack-off begun in a ramp is then seen ~10 s after the ramp instead of a
+   minute; measured in docs/method.md "Detection through transients"). Friction channels only: the flow
+   balance (:mod:`.flow_balance`) watches Δq there. A verdict that does not fire changes nothing.
 """
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,6 +82,8 @@ class ReferenceSettings:
     short_time_s: float = 30.0
     pending_sigmas: float = 3.0
     noise_ratio_bounds: tuple[float, float] = (0.5, 4.0)
+    verdict_window_s: float = 10.0
+    verdict_sigmas: float = 4.0
 
 
 @dataclass(frozen=True)
@@ -207,6 +219,13 @@ class ReferenceTracker:
         self._offset_variance = 0.0
         self.rejected_references = 0
         self.flow_deviation_lpm = np.nan
+        # The early verdict (:meth:`_verdict`): the running window since the ramp ended, and whether it
+        # found an incident, after which the residuals flow through the rest of settling and re-referencing.
+        self._verdict_rows: deque[tuple[np.ndarray, float]] = deque()
+        self._verdict_sum = np.zeros(n)
+        self._verdict_q = 0.0
+        self.early_rejections = 0
+        self._opened = False
 
     def push(self, raw: np.ndarray, q_p: float, state: str) -> np.ndarray:
         s = self.settings
@@ -219,6 +238,13 @@ class ReferenceTracker:
             if state not in (rigstate.PUMPS_OFF, rigstate.SENSOR_FAULT) and np.all(np.isfinite(raw))
             else np.nan
         )
+        settling = state in (rigstate.SETTLING, rigstate.RE_REFERENCING) and np.all(np.isfinite(raw))
+        if not settling:
+            self._clear_verdict()
+        elif not self._opened:
+            self._opened = self._verdict(raw - (self.model.prediction(q_p) + self.drift), q_p)
+        if self._opened:
+            state = rigstate.CIRCULATING  # an incident begun in the transient: watch it as on a plateau
         if state == rigstate.RE_REFERENCING and np.all(np.isfinite(raw)):
             deviation = raw - (self.model.prediction(q_p) + self.drift)
             self._ref_sum += deviation
@@ -253,26 +279,73 @@ class ReferenceTracker:
         self._ref_sum[:] = 0.0
         self._step_sum[:] = 0.0
         self._ref_count, self._ref_q = 0, 0.0
-        # H0 spread of a mean over this window, raw units: short_sigma is that of a 30 s EWMA of the
-        # residual, whose variance is ~1/2 of a block mean's over its time constant, so the block mean
-        # over T has sigma ≈ short_sigma · √(2 τ / T).
         window_s = count * self.dt
         self._offset_variance = 2.0 * s.short_time_s / window_s
-        sigma = self._sigma * np.sqrt(self._offset_variance) * self.noise * self.model.scale(q)
-        to_bar = (q / REFERENCE_FLOW_LPM) ** self.model.friction_exponent
-        pressure = np.abs(mean[self._friction]) * to_bar
-        pressure_limit = self.model.zero_error_bar(s) + s.guard_sigmas * sigma[self._friction] * to_bar
+        pressure_ok, sigma = self._friction_within_guard(mean, q, window_s, s.guard_sigmas)
         flow = self.model.flow_channel
         flow_limit = (
             s.guard_flow_lpm
             + s.guard_flow_fraction * abs(q - self.model.q_bar)
             + s.guard_sigmas * sigma[flow]
         )
-        if np.all(pressure <= pressure_limit) and abs(mean[flow]) <= flow_limit:
+        if pressure_ok and abs(mean[flow]) <= flow_limit:
             self.plateau = mean
         else:
-            # Kept on the calibrated prediction so that an incident begun in the ramp is detected: the
-            # change-pending test stays as strict as on the calibrated plateau.
-            self.plateau = np.zeros_like(mean)
-            self._offset_variance = 0.0
-            self.rejected_references += 1
+            self._reject_reference()
+
+    def _reject_reference(self) -> None:
+        # Kept on the calibrated prediction so that an incident begun in the ramp is detected: the
+        # change-pending test stays as strict as on the calibrated plateau.
+        self.plateau = np.zeros(self.model.n_channels)
+        self._offset_variance = 0.0
+        self.rejected_references += 1
+
+    def _friction_within_guard(
+        self, mean: np.ndarray, q: float, window_s: float, sigmas: float
+    ) -> tuple[bool, np.ndarray]:
+        """Whether every friction channel of ``mean`` (a mean deviation from the calibrated prediction
+        over ``window_s`` at mean flow ``q``, raw units) lies within the zero-error allowance plus
+        ``sigmas`` H0 spreads of such a mean; and those spreads (raw units, every channel).
+
+        short_sigma is the spread of a 30 s EWMA of the residual, whose variance is ~1/2 of a block
+        mean's over its time constant, so the block mean over T has sigma ≈ short_sigma · √(2 τ / T)."""
+        s = self.settings
+        sigma = self._sigma * np.sqrt(2.0 * s.short_time_s / window_s) * self.noise * self.model.scale(q)
+        to_bar = (q / REFERENCE_FLOW_LPM) ** self.model.friction_exponent
+        pressure = np.abs(mean[self._friction]) * to_bar
+        limit = self.model.zero_error_bar(s) + sigmas * sigma[self._friction] * to_bar
+        return bool(np.all(pressure <= limit)), sigma
+
+    def _verdict(self, deviation: np.ndarray, q_p: float) -> bool:
+        """The re-reference guard's friction test, on the mean of the last ``verdict_window_s`` since the
+        ramp ended, with ``verdict_sigmas`` spreads of that shorter mean: True when it already fails, i.e.
+        an incident began in the transient. The reference is then rejected at once (as the guard would
+        at the end of re-referencing) and the detectors watch from this sample instead of a minute later."""
+        s = self.settings
+        self._verdict_rows.append((deviation, q_p))
+        self._verdict_sum += deviation
+        self._verdict_q += q_p
+        m = max(1, round(s.verdict_window_s / self.dt))
+        if len(self._verdict_rows) > m:
+            old, q_old = self._verdict_rows.popleft()
+            self._verdict_sum -= old
+            self._verdict_q -= q_old
+        if len(self._verdict_rows) < m:
+            return False
+        ok, _ = self._friction_within_guard(
+            self._verdict_sum / m, self._verdict_q / m, m * self.dt, s.verdict_sigmas
+        )
+        if ok:
+            return False
+        self._ref_sum[:] = 0.0
+        self._step_sum[:] = 0.0
+        self._ref_count, self._ref_q = 0, 0.0
+        self._reject_reference()
+        self.early_rejections += 1
+        return True
+
+    def _clear_verdict(self) -> None:
+        self._verdict_rows.clear()
+        self._verdict_sum[:] = 0.0
+        self._verdict_q = 0.0
+        self._opened = False

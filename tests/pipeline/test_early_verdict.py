@@ -1,0 +1,94 @@
+"""The re-reference guard's early verdict (reference.py 6) and the pumps-off share of the account."""
+
+import numpy as np
+import pytest
+from reference_models import flat_reference_model
+
+from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.account import monitored_fraction, monitoring_note, pumps_off_monitored_fraction
+from drilldiag.pipeline.reference import ReferenceSettings, ReferenceTracker
+
+DT = 0.1
+SIGMA = 0.01  # residual units: the H0 spread of a 30 s average of each channel
+SETTINGS = ReferenceSettings(drift_time_s=1e12)
+
+
+def _verdict_limit_bar() -> float:
+    """θ_d at 1000 L/min (θ̄_d = 2 bar, noise ratio 1): the zero-error allowance 0.1 bar plus 4 spreads of a
+    10 s mean, short_sigma·√(2·30 s / 10 s) each, in bar."""
+    return 0.1 + 4 * SIGMA * np.sqrt(6.0) * 2.0
+
+
+def _after_a_ramp(offset_bar: float, settle_n: int = 300, ref_n: int = 300):
+    """Residuals of a tracker fed, after a ramp, θ_d raised by ``offset_bar`` through settling and
+    re-referencing and then one circulating sample; and the tracker."""
+    tr = ReferenceTracker(flat_reference_model(SIGMA), SETTINGS, DT)
+    raw = np.array(tr.model.prediction(1000.0))
+    raw[0] += offset_bar  # bar at 1000 L/min = θ units here
+    out = [tr.push(raw, 1000.0, rigstate.PUMP_RAMP)]
+    out += [tr.push(raw, 1000.0, rigstate.SETTLING) for _ in range(settle_n)]
+    out += [tr.push(raw, 1000.0, rigstate.RE_REFERENCING) for _ in range(ref_n)]
+    out += [tr.push(raw, 1000.0, rigstate.CIRCULATING)]
+    return np.array(out), tr
+
+
+def test_a_shift_beyond_the_guard_opens_detection_once_the_verdict_window_is_full():
+    x, tr = _after_a_ramp(1.02 * _verdict_limit_bar())
+    assert tr.early_rejections == 1 and tr.rejected_references == 1
+    assert np.all(tr.plateau == 0.0)  # kept on the calibrated prediction, as a rejection at the end does
+    window = round(SETTINGS.verdict_window_s / DT)
+    # NaN through the ramp and the first window - 1 samples of settling, then the residual of θ_d:
+    # the offset against the calibrated prediction, relative to θ̄_d (noise ratio 1).
+    assert np.all(np.isnan(x[:window]))
+    assert np.all(np.isfinite(x[window:]))
+    assert x[window:, 0] == pytest.approx(1.02 * _verdict_limit_bar() / 2.0)
+
+
+def test_a_shift_within_the_verdict_limit_waits_for_the_guard_at_the_end():
+    x, tr = _after_a_ramp(0.98 * _verdict_limit_bar())
+    assert tr.early_rejections == 0
+    assert np.all(np.isnan(x[:-1]))  # detection off through settling and re-referencing, as before
+    # The guard at the end, on the 30 s window with 3 spreads of its mean, rejects it.
+    assert tr.rejected_references == 1
+
+
+def test_the_verdict_window_restarts_after_each_ramp():
+    """Only samples since the ramp ended count: a shift that lasted less than the window before a new ramp
+    raises no verdict."""
+    tr = ReferenceTracker(flat_reference_model(SIGMA), SETTINGS, DT)
+    raw = np.array(tr.model.prediction(1000.0))
+    raw[0] += 2 * _verdict_limit_bar()
+    for _ in range(3):
+        for _ in range(99):
+            tr.push(raw, 1000.0, rigstate.SETTLING)
+        tr.push(raw, 1000.0, rigstate.PUMP_RAMP)
+    assert tr.early_rejections == 0
+    for _ in range(100):
+        tr.push(raw, 1000.0, rigstate.SETTLING)
+    assert tr.early_rejections == 1
+
+
+def test_the_flow_channel_is_left_to_the_flow_balance():
+    tr = ReferenceTracker(flat_reference_model(SIGMA), SETTINGS, DT)
+    raw = np.array(tr.model.prediction(1000.0))
+    raw[3] -= 200.0  # a 200 L/min loss: the flow balance's, not the verdict's
+    for _ in range(300):
+        tr.push(raw, 1000.0, rigstate.SETTLING)
+    assert tr.early_rejections == 0
+
+
+TIME = np.arange(0.0, 600.0, 0.1)
+
+
+def test_the_pumps_off_share_is_reported_beside_the_pumps_on_share():
+    state = np.full(len(TIME), rigstate.CIRCULATING, dtype=object)
+    state[(TIME >= 100) & (TIME < 220)] = rigstate.PUMPS_OFF
+    monitoring = state == rigstate.CIRCULATING
+    monitoring[(TIME >= 130) & (TIME < 220)] = True  # the connection check after a 30 s hold-off
+    assert pumps_off_monitored_fraction(state, monitoring) == pytest.approx(90 / 120, abs=1e-9)
+    assert monitored_fraction(state, monitoring) == 1.0  # pumps-on share: unchanged by the stop
+    assert pumps_off_monitored_fraction(np.full(3, rigstate.CIRCULATING), np.ones(3, bool)) is None
+    assert monitoring_note(TIME, state, monitoring) == (
+        "monitoring was off for 5.0 % of the log (30 s of 10 min): pumps off 30 s; "
+        "the connection check watched 1 min 30 s with the pumps off"
+    )
