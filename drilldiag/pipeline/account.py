@@ -1,7 +1,8 @@
 """What a diagnosis watched and why it reported what it did: never a silent "no events".
 
-:func:`monitored_fraction` is the JSON's ``monitored_fraction``; two notes, each None when there is
-nothing to say:
+:func:`monitored_fraction` is the JSON's ``monitored_fraction`` (pumps on) and
+:func:`pumps_off_monitored_fraction` its ``pumps_off_monitored_fraction`` (the connection check, pumps
+off); two notes, each None when there is nothing to say:
 
 - :func:`monitoring_note` — how much of the log detection was off, and why (pumps off, pump ramps,
   settling, re-referencing: the rig states of :mod:`drilldiag.pipeline.rigstate`);
@@ -46,33 +47,50 @@ def monitored_fraction(rig_state: np.ndarray, monitoring: np.ndarray | None = No
     return float(np.mean(on[pumps_on])) if np.any(pumps_on) else 0.0
 
 
+def pumps_off_monitored_fraction(rig_state: np.ndarray, monitoring: np.ndarray) -> float | None:
+    """docs/contracts.md §5: the share of the pumps-off time (connections) during which the connection
+    check (:mod:`.connections`) watched; None for a log whose pumps never stop."""
+    off = rig_state == rigstate.PUMPS_OFF
+    return float(np.mean(np.asarray(monitoring, dtype=bool)[off])) if np.any(off) else None
+
+
 def monitoring_note(
     time_s: np.ndarray, rig_state: np.ndarray, monitoring: np.ndarray | None = None
 ) -> str | None:
     """'monitoring was off for 6.1 % of the log (1 min 50 s of 30 min): pumps off 1 min, ...' or None.
 
     ``monitoring``: the Diagnosis's mask; samples of a transient state that the flow balance watched
-    (:mod:`drilldiag.pipeline.flow_balance`) are not off, and the note says how long it watched alone.
+    (:mod:`drilldiag.pipeline.flow_balance`) are not off, and the note says how long it watched alone;
+    pumps-off samples that the connection check watched (:mod:`drilldiag.pipeline.connections`) are not
+    off either, and the note says how long it watched.
     """
     dt = sample_durations(time_s)
     total = float(dt.sum())
     on = np.zeros(len(time_s), dtype=bool) if monitoring is None else np.asarray(monitoring, dtype=bool)
     off = {reason: float(dt[(rig_state == state) & ~on].sum()) for state, reason in OFF_REASONS.items()}
     off_total = sum(off.values())
-    balance_only = float(dt[on & (rig_state != rigstate.CIRCULATING)].sum())
-    if total <= 0 or (off_total <= 0 and balance_only <= 0):
+    stopped = rig_state == rigstate.PUMPS_OFF
+    balance_only = float(dt[on & (rig_state != rigstate.CIRCULATING) & ~stopped].sum())
+    connection = float(dt[on & stopped].sum())
+    watched = []
+    if balance_only > 0:
+        watched.append(
+            f"the flow balance alone watched {format_duration(balance_only)} of pump ramps, settling and "
+            "re-referencing"
+        )
+    if connection > 0:
+        watched.append(f"the connection check watched {format_duration(connection)} with the pumps off")
+    if total <= 0 or (off_total <= 0 and not watched):
         return None
-    alone = (
-        f"the flow balance alone watched {format_duration(balance_only)} of pump ramps, settling and "
-        "re-referencing"
-    )
     if off_total <= 0:
-        return alone
+        return "; ".join(watched)
     parts = ", ".join(f"{reason} {format_duration(s)}" for reason, s in off.items() if s > 0)
-    alone = f"; {alone}" if balance_only > 0 else ""
-    return (
-        f"monitoring was off for {100 * off_total / total:.1f} % of the log "
-        f"({format_duration(off_total)} of {format_duration(total)}): {parts}{alone}"
+    return "; ".join(
+        (
+            f"monitoring was off for {100 * off_total / total:.1f} % of the log "
+            f"({format_duration(off_total)} of {format_duration(total)}): {parts}",
+            *watched,
+        )
     )
 
 

@@ -229,7 +229,9 @@ class Diagnoser:
             )
             decisions = combined(decisions, balance)
             # With the pumps off (connections) the volume balance against the shut choke watches.
-            decisions = combined(decisions, check_connections(log, fe.state, well, self.connections)[0])
+            connection, stopped_watch = check_connections(log, fe.state, well, self.connections)
+            decisions = combined(decisions, connection)
+            watched = watched | stopped_watch  # detection on with the pumps off: account.py reports it apart
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
         # What follows the decisions reads the estimates and the rig state only: the residual and whitened
         # traces go (128 B a row with the full layout) before the Diagnosis builds its own arrays.
@@ -347,7 +349,8 @@ def _diagnosis(
     floors: ReportingFloors,
 ) -> Diagnosis:
     """``state``: the rig state of each sample (the front end's, or spliced with a reduced layout's);
-    ``balance_watched``: where the flow balance (:mod:`.flow_balance`) watched for the muted GLRTs."""
+    ``balance_watched``: where the flow balance (:mod:`.flow_balance`) watched for the muted GLRTs, and
+    the connection check (:mod:`.connections`) with the pumps off."""
     d = decisions
     events = build_events(
         d.alarm, log.time_s, d.incident, d.position, d.magnitude, rules, d.alternatives, d.position_margin

@@ -55,7 +55,7 @@ class LayoutRun:
     decisions: DecisionTrace
     alarmed: np.ndarray  # the chosen detector above its threshold
     check: SensorCheck
-    watched: np.ndarray  # where the flow balance watched (the GLRTs off in a transient)
+    watched: np.ndarray  # where the flow balance (GLRTs off in a transient) or connection check watched
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict
 
 from drilldiag.logs.log import Log
-from drilldiag.pipeline.account import monitored_fraction
+from drilldiag.pipeline.account import monitored_fraction, pumps_off_monitored_fraction
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.sensors import SensorFault
 from drilldiag.vocabulary import format_clock, format_magnitude, type_label
@@ -86,9 +86,16 @@ def diagnosis_json(diagnosis: Diagnosis, calibration, log: Log) -> dict:
         "log": log.source,
         "notices": [*log.notices, *diagnosis.notes, *(f"warning: {w}" for w in diagnosis.warnings)],
         "monitored_fraction": monitored_fraction(diagnosis.rig_state, diagnosis.monitoring),
+        **_pumps_off_share(diagnosis),
         "sensor_faults": [f.to_dict() for f in diagnosis.sensor_faults],
     }
 
 
 def _plain(obj) -> dict:
     return asdict(obj)
+
+
+def _pumps_off_share(diagnosis: Diagnosis) -> dict:
+    """The optional ``pumps_off_monitored_fraction`` (docs/contracts.md §5), for a log whose pumps stop."""
+    share = pumps_off_monitored_fraction(diagnosis.rig_state, diagnosis.monitoring)
+    return {} if share is None else {"pumps_off_monitored_fraction": share}
