@@ -399,6 +399,40 @@ def context_delay_table(transient: pd.DataFrame, steady: pd.DataFrame) -> pd.Dat
     return table.assign(typed=typed).reset_index()
 
 
+def _profile(run: dict) -> str:
+    """The operating profile of a log, as the blind-time figure names it."""
+    if run["kind"] == "transient":
+        return f"onset {run['onset_context']}"
+    changes = len(run["pump_changes"]) + len(run["choke_changes"])
+    label = "incident-free" if run["kind"] == "h0" else "incident, steady"
+    return f"{label}, {changes} changes" if changes else label
+
+
+def blind_time_table(trials: list[StoredTrial]) -> pd.DataFrame:
+    """Per full run × operating profile (the log kind, its operating changes or its onset context): logs,
+    and the mean share of the pumps-on time with detection off (``blind_share``) and with the GLRTs off
+    (``glrt_blind_share``: the flow balance aside); result files written before those shares: no row."""
+    rows = [
+        {
+            "variant": v.run.name,
+            "profile": _profile(t.run),
+            "blind_share": 1.0 - v.monitored,
+            "glrt_blind_share": 1.0 - v.circulating,
+        }
+        for t in trials
+        for v in t.result.runs
+        if v.monitored is not None and v.circulating is not None
+    ]
+    if not rows:
+        return pd.DataFrame()
+    g = pd.DataFrame(rows).groupby(["variant", "profile"], sort=True)
+    return g.agg(
+        logs=("blind_share", "size"),
+        blind_share=("blind_share", "mean"),
+        glrt_blind_share=("glrt_blind_share", "mean"),
+    ).reset_index()
+
+
 def summarize(trials: list[StoredTrial], target: float = 0.9) -> dict[str, pd.DataFrame]:
     """Every table of the report, keyed by its file name stem."""
     detections = detection_outcomes(trials)
@@ -431,6 +465,9 @@ def summarize(trials: list[StoredTrial], target: float = 0.9) -> dict[str, pd.Da
     transient = run_outcomes(trials, "transient")
     if not transient.empty and not runs.empty:
         tables.update(transient_outcomes=transient, context_delays=context_delay_table(transient, runs))
+    blind = blind_time_table(trials)
+    if not blind.empty:
+        tables["blind_time"] = blind
     roc = roc_table(trials)
     tables["roc"] = roc
     tables["equal_rate"] = equal_rate_table(roc) if not roc.empty else pd.DataFrame()

@@ -260,3 +260,46 @@ def plot_localization(
             ax.set_xlabel(label, fontsize=8)
     fig.suptitle(f"localization, run {variant} (count of detected incidents above each bar)", fontsize=9)
     _save(fig, path, images, legend_from=axes[0, 0])
+
+
+#: Onset contexts in the order of the delay-by-context figure: steady operation first.
+CONTEXT_ORDER = ("steady", "ramp_up", "ramp_down", "restart", "setpoint")
+
+
+def plot_context_delays(delays: pd.DataFrame, variant: str, path: Path, images: list[Path]) -> None:
+    """Median detection delay per type and onset context for one full run (bars; the largest delay as a
+    tick above each bar, a cross at 0 where no log of the context was detected)."""
+    table = delays[delays["variant"] == variant]
+    kinds = _types(table)
+    contexts = [c for c in CONTEXT_ORDER if c in set(table["onset_context"])]
+    fig = Figure(figsize=(7.2, 3.0))
+    ax = fig.subplots()
+    width = 0.8 / max(len(contexts), 1)
+    for j, context in enumerate(contexts):
+        rows = table[table["onset_context"] == context].set_index("type").reindex(kinds)
+        x = np.arange(len(kinds)) + (j - (len(contexts) - 1) / 2) * width
+        median = rows["median_delay_s"].to_numpy(dtype=float)
+        bars = ax.bar(x, np.nan_to_num(median), width, label=context.replace("_", " "))
+        ax.plot(x, rows["max_delay_s"].to_numpy(dtype=float), "_", color=bars.patches[0].get_facecolor())
+        missed = ~np.isfinite(median)
+        ax.plot(x[missed], np.zeros(missed.sum()), "x", color="black")
+    ax.set_xticks(np.arange(len(kinds)), [k.replace("_", " ") for k in kinds], fontsize=8)
+    ax.set_ylabel("detection delay (s)", fontsize=8)
+    ax.set_title(f"delay by onset context, run {variant} (bar: median, tick: largest)", fontsize=9)
+    _save(fig, path, images, legend_from=ax)
+
+
+def plot_blind_time(blind: pd.DataFrame, variant: str, path: Path, images: list[Path]) -> None:
+    """Blind share of the pumps-on time per operating profile for one full run: with every detector
+    (bars) and with the GLRTs alone (ticks)."""
+    table = blind[blind["variant"] == variant]
+    fig = Figure(figsize=(7.2, 2.8))
+    ax = fig.subplots()
+    x = np.arange(len(table))
+    ax.bar(x, 100 * table["blind_share"].to_numpy(dtype=float), 0.6, label="detection off")
+    ax.plot(x, 100 * table["glrt_blind_share"].to_numpy(dtype=float), "_", markersize=18, color="black")
+    ax.plot([], [], "_", color="black", label="GLRTs off (flow balance aside)")
+    ax.set_xticks(x, [p.replace("_", " ") for p in table["profile"]], fontsize=7)
+    ax.set_ylabel("share of pumps-on time (%)", fontsize=8)
+    ax.set_title(f"blind time per operating profile, run {variant}", fontsize=9)
+    _save(fig, path, images, legend_from=ax)

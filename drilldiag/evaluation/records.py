@@ -143,18 +143,25 @@ class DetectionResult:
 
 @dataclass(frozen=True)
 class FullRunResult:
-    """One full Diagnoser run on one log: its events and every metrics rule on them."""
+    """One full Diagnoser run on one log: its events and every metrics rule on them. ``monitored`` and
+    ``circulating``: the shares of the pumps-on time with detection on and with the GLRTs on
+    (pipeline.account.monitored_fraction), for the blind-time figure; None in result files written
+    before them."""
 
     run: FullRun
     events: tuple[Event, ...]
     outcomes: tuple[IncidentOutcome, ...]
     false_alarms: FalseAlarmCount
+    monitored: float | None = None
+    circulating: float | None = None
 
     def to_dict(self) -> dict:
         return {
             "events": [e.to_dict() for e in self.events],
             "outcomes": [o.to_dict() for o in self.outcomes],
             "false_alarms": self.false_alarms.to_dict(),
+            **({} if self.monitored is None else {"monitored": self.monitored}),
+            **({} if self.circulating is None else {"circulating": self.circulating}),
         }
 
     @classmethod
@@ -164,6 +171,8 @@ class FullRunResult:
             events=tuple(Event(**e) for e in d["events"]),
             outcomes=tuple(IncidentOutcome(**o) for o in d["outcomes"]),
             false_alarms=FalseAlarmCount.from_dict(d["false_alarms"]),
+            monitored=d.get("monitored"),
+            circulating=d.get("circulating"),
         )
 
 

@@ -371,16 +371,49 @@ def _onset_contexts(tables: dict[str, pd.DataFrame], images: _Images) -> list[st
     """Detection delay by onset context (the spec's [transient_incidents]; issue 14)."""
     if "context_delays" not in tables:
         return []
+    delays = tables["context_delays"]
+    names = {
+        name: f"eval_context_delays_{FullRun.parse(name).file_stem}.png"
+        for name in delays["variant"].unique()
+    }
+    for name, file_name in names.items():
+        plots.plot_context_delays(delays, name, images.path(file_name), images.written)
     return [
         "## Detection delay by onset context",
         "",
+        *[images.link(f"delay by onset context {name}", file_name) for name, file_name in names.items()],
+        "",
         "Incidents whose onset falls mid-way along a pump ramp up or down, 15 s after the pumps restart, "
         "or mid-way along a choke set-point move, against the same types and magnitudes begun in steady "
-        "operation (`steady`). Through pump ramps, settling and re-referencing only the flow balance "
-        'watches (docs/method.md, "Detection through transients"): losses and influxes are seen there, '
-        "the other types after the re-reference.",
+        "operation (`steady`). Through pump ramps, settling and re-referencing the flow balance watches "
+        "losses and influxes; the re-reference guard's early verdict opens the GLRTs to a friction change "
+        'begun there 10 s after the ramp ends (docs/method.md, "Detection through transients").',
         "",
-        markdown_table(tables["context_delays"]),
+        markdown_table(delays),
+    ]
+
+
+def _blind_time(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
+    """Blind time per operating profile: the shares of the pumps-on time with detection off (issue 14)."""
+    blind = tables.get("blind_time", pd.DataFrame())
+    if blind.empty:
+        return []
+    names = {
+        name: f"eval_blind_time_{FullRun.parse(name).file_stem}.png" for name in blind["variant"].unique()
+    }
+    for name, file_name in names.items():
+        plots.plot_blind_time(blind, name, images.path(file_name), images.written)
+    return [
+        "## Blind time per operating profile",
+        "",
+        *[images.link(f"blind time {name}", file_name) for name, file_name in names.items()],
+        "",
+        "Per log kind (its operating changes; the transient incident logs by onset context), the mean share "
+        "of the pumps-on time with detection off (`blind_share`, 1 − the JSON's `monitored_fraction`) and "
+        "with the GLRTs off (`glrt_blind_share`: pump ramps, settling and re-referencing, where the flow "
+        "balance watches alone).",
+        "",
+        markdown_table(blind),
     ]
 
 
@@ -419,6 +452,7 @@ SECTIONS = (
     _isolation,
     _detectability,
     _onset_contexts,
+    _blind_time,
     _localization_accuracy,
 )
 

@@ -41,6 +41,7 @@ from drilldiag.evaluation.records import (
 )
 from drilldiag.logs.log import Log
 from drilldiag.logs.reader import read_log
+from drilldiag.pipeline.account import monitored_fraction
 from drilldiag.pipeline.results import Diagnosis, Event
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.simulate.scenario import Incident, NoiseSettings, Scenario
@@ -209,6 +210,8 @@ def score_run(run: FullRun, diagnosis: Diagnosis, log: ScoringContext, grace_s: 
         false_alarms=metrics.count_false_alarms(
             events, truth, grace_s, diagnosis.time_s, diagnosis.monitoring, log.interval
         ),
+        monitored=monitored_fraction(diagnosis.rig_state, diagnosis.monitoring),
+        circulating=monitored_fraction(diagnosis.rig_state),
     )
 
 

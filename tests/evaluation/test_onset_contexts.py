@@ -1,12 +1,17 @@
-"""The evaluation's delay-by-onset-context table and report section (issue 14), on known outcomes."""
+"""The evaluation's delay-by-onset-context and blind-time tables and report sections (issue 14), on known
+outcomes."""
 
 from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
 
 import pandas as pd
 import pytest
 
-from drilldiag.evaluation.aggregate import context_delay_table
-from drilldiag.evaluation.report import _onset_contexts
+from drilldiag.evaluation.aggregate import blind_time_table, context_delay_table
+from drilldiag.evaluation.records import FullRun
+from drilldiag.evaluation.report import _blind_time, _Images, _onset_contexts
 
 
 def _row(context, magnitude, detected, delay, typed):
@@ -15,7 +20,7 @@ def _row(context, magnitude, detected, delay, typed):
     return row if context is None else {**row, "onset_context": context}
 
 
-def test_context_delays_compare_each_context_with_the_same_incidents_in_steady_operation():
+def test_context_delays_compare_each_context_with_the_same_incidents_in_steady_operation(tmp_path):
     transient = pd.DataFrame(
         [
             _row("ramp_up", 100.0, True, 5.0, True),
@@ -38,6 +43,35 @@ def test_context_delays_compare_each_context_with_the_same_incidents_in_steady_o
     assert table.loc["steady", "logs"] == 2
     assert table.loc["steady", "median_delay_s"] == pytest.approx(3.5)
     assert table.loc["steady", "max_delay_s"] == 4.0
-    lines = _onset_contexts({"context_delays": table.reset_index()}, None)
+    images = _Images(tmp_path, Path("img"), [])
+    lines = _onset_contexts({"context_delays": table.reset_index()}, images)
     assert lines[0] == "## Detection delay by onset context"
-    assert _onset_contexts({}, None) == []
+    assert [p.name for p in images.written] == ["eval_context_delays_t_likelihood.png"]
+    assert _onset_contexts({}, images) == []
+
+
+def _trial(kind: str, monitored: float | None, circulating: float, context: str | None = None, changes=0):
+    run = {"kind": kind, "pump_changes": [{}] * changes, "choke_changes": [], "onset_context": context}
+    full = SimpleNamespace(run=FullRun.parse("t/likelihood"), monitored=monitored, circulating=circulating)
+    return SimpleNamespace(run=run, result=SimpleNamespace(runs=[full]))
+
+
+def test_blind_time_is_the_mean_unmonitored_share_per_operating_profile(tmp_path):
+    trials = [
+        _trial("h0", 0.96, 0.80, changes=3),
+        _trial("h0", 0.98, 0.90, changes=3),
+        _trial("transient", 0.90, 0.70, context="ramp_up"),
+        _trial("incident", 1.0, 1.0),
+        _trial("incident", None, 1.0),  # a result file written before the shares: left out
+    ]
+    table = blind_time_table(trials).set_index("profile")
+    assert table.loc["incident-free, 3 changes", "logs"] == 2
+    assert table.loc["incident-free, 3 changes", "blind_share"] == pytest.approx(0.03)
+    assert table.loc["incident-free, 3 changes", "glrt_blind_share"] == pytest.approx(0.15)
+    assert table.loc["onset ramp_up", "blind_share"] == pytest.approx(0.1)
+    assert table.loc["incident, steady", "logs"] == 1
+    images = _Images(tmp_path, Path("img"), [])
+    lines = _blind_time({"blind_time": table.reset_index()}, images)
+    assert lines[0] == "## Blind time per operating profile"
+    assert [p.name for p in images.written] == ["eval_blind_time_t_likelihood.png"]
+    assert blind_time_table([_trial("incident", None, 1.0)]).empty and _blind_time({}, images) == []
