@@ -367,21 +367,28 @@ def _detectability(tables: dict[str, pd.DataFrame], images: _Images) -> list[str
     ]
 
 
+def _per_run_plots(table: pd.DataFrame, stem: str, alt: str, plot, images: _Images) -> list[str]:
+    """One PNG per full run of ``table`` (``plot(table, run, path, written)``), and the report's links to
+    them."""
+    links = []
+    for name in table["variant"].unique():
+        file_name = f"{stem}_{FullRun.parse(name).file_stem}.png"
+        plot(table, name, images.path(file_name), images.written)
+        links.append(images.link(f"{alt} {name}", file_name))
+    return links
+
+
 def _onset_contexts(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
     """Detection delay by onset context (the spec's [transient_incidents]; issue 14)."""
     if "context_delays" not in tables:
         return []
     delays = tables["context_delays"]
-    names = {
-        name: f"eval_context_delays_{FullRun.parse(name).file_stem}.png"
-        for name in delays["variant"].unique()
-    }
-    for name, file_name in names.items():
-        plots.plot_context_delays(delays, name, images.path(file_name), images.written)
     return [
         "## Detection delay by onset context",
         "",
-        *[images.link(f"delay by onset context {name}", file_name) for name, file_name in names.items()],
+        *_per_run_plots(
+            delays, "eval_context_delays", "delay by onset context", plots.plot_context_delays, images
+        ),
         "",
         "Incidents whose onset falls mid-way along a pump ramp up or down, 15 s after the pumps restart, "
         "or mid-way along a choke set-point move, against the same types and magnitudes begun in steady "
@@ -398,15 +405,10 @@ def _blind_time(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
     blind = tables.get("blind_time", pd.DataFrame())
     if blind.empty:
         return []
-    names = {
-        name: f"eval_blind_time_{FullRun.parse(name).file_stem}.png" for name in blind["variant"].unique()
-    }
-    for name, file_name in names.items():
-        plots.plot_blind_time(blind, name, images.path(file_name), images.written)
     return [
         "## Blind time per operating profile",
         "",
-        *[images.link(f"blind time {name}", file_name) for name, file_name in names.items()],
+        *_per_run_plots(blind, "eval_blind_time", "blind time", plots.plot_blind_time, images),
         "",
         "Per log kind (its operating changes; the transient incident logs by onset context), the mean share "
         "of the pumps-on time with detection off (`blind_share`, 1 − the JSON's `monitored_fraction`) and "
