@@ -19,7 +19,7 @@ from drilldiag.errors import DrilldiagError
 from drilldiag.evaluation import aggregate, runner, trial
 from drilldiag.evaluation.records import StoredTrial
 from drilldiag.evaluation.report import ReportMeta, write_report
-from drilldiag.evaluation.scenarios import h0_runs, incident_runs, interleave
+from drilldiag.evaluation.scenarios import h0_runs, incident_runs, interleave, transient_incident_runs
 from drilldiag.evaluation.spec import load_spec
 from drilldiag.fleet.executor import ClusterChoice, FleetExecutor
 
@@ -122,7 +122,7 @@ def _meta(
 def run(args: argparse.Namespace) -> int:
     spec = load_spec(args.spec)
     results = args.results or Path("results") / "evaluation" / spec.name
-    h0, incidents = h0_runs(spec), incident_runs(spec)
+    h0, incidents = h0_runs(spec), incident_runs(spec) + transient_incident_runs(spec)
     runs = interleave(h0 if args.only != "incident" else [], incidents if args.only != "h0" else [])
     started = time.monotonic()
     payloads = _run_or_reuse(args, runs, results, started)
