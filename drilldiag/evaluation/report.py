@@ -367,20 +367,55 @@ def _detectability(tables: dict[str, pd.DataFrame], images: _Images) -> list[str
     ]
 
 
+def _per_run_plots(table: pd.DataFrame, stem: str, alt: str, plot, images: _Images) -> list[str]:
+    """One PNG per full run of ``table`` (``plot(table, run, path, written)``), and the report's links to
+    them."""
+    links = []
+    for name in table["variant"].unique():
+        file_name = f"{stem}_{FullRun.parse(name).file_stem}.png"
+        plot(table, name, images.path(file_name), images.written)
+        links.append(images.link(f"{alt} {name}", file_name))
+    return links
+
+
 def _onset_contexts(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
     """Detection delay by onset context (the spec's [transient_incidents]; issue 14)."""
     if "context_delays" not in tables:
         return []
+    delays = tables["context_delays"]
     return [
         "## Detection delay by onset context",
         "",
+        *_per_run_plots(
+            delays, "eval_context_delays", "delay by onset context", plots.plot_context_delays, images
+        ),
+        "",
         "Incidents whose onset falls mid-way along a pump ramp up or down, 15 s after the pumps restart, "
         "or mid-way along a choke set-point move, against the same types and magnitudes begun in steady "
-        "operation (`steady`). Through pump ramps, settling and re-referencing only the flow balance "
-        'watches (docs/method.md, "Detection through transients"): losses and influxes are seen there, '
-        "the other types after the re-reference.",
+        "operation (`steady`). Through pump ramps, settling and re-referencing the flow balance watches "
+        "losses and influxes; the re-reference guard's early verdict opens the GLRTs to a friction change "
+        'begun there 10 s after the ramp ends (docs/method.md, "Detection through transients").',
         "",
-        markdown_table(tables["context_delays"]),
+        markdown_table(delays),
+    ]
+
+
+def _blind_time(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
+    """Blind time per operating profile: the shares of the pumps-on time with detection off (issue 14)."""
+    blind = tables.get("blind_time", pd.DataFrame())
+    if blind.empty:
+        return []
+    return [
+        "## Blind time per operating profile",
+        "",
+        *_per_run_plots(blind, "eval_blind_time", "blind time", plots.plot_blind_time, images),
+        "",
+        "Per log kind (its operating changes; the transient incident logs by onset context), the mean share "
+        "of the pumps-on time with detection off (`blind_share`, 1 − the JSON's `monitored_fraction`) and "
+        "with the GLRTs off (`glrt_blind_share`: pump ramps, settling and re-referencing, where the flow "
+        "balance watches alone).",
+        "",
+        markdown_table(blind),
     ]
 
 
@@ -419,6 +454,7 @@ SECTIONS = (
     _isolation,
     _detectability,
     _onset_contexts,
+    _blind_time,
     _localization_accuracy,
 )
 
