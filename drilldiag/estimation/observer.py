@@ -66,7 +66,7 @@ update takes over. Before any flow is seen θ̂ is the well file's physics (nomi
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -376,8 +376,9 @@ class AdaptiveObserver:
         return out
 
     # -- batch -------------------------------------------------------------------------------------
-    def run(self, log: Log) -> Estimates:
-        """Every row of ``log`` in time order, restarting at each segment start (same numbers as step)."""
+    def run(self, log: Log, progress: Callable[[float], None] | None = None) -> Estimates:
+        """Every row of ``log`` in time order, restarting at each segment start (same numbers as step);
+        ``progress(fraction of the rows done)`` after each chunk of rows."""
         if log.n_annulus != self._n:
             raise ConfigError(
                 f"{log.source}: log has {log.n_annulus} annulus pressures but well "
@@ -411,6 +412,8 @@ class AdaptiveObserver:
                 b = min(a + _ROWS_PER_CHUNK, stop)
                 data = [c[a:b].tolist() for c in cols]
                 out[a:b] = [row_values(*row) for row in zip(*data, annulus[a:b].tolist(), strict=True)]
+                if progress is not None:
+                    progress(b / len(log))
         frame = pd.DataFrame(out, columns=list(self._names), copy=False)
         frame["adapting"] = frame["adapting"].astype(bool)
         return Estimates(frame=frame, n_annulus=self._n, settings=self.settings)

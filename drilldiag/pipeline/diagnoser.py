@@ -39,6 +39,7 @@ from drilldiag.pipeline.connections import ConnectionSettings, check_connections
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings, check_flow_balance, combined
 from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
+from drilldiag.pipeline.progress import Progress, ProgressCallback
 from drilldiag.pipeline.reduced import LayoutRun, continue_on_reduced_layouts
 from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis
@@ -104,11 +105,17 @@ class Diagnoser:
         )
 
     # ---------------------------------------------------------------------------------------- batch
-    def run(self, log: Log, calibration: Calibration) -> Diagnosis:
-        """Diagnose a whole log (vectorised where the stages allow; same numbers as :meth:`stream`)."""
-        return self.run_many(log, [(calibration, self.settings)])[0]
+    def run(self, log: Log, calibration: Calibration, progress: ProgressCallback | None = None) -> Diagnosis:
+        """Diagnose a whole log (vectorised where the stages allow; same numbers as :meth:`stream`).
+        ``progress(fraction, stage)``: told how far the run has gone (:mod:`.progress`)."""
+        return self.run_many(log, [(calibration, self.settings)], progress)[0]
 
-    def run_many(self, log: Log, runs: Sequence[tuple[Calibration, DiagnoserSettings]]) -> list[Diagnosis]:
+    def run_many(
+        self,
+        log: Log,
+        runs: Sequence[tuple[Calibration, DiagnoserSettings]],
+        progress: ProgressCallback | None = None,
+    ) -> list[Diagnosis]:
         """:meth:`run` for several (calibration, settings) pairs on one log; each Diagnosis is the one its
         own run gives.
 
@@ -122,8 +129,8 @@ class Diagnoser:
         # channels sampled at the log's rate.
         every_channel = log
         log, well = self._at_log_rate(log)
-        out = []
-        for cal, run in zip(cals, self._decide_many(log, cals, well, every_channel), strict=True):
+        out, told = [], Progress(progress)
+        for cal, run in zip(cals, self._decide_many(log, cals, well, every_channel, told), strict=True):
             decisions, state, alarmed, watched, notes = (
                 run.decisions,
                 run.fe.state,
@@ -153,14 +160,21 @@ class Diagnoser:
             )
             diagnosis = replace(diagnosis, sensor_faults=run.check.faults(log.time_s))
             out.append(self._with_account(log, well, cal, diagnosis, alarmed, notes))
+        told.done()
         return out
 
     def _decide_many(
-        self, log: Log, cals: Sequence[Calibration], well: WellConfig, sensed: Log | None = None
+        self,
+        log: Log,
+        cals: Sequence[Calibration],
+        well: WellConfig,
+        sensed: Log | None = None,
+        told: Progress | None = None,
     ) -> list[LayoutRun]:
         """Stages 1-7 of :meth:`run_many` for calibrations already carrying their run settings, on a log of
         channels sampled at its rate and the well of those channels (:meth:`_at_log_rate`); ``sensed``:
         the log whose every channel the sensor rules check (``log`` itself by default)."""
+        told = told or Progress()
         for cal in cals:
             check_layout(log, cal)
         judges = [Judge(well, cal, self.floors) for cal in cals]
@@ -170,14 +184,16 @@ class Diagnoser:
         for cal in cals:
             n_d = len(cal.sensor_layout.detection_channels)
             if _models_key(cal) not in front:
+                told.stage("checking the sensors")
                 check = check_sensors(sensed or log, cal.sensor_noise, cal.rig.min_flow_lpm)
                 sensors[_models_key(cal)] = check
                 muted = check.muting(detection_fed(log)) if check.masks else None
                 front[_models_key(cal)] = run_front_end(
-                    well, repaired(log, check), cal.front_end_models, muted
+                    well, repaired(log, check), cal.front_end_models, muted, told
                 )
             fe = front[_models_key(cal)]
             if _detection_key(cal) not in detection:
+                told.stage("detection GLRTs")
                 detection[_detection_key(cal)] = traces(
                     detection_glrts(cal.t_detection, cal.gauss_detection),
                     fe.whitened[:, :n_d],
@@ -185,6 +201,7 @@ class Diagnoser:
                     fe.valid,
                     cal.settings.window_detection,
                     cal.settings.min_window,
+                    progress=told.rows,
                 )
         # Localization is subject to prior detection (paper, Sec. 8): computed only where some run alarms.
         alarms = []
@@ -199,6 +216,7 @@ class Diagnoser:
         for cal in cals:
             key = _localization_key(cal)
             if key not in localization:
+                told.stage("localization GLRTs")
                 n_d = len(cal.sensor_layout.detection_channels)
                 fe = front[_models_key(cal)]
                 localization[key] = traces(
@@ -209,7 +227,9 @@ class Diagnoser:
                     cal.settings.window_localization,
                     cal.settings.min_window,
                     wanted[key],
+                    told.rows,
                 )
+        told.stage("decisions")
         out = []
         for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
             det_g, det_start = detection[_detection_key(cal)]
@@ -233,6 +253,7 @@ class Diagnoser:
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
         # What follows the decisions reads the estimates and the rig state only: the residual and whitened
         # traces go (128 B a row with the full layout) before the Diagnosis builds its own arrays.
+        told.stage("events")
         decided = {key: fe.decided() for key, fe in front.items()}
         front.clear()
         return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]

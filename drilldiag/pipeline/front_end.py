@@ -14,7 +14,7 @@ same numbers; both read the fitted models as a :class:`FrontEndModels`.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -28,6 +28,7 @@ from drilldiag.logs.layout import SensorLayout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
+from drilldiag.pipeline.progress import Progress
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
 from drilldiag.well import WellConfig
 
@@ -125,13 +126,14 @@ def observe(
     observer: AdaptiveObserver,
     rig: rigstate.RigStateSettings,
     sensor_fault: np.ndarray | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, np.ndarray]:
     """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample.
 
     ``sensor_fault``: samples where a faulty transmitter mutes the diagnosis (drilldiag.sensors); the rig
     state machine reads them as the observer's condition failing, and they are labelled ``sensor_fault``.
     """
-    estimates = observer.run(log).frame
+    estimates = observer.run(log, progress).frame
     raw = raw_channels(estimates, observer.layout)
     q_p = log.column(columns.PUMP_FLOW)
     ok = observer_ok(estimates["adapting"].to_numpy(dtype=bool), raw)
@@ -181,16 +183,24 @@ def whiten(
 
 
 def run_front_end(
-    well: WellConfig, log: Log, models: FrontEndModels, sensor_fault: np.ndarray | None = None
+    well: WellConfig,
+    log: Log,
+    models: FrontEndModels,
+    sensor_fault: np.ndarray | None = None,
+    told: Progress | None = None,
 ) -> FrontEndTrace:
-    """Stages 1-4 over a whole log (``sensor_fault``: see :func:`observe`)."""
+    """Stages 1-4 over a whole log (``sensor_fault``: see :func:`observe`; ``told``: :mod:`.progress`)."""
+    told = told or Progress()
     observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
-    estimates, raw, q_p, state = observe(well, log, observer, models.rig, sensor_fault)
+    told.stage("observer")
+    estimates, raw, q_p, state = observe(well, log, observer, models.rig, sensor_fault, told.rows)
+    told.stage("reference tracking")
     residual, noise, flow = track(
         raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s
     )
     del raw  # the estimates hold these channels
     n_d = len(models.layout.detection_channels)
+    told.stage("whitening")
     whitened = whiten(residual, models.whitening_detection, models.whitening_localization, n_d)
     valid = np.all(np.isfinite(residual), axis=1)
     return FrontEndTrace(estimates, q_p, state, residual, noise, whitened, valid, flow)

@@ -22,6 +22,7 @@ import numpy as np
 from drilldiag.detection import glrt
 from drilldiag.estimation.tdist import MultivariateT
 from drilldiag.masks import true_runs
+from drilldiag.pipeline.progress import ROWS_PER_REPORT
 
 #: The statistics that read the whitened residuals; the others read the non-whitened ones.
 WHITENED = ("det_t", "loc_t")
@@ -60,21 +61,25 @@ def traces(
     window: int,
     min_window: int,
     mask: np.ndarray | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Each statistic's trace g and its best window start over the rows (NaN and −1 where none).
 
     ``whitened``, ``residual``: the channels the statistics read (Θ_D or Θ_I columns). With ``mask``
     they are computed only there, exactly (each stretch with ``window`` − 1 samples of history), and are
     NaN elsewhere: the N_I = 400 t-GLRT is the costliest stage and is needed only while alarmed.
+    ``progress(fraction done)``: told every ROWS_PER_REPORT rows, the t-GLRTs (N(N+1)/2 logarithms a
+    sample against the Gaussian ones' N) counting for the whole fraction.
     """
     g, start = {}, {}
     for name, statistic in statistics.items():
+        told = progress if name in WHITENED else None
         x = whitened if name in WHITENED else residual
 
         def kernel(a: int, b: int, ok: np.ndarray, statistic=statistic, x=x):
             return glrt.glrt(statistic, x[a:b], window, min_window, ok)
 
-        g[name], starts = _where(kernel, valid, window, mask)
+        g[name], starts = _where(kernel, valid, window, mask, told)
         # int32 holds any row of a log (2³¹ rows is 7 years at 10 Hz) in half the memory of int64.
         start[name] = starts.astype(np.int32)
     return g, start
@@ -85,17 +90,29 @@ def _where(
     valid: np.ndarray,
     window: int,
     mask: np.ndarray | None,
+    progress: Callable[[float], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Run ``kernel(a, b, valid[a:b])`` over the stretches of ``mask`` (all samples when None)."""
+    """Run ``kernel(a, b, valid[a:b])`` over the stretches of ``mask`` (all samples when None); with
+    ``progress``, in pieces of at most ROWS_PER_REPORT rows, each told when done (the same numbers: g at
+    k reads only the window ending at k)."""
     n = len(valid)
-    if mask is None:
+    if mask is None and progress is None:
         return kernel(0, n, valid)
-    g, start = np.full(n, np.nan), np.full(n, -1, dtype=int)
-    for a, b in true_runs(mask):
+    stretches = true_runs(np.ones(n, dtype=bool) if mask is None else mask)
+    if progress is not None:
+        stretches = [
+            (c, min(c + ROWS_PER_REPORT, b)) for a, b in stretches for c in range(a, b, ROWS_PER_REPORT)
+        ]
+    total, done = sum(b - a for a, b in stretches), 0
+    g, start = np.full(n, np.nan), np.full(n, -1, dtype=int)  # (n,): the t-GLRTs and the masked ones
+    for a, b in stretches:
         lo = max(0, a - window + 1)
         gs, ss = kernel(lo, b, valid[lo:b])
         g[a:b] = gs[a - lo :]
         start[a:b] = np.where(ss[a - lo :] >= 0, ss[a - lo :] + lo, -1)
+        done += b - a
+        if progress is not None:
+            progress(done / total)
     return g, start
 
 
