@@ -21,7 +21,6 @@ import hashlib
 import json
 import os
 import threading
-import time
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
@@ -74,10 +73,11 @@ class Core(Protocol):
         interval_s: tuple[float, float],
         settings: DiagnoserSettings,
         well: WellConfig,
-        calibrated: Callable[[], None] = lambda: None,
+        progress: Callable[[float, str], None] | None = None,
     ) -> tuple[Diagnosis, Calibration]:
         """The diagnosis and its Calibration (figures draw its ``h0_band``, the report shows its fits);
-        ``calibrated`` is called between calibration and run (the progress estimate starts there)."""
+        ``progress(fraction, stage)`` is told how far the run after calibration has gone (the core's
+        hook, drilldiag.pipeline.progress)."""
         ...
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -130,14 +130,13 @@ class DrilldiagCore:
         interval_s: tuple[float, float],
         settings: DiagnoserSettings,
         well: WellConfig,
-        calibrated: Callable[[], None] = lambda: None,
+        progress: Callable[[float, str], None] | None = None,
     ) -> tuple[Diagnosis, Calibration]:
         from drilldiag.pipeline.diagnoser import Diagnoser
 
         diagnoser = Diagnoser(well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
-        calibrated()
-        return diagnoser.run(log, calibration), calibration
+        return diagnoser.run(log, calibration, progress), calibration
 
     def fit_weibull(self, g: np.ndarray) -> Any:
         from drilldiag.detection.thresholds import fit_weibull
@@ -669,34 +668,23 @@ class Engine:
         return key
 
     def _diagnose_with_progress(self, log, interval_s, settings, well, progress):
-        """The core's diagnosis in a worker thread while this one reports the percentage done: the time
-        since calibration ended over the time the run is expected to take, from the seconds per sample
-        that the last run on this server took (the first run: its own calibration's speed)."""
-        times: dict[str, float] = {"start": time.perf_counter()}
+        """The core's diagnosis in a worker thread while this one passes the core's latest report on,
+        every PROGRESS_PERIOD_S: "Diagnosing: N % (stage)", N the core's fraction done, shown below 100
+        until the result is there."""
+        latest: list[tuple[float, str]] = []
 
-        def calibrated() -> None:
-            times["calibrated"] = time.perf_counter()
+        def told(fraction: float, stage: str) -> None:
+            latest[:] = [(fraction, stage)]
 
         with ThreadPoolExecutor(max_workers=1) as pool:
-            job = pool.submit(self.core.diagnose, log, interval_s, settings, well, calibrated)
+            job = pool.submit(self.core.diagnose, log, interval_s, settings, well, told)
             while True:
                 try:
-                    diagnosis, calibration = job.result(timeout=PROGRESS_PERIOD_S)
-                    break
+                    return job.result(timeout=PROGRESS_PERIOD_S)
                 except TimeoutError:
-                    if "calibrated" in times:
-                        progress(f"Diagnosing: {self._percent_done(log, interval_s, times)} %")
-        if "calibrated" in times:
-            self.cache.set("seconds-per-sample", (time.perf_counter() - times["calibrated"]) / len(log))
-        return diagnosis, calibration
-
-    def _percent_done(self, log: Log, interval_s: tuple[float, float], times: dict[str, float]) -> int:
-        per_sample = self.cache.get("seconds-per-sample")
-        if per_sample is None:
-            inside = int(np.count_nonzero((log.time_s >= interval_s[0]) & (log.time_s < interval_s[1])))
-            per_sample = (times["calibrated"] - times["start"]) / max(inside, 1)
-        expected = per_sample * len(log)
-        return int(min(99.0, 100.0 * (time.perf_counter() - times["calibrated"]) / max(expected, 1e-9)))
+                    if latest:
+                        fraction, stage = latest[0]
+                        progress(f"Diagnosing: {min(99, int(100 * fraction))} % ({stage})")
 
     # -- the review log --------------------------------------------------------------------------------
     def _diagnosis_record(self, key: str) -> DiagnosisRecord:

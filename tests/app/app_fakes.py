@@ -26,6 +26,8 @@ from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.stream import StreamStep
 
 SAMPLE_RATE_HZ = 10.0
+#: Steps in which the stand-in core sleeps its delay, telling its progress after each.
+FAKE_PROGRESS_STEPS = 20
 INCIDENT = {
     "type": "lost_circulation",
     "position": 2,
@@ -149,11 +151,15 @@ class FakeCore:
             bridged=np.zeros(len(frame), bool),
         )
 
-    def diagnose(self, log: Log, interval_s, settings: DiagnoserSettings, well=None, calibrated=lambda: None):
+    def diagnose(self, log: Log, interval_s, settings: DiagnoserSettings, well=None, progress=None):
         self.diagnoses += 1
         self.wells.append(None if well is None else well.name)
-        calibrated()
-        time.sleep(self.delay_s)
+        for step in range(FAKE_PROGRESS_STEPS):  # the delay in steps, each told as the real core tells
+            if progress is not None:
+                progress(step / FAKE_PROGRESS_STEPS, "stand-in")
+            time.sleep(self.delay_s / FAKE_PROGRESS_STEPS)
+        if progress is not None:
+            progress(1.0, "done")
         t = log.time_s
         smooth = lambda y: pd.Series(y).ewm(alpha=0.2).mean().to_numpy()  # noqa: E731
         dq = smooth(log.column(columns.PUMP_FLOW) - log.column(columns.CHOKE_FLOW))

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import json
+import re
 
 import numpy as np
 import pytest
@@ -175,11 +176,11 @@ def test_a_running_diagnosis_reports_its_progress_in_percent(sample_dir, tmp_pat
     engine = Engine(sample_dir, tmp_path / "cache", core=FakeCore(delay_s=1.6), library=library)
     said: list[str] = []
     engine.run(FIRST, (0.0, 600.0), DiagnoserSettings(), progress=said.append)
-    percents = [int(s.split(": ")[1].rstrip(" %")) for s in said if s.startswith("Diagnosing: ")]
+    shown = [re.fullmatch(r"Diagnosing: (\d+) % \((.+)\)", s) for s in said if s.startswith("Diagnosing: ")]
+    percents = [int(m[1]) for m in shown]
+    # The core's own fractions, passed on every PROGRESS_PERIOD_S with its stage's name, kept below 100.
     assert len(percents) >= 2 and percents == sorted(percents) and all(0 <= p <= 99 for p in percents)
-    # The next run's estimate starts from this run's measured seconds per sample (the run after
-    # calibration took at least the stand-in's delay).
-    assert engine.cache.get("seconds-per-sample") >= 1.6 / len(engine.log(FIRST))
+    assert {m[2] for m in shown} <= {"stand-in", "done"} and percents[-1] >= 50
 
 
 def test_a_zoom_re_downsamples_the_recorded_lines_as_a_rebuilt_figure_would(dash_app):
