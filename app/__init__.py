@@ -51,7 +51,9 @@ def create_app(
         limits=limits,
         library=library,
     )
-    manager = WatchedDiskcacheManager(private_cache(cache_dir, "jobs"), limits.abandoned_after_s)
+    manager = WatchedDiskcacheManager(
+        private_cache(cache_dir, "jobs"), limits.abandoned_after_s, cache_root=cache_dir, cache_name="jobs"
+    )
     app = dash.Dash(
         __name__,
         title="drilldiag",

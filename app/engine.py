@@ -364,6 +364,8 @@ class Engine:
         limits: ServerLimits | None = None,
         library: Path | None = None,
     ):
+        #: What a background job's process builds its own Engine from (:meth:`__reduce__`).
+        self._made_with = (sample_dir, cache_dir, core, well, reviews, limits, library)
         limits = limits or ServerLimits()
         self.sample_dir = Path(sample_dir)
         self.cache_dir = Path(cache_dir)
@@ -382,6 +384,11 @@ class Engine:
         self._memory = _Memory()
         self._code = code_fingerprint()
         self._live = _Memory(LIVE_SESSIONS)
+
+    def __reduce__(self):
+        """An Engine pickles as its constructor's arguments: a background job (app.server.jobs) builds its
+        own from them, sharing the disk caches and the review log, with its own memory and locks."""
+        return (Engine, self._made_with)
 
     # -- logs ------------------------------------------------------------------------------------------
     def cases(self) -> list[Case]:

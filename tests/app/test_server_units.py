@@ -16,9 +16,9 @@ from pathlib import Path
 
 import diskcache
 import pytest
-from app_fakes import synthetic_frame
+from app_fakes import FakeCore, synthetic_frame
 from drilldiag_app import create_app
-from drilldiag_app.engine import Engine
+from drilldiag_app.engine import BUNDLED_WELL, NO_MAPPING, Engine
 from drilldiag_app.server import limits as limits_module
 from drilldiag_app.server.auth import Credentials, hash_password, read_auth_file, session_name
 from drilldiag_app.server.cachedir import private_dir, signing_key
@@ -366,3 +366,38 @@ def test_the_slots_work_where_fcntl_is_missing(tmp_path, monkeypatch):
     assert not held
     with slots.hold("user:bo"):
         pass
+
+
+def test_a_diagnosis_job_runs_in_a_clean_child_that_is_no_fork_of_the_server(sample_dir, tmp_path):
+    import psutil
+    from drilldiag_app.server.jobs import START_METHOD, ChildJob
+
+    app = create_app(sample_dir, tmp_path / "cache", core=FakeCore())
+    manager = app._background_manager
+    (job,) = [fn for fn in manager.func_registry.values() if isinstance(fn, ChildJob)]
+    inputs = {"clicked": 1, "log_id": "loss_demo", "start": 0, "end": 600, "well": BUNDLED_WELL}
+    s = DiagnoserSettings()
+    inputs |= {
+        "mapping": NO_MAPPING,
+        "settings": {
+            "window_detection": s.window_detection,
+            "window_localization": s.window_localization,
+            "p_fa_detection": s.p_fa_detection,
+            "p_fa_localization": s.p_fa_localization,
+            "detector": s.detector,
+            "isolation": s.isolation,
+        },
+    }
+    pid = manager.call_job_fn("result-key", job, inputs, {"headers": {}, "remote": "127.0.0.1"})
+    try:
+        if START_METHOD == "forkserver":
+            assert psutil.Process(pid).ppid() != os.getpid(), "started by the fork server, not forked here"
+        deadline = time.monotonic() + 60
+        while (result := manager.get_result("result-key", None)) is manager.UNDEFINED:
+            assert time.monotonic() < deadline, "the job gave no result within 60 s"
+            time.sleep(0.1)
+    finally:
+        manager.terminate_job(pid)
+    assert result["status"].startswith("Diagnosis ready"), result
+    # The child wrote the run to the disk cache that this process reads.
+    assert app.engine.result(result["run"]["key"]).log_id == "loss_demo"

@@ -3,6 +3,8 @@ reproduces the view, the H0 interval strip, and the diagnosis run in a backgroun
 
 from __future__ import annotations
 
+import functools
+
 from dash import Dash, Input, Output, State, ctx, no_update
 
 from drilldiag.errors import DrilldiagError
@@ -11,6 +13,7 @@ from ...engine import BUNDLED_WELL, NO_MAPPING, UPLOAD_PREFIX, Engine
 from ...figures import review
 from ...figures.common import SECONDS_PER_MINUTE
 from ...server.auth import session_name
+from ...server.jobs import job_in_child
 from ...urlstate import ViewState, parse_query
 from ..feedback import plain_error
 from ..ids import PageIds, Tab
@@ -33,6 +36,42 @@ def _interval(start, end) -> tuple[float, float] | None:
 
 def _setting_inputs() -> dict[str, Input]:
     return {name: Input(control, "value") for name, control in SETTING_CONTROLS.items()}
+
+
+def diagnose_job(engine: Engine, set_progress, clicked, log_id, start, end, well, mapping, settings) -> dict:
+    """The Run button's background job (in a clean child process, app.server.jobs): diagnose off the
+    request thread; the result stays on the server, its key goes to the browser. A change of well or
+    mapping diagnoses again (the run key holds both files' contents)."""
+    interval = _interval(start, end)
+    if not log_id or interval is None or not well or not mapping:
+        return {"run": no_update, "status": "", "status_class": "message"}
+    try:
+        key = engine.run(
+            log_id,
+            interval,
+            parse_settings(**settings),
+            progress=lambda s: set_progress((s,)),
+            session=session_name(ctx.headers, ctx.remote),
+            well_id=well,
+            mapping_id=mapping,
+        )
+    except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
+        set_progress(("",))
+        return {"run": None, "status": plain_error(exc), "status_class": "message error"}
+    set_progress(("",))
+    diagnosis = engine.result(key).diagnosis
+    n = len(diagnosis.events)
+    count = len(diagnosis.warnings)
+    warnings = [f"{count} warning{'s' * (count != 1)} (under the events table)."] if count else []
+    faults = len(diagnosis.sensor_faults)
+    if faults:
+        plural = "s" * (faults != 1)
+        warnings.append(f"{faults} sensor fault{plural} flagged (bands on the review plots; not incidents).")
+    return {
+        "run": {"key": key, "log": log_id, "well": well},
+        "status": " ".join((f"Diagnosis ready: {n} event{'s' * (n != 1)}.", *warnings)),
+        "status_class": "message warning" if warnings else "message ok",
+    }
 
 
 def register(app: Dash, engine: Engine, background_manager) -> None:
@@ -307,38 +346,6 @@ def register(app: Dash, engine: Engine, background_manager) -> None:
         interval=BACKGROUND_POLL_MS,
         prevent_initial_call=True,
     )
+    @job_in_child(functools.partial(diagnose_job, engine))
     def run(set_progress, clicked, log_id, start, end, well, mapping, settings):
-        """Diagnose off the request thread; the result stays on the server, its key goes to the browser.
-        A change of well or mapping diagnoses again (the run key holds both files' contents)."""
-        interval = _interval(start, end)
-        if not log_id or interval is None or not well or not mapping:
-            return {"run": no_update, "status": "", "status_class": "message"}
-        try:
-            key = engine.run(
-                log_id,
-                interval,
-                parse_settings(**settings),
-                progress=lambda s: set_progress((s,)),
-                session=session_name(ctx.headers, ctx.remote),
-                well_id=well,
-                mapping_id=mapping,
-            )
-        except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
-            set_progress(("",))
-            return {"run": None, "status": plain_error(exc), "status_class": "message error"}
-        set_progress(("",))
-        diagnosis = engine.result(key).diagnosis
-        n = len(diagnosis.events)
-        count = len(diagnosis.warnings)
-        warnings = [f"{count} warning{'s' * (count != 1)} (under the events table)."] if count else []
-        faults = len(diagnosis.sensor_faults)
-        if faults:
-            plural = "s" * (faults != 1)
-            warnings.append(
-                f"{faults} sensor fault{plural} flagged (bands on the review plots; not incidents)."
-            )
-        return {
-            "run": {"key": key, "log": log_id, "well": well},
-            "status": " ".join((f"Diagnosis ready: {n} event{'s' * (n != 1)}.", *warnings)),
-            "status_class": "message warning" if warnings else "message ok",
-        }
+        return diagnose_job(engine, set_progress, clicked, log_id, start, end, well, mapping, settings)
