@@ -144,11 +144,24 @@ class WatchedDiskcacheManager(DiskcacheManager):
         return self.expire
 
 
-def _start_in_child(job: ChildJob, key: str, progress_key: str, args, context, expire) -> int:
+def start_job_server() -> None:
+    """Start the fork server now (it imports ``PRELOAD``, seconds) rather than on the first diagnosis."""
+    if START_METHOD == "forkserver":
+        from multiprocessing import forkserver
+
+        _starter()
+        forkserver.ensure_running()
+
+
+def _starter():
     starter = multiprocessing.get_context(START_METHOD)
     if START_METHOD == "forkserver":
         starter.set_forkserver_preload(list(PRELOAD))
-    process = starter.Process(
+    return starter
+
+
+def _start_in_child(job: ChildJob, key: str, progress_key: str, args, context, expire) -> int:
+    process = _starter().Process(
         target=job, args=(key, progress_key, args, dict(context)), kwargs={"expire": expire}
     )
     process.start()

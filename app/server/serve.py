@@ -18,6 +18,7 @@ from waitress.task import ErrorTask
 from drilldiag.errors import DrilldiagError
 
 from .headers import error_headers
+from .jobs import start_job_server
 
 IDENT = "drilldiag"
 THREADS = 8
@@ -98,6 +99,7 @@ def serve(wsgi_app, host: str, port: int, max_body_bytes: int) -> None:
         for listening in sockets.values():
             if isinstance(listening, waitress.server.BaseWSGIServer):
                 listening.channel_class = _Channel  # waitress's seam for its own error answers
+        start_job_server()
         server.run()
     finally:
         signal.signal(signal.SIGTERM, previous)
