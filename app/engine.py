@@ -58,6 +58,8 @@ MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
 #: Live sessions one process keeps (the oldest is dropped beyond it): each holds a replay's stream.
 LIVE_SESSIONS = 16
+#: Decimals of the automatic calibration interval's ends shown in the page's fields [s].
+INTERVAL_DECIMALS = 3
 #: How often a running diagnosis reports its progress [s].
 PROGRESS_PERIOD_S = 0.5
 
@@ -608,7 +610,10 @@ class Engine:
             chosen = choose_calibration_interval(self.log(log_id, well_id, mapping_id), DiagnoserSettings())
         except CalibrationError as exc:
             return DefaultInterval(None, None, problem + str(exc), automatic=True)
-        return DefaultInterval(chosen.start_s, chosen.end_s, problem + chosen.reason, automatic=True)
+        # The rule ends the interval one sample period after its last sample (659.9 s + 0.1 s shows as
+        # 660.0000000000001); to 1 ms, a hundredth of a 10 Hz period, that last sample stays inside.
+        start_s, end_s = round(chosen.start_s, INTERVAL_DECIMALS), round(chosen.end_s, INTERVAL_DECIMALS)
+        return DefaultInterval(start_s, end_s, problem + chosen.reason, automatic=True)
 
     # -- diagnoses -------------------------------------------------------------------------------------
     def run_key(
@@ -671,6 +676,7 @@ class Engine:
                 mapping_id=mapping_id,
             )
             self.cache.set(f"run:{key}", result)
+            self._memory.put(f"run:{key}", result)  # what this process makes of it next needs no unpickling
         self.record(key)
         return key
 
@@ -752,6 +758,16 @@ class Engine:
             return result
 
         return self._memory.get(f"run:{key}", load)
+
+    def derived(self, kind: str, key: str, make: Callable[[], Any]) -> Any:
+        """A value made from the run ``key`` (its review's first view), made once and kept on disk beside
+        the run for every process of the server."""
+        name = f"{kind}:{key}"
+        value = self.cache.get(name)
+        if value is None:
+            value = make()
+            self.cache.set(name, value)
+        return value
 
     def keep(self, key: str, value: Any) -> None:
         """Keep a value in this process's few recent items (the review's recorded series of a run)."""

@@ -221,13 +221,20 @@ def event_legend(kinds: Sequence[str]) -> list[go.Scatter]:
     ]
 
 
+#: The right margin that holds the upright plot toolbar (its buttons are about 25 px wide).
+MODEBAR_MARGIN_PX = 40
+
+
 def time_layout(
     fig: go.Figure, n_rows: int, x_range_s: tuple[float, float] | None, height_per_row: int
 ) -> None:
-    """Common layout: shared minute axis, uirevision so zoom survives data patches, legend on top."""
+    """Common layout: shared minute axis, uirevision so zoom survives data patches, legend on top. The
+    plot toolbar stands upright in the right margin: lying along the top it covered the legend's last
+    entry."""
     fig.update_layout(
         height=80 + height_per_row * n_rows,
-        margin={"l": 70, "r": 20, "t": 70, "b": 45},
+        margin={"l": 70, "r": MODEBAR_MARGIN_PX, "t": 70, "b": 45},
+        modebar={"orientation": "v"},
         legend={
             "orientation": "h",
             "yref": "container",

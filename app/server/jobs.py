@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import psutil
 from dash import DiskcacheManager
 
 from .signed_disk import private_cache
@@ -84,6 +85,7 @@ class WatchedDiskcacheManager(DiskcacheManager):
         self._lock = threading.Lock()
         self._jobs: dict[int, str] = {}  # pid -> result key, for jobs started by this process
         self._polled: dict[str, float] = {}  # result key -> monotonic time of the last poll
+        self._started: dict[int, psutil.Process] = {}  # pid -> its process, as started here
         self._watchdog: threading.Thread | None = None
 
     def make_job_fn(self, fn, progress, key=None):
@@ -100,10 +102,34 @@ class WatchedDiskcacheManager(DiskcacheManager):
         with self._lock:
             self._jobs[pid] = key
             self._polled[key] = time.monotonic()
+            with contextlib.suppress(psutil.NoSuchProcess):  # else it has already ended
+                self._started[pid] = psutil.Process(pid)
             if self._watchdog is None:
                 self._watchdog = threading.Thread(target=self._watch, name="abandoned-jobs", daemon=True)
                 self._watchdog.start()
         return pid
+
+    def terminate_job(self, job):
+        # The fork server reaps a job the moment it ends (a fork of the server stayed a zombie until this
+        # process reaped it): its pid can vanish between Dash's checks, or belong to a new process.
+        if job is None or self._ended(int(job)):
+            return
+        with contextlib.suppress(psutil.NoSuchProcess):
+            super().terminate_job(job)
+
+    def job_running(self, job):
+        if self._ended(int(job)):
+            return False
+        try:
+            return super().job_running(job)
+        except psutil.NoSuchProcess:
+            return False
+
+    def _ended(self, pid: int) -> bool:
+        """A job started here whose process is gone (psutil compares its start time: a reused pid is
+        another process)."""
+        process = self._started.get(pid)
+        return process is not None and not process.is_running()
 
     def get_result(self, key, job):
         with self._lock:
@@ -127,6 +153,7 @@ class WatchedDiskcacheManager(DiskcacheManager):
         with self._lock:
             key = self._jobs.pop(pid, None)
             self._polled.pop(key, None)
+            self._started.pop(pid, None)
 
     def _watch(self) -> None:
         # SystemExit is a request to stop this thread (dash.testing stops a server's threads so).

@@ -12,6 +12,9 @@ class PageIds:
     X_RANGE = "x-range"
     #: Run key of the review figures the browser has drawn (a Patch is only sent onto a drawn figure).
     DRAWN = "drawn"
+    #: The time [s] an event row put the review plots' cursor at, with their range in the same patch
+    #: (the schematic's own cursor patch then has nothing to move).
+    ROW_CURSOR = "row-cursor"
     #: The query string of the view on show, mirrored into the address bar.
     QUERY = "query"
 

@@ -36,6 +36,7 @@ def build_layout(engine: Engine) -> html.Div:
             dcc.Store(id=PageIds.RUN),
             dcc.Store(id=PageIds.X_RANGE),
             dcc.Store(id=PageIds.DRAWN),
+            dcc.Store(id=PageIds.ROW_CURSOR),
             dcc.Store(id=PageIds.QUERY),
             html.Header(
                 className="header",

@@ -13,6 +13,21 @@ pytestmark = pytest.mark.browser
 TIMEOUT = 40
 
 
+#: Counts each review plot's redraws (plotly_afterplot fires once per Plotly.react of a patch).
+COUNT_DRAWS_JS = """
+window.__draws = {};
+for (const id of ['fig-measured', 'fig-params', 'fig-stats']) {
+  window.__draws[id] = 0;
+  document.querySelector('#' + id + ' .js-plotly-plot').on('plotly_afterplot', () => window.__draws[id]++);
+}
+"""
+#: The statistics plot's cursor (shape 0) in minutes, once it is visible.
+CURSOR_JS = """
+const c = document.querySelector('#fig-stats .js-plotly-plot').layout.shapes[0];
+return c && c.visible ? c.x0 : null;
+"""
+
+
 def _wait(predicate, timeout: float = TIMEOUT, what: str = "condition"):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -64,11 +79,19 @@ def test_open_a_case_review_it_and_jump_to_an_event(dash_duo, dash_app, free_por
     assert "Lost circulation" in row.text and "L/min" in row.text
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_review.png"))
 
+    dash_duo.driver.execute_script(COUNT_DRAWS_JS)
     row.click()
     moved = _wait(lambda: (r := _x_range(dash_duo, "fig-stats")) != full and r, what="the plots to move")
     assert moved[0] < 20.0 < 25.0 < moved[1], f"range {moved} should frame the 20-25 min event"
     assert moved[1] - moved[0] < (full[1] - full[0]) / 2, "and zoom in on it"
     _wait(lambda: _x_range(dash_duo, "fig-measured") == moved, what="all plots to follow")
+    cursor = _wait(lambda: dash_duo.driver.execute_script(CURSOR_JS), what="the cursor on the event")
+    assert 20.0 < cursor < 25.0, f"cursor at {cursor} min should sit on the 20-25 min event"
+    time.sleep(1.0)  # a second redraw, if any, would come within the next poll
+    draws = dash_duo.driver.execute_script("return window.__draws")
+    assert draws == {g: 1 for g in ("fig-measured", "fig-params", "fig-stats")}, (
+        f"one redraw of each plot for the row's range and cursor together, got {draws}"
+    )
     dash_duo.driver.save_screenshot(str(screenshot_dir / "dashboard_review_event.png"))
 
     # A zoom (as a mouse drag would do) brings back the data of that minute at full detail.

@@ -73,6 +73,11 @@ def test_the_truth_file_gives_the_default_interval_and_a_bad_one_is_named(engine
     assert (
         interval.automatic and "second.truth.json" in interval.source and "'calibration'" in interval.source
     )
+    # The automatic rule's end (last sample + one period) as the End field shows it: to the millisecond,
+    # and the rule's last sample still inside the interval.
+    log = engine.log(SECOND)
+    inside = log.time_s[(log.time_s >= interval.start_s) & (log.time_s < interval.end_s)]
+    assert interval.end_s == round(interval.end_s, 3) and interval.end_s - inside[-1] == pytest.approx(0.1)
 
 
 def test_a_malformed_well_sidecar_is_a_message_naming_file_and_key(engine, library):
@@ -189,22 +194,26 @@ def test_a_zoom_re_downsamples_the_recorded_lines_as_a_rebuilt_figure_would(dash
     call = CallbackCaller(dash_app)
     key = dash_app.engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
     values = {"run.data": {"key": key, "log": "loss_demo"}, "x-range.data": None}
-    call("fig-measured.figure...fig-params", values, ["run.data"])  # the first draw records the lines
-    assert set(dash_app.engine.kept(f"series:{key}")) == {"fig-measured", "fig-params", "fig-stats"}
+    call("fig-measured.figure...fig-params", values, ["run.data"])  # the run's first view, made once
     zoom = {**values, "x-range.data": [1100.0, 1600.0]}
+    call("fig-measured.figure...fig-params", zoom, ["x-range.data"])  # the first zoom records the lines
+    assert set(dash_app.engine.kept(f"series:{key}")) == {"fig-measured", "fig-params", "fig-stats"}
     fast = call("fig-measured.figure...fig-params", zoom, ["x-range.data"])
-    dash_app.engine._memory.items.clear()  # nothing recorded in this process: the figures are rebuilt
-    rebuilt = call("fig-measured.figure...fig-params", zoom, ["x-range.data"])
+    # The figures built for the range (as for a link that names it) draw the same lines.
+    rebuilt = call("fig-measured.figure...fig-params", zoom, ["run.data"])
     for graph in ("fig-measured", "fig-params", "fig-stats"):
-        ops = {tuple(op["location"]): op["params"]["value"] for op in rebuilt[graph]["figure"]["operations"]}
+        data = rebuilt[graph]["figure"]["data"]
         fast_ops = {
             tuple(op["location"]): op["params"]["value"] for op in fast[graph]["figure"]["operations"]
         }
-        lines = {k: _as_float32(v) for k, v in ops.items() if k[0] == "layout" or k in fast_ops}
-        assert {k: _as_float32(v) for k, v in fast_ops.items()}.keys() == lines.keys(), graph
-        for k, v in fast_ops.items():  # the zoom sends float32 typed arrays, a rebuilt figure lists
-            np.testing.assert_array_equal(_as_float32(v), lines[k], err_msg=f"{graph} {k}")
-        assert sum(1 for k in fast_ops if k[-1] == "x") >= 2, "every line is patched"
+        lines = [k for k in fast_ops if k[0] == "data"]
+        assert sum(1 for k in lines if k[-1] == "x") >= 2, "every line is patched"
+        for k in lines:  # the zoom sends float32 typed arrays of the rebuilt figure's values
+            _, i, axis = k
+            np.testing.assert_array_equal(
+                _as_float32(fast_ops[k]), _as_float32(data[i][axis]), err_msg=f"{graph} {k}"
+            )
+        assert fast_ops[("layout", "xaxis", "range")] == [1100.0 / 60, 1600.0 / 60]
 
 
 def _as_float32(value):

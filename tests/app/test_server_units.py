@@ -401,3 +401,11 @@ def test_a_diagnosis_job_runs_in_a_clean_child_that_is_no_fork_of_the_server(sam
     assert result["status"].startswith("Diagnosis ready"), result
     # The child wrote the run to the disk cache that this process reads.
     assert app.engine.result(result["run"]["key"]).log_id == "loss_demo"
+    # The fork server reaped the ended job: its pid is no process of ours any more, and asking or
+    # stopping it (as Dash does with every result) neither fails nor signals whoever has that pid now.
+    deadline = time.monotonic() + 30
+    while manager._started[pid].is_running():
+        assert time.monotonic() < deadline, "the job's process did not end"
+        time.sleep(0.05)
+    assert manager.job_running(pid) is False
+    manager.terminate_job(pid)

@@ -18,6 +18,7 @@ from ...urlstate import ViewState, parse_query
 from ..feedback import plain_error
 from ..ids import PageIds, Tab
 from ..landing.ids import LandingIds
+from ..review.callbacks import first_view
 from .ids import SETTING_CONTROLS, TEXT_SETTINGS, SettingsIds
 from .parsing import decode_upload, parse_settings
 
@@ -58,6 +59,8 @@ def diagnose_job(engine: Engine, set_progress, clicked, log_id, start, end, well
     except Exception as exc:  # the page says what went wrong; the server log keeps the traceback
         set_progress(("",))
         return {"run": None, "status": plain_error(exc), "status_class": "message error"}
+    set_progress(("Drawing the review",))
+    first_view(engine, key)  # while this job has the diagnosis in memory (none of it on a cached run)
     set_progress(("",))
     diagnosis = engine.result(key).diagnosis
     n = len(diagnosis.events)
