@@ -13,6 +13,8 @@ def callback_body(app, output: str, values: dict, changed: list[str]) -> dict:
     """The JSON a browser posts to /_dash-update-component for the callback of ``app`` whose output id
     contains ``output``; ``values``: {"id.prop": value}; ``changed``: the triggering "id.prop"s."""
     matches = [c for c in app._callback_list if output in c["output"]]
+    # "x-range.data" is one callback's whole output and part of another's (an allow_duplicate output).
+    matches = [c for c in matches if c["output"] == output] or matches
     assert len(matches) == 1, f"{len(matches)} callbacks match {output!r}"
     cb = matches[0]
 
