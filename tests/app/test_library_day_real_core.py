@@ -3,8 +3,9 @@ opened with its own well file and its truth file's calibration interval, and its
 percent as it runs.
 
 A real-core diagnosis of the whole day costs about ten CPU-minutes on this machine (docs/testing.md), far
-past a test's share of ``make test``: the test waits for the day's run to show its first percentage (after
-the real core's calibration), then cancels it and checks that the page is ready for another run. The review
+past a test's share of ``make test``: the test waits for the day's run to show a percentage (after the
+real core's calibration) and then a higher one, then cancels it and checks that the page is ready for
+another run. The review
 of a day's diagnosis is drawn in tests/app/test_library_browser.py (stand-in core, a 6-hour log) and
 timed in benchmarks/bench_dashboard.py (BENCH_DASHBOARD=day).
 """
@@ -23,6 +24,7 @@ from selenium.webdriver.common.by import By
 from test_dashboard_browser import _wait
 
 from drilldiag.logs import columns
+from drilldiag.pipeline.progress import STAGE_SHARES
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 DAY_ROWS = 864_000
@@ -76,10 +78,15 @@ def test_a_days_log_opens_with_its_own_well_and_its_diagnosis_runs_in_percent(
     assert dash_duo.find_element("#cal-start").get_attribute("value") == "0"
     assert dash_duo.find_element("#cal-end").get_attribute("value") == "600"
 
-    # The real core's progress, in percent of the time the run is expected to take (from the speed of its
-    # own calibration on a first run): the first percentage, then the run is cancelled.
-    first = _wait(lambda: _percent(dash_duo) is not None, timeout=PAGE_TIMEOUT_S, what="a percentage")
-    assert first and 0 <= _percent(dash_duo) < 100
+    # The real core's own progress (drilldiag.pipeline.progress, told every 10,000 rows of the observer):
+    # a first percentage with its stage, then a higher one on this first run of the server (it was an
+    # extrapolation that stalled near 11 % on a day), then the run is cancelled.
+    _wait(lambda: _percent(dash_duo) is not None, timeout=PAGE_TIMEOUT_S, what="a percentage")
+    first = _percent(dash_duo)
+    assert 0 <= first < 100
+    _wait(lambda: (_percent(dash_duo) or 0) > first, timeout=PAGE_TIMEOUT_S, what="the percentage to rise")
+    stage = re.search(r"Diagnosing: \d+ % \((.+)\)", dash_duo.find_element("#run-progress").text)
+    assert stage and stage.group(1) in dict(STAGE_SHARES), stage
     cancel = dash_duo.find_element("#cancel-button")
     dash_duo.driver.execute_script("arguments[0].scrollIntoView({block: 'center'});", cancel)
     cancel.click()
