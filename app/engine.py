@@ -21,7 +21,6 @@ import hashlib
 import json
 import os
 import threading
-import time
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
@@ -59,6 +58,8 @@ MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
 #: Live sessions one process keeps (the oldest is dropped beyond it): each holds a replay's stream.
 LIVE_SESSIONS = 16
+#: Decimals of the automatic calibration interval's ends shown in the page's fields [s].
+INTERVAL_DECIMALS = 3
 #: How often a running diagnosis reports its progress [s].
 PROGRESS_PERIOD_S = 0.5
 
@@ -74,10 +75,11 @@ class Core(Protocol):
         interval_s: tuple[float, float],
         settings: DiagnoserSettings,
         well: WellConfig,
-        calibrated: Callable[[], None] = lambda: None,
+        progress: Callable[[float, str], None] | None = None,
     ) -> tuple[Diagnosis, Calibration]:
         """The diagnosis and its Calibration (figures draw its ``h0_band``, the report shows its fits);
-        ``calibrated`` is called between calibration and run (the progress estimate starts there)."""
+        ``progress(fraction, stage)`` is told how far the run after calibration has gone (the core's
+        hook, drilldiag.pipeline.progress)."""
         ...
 
     def fit_weibull(self, g: np.ndarray) -> Any:
@@ -130,14 +132,13 @@ class DrilldiagCore:
         interval_s: tuple[float, float],
         settings: DiagnoserSettings,
         well: WellConfig,
-        calibrated: Callable[[], None] = lambda: None,
+        progress: Callable[[float, str], None] | None = None,
     ) -> tuple[Diagnosis, Calibration]:
         from drilldiag.pipeline.diagnoser import Diagnoser
 
         diagnoser = Diagnoser(well, settings)
         calibration = diagnoser.calibrate(log, interval_s)
-        calibrated()
-        return diagnoser.run(log, calibration), calibration
+        return diagnoser.run(log, calibration, progress), calibration
 
     def fit_weibull(self, g: np.ndarray) -> Any:
         from drilldiag.detection.thresholds import fit_weibull
@@ -365,6 +366,8 @@ class Engine:
         limits: ServerLimits | None = None,
         library: Path | None = None,
     ):
+        #: What a background job's process builds its own Engine from (:meth:`__reduce__`).
+        self._made_with = (sample_dir, cache_dir, core, well, reviews, limits, library)
         limits = limits or ServerLimits()
         self.sample_dir = Path(sample_dir)
         self.cache_dir = Path(cache_dir)
@@ -383,6 +386,11 @@ class Engine:
         self._memory = _Memory()
         self._code = code_fingerprint()
         self._live = _Memory(LIVE_SESSIONS)
+
+    def __reduce__(self):
+        """An Engine pickles as its constructor's arguments: a background job (app.server.jobs) builds its
+        own from them, sharing the disk caches and the review log, with its own memory and locks."""
+        return (Engine, self._made_with)
 
     # -- logs ------------------------------------------------------------------------------------------
     def cases(self) -> list[Case]:
@@ -602,7 +610,10 @@ class Engine:
             chosen = choose_calibration_interval(self.log(log_id, well_id, mapping_id), DiagnoserSettings())
         except CalibrationError as exc:
             return DefaultInterval(None, None, problem + str(exc), automatic=True)
-        return DefaultInterval(chosen.start_s, chosen.end_s, problem + chosen.reason, automatic=True)
+        # The rule ends the interval one sample period after its last sample (659.9 s + 0.1 s shows as
+        # 660.0000000000001); to 1 ms, a hundredth of a 10 Hz period, that last sample stays inside.
+        start_s, end_s = round(chosen.start_s, INTERVAL_DECIMALS), round(chosen.end_s, INTERVAL_DECIMALS)
+        return DefaultInterval(start_s, end_s, problem + chosen.reason, automatic=True)
 
     # -- diagnoses -------------------------------------------------------------------------------------
     def run_key(
@@ -665,38 +676,28 @@ class Engine:
                 mapping_id=mapping_id,
             )
             self.cache.set(f"run:{key}", result)
+            self._memory.put(f"run:{key}", result)  # what this process makes of it next needs no unpickling
         self.record(key)
         return key
 
     def _diagnose_with_progress(self, log, interval_s, settings, well, progress):
-        """The core's diagnosis in a worker thread while this one reports the percentage done: the time
-        since calibration ended over the time the run is expected to take, from the seconds per sample
-        that the last run on this server took (the first run: its own calibration's speed)."""
-        times: dict[str, float] = {"start": time.perf_counter()}
+        """The core's diagnosis in a worker thread while this one passes the core's latest report on,
+        every PROGRESS_PERIOD_S: "Diagnosing: N % (stage)", N the core's fraction done, shown below 100
+        until the result is there."""
+        latest: list[tuple[float, str]] = []
 
-        def calibrated() -> None:
-            times["calibrated"] = time.perf_counter()
+        def told(fraction: float, stage: str) -> None:
+            latest[:] = [(fraction, stage)]
 
         with ThreadPoolExecutor(max_workers=1) as pool:
-            job = pool.submit(self.core.diagnose, log, interval_s, settings, well, calibrated)
+            job = pool.submit(self.core.diagnose, log, interval_s, settings, well, told)
             while True:
                 try:
-                    diagnosis, calibration = job.result(timeout=PROGRESS_PERIOD_S)
-                    break
+                    return job.result(timeout=PROGRESS_PERIOD_S)
                 except TimeoutError:
-                    if "calibrated" in times:
-                        progress(f"Diagnosing: {self._percent_done(log, interval_s, times)} %")
-        if "calibrated" in times:
-            self.cache.set("seconds-per-sample", (time.perf_counter() - times["calibrated"]) / len(log))
-        return diagnosis, calibration
-
-    def _percent_done(self, log: Log, interval_s: tuple[float, float], times: dict[str, float]) -> int:
-        per_sample = self.cache.get("seconds-per-sample")
-        if per_sample is None:
-            inside = int(np.count_nonzero((log.time_s >= interval_s[0]) & (log.time_s < interval_s[1])))
-            per_sample = (times["calibrated"] - times["start"]) / max(inside, 1)
-        expected = per_sample * len(log)
-        return int(min(99.0, 100.0 * (time.perf_counter() - times["calibrated"]) / max(expected, 1e-9)))
+                    if latest:
+                        fraction, stage = latest[0]
+                        progress(f"Diagnosing: {min(99, int(100 * fraction))} % ({stage})")
 
     # -- the review log --------------------------------------------------------------------------------
     def _diagnosis_record(self, key: str) -> DiagnosisRecord:
@@ -757,6 +758,16 @@ class Engine:
             return result
 
         return self._memory.get(f"run:{key}", load)
+
+    def derived(self, kind: str, key: str, make: Callable[[], Any]) -> Any:
+        """A value made from the run ``key`` (its review's first view), made once and kept on disk beside
+        the run for every process of the server."""
+        name = f"{kind}:{key}"
+        value = self.cache.get(name)
+        if value is None:
+            value = make()
+            self.cache.set(name, value)
+        return value
 
     def keep(self, key: str, value: Any) -> None:
         """Keep a value in this process's few recent items (the review's recorded series of a run)."""

@@ -69,7 +69,7 @@ Python's order); this class keeps the settings, the well's constants and the mem
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -418,8 +418,9 @@ class AdaptiveObserver:
         return values
 
     # -- batch -------------------------------------------------------------------------------------
-    def run(self, log: Log) -> Estimates:
-        """Every row of ``log`` in time order, restarting at each segment start (same numbers as step)."""
+    def run(self, log: Log, progress: Callable[[float], None] | None = None) -> Estimates:
+        """Every row of ``log`` in time order, restarting at each segment start (same numbers as step);
+        ``progress(fraction of the rows done)`` after each chunk of rows."""
         if log.n_annulus != self._n:
             raise ConfigError(
                 f"{log.source}: log has {log.n_annulus} annulus pressures but well "
@@ -451,6 +452,8 @@ class AdaptiveObserver:
                 b = min(a + _ROWS_PER_CHUNK, stop)
                 surface = np.column_stack([c[a:b] for c in cols])
                 out[a:b] = self._advance(surface, np.ascontiguousarray(annulus[a:b], dtype=float))
+                if progress is not None:
+                    progress(b / len(log))
         frame = pd.DataFrame(out, columns=list(self._names), copy=False)
         frame["adapting"] = frame["adapting"].astype(bool)
         return Estimates(frame=frame, n_annulus=self._n, settings=self.settings)
