@@ -20,6 +20,7 @@ from drilldiag.errors import DrilldiagError
 from drilldiag.evaluation.metrics import Incident, count_false_alarms, grace_period_s, score_incident
 from drilldiag.library import LibraryEntry, read_truth, truth_calibration
 from drilldiag.logs import read_log
+from drilldiag.memory import keep_large_arrays_mapped
 from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.diagnoser import Diagnoser
 from drilldiag.pipeline.report import diagnosis_json
@@ -111,6 +112,7 @@ def _diagnose(entry: LibraryEntry, settings: BatchSettings) -> tuple[dict, dict]
 def diagnose_entry(entry: LibraryEntry, settings: BatchSettings) -> LogResult:
     """Diagnose and score one log; never raises: a failure is a ``failed`` row with its message."""
     started = time.perf_counter()
+    keep_large_arrays_mapped()  # in the worker process: a long log's freed arrays go back whole
     row = dict.fromkeys(SUMMARY_COLUMNS, "")
     row["log"] = str(entry.log)
     try:

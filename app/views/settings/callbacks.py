@@ -8,6 +8,7 @@ import functools
 from dash import Dash, Input, Output, State, ctx, no_update
 
 from drilldiag.errors import DrilldiagError
+from drilldiag.memory import keep_large_arrays_mapped
 
 from ...engine import BUNDLED_WELL, NO_MAPPING, UPLOAD_PREFIX, Engine
 from ...figures import review
@@ -46,6 +47,7 @@ def diagnose_job(engine: Engine, set_progress, clicked, log_id, start, end, well
     interval = _interval(start, end)
     if not log_id or interval is None or not well or not mapping:
         return {"run": no_update, "status": "", "status_class": "message"}
+    keep_large_arrays_mapped()  # a day's freed arrays go back whole (drilldiag.memory)
     try:
         key = engine.run(
             log_id,
