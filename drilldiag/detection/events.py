@@ -11,13 +11,16 @@ Rules (documented for operators):
   of a few samples (extremal index 0.1-0.4, docs/statistics notes), while an incident keeps g above h;
   one second of confirmation removes most isolated H0 excursions for one second of delay. The confirmed
   event still starts at its first exceedance.
-* The event's type is the type isolated most often over its samples; its position is the position
-  located most often among samples where localization succeeded, provided localization succeeded on at
-  least ``min_located_share`` of the event's samples of that type (null otherwise, and for types without
-  a position: a position seen in a few samples of a long event is a guess, not a location); its
-  ``position_margin_nats``, the position's confidence, is the median over the samples that placed the
-  event there of the log-likelihood by which that position led the next one (None without a position);
-  its magnitude is the median of the per-sample magnitude estimates of that type.
+* The event's type is the type isolated most often over its samples; its position is the one its last
+  sample of that type located (null if that sample located none, and for types without a position).
+  Localization re-decides the position every half second from the mean of every row since the
+  event's onset (:mod:`drilldiag.pipeline.decision`), so the last decision weighs all the evidence the
+  event carried: its margin grows with the event's duration, and an early lead that the later rows
+  overturn (the controller's answer at the onset) no longer decides the event. Causal: what the stream
+  shows while the event lasts is its latest decision, and the final event is the batch's.
+  ``position_margin_nats``, the position's confidence, is that decision's lead in log-likelihood
+  over the next position (None without a position). Its magnitude is the median of the per-sample
+  magnitude estimates of that type.
 * Its ``alternatives`` (a reduced sensor layout only) are the other types the layout could not exclude
   on the samples of that type, most often listed first (ties: the one ranked higher more often), less
   those its last sample of that type excludes (a mud-pulse PWD's arrivals exclude a type as the alarm
@@ -69,7 +72,6 @@ class Event:
 class EventRules:
     merge_gap_s: float = 30.0
     confirm_s: float = 1.0
-    min_located_share: float = 1.0 / 3.0
 
 
 @dataclass(frozen=True)
@@ -159,15 +161,12 @@ def build_events(
             continue
         kind = Counter(types).most_common(1)[0][0]
         same = on & (isolated_type[span] == kind)
-        located = [int(p) for p in position[span][same] if p > 0]
-        enough = len(located) >= rules.min_located_share * int(same.sum())
-        where = Counter(located).most_common(1)[0][0] if located and enough else None
+        # The last decision of the event's type: the mean over every row since the onset (module docstring).
+        final = first + int(np.flatnonzero(same)[-1])
+        where = int(position[final]) if position[final] > 0 else None
         lead = None
-        if where is not None and position_margin is not None:
-            there = same & (position[span] == where)
-            leads = position_margin[span][there]
-            leads = leads[np.isfinite(leads)]
-            lead = float(np.median(leads)) if leads.size else None
+        if where is not None and position_margin is not None and np.isfinite(position_margin[final]):
+            lead = float(position_margin[final])
         mags = magnitude[span][same]
         mags = mags[np.isfinite(mags)]
         events.append(

@@ -19,7 +19,7 @@ from scipy import linalg
 
 from drilldiag.detection import identifiability, isolation, signatures
 from drilldiag.detection.arrivals import TOLD_APART, excluded_types
-from drilldiag.detection.events import ReportingFloors
+from drilldiag.detection.events import EventRules, ReportingFloors
 from drilldiag.estimation.tdist import MultivariateT
 from drilldiag.estimation.whitening import WhiteningFilter
 from drilldiag.friction_laws import FrictionCharacteristic
@@ -83,7 +83,13 @@ class Judge:
     so samples go through :meth:`decide` (or :meth:`quiet`) in time order.
     """
 
-    def __init__(self, well: WellConfig, cal: Calibration, floors: ReportingFloors) -> None:
+    def __init__(
+        self,
+        well: WellConfig,
+        cal: Calibration,
+        floors: ReportingFloors,
+        merge_gap_s: float = EventRules.merge_gap_s,
+    ) -> None:
         self.cal = cal
         self.s = cal.settings
         ref = cal.reference
@@ -126,9 +132,13 @@ class Judge:
         self._every = max(1, round(ISOLATION_PERIOD_S / cal.sample_period_s))
         self.floors = floors
         self._age = -1
-        # Sum and count of the residual rows since the estimated onset of the current alarm.
+        # Sum and count of the residual rows since the estimated onset of the current event: alarms
+        # less than ``merge_gap_s`` apart are one event (events.py), and its position is decided from
+        # all of its alarmed rows, not restarted at each return of the alarm.
         self._onset_sum = np.zeros(0)
         self._onset_count = 0
+        self._gap_samples = round(merge_gap_s / cal.sample_period_s)
+        self._quiet_samples = self._gap_samples + 1  # samples since the last alarm
         # A mud-pulse p_a1's residuals (drilldiag.detection.arrivals) since the same onset: sum and count.
         self.arrivals = cal.arrivals
         self._arrival_sum, self._arrival_count = 0.0, 0
@@ -176,8 +186,10 @@ class Judge:
         return True, int(lengths[name][c])
 
     def quiet(self) -> None:
-        """A sample without alarm: the next alarm decides type and position afresh."""
+        """A sample without alarm: the next alarm decides type and position afresh (from the same onset
+        when it comes within the merge gap, as the same event)."""
         self._age = -1
+        self._quiet_samples += 1
 
     def decide(
         self,
@@ -203,17 +215,20 @@ class Judge:
             self.quiet()
             return NO_ALARM
         n_d = self.n_d
-        # The first alarmed sample dates the onset by the detector's best window; localization then
-        # averages every row from there (transport delays between segments average out, the incident's
-        # change keeps one direction whatever its ramp, and the position firms up as the alarm lasts).
-        if self._age < 0:
+        # The first alarmed sample of an event dates the onset by the detector's best window;
+        # localization then averages every alarmed row from there (transport delays between segments
+        # average out, the incident's change keeps one direction whatever its ramp, and the position
+        # firms up as the event lasts).
+        onset = self._age < 0 and self._quiet_samples > self._gap_samples
+        self._quiet_samples = 0
+        if onset:
             self._onset_sum, self._onset_count = residual[-m:].sum(axis=0), len(residual[-m:])
         else:
             self._onset_sum, self._onset_count = self._onset_sum + residual[-1], self._onset_count + 1
         if self.arrivals is not None and pwd_residual is not None:
-            came = pwd_residual[-m:] if self._age < 0 else pwd_residual[-1:]
+            came = pwd_residual[-m:] if onset else pwd_residual[-1:]
             came = came[np.isfinite(came)]
-            if self._age < 0:
+            if onset:
                 self._arrival_sum, self._arrival_count = 0.0, 0
             self._arrival_sum += float(came.sum())
             self._arrival_count += len(came)

@@ -163,7 +163,7 @@ class Diagnoser:
         the log whose every channel the sensor rules check (``log`` itself by default)."""
         for cal in cals:
             check_layout(log, cal)
-        judges = [Judge(well, cal, self.floors) for cal in cals]
+        judges = [Judge(well, cal, self.floors, self.event_rules.merge_gap_s) for cal in cals]
         front: dict[tuple, FrontEndTrace] = {}
         sensors: dict[tuple, SensorCheck] = {}
         detection: dict[tuple, tuple[dict, dict]] = {}

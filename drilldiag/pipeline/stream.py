@@ -66,7 +66,7 @@ class DiagnosisStream:
         self.well, self.cal = well, calibration
         self.rules = rules or EventRules()
         s = calibration.settings
-        self._judge = Judge(well, calibration, floors or ReportingFloors())
+        self._judge = Judge(well, calibration, floors or ReportingFloors(), self.rules.merge_gap_s)
         self._front = FrontEndStream(well, calibration.front_end_models, calibration.sample_period_s)
         self._balance = FlowBalanceCheck(flow_balance or FlowBalanceSettings(), calibration.sample_period_s)
         layout = calibration.sensor_layout

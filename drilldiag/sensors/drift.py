@@ -1,7 +1,12 @@
 """A drifting annulus transmitter: one annulus pressure moving alone while the pressures on either side
 of it and the standpipe stay put. Every downhole incident moves the standpipe pressure and more than one
 annulus pressure (a pack-off raises every pressure below it, a loss lowers every one above the bit), so a
-pressure that moves alone is its transmitter."""
+pressure that moves alone is its transmitter.
+
+"Stay put" is over the whole comparison window, not only end to end: a pressure that went and came
+back within it moved. The net change alone can cancel — a 0.3 bar pack-off that began 60 s after a
+washout ended raised the standpipe by as much as its recovery from the washout's end had left to fall,
+and read as a drift of the transmitter just below the pack-off (so the event lost its position)."""
 
 from __future__ import annotations
 
@@ -36,8 +41,8 @@ def drift(
     with np.errstate(invalid="ignore"):
         onset = np.abs(change) > MOVING_SIGMAS * tolerance
         for other in (*neighbours, columns.PUMP_PRESSURE):
-            moved = signals.lagged_change(log.column(other), n_smooth, n_lag)
-            onset &= np.abs(moved) < STILL_SIGMAS * noise[other].lag_sigma
+            moved = signals.largest_lagged_excursion(log.column(other), n_smooth, n_lag)
+            onset &= moved < STILL_SIGMAS * noise[other].lag_sigma
     mask = np.zeros(len(relative), dtype=bool)
     k = _next(onset, 0)
     while k is not None:

@@ -27,19 +27,43 @@ from drilldiag.sensors.zero_flow import ZERO_SIGMAS
 
 
 class _LaggedChange:
-    """signals.lagged_change one sample at a time: the trailing mean and how much it moved."""
+    """signals.lagged_change and signals.largest_lagged_excursion one sample at a time: the trailing
+    mean, how much it moved and how far it went either way over the last n_lag samples (running
+    maximum and minimum of the window in monotonic queues, O(1) a sample)."""
 
     def __init__(self, n_smooth: int, n_lag: int) -> None:
         self._raw: deque[float] = deque(maxlen=n_smooth)
         self._smooth: deque[float] = deque(maxlen=n_lag + 1)
+        self._k = -1  # index of the latest sample
+        self._last_nan = -1  # index of the latest NaN smoothed value
+        self._high: deque[tuple[int, float]] = deque()  # (index, value), values decreasing
+        self._low: deque[tuple[int, float]] = deque()  # values increasing
 
-    def push(self, x: float) -> tuple[float, float]:
+    def push(self, x: float) -> tuple[float, float, float]:
         self._raw.append(x)
         full = len(self._raw) == self._raw.maxlen
         smooth = sum(self._raw) / len(self._raw) if full else math.nan
         self._smooth.append(smooth)
-        change = smooth - self._smooth[0] if len(self._smooth) == self._smooth.maxlen else math.nan
-        return smooth, change
+        self._k += 1
+        first = self._k - self._smooth.maxlen + 1  # the window's first (anchor) sample
+        if math.isnan(smooth):
+            self._last_nan = self._k
+        else:
+            while self._high and self._high[-1][1] <= smooth:
+                self._high.pop()
+            while self._low and self._low[-1][1] >= smooth:
+                self._low.pop()
+            self._high.append((self._k, smooth))
+            self._low.append((self._k, smooth))
+        for queue in (self._high, self._low):
+            while queue and queue[0][0] < first:
+                queue.popleft()
+        if len(self._smooth) < self._smooth.maxlen:
+            return smooth, math.nan, math.nan
+        anchor = self._smooth[0]
+        if self._last_nan >= first:
+            return smooth, smooth - anchor, math.nan
+        return smooth, smooth - anchor, max(self._high[0][1] - anchor, anchor - self._low[0][1])
 
 
 class _Drift:
@@ -47,7 +71,7 @@ class _Drift:
 
     def __init__(self, tolerance: float, still: Mapping[str, float], n_smooth: int, n_lag: int) -> None:
         self.band = MOVING_SIGMAS * tolerance
-        self.still = still  # other channel -> largest change that is "still"
+        self.still = still  # other channel -> the largest excursion that is "still"
         self._relative = _LaggedChange(n_smooth, n_lag)
         self._others = {c: _LaggedChange(n_smooth, n_lag) for c in still}
         self._anchor: float | None = None
@@ -57,10 +81,10 @@ class _Drift:
         self._quiet = 0
 
     def push(self, relative: float, others: Mapping[str, float]) -> bool:
-        smooth, change = self._relative.push(relative)
+        smooth, change, _ = self._relative.push(relative)
         onset = abs(change) > self.band
         for c, limit in self.still.items():
-            onset &= abs(self._others[c].push(others[c])[1]) < limit
+            onset &= self._others[c].push(others[c])[2] < limit
         self._quiet -= 1
         if self._anchor is None and onset and self._quiet < 0:
             self._anchor = smooth - change

@@ -19,6 +19,15 @@ def lagged_change(x: np.ndarray, n_smooth: int, n_lag: int) -> np.ndarray:
     return out
 
 
+def largest_lagged_excursion(x: np.ndarray, n_smooth: int, n_lag: int) -> np.ndarray:
+    """How far the ``n_smooth``-sample trailing mean went, either way, over the last ``n_lag`` samples
+    from where it was ``n_lag`` samples ago (NaN while that is unknown)."""
+    smooth = pd.Series(trailing_mean(x, n_smooth))
+    span = smooth.rolling(n_lag + 1, min_periods=n_lag + 1)
+    anchor = smooth.shift(n_lag)
+    return np.fmax(span.max() - anchor, anchor - span.min()).to_numpy()
+
+
 def median_deviation(x: np.ndarray, n: int) -> np.ndarray:
     """x(k) minus the median of the n samples before it (NaN for the first n)."""
     previous = pd.Series(x).shift(1).rolling(n, min_periods=n).median().to_numpy()

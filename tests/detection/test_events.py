@@ -15,7 +15,7 @@ def test_stretches_merge_short_gaps_only():
     assert alarm_stretches(alarm, t, 0.0) == [(10, 19), (25, 29), (90, 94)]
 
 
-def test_event_takes_majority_type_modal_position_and_median_magnitude():
+def test_event_takes_majority_type_last_position_and_median_magnitude():
     n = 50
     t = np.arange(n) * 0.1
     alarm = np.zeros(n, dtype=bool)
@@ -56,22 +56,25 @@ def test_short_excursions_do_not_open_events_but_join_confirmed_ones():
     assert alarm_stretches(alarm, t, 2.0, 0.0) == [(10, 12), (40, 81), (180, 181)]
 
 
-def test_the_position_margin_is_the_median_over_the_samples_that_placed_the_event_there():
-    """events.py: "position_margin_nats ... the median over the samples that placed the event there"."""
+def test_the_position_and_its_margin_are_the_last_decisions():
+    """events.py: the position "is the one its last sample of that type located", and
+    ``position_margin_nats`` "is that decision's lead"."""
     n = 40
     t = np.arange(n) * 0.1
     alarm = np.ones(n, dtype=bool)
     kinds = np.full(n, "washout", dtype=object)
+    kinds[35:] = "lost_circulation"  # a minority type at the end: not the event's last decision
     pos = np.zeros(n, dtype=int)
-    pos[10:30] = 3
-    pos[30:35] = 2  # a minority elsewhere: not counted
+    pos[5:25] = 2  # an early lead, overturned
+    pos[25:35] = 3
     margin = np.full(n, np.nan)
-    margin[:10] = 1.0  # below the reporting margin, no position: not counted
-    margin[10:30] = np.linspace(3.0, 13.0, 20)
-    margin[30:35] = 50.0
+    margin[:5] = 1.0  # below the reporting margin, no position
+    margin[5:25] = 50.0
+    margin[25:35] = np.linspace(3.0, 13.0, 10)
+    margin[35:] = 99.0
     (event,) = build_events(alarm, t, kinds, pos, np.full(n, 80.0), EventRules(), None, margin)
-    assert event.position == 3
-    assert event.position_margin_nats == np.median(margin[10:30])
+    assert event.type == "washout" and event.position == 3
+    assert event.position_margin_nats == margin[34]
     assert event.to_dict()["position_margin_nats"] == event.position_margin_nats
 
 

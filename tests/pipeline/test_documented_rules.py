@@ -346,26 +346,28 @@ def test_unconfirmed_flicker_before_a_confirmed_run_joins_it_and_the_event_start
     assert event.start_s == pytest.approx(10.0) and event.end_s == pytest.approx(39.9)
 
 
-@pytest.mark.parametrize(("located", "position"), [(9, None), (10, 2)])
-def test_a_position_is_reported_on_at_least_a_third_of_the_events_samples(located, position):
-    """method.md: a position is reported only "on at least a third of the event's samples": 10 of 30
-    located samples give the position, 9 of 30 give null."""
+@pytest.mark.parametrize(("last", "position"), [(0, None), (2, 2)])
+def test_the_events_position_is_its_last_decision(last, position):
+    """method.md: the event's position is "the last decision's", from the mean of every row since the
+    onset: an early lead that the later rows overturn does not decide it (20 of 30 samples at
+    segment 3, then segment 2 or no position to the end)."""
     alarm = np.zeros(300, bool)
     alarm[100:130] = True
     positions = np.zeros(300, int)
-    positions[100 : 100 + located] = 2
+    positions[100:120] = 3
+    positions[120:130] = last
     (event,) = _events(alarm, positions=positions)
     assert event.position == position
 
 
-def test_the_third_counts_the_samples_of_the_events_type_only():
-    """The share is over the samples isolated as the event's type (events.py docstring)."""
+def test_the_last_decision_is_the_last_of_the_events_type():
+    """The position is read from the last sample isolated as the event's type (events.py docstring)."""
     alarm = np.zeros(300, bool)
     alarm[100:145] = True
     kinds = np.full(300, "", dtype=object)
     kinds[100:130] = "lost_circulation"
     kinds[130:145] = "gas_influx"
     positions = np.zeros(300, int)
-    positions[100:110] = 3  # 10 of the 30 loss samples (10 of all 45 would be under a third)
+    positions[100:130] = 3  # the influx samples (no position) come after
     (event,) = _events(alarm, kinds=kinds, positions=positions)
     assert event.type == "lost_circulation" and event.position == 3
