@@ -22,9 +22,11 @@ import pytest
 from model2 import Noise, Operation, simulate_model2
 
 from drilldiag.detection import isolation
+from drilldiag.detection.events import ReportingFloors
 from drilldiag.friction_laws import physics_friction_model
 from drilldiag.hydraulics.model import nominal_theta
 from drilldiag.logs.log import Log
+from drilldiag.pipeline.decision import Judge
 from drilldiag.pipeline.settings import DiagnoserSettings
 
 PUMP_LPM = 1200.0
@@ -249,3 +251,42 @@ def test_the_detection_statistic_on_fresh_data_stays_below_threshold(fresh_h0):
     actual per-sample rate of ~1e-4, 11 400 samples would hold about one exceeding sample."""
     g = fresh_h0.statistics["g_det_t"].to_numpy()[fresh_h0.monitoring]
     assert np.mean(g > fresh_h0.thresholds["det_t"]) < 1e-3
+
+
+# ------------------------------------------------------------ the position's mean over the whole event
+
+
+@pytest.mark.parametrize(("gap_s", "continued"), [(29.0, True), (31.0, False)])
+def test_an_alarm_dip_within_the_merge_gap_keeps_the_events_mean(calibrated, monkeypatch, gap_s, continued):
+    """method.md, "Localization over the whole event": the position's mean runs on through a dip of
+    the alarm shorter than the merge gap (30 s: one event), and restarts after a longer one (a new
+    event). Read from the covariance of the mean that localization is given: the long-run covariance
+    over the number of rows averaged."""
+    diagnoser, calibration = calibrated
+    judge = Judge(diagnoser.well, calibration, ReportingFloors())
+    loss = isolation.Choice("lost_circulation", None, 1.0, 1.0)
+    monkeypatch.setattr(isolation, "isolate_likelihood", lambda *a, **k: loss)
+    counts = []
+    real = isolation.isolate_segments
+
+    def counted(change, mean_cov, *rest, **kw):
+        counts.append(round(judge.long_run_cov_i[0, 0] / mean_cov[0, 0]))
+        return real(change, mean_cov, *rest, **kw)
+
+    monkeypatch.setattr(isolation, "isolate_segments", counted)
+    p = judge.n_d + calibration.sensor_layout.n_annulus
+    rows = np.zeros((judge.tail_length, p))
+    alarm = {judge.detection_name: np.inf}
+    lengths = {judge.detection_name: 100}
+    noise = np.ones(p)
+
+    def alarmed(samples):
+        for _ in range(samples):
+            judge.decide(alarm, lengths, rows, rows, PUMP_LPM, noise, True)
+
+    alarmed(20)  # the onset's 100 rows, then 19 more: decided at the 1st, 6th, ... sample
+    assert counts[-1] == 100 + 15
+    for _ in range(round(gap_s / calibration.sample_period_s)):
+        judge.quiet()
+    alarmed(1)  # the alarm's return is decided at once
+    assert counts[-1] == (100 + 20 if continued else 100)
