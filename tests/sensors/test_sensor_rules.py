@@ -142,6 +142,23 @@ def test_a_change_shared_by_the_neighbours_and_the_standpipe_is_no_drift(clean):
     assert check.faults(t) == ()
 
 
+@pytest.mark.parametrize(("standpipe_away", "flagged"), [(False, True), (True, False)])
+def test_a_standpipe_that_went_and_came_back_within_the_window_did_not_stay_put(
+    clean, standpipe_away, flagged
+):
+    """method.md, drift: the neighbours and p_p must stay put *all through* the comparison window. A
+    0.5 bar step of p_a2 alone is a drift. Not when p_p had been 0.5 bar up until 15 s before the step
+    and rises 0.5 bar with it (an incident 60 s after another's end): p_p's net change over the window
+    is nil, its path is not."""
+    frame = drifting(clean, "p_a2_bar", 400.0, 410.0, 3.0)
+    if standpipe_away:
+        away = (frame["time_s"] >= 340.0) & (frame["time_s"] < 385.0)
+        frame.loc[away, "p_p_bar"] += 0.5
+        frame = drifting(frame, "p_p_bar", 400.0, 410.0, 3.0)
+    check, t = _check(frame)
+    assert (("p_a2_bar", DRIFT) in _only(check, t)) == flagged
+
+
 def test_a_dropout_is_the_channel_left_without_a_reading(clean):
     check, t = _check(constant(clean, "p_a3_bar", 400.0, 430.0, np.nan))
     assert [(f.channel, f.kind, f.start_s, f.end_s) for f in check.faults(t)] == [
