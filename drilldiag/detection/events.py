@@ -12,7 +12,8 @@ Rules (documented for operators):
   one second of confirmation removes most isolated H0 excursions for one second of delay. The confirmed
   event still starts at its first exceedance.
 * The event's type is the type isolated most often over its samples; its position is the one its last
-  sample of that type located (null if that sample located none, and for types without a position).
+  sample of that type at which localization ran located (null if that sample located none, and for
+  types without a position; ``--isolation paper`` runs eq. 21 only above the Θ_I GLRT's threshold).
   Localization re-decides the position every half second from the mean of every row since the
   event's onset (:mod:`drilldiag.pipeline.decision`), so the last decision weighs all the evidence the
   event carried: its margin grows with the event's duration, and an early lead that the later rows
@@ -162,7 +163,12 @@ def build_events(
         kind = Counter(types).most_common(1)[0][0]
         same = on & (isolated_type[span] == kind)
         # The last decision of the event's type: the mean over every row since the onset (module docstring).
-        final = first + int(np.flatnonzero(same)[-1])
+        # Localization ran where it placed the event or gave a margin (eq. 21 runs only above the Θ_I
+        # GLRT's threshold, eq. 20, and gives none: there its last placement is its last decision).
+        ran = same
+        if position_margin is not None:
+            ran = same & ((position[span] > 0) | np.isfinite(position_margin[span]))
+        final = first + int(np.flatnonzero(ran if ran.any() else same)[-1])
         where = int(position[final]) if position[final] > 0 else None
         lead = None
         if where is not None and position_margin is not None and np.isfinite(position_margin[final]):
