@@ -86,3 +86,22 @@ def test_an_event_without_a_position_has_no_margin_in_its_json():
     (event,) = build_events(alarm, t, kinds, np.zeros(10, dtype=int), np.ones(10), EventRules(), None, margin)
     assert event.position is None and event.position_margin_nats is None
     assert "position_margin_nats" not in event.to_dict()
+
+
+def test_samples_where_localization_did_not_run_are_not_the_last_decision():
+    """events.py: the last decision is the last sample of the event's type "at which localization ran"
+    (a position or a margin): eq. 21 (``--isolation paper``) gives no margin and runs only above the
+    Θ_I GLRT's threshold, so its trailing unplaced samples leave the last placement standing; a
+    likelihood decision that placed nothing (a finite margin under 3 nats) is a decision."""
+    n = 30
+    t = np.arange(n) * 0.1
+    alarm = np.ones(n, dtype=bool)
+    kinds = np.full(n, "washout", dtype=object)
+    pos = np.zeros(n, dtype=int)
+    pos[5:20] = 3
+    margin = np.full(n, np.nan)
+    (paper,) = build_events(alarm, t, kinds, pos, np.full(n, 80.0), EventRules(), None, margin)
+    assert paper.position == 3 and paper.position_margin_nats is None
+    margin[20:] = 1.0  # the likelihood rule ran there and placed nothing
+    (likelihood,) = build_events(alarm, t, kinds, pos, np.full(n, 80.0), EventRules(), None, margin)
+    assert likelihood.position is None
