@@ -168,8 +168,13 @@ def test_start_ticks_and_acknowledge_through_the_endpoint(call):
     assert seen is not None, "no alarm banner by 1950 s of log time"
     assert "Lost circulation" in str(seen[LiveIds.BANNER]["children"])
     assert "circulating" in seen[LiveIds.RIG_STATE]["children"]
-    acked = call(f"{LiveIds.BANNER}.children@", session, [f"{LiveIds.ACKNOWLEDGE}.n_clicks"])
-    assert acked[LiveIds.BANNER]["className"] == "live-banner live-banner-acknowledged"
+    # While the replay runs the click leaves the banner to the next tick (a tick computed before the
+    # click could otherwise arrive after the click's answer and show the alarm again).
+    assert call(f"{LiveIds.BANNER}.children@", session, [f"{LiveIds.ACKNOWLEDGE}.n_clicks"]) == {}
+    after = call(
+        LiveIds.FIGURE, {**session, f"{LiveIds.TICK}.n_intervals": ticks + 1}, [f"{LiveIds.TICK}.n_intervals"]
+    )
+    assert after[LiveIds.BANNER]["className"] == "live-banner live-banner-acknowledged"
 
 
 def test_a_tick_of_an_unknown_session_stops_the_timer_with_a_message(call):

@@ -45,8 +45,9 @@ def test_the_noise_steps_are_the_trackers_ratio_at_every_sample(seed):
         tracker.push(r, float(qk), str(s))
         brute.append(tracker.noise.copy())
     brute = np.array(brute)
-    assert len(noise) == len(brute) and len(noise.starts) >= 4  # the ratio did change at re-references
-    assert len(np.unique(brute, axis=0)) > 1
+    assert len(noise) == len(brute)
+    changes = 1 + np.flatnonzero(np.any(brute[1:] != brute[:-1], axis=1))
+    assert len(changes) >= 1 and set(changes) <= set(noise.starts)  # a step wherever the ratio changed
     np.testing.assert_array_equal(noise.to_array(), brute)
     for k in (0, 299, 300, 1299, 1300, len(brute) - 1, -1):
         np.testing.assert_array_equal(noise[k], brute[k])

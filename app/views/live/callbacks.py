@@ -109,6 +109,10 @@ def register(app: Dash, engine: Engine) -> None:
             return {"banner": no_update, "banner_class": no_update}
         with board.lock:
             board.acknowledge()
+            if not board.source.done:
+                # The next tick draws it. A tick computed just before this click may still be on its way,
+                # and a banner sent from here too would be overwritten by it, the alarm shown again.
+                return {"banner": no_update, "banner_class": no_update}
             banner, banner_class = banner_view(board.banner, board.time_s, engine.well.segment_bounds_m)
         return {"banner": banner, "banner_class": banner_class}
 
