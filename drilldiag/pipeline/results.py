@@ -36,8 +36,10 @@ class Diagnosis:
     holds the GLRT traces g(k): g_det_t, g_det_gauss, g_loc_t, g_loc_gauss (NaN where not computed).
     ``isolated_type`` and ``rig_state`` are held compactly (:func:`compact_names`; ``np.asarray`` gives
     the names). ``isolated_type`` is "" where there is no alarm; ``position`` is 0 where none is located.
-    ``monitoring`` is False where detection is suppressed (observer condition (8) failed, pump stopped,
-    re-referencing after an operational change, a faulty transmitter); ``rig_state`` names why.
+    ``monitoring`` is True where some detector watched: the GLRTs while circulating, the flow balance
+    through ramps, settling and re-referencing, the connection check with the pumps off after its
+    hold-off (:mod:`.connections`); False elsewhere (observer condition (8) failed, a faulty
+    transmitter, a stop's hold-off), and ``rig_state`` names why.
     ``sensor_faults``: the stretches :mod:`drilldiag.sensors` flagged, in time order.
     ``notes`` say what the run watched and why it reported what it did (:mod:`.account`); ``warnings``
     say what is wrong with its inputs, e.g. a well file that does not fit the log (:mod:`.well_fit`).
