@@ -378,26 +378,36 @@ def _per_run_plots(table: pd.DataFrame, stem: str, alt: str, plot, images: _Imag
     return links
 
 
+def _plotted_section(title: str, table: pd.DataFrame, figure: tuple, text: str, images: _Images) -> list[str]:
+    """A report section: its heading, one figure per full run (``figure`` = (file stem, alt text,
+    plot function), see :func:`_per_run_plots`), the text and the table."""
+    stem, alt, plot = figure
+    return [
+        f"## {title}",
+        "",
+        *_per_run_plots(table, stem, alt, plot, images),
+        "",
+        text,
+        "",
+        markdown_table(table),
+    ]
+
+
 def _onset_contexts(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
     """Detection delay by onset context (the spec's [transient_incidents]; issue 14)."""
     if "context_delays" not in tables:
         return []
-    delays = tables["context_delays"]
-    return [
-        "## Detection delay by onset context",
-        "",
-        *_per_run_plots(
-            delays, "eval_context_delays", "delay by onset context", plots.plot_context_delays, images
-        ),
-        "",
+    return _plotted_section(
+        "Detection delay by onset context",
+        tables["context_delays"],
+        ("eval_context_delays", "delay by onset context", plots.plot_context_delays),
         "Incidents whose onset falls mid-way along a pump ramp up or down, 15 s after the pumps restart, "
         "or mid-way along a choke set-point move, against the same types and magnitudes begun in steady "
         "operation (`steady`). Through pump ramps, settling and re-referencing the flow balance watches "
         "losses and influxes; the re-reference guard's early verdict opens the GLRTs to a friction change "
         'begun there 10 s after the ramp ends (docs/method.md, "Detection through transients").',
-        "",
-        markdown_table(delays),
-    ]
+        images,
+    )
 
 
 def _blind_time(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
@@ -405,18 +415,16 @@ def _blind_time(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
     blind = tables.get("blind_time", pd.DataFrame())
     if blind.empty:
         return []
-    return [
-        "## Blind time per operating profile",
-        "",
-        *_per_run_plots(blind, "eval_blind_time", "blind time", plots.plot_blind_time, images),
-        "",
+    return _plotted_section(
+        "Blind time per operating profile",
+        blind,
+        ("eval_blind_time", "blind time", plots.plot_blind_time),
         "Per log kind (its operating changes; the transient incident logs by onset context), the mean share "
         "of the pumps-on time with detection off (`blind_share`, 1 − the JSON's `monitored_fraction`) and "
         "with the GLRTs off (`glrt_blind_share`: pump ramps, settling and re-referencing, where the flow "
         "balance watches alone).",
-        "",
-        markdown_table(blind),
-    ]
+        images,
+    )
 
 
 def _localization_accuracy(tables: dict[str, pd.DataFrame], images: _Images) -> list[str]:
