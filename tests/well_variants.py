@@ -1,10 +1,11 @@
 """Other wells for the well-fit check: edits of the bundled flow loop's file, each a physical change.
 
-Imported by tests/pipeline/test_well_fit.py; run as a script it measures what docs/method.md's table
-"Does the well fit the log?" gives — 25-minute logs simulated on each well (1300 L/min, 15 bar, a
-250 L/min washout in segment 3 from 900 s), diagnosed with the bundled file and with their own::
+Imported by tests/pipeline/test_well_fit.py and tests/app/test_library_real_core.py; run as a script
+it measures what docs/method.md's table "Does the well fit the log?" gives — 25-minute logs simulated
+on each well (1300 L/min, 15 bar, a 250 L/min washout in segment 3 from 900 s), diagnosed with the
+bundled file and with their own::
 
-    .venv/bin/python tests/pipeline/well_variants.py
+    .venv/bin/python tests/well_variants.py
 """
 
 from __future__ import annotations
