@@ -21,6 +21,18 @@ PATIENCE_S = 900.0
 CONTRACT_FIELDS = ("type", "position", "start_s", "end_s", "magnitude", "magnitude_unit")
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _ctrl_c_reaches_the_monitor():
+    """A background job of a non-interactive shell (``make test &``, ``nohup``) starts with SIGINT
+    ignored, and a child inherits an ignored signal through exec: the monitor started here would never
+    see the Ctrl-C these tests send it, and would wait for ever (seen twice in whole-suite runs started
+    in the background). A Python handler in this process is reset to the default in the child, where
+    Python installs its own; so each child starts as from a terminal."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def _start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, Path]:
     err = tmp_path / "stderr.txt"
     command = [sys.executable, "-m", "drilldiag.cli", "monitor", *args]
@@ -86,7 +98,7 @@ def test_a_log_written_while_monitor_follows_it_gives_the_batch_events(
             time.sleep(0.05)
     _wait_for(proc, _all_ended(out, len(batch)), "the end of every batch event")
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(PATIENCE_S) == 0
+    assert proc.wait(60) == 0
     stderr = err.read_text()
     assert "Traceback" not in stderr
     assert "note: calibrated on 0:600 s" in stderr
@@ -100,7 +112,7 @@ def test_a_saved_calibration_restarts_monitoring_and_ctrl_c_ends_it(tmp_path, in
     proc, err = _start(tmp_path, str(log), "--calibration-file", str(saved), "--follow", "--jsonl", str(out))
     _wait_for(proc, _all_ended(out, len(batch)), "the end of every batch event")
     proc.send_signal(signal.SIGINT)
-    assert proc.wait(PATIENCE_S) == 130
+    assert proc.wait(60) == 130
     stderr = err.read_text()
     assert "Traceback" not in stderr and "calibrated on" not in stderr
     assert "note: the saved calibration, made on 0:600 s; monitoring" in stderr
@@ -123,7 +135,7 @@ def test_a_truncated_then_replaced_log_is_said_and_followed_again(
     _wait_for(proc, lambda: "was replaced" in err.read_text(), "the replacement")
     time.sleep(1.0)
     proc.send_signal(signal.SIGTERM)
-    assert proc.wait(PATIENCE_S) == 0
+    assert proc.wait(60) == 0
     stderr = err.read_text()
     assert "Traceback" not in stderr and "error:" not in stderr
     assert f"note: {log} was truncated" in stderr and "reading it again from its start" in stderr
