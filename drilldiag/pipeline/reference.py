@@ -231,22 +231,24 @@ class ReferenceTracker:
         s = self.settings
         nan = np.full(self.model.n_channels, np.nan)
         flow = self.model.flow_channel
+        finite = bool(np.all(np.isfinite(raw)))
+        predicted = self.model.prediction(q_p)
         # The flow balance (:mod:`.flow_balance`) reads this in every state with the pumps on, against
         # the reference in force before this sample (in L/min, not scaled by the noise ratio).
         self.flow_deviation_lpm = (
-            float(raw[flow] - self.model.prediction(q_p)[flow] - self.drift[flow] - self.plateau[flow])
-            if state not in (rigstate.PUMPS_OFF, rigstate.SENSOR_FAULT) and np.all(np.isfinite(raw))
+            float(raw[flow] - predicted[flow] - self.drift[flow] - self.plateau[flow])
+            if state not in (rigstate.PUMPS_OFF, rigstate.SENSOR_FAULT) and finite
             else np.nan
         )
-        settling = state in (rigstate.SETTLING, rigstate.RE_REFERENCING) and np.all(np.isfinite(raw))
+        settling = state in (rigstate.SETTLING, rigstate.RE_REFERENCING) and finite
         if not settling:
             self._clear_verdict()
         elif not self._opened:
-            self._opened = self._verdict(raw - (self.model.prediction(q_p) + self.drift), q_p)
+            self._opened = self._verdict(raw - (predicted + self.drift), q_p)
         if self._opened:
             state = rigstate.CIRCULATING  # an incident begun in the transient: watch it as on a plateau
-        if state == rigstate.RE_REFERENCING and np.all(np.isfinite(raw)):
-            deviation = raw - (self.model.prediction(q_p) + self.drift)
+        if state == rigstate.RE_REFERENCING and finite:
+            deviation = raw - (predicted + self.drift)
             self._ref_sum += deviation
             scaled = deviation / self.model.scale(q_p)
             if self._ref_count:
@@ -257,10 +259,10 @@ class ReferenceTracker:
             return nan
         if self._ref_count:
             self._accept_reference()
-        if state != rigstate.CIRCULATING or not np.all(np.isfinite(raw)):
+        if state != rigstate.CIRCULATING or not finite:
             self._short[:] = 0.0
             return nan
-        deviation = raw - (self.model.prediction(q_p) + self.drift + self.plateau)
+        deviation = raw - (predicted + self.drift + self.plateau)
         x = deviation / (self.model.scale(q_p) * self.noise)
         self._short += min(1.0, self.dt / s.short_time_s) * (x - self._short)
         pending = s.pending_sigmas * self._sigma * np.sqrt(1.0 + self._offset_variance)
