@@ -240,7 +240,7 @@ def _h0_plan(doc: dict, source: str) -> H0Plan:
 def _detectability_grid(
     doc: dict, source: str, settings: DiagnoserSettings
 ) -> tuple[tuple[int, ...], tuple[float, ...]]:
-    """N_D × P_FA of [detectability]: the base N_D among them, every pair valid Diagnoser settings."""
+    """N_D × P_FA of [detectability]: the base N_D and P_FA among them, each pair valid settings."""
     grid, where = doc.get("detectability", {}), f"{source} [detectability]"
     windows = tuple(int(w) for w in grid.get("windows", [settings.window_detection]))
     if settings.window_detection not in windows:
@@ -249,6 +249,11 @@ def _detectability_grid(
             f"{settings.window_detection} of [settings] (the full runs are made there)"
         )
     p_fas = _numbers(grid.get("p_fa", [settings.p_fa_detection]), "p_fa", where)
+    if settings.p_fa_detection not in p_fas:
+        raise ConfigError(
+            f"{where}: key 'p_fa' must include the base P_FA, p_fa_detection = "
+            f"{settings.p_fa_detection:g} of [settings] (the P_D figure and the ROC are drawn there)"
+        )
     for window, p_fa in itertools.product(windows, p_fas):
         _settings({**settings.to_dict(), "window_detection": window, "p_fa_detection": p_fa}, where)
     return windows, p_fas

@@ -94,6 +94,9 @@ def test_spec_errors_name_the_key(tmp_path):
     bad.write_text(text.replace("windows = [150]", "windows = [50]"))
     with pytest.raises(ConfigError, match=r"\[detectability\].*'windows'.*150"):
         load_spec(bad)
+    bad.write_text(text.replace("p_fa = [1e-4, 1e-6]", "p_fa = [1e-4]"))
+    with pytest.raises(ConfigError, match=r"\[detectability\].*'p_fa'.*1e-06"):
+        load_spec(bad)
     with pytest.raises(ConfigError, match="no such file"):
         load_spec(tmp_path / "missing.toml")
 
