@@ -11,10 +11,9 @@ it is not repaired (its one sample has already gone through the diagnosis).
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, insort
 from collections import deque
 from collections.abc import Mapping
-
-import numpy as np
 
 from drilldiag.logs import columns
 from drilldiag.sensors.drift import MOVING_SIGMAS, STILL_SIGMAS
@@ -24,6 +23,41 @@ from drilldiag.sensors.noise import ChannelNoise, intermittent, neighbours_of, n
 from drilldiag.sensors.spikes import BACK_FRACTION
 from drilldiag.sensors.timescales import DRIFT_WINDOW_S, HYDRAULIC_TIME_S, SMOOTHING_S, samples
 from drilldiag.sensors.zero_flow import ZERO_SIGMAS
+
+
+class RunningMedian:
+    """The median of the last n pushed values as ``np.median`` gives it (NaN while any of them is NaN,
+    the mean of the middle two for an even n), None until n have come: a sorted copy of the window is kept
+    up to date, so a sample costs a bisection and a shift of n floats instead of a sort."""
+
+    def __init__(self, n: int) -> None:
+        self._n = n
+        self._window: deque[float] = deque(maxlen=n)
+        self._sorted: list[float] = []
+        self._nan = 0  # NaNs in the window, which the sorted copy cannot hold
+
+    def push(self, x: float) -> None:
+        if len(self._window) == self._n:
+            old = self._window[0]
+            if math.isnan(old):
+                self._nan -= 1
+            else:
+                del self._sorted[bisect_left(self._sorted, old)]
+        self._window.append(x)
+        if math.isnan(x):
+            self._nan += 1
+        else:
+            insort(self._sorted, x)
+
+    def median(self) -> float | None:
+        if len(self._window) < self._n:
+            return None
+        if self._nan:
+            return math.nan
+        middle = self._n // 2
+        if self._n % 2:
+            return self._sorted[middle]
+        return (self._sorted[middle - 1] + self._sorted[middle]) / 2
 
 
 class _LaggedChange:
@@ -118,7 +152,8 @@ class SensorStream:
         self._holds = dict.fromkeys(self._frozen_after, 0)
         self._n_spike = samples(HYDRAULIC_TIME_S, dt, at_least=3)
         self._spiked = tuple(c for c in self._channels if noise_of(noise, c) is not None)
-        self._history: dict[str, deque[float]] = {c: deque(maxlen=self._n_spike + 1) for c in self._channels}
+        self._medians = {c: RunningMedian(self._n_spike) for c in self._spiked}  # of the samples before this
+        self._previous = dict.fromkeys(self._channels, math.nan)  # each channel's last reading
         self._candidate: dict[str, tuple[float, float]] = {}  # channel -> (its median, time) of a spike
         self._qc = noise_of(noise, columns.CHOKE_FLOW)
         self._returns: deque[float] = deque(maxlen=samples(HYDRAULIC_TIME_S, dt))
@@ -140,8 +175,7 @@ class SensorStream:
         x = {c: float(sample.get(c, math.nan)) for c in self._channels}
         now = {(c, DROPOUT) for c in self._dropouts if not math.isfinite(x[c])}
         for c, after in self._frozen_after.items():
-            history = self._history[c]
-            self._holds[c] = self._holds[c] + 1 if history and history[-1] == x[c] else 0
+            self._holds[c] = self._holds[c] + 1 if self._previous[c] == x[c] else 0
             if self._holds[c] >= after:
                 now.add((c, FROZEN))
         for c in self._spiked:
@@ -152,8 +186,9 @@ class SensorStream:
             below, above = self._neighbours[c]
             if rule.push(x[c] - 0.5 * (x[below] + x[above]), x):
                 now.add((c, DRIFT))
-        for c in self._channels:
-            self._history[c].append(x[c])
+        self._previous.update(x)
+        for c in self._spiked:
+            self._medians[c].push(x[c])
         self._record(now, t)
         return frozenset(now)
 
@@ -162,11 +197,9 @@ class SensorStream:
         candidate = self._candidate.pop(c, None)
         if candidate is not None and abs(x - candidate[0]) <= BACK_FRACTION * limit:
             self._closed.append(SensorFault(c, SPIKE, candidate[1], candidate[1]))
-        history = self._history[c]
-        if len(history) >= self._n_spike:
-            median = float(np.median(list(history)[-self._n_spike :]))
-            if abs(x - median) > limit:
-                self._candidate[c] = (median, t)
+        median = self._medians[c].median()
+        if median is not None and abs(x - median) > limit:
+            self._candidate[c] = (median, t)
 
     def _zero_flow(self, x: Mapping[str, float], now: set) -> None:
         q_c, q_p = x[columns.CHOKE_FLOW], x[columns.PUMP_FLOW]
