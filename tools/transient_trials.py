@@ -4,11 +4,12 @@ Busy operation from :mod:`drilldiag.simulate.busy` (an operating change every 3-
 connections an hour, a 10 °C temperature swing). Two kinds of trial, calibration on the first 600 s:
 
 * ``incidents [SEEDS [KIND_MAGNITUDE ...]]`` — one incident per log, its onset placed in an operating
-  context. ``ramp_up`` / ``ramp_down`` (mid-way along a 20 s pump ramp), ``restart`` (15 s after the
-  pumps restart from a stop), ``setpoint`` (mid-way along a choke set-point move): the evaluation's
-  transient incident logs (``scenarios.transient_changes``; 1200 L/min and 15 bar for odd seeds, 800 L/min
-  and 25 bar for even ones). On busy schedules: ``steady`` (mid-plateau), ``slow_ramp`` (2-5 L/min/s),
-  ``steps`` (amid pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart),
+  context. ``ramp_up`` / ``ramp_down`` (mid-way along a 20 s pump ramp), ``steps`` (mid-way along the
+  third of five pump steps 90 s apart), ``restart`` (15 s after the pumps restart from a stop),
+  ``setpoint`` (mid-way along a choke set-point move): the evaluation's transient incident logs
+  (``scenarios.transient_changes``; 1200 L/min and 15 bar for odd seeds, 800 L/min and 25 bar for even
+  ones). On busy schedules: ``steady`` (mid-plateau), ``slow_ramp`` (2-5 L/min/s), ``busy_steps`` (amid
+  pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart),
   ``connection`` (60 s into a connection's stop, the pumps off).
   Prints per trial the delay of the first event overlapping the incident and its type, then the median
   delay and typed share per context.
@@ -70,10 +71,11 @@ CONTEXTS = (
     "steady",
     "ramp_up",
     "ramp_down",
+    "steps",
     "restart",
     "setpoint",
     "slow_ramp",
-    "steps",
+    "busy_steps",
     "busy_restart",
     "connection",
 )
@@ -126,7 +128,7 @@ def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | 
         if op.start_s < after_s:
             continue
         mid = 0.5 * (op.start_s + op.end_s)
-        if context in ("ramp_up", "ramp_down", "steps") and op.kind == PUMP_STEP:
+        if context in ("ramp_up", "ramp_down", "busy_steps") and op.kind == PUMP_STEP:
             rising = q_at(op.end_s) > q_at(op.start_s)
             if (context == "ramp_down") != rising and op.end_s - op.start_s >= 6.0:
                 return mid
@@ -150,6 +152,7 @@ def spec_scenario(context: str, spec: tuple, seed: int) -> tuple[Scenario, float
     the context, with this incident, at the nominal operating point (odd seeds) or the low-flow one."""
     kind, magnitude, position, ramp = spec
     full = load_spec("full")
+    full = replace(full, transient_incidents=replace(full.transient_incidents, contexts=ONSET_CONTEXTS))
     op = full.operating_points[(seed - 1) % len(full.operating_points)].name
     run = next(
         r
@@ -170,7 +173,9 @@ def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict 
     if context in ONSET_CONTEXTS:
         scenario, t0 = spec_scenario(context, spec, seed)
         return score(scenario, context, kind, t0, spec, balance)
-    profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
+    profile = BusyProfile(
+        duration_s=2400.0, hold_s=(60.0, 120.0) if context == "busy_steps" else (180.0, 420.0)
+    )
     if context in ("busy_restart", "connection"):
         profile = replace(profile, connections_per_hour=4.0)
     # The first schedule from the seed on (in steps of 100) that has the context.

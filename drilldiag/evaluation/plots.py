@@ -263,7 +263,7 @@ def plot_localization(
 
 
 #: Onset contexts in the order of the delay-by-context figure: steady operation first.
-CONTEXT_ORDER = ("steady", "ramp_up", "ramp_down", "restart", "setpoint")
+CONTEXT_ORDER = ("steady", "ramp_up", "ramp_down", "steps", "restart", "setpoint")
 
 
 def plot_context_delays(delays: pd.DataFrame, variant: str, path: Path, images: list[Path]) -> None:

@@ -34,6 +34,8 @@ TRANSIENT_LEAD_S = 240.0
 TRANSIENT_RAMP_S = 20.0
 RESTART_RAMP_S = 40.0
 TRANSIENT_STEP = {"ramp_up": 1.25, "ramp_down": 0.75}
+#: The "steps" context: pump steps this often (s), two before the onset's and two after it.
+STEP_EVERY_S = 90.0
 
 
 def run_key(run: dict) -> str:
@@ -118,9 +120,21 @@ def incident_runs(spec: EvaluationSpec) -> list[dict]:
 
 def transient_changes(context: str, op: OperatingPoint, onset_s: float) -> tuple[list[dict], list[dict]]:
     """Pump and choke changes that put ``onset_s`` in the context (spec.ONSET_CONTEXTS): mid-way along a
-    20 s pump ramp to 1.25 or 0.75 times the flow, 15 s after the pumps restart (40 s ramp) from a
-    160 s stop, or mid-way along a choke set-point move to 1.4 times the set-point."""
+    20 s pump ramp to 1.25 or 0.75 times the flow, mid-way along the third of five 20 s steps between the
+    flow and 1.25 times it, one every ``STEP_EVERY_S`` (up, down, up, down, up), 15 s after the pumps
+    restart (40 s ramp) from a 160 s stop, or mid-way along a choke set-point move to 1.4 times the
+    set-point."""
     q = op.pump_flow_lpm
+    if context == "steps":
+        start = onset_s - TRANSIENT_RAMP_S / 2
+        return [
+            {
+                "time_s": start + k * STEP_EVERY_S,
+                "flow_lpm": q * (1.25 if k % 2 == 0 else 1.0),
+                "ramp_s": TRANSIENT_RAMP_S,
+            }
+            for k in range(-2, 3)
+        ], []
     if context in TRANSIENT_STEP:
         half = TRANSIENT_RAMP_S / 2
         return [

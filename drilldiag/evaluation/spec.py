@@ -4,9 +4,10 @@ A spec is a TOML file (bundled ones in ``drilldiag/evaluation/specs/``: ``small`
 for ``make evaluate``). Incident logs form the grid seeds × incident types × positions × magnitudes ×
 noise scales × operating points; incident-free (H0) logs with pump-rate steps, choke set-point moves and
 a pump stop add up to ``[h0] hours``; ``[transient_incidents]`` (optional) adds incident logs whose onset
-falls inside a pump ramp, a restart or a set-point move (``contexts`` from ONSET_CONTEXTS, each grid's
-``largest`` magnitudes). ``[variants]`` names the full Diagnoser runs (detector/isolation)
-and the detection variants (detector × threshold method); ``[detectability]`` the N_D × P_FA grid.
+falls inside a pump ramp, amid pump steps, in a restart or a set-point move (``contexts`` from
+ONSET_CONTEXTS, each grid's ``largest`` magnitudes). ``[variants]`` names the full Diagnoser runs
+(detector/isolation) and the detection variants (detector × threshold method); ``[detectability]``
+the N_D × P_FA grid.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from drilldiag.vocabulary import DETECTORS, INCIDENT_TYPES, THRESHOLD_METHODS
 
 BUNDLED = ("small", "full")
 #: Where a transient incident log's onset falls (scenarios.transient_incident_runs): mid-way along a pump
-#: ramp up or down, 15 s after the pumps restart from a stop, mid-way along a choke set-point move.
-ONSET_CONTEXTS = ("ramp_up", "ramp_down", "restart", "setpoint")
+#: ramp up or down, mid-way along one of pump steps every 90 s, 15 s after the pumps restart from a
+#: stop, mid-way along a choke set-point move.
+ONSET_CONTEXTS = ("ramp_up", "ramp_down", "steps", "restart", "setpoint")
 
 
 @dataclass(frozen=True)

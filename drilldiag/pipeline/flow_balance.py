@@ -33,7 +33,7 @@ from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.decision import NO_ALARM, Decision, DecisionTrace
 
 #: The rig states in which the flow balance watches (the GLRTs are off in them).
-WATCHED_STATES = (rigstate.PUMP_RAMP, rigstate.SETTLING, rigstate.RE_REFERENCING)
+WATCHED_STATES = rigstate.TRANSIENT_STATES
 
 
 @dataclass(frozen=True)

@@ -47,15 +47,20 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    reference that happened to land ~3 H0 spreads off halts drift tracking for the whole plateau and
    keeps its bias (measured at twice the default noise: a 0.057 bar bias for 30 minutes, 0.1 bar
    pack-off events whenever the detector fired).
-6. **Gives an early verdict** on a plateau that holds an incident begun in the transient: from the first
-   sample after a ramp, the guard's friction test on the mean of the last ``verdict_window_s``, with
-   ``verdict_sigmas`` spreads of that shorter mean (4 rather than 3: the test is repeated over the minute
-   of settling and re-referencing, ~6 windows × 7 channels, and 4σ keeps a false verdict per stretch
-   under 1 %). When it fails the reference is rejected there instead of at the end of re-referencing, and
-   the residuals flow to the GLRTs from that sample on, through the rest of settling and re-referencing
-   (a washout, plugging or pack-off begun in a ramp is then seen ~10 s after the ramp instead of a
-   minute; measured in docs/method.md "Detection through transients"). Friction channels only: the flow
-   balance (:mod:`.flow_balance`) watches Δq there. A verdict that does not fire changes nothing.
+6. **Gives an early verdict** on a transient that holds an incident: from the first sample of a pump
+   ramp in which the observer adapts (:mod:`.rigstate`: a ramp whose adaptation is frozen is
+   ``pumps_off``), through settling and re-referencing, the guard's friction test on the mean of the last
+   ``verdict_window_s``, with ``verdict_sigmas`` spreads of that shorter mean. The spread takes the larger
+   of the previous plateau's noise ratio and the window's own (its mean absolute sample-to-sample change
+   against the H0 figure, as the re-reference measures it), so that a plateau or ramp noisier than the
+   last one does not pass for an incident. 4.5 spreads rather than the guard's 3: the test repeats over
+   the ramp and the minute after it, ~16 windows of 5 s × 7 channels, and 4.5σ (two-sided 6.8e-6) keeps a
+   false verdict per transient under 0.1 %. When it fails the reference is rejected there instead of at
+   the end of re-referencing, and the residuals flow to the GLRTs from that sample on, through the rest
+   of the transient (a washout, plugging or pack-off begun in a ramp or a restart is then seen within a
+   few seconds of its onset instead of a minute after the ramp; measured in docs/method.md "Detection
+   through transients"). Friction channels only: the flow balance (:mod:`.flow_balance`) watches Δq
+   there. A verdict that does not fire changes nothing.
 """
 
 from __future__ import annotations
@@ -82,8 +87,8 @@ class ReferenceSettings:
     short_time_s: float = 30.0
     pending_sigmas: float = 3.0
     noise_ratio_bounds: tuple[float, float] = (0.5, 4.0)
-    verdict_window_s: float = 10.0
-    verdict_sigmas: float = 4.0
+    verdict_window_s: float = 5.0
+    verdict_sigmas: float = 4.5
 
 
 @dataclass(frozen=True)
@@ -219,11 +224,14 @@ class ReferenceTracker:
         self._offset_variance = 0.0
         self.rejected_references = 0
         self.flow_deviation_lpm = np.nan
-        # The early verdict (:meth:`_verdict`): the running window since the ramp ended, and whether it
-        # found an incident, after which the residuals flow through the rest of settling and re-referencing.
-        self._verdict_rows: deque[tuple[np.ndarray, float]] = deque()
+        # The early verdict (:meth:`_verdict`): the running window since the transient began (deviation,
+        # flow and scaled absolute step of each sample), and whether it found an incident, after which the
+        # residuals flow through the rest of the transient.
+        self._verdict_rows: deque[tuple[np.ndarray, float, np.ndarray]] = deque()
         self._verdict_sum = np.zeros(n)
         self._verdict_q = 0.0
+        self._verdict_steps = np.zeros(n)
+        self._verdict_previous: np.ndarray | None = None
         self.early_rejections = 0
         self._opened = False
 
@@ -240,8 +248,7 @@ class ReferenceTracker:
             if state not in (rigstate.PUMPS_OFF, rigstate.SENSOR_FAULT) and finite
             else np.nan
         )
-        settling = state in (rigstate.SETTLING, rigstate.RE_REFERENCING) and finite
-        if not settling:
+        if state not in rigstate.TRANSIENT_STATES or not finite:
             self._clear_verdict()
         elif not self._opened:
             self._opened = self._verdict(raw - (predicted + self.drift), q_p)
@@ -283,7 +290,7 @@ class ReferenceTracker:
         self._ref_count, self._ref_q = 0, 0.0
         window_s = count * self.dt
         self._offset_variance = 2.0 * s.short_time_s / window_s
-        pressure_ok, sigma = self._friction_within_guard(mean, q, window_s, s.guard_sigmas)
+        pressure_ok, sigma = self._friction_within_guard(mean, q, window_s, s.guard_sigmas, self.noise)
         flow = self.model.flow_channel
         flow_limit = (
             s.guard_flow_lpm
@@ -303,40 +310,52 @@ class ReferenceTracker:
         self.rejected_references += 1
 
     def _friction_within_guard(
-        self, mean: np.ndarray, q: float, window_s: float, sigmas: float
+        self, mean: np.ndarray, q: float, window_s: float, sigmas: float, noise: np.ndarray
     ) -> tuple[bool, np.ndarray]:
         """Whether every friction channel of ``mean`` (a mean deviation from the calibrated prediction
         over ``window_s`` at mean flow ``q``, raw units) lies within the zero-error allowance plus
-        ``sigmas`` H0 spreads of such a mean; and those spreads (raw units, every channel).
+        ``sigmas`` H0 spreads of such a mean at noise ratio ``noise``; and those spreads (raw units, every
+        channel).
 
         short_sigma is the spread of a 30 s EWMA of the residual, whose variance is ~1/2 of a block
-        mean's over its time constant, so the block mean over T has sigma ≈ short_sigma · √(2 τ / T)."""
+        mean's over its time constant, so the block mean over T has sigma ≈ short_sigma · √(2 τ / T); for
+        T shorter than θ̂'s correlation time (~2 τ_θ = 6 s) that overstates the spread, so a short window
+        errs towards no verdict."""
         s = self.settings
-        sigma = self._sigma * np.sqrt(2.0 * s.short_time_s / window_s) * self.noise * self.model.scale(q)
+        sigma = self._sigma * np.sqrt(2.0 * s.short_time_s / window_s) * noise * self.model.scale(q)
         to_bar = (q / REFERENCE_FLOW_LPM) ** self.model.friction_exponent
         pressure = np.abs(mean[self._friction]) * to_bar
         limit = self.model.zero_error_bar(s) + sigmas * sigma[self._friction] * to_bar
         return bool(np.all(pressure <= limit)), sigma
 
     def _verdict(self, deviation: np.ndarray, q_p: float) -> bool:
-        """The re-reference guard's friction test, on the mean of the last ``verdict_window_s`` since the
-        ramp ended, with ``verdict_sigmas`` spreads of that shorter mean: True when it already fails, i.e.
-        an incident began in the transient. The reference is then rejected at once (as the guard would
-        at the end of re-referencing) and the detectors watch from this sample instead of a minute later."""
+        """The re-reference guard's friction test, on the mean of the last ``verdict_window_s`` of the
+        transient, with ``verdict_sigmas`` spreads of that shorter mean at the larger of the plateau's
+        noise ratio and the window's own: True when it already fails, i.e. an incident began in the
+        transient. The reference is then rejected at once (as the guard would at the end of
+        re-referencing) and the detectors watch from this sample instead of a minute later."""
         s = self.settings
-        self._verdict_rows.append((deviation, q_p))
+        scaled = deviation / self.model.scale(q_p)
+        previous = self._verdict_previous
+        step = np.zeros_like(scaled) if previous is None else np.abs(scaled - previous)
+        self._verdict_previous = scaled
+        self._verdict_rows.append((deviation, q_p, step))
         self._verdict_sum += deviation
         self._verdict_q += q_p
-        m = max(1, round(s.verdict_window_s / self.dt))
+        self._verdict_steps += step
+        m = max(2, round(s.verdict_window_s / self.dt))
         if len(self._verdict_rows) > m:
-            old, q_old = self._verdict_rows.popleft()
+            old, q_old, step_old = self._verdict_rows.popleft()
             self._verdict_sum -= old
             self._verdict_q -= q_old
+            self._verdict_steps -= step_old
         if len(self._verdict_rows) < m:
             return False
-        ok, _ = self._friction_within_guard(
-            self._verdict_sum / m, self._verdict_q / m, m * self.dt, s.verdict_sigmas
-        )
+        # The oldest row's step reaches outside the window (or is the transient's first, zero): m - 1 steps.
+        own = (self._verdict_steps - self._verdict_rows[0][2]) / (m - 1) / self._spread
+        noise = np.maximum(self.noise, own)
+        mean, q = self._verdict_sum / m, self._verdict_q / m
+        ok, _ = self._friction_within_guard(mean, q, m * self.dt, s.verdict_sigmas, noise)
         if ok:
             return False
         self._ref_sum[:] = 0.0
@@ -350,4 +369,6 @@ class ReferenceTracker:
         self._verdict_rows.clear()
         self._verdict_sum[:] = 0.0
         self._verdict_q = 0.0
+        self._verdict_steps[:] = 0.0
+        self._verdict_previous = None
         self._opened = False

@@ -37,6 +37,8 @@ RE_REFERENCING = "re_referencing"
 PUMPS_OFF = "pumps_off"
 SENSOR_FAULT = "sensor_fault"
 RIG_STATES = (CIRCULATING, PUMP_RAMP, SETTLING, RE_REFERENCING, PUMPS_OFF, SENSOR_FAULT)
+#: An operating transient's states: the GLRTs wait, the flow balance and the early verdict watch.
+TRANSIENT_STATES = (PUMP_RAMP, SETTLING, RE_REFERENCING)
 
 
 @dataclass(frozen=True)

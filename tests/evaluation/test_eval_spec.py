@@ -174,3 +174,22 @@ def test_transient_incident_runs_put_the_onset_inside_the_transient():
             assert pump_at(onset - 16.0) == 0.0
     # The steady incident logs are what they were: no context, no operating change.
     assert all("onset_context" not in r and not r["pump_changes"] for r in incident_runs(spec))
+
+
+def test_the_steps_context_puts_the_onset_mid_way_along_the_third_of_five_steps_90_s_apart():
+    """transients.toml's "steps" logs: 20 s steps between the flow and 1.25 times it every 90 s (up, down,
+    up, down, up), the onset mid-way along the third, the first after calibration, the last before the
+    log ends."""
+    spec = load_spec(str(resources.files("drilldiag.evaluation") / "specs" / "transients.toml"))
+    runs = [r for r in transient_incident_runs(spec) if r["onset_context"] == "steps"]
+    assert len(runs) == len(spec.incidents)
+    for run in runs:
+        scenario = scenario_for(run)
+        onset, q = run["incident"]["start_s"], run["operating_point"]["pump_flow_lpm"]
+        pump_at = _at(scenario.pump_lpm)
+        assert [c["time_s"] for c in run["pump_changes"]] == [onset - 10.0 + 90.0 * k for k in range(-2, 3)]
+        for k in range(-2, 3):  # mid-way along every step, and at its level 10 s after it
+            assert pump_at(onset + 90.0 * k) == pytest.approx(1.125 * q)
+            assert pump_at(onset + 90.0 * k + 10.0) == pytest.approx(1.25 * q if k % 2 == 0 else q)
+        assert run["pump_changes"][0]["time_s"] > spec.incident_log.calibration_s
+        assert run["pump_changes"][-1]["time_s"] + 20.0 < scenario.duration_s

@@ -13,10 +13,10 @@ SIGMA = 0.01  # residual units: the H0 spread of a 30 s average of each channel
 SETTINGS = ReferenceSettings(drift_time_s=1e12)
 
 
-def _verdict_limit_bar() -> float:
-    """θ_d at 1000 L/min (θ̄_d = 2 bar, noise ratio 1): the zero-error allowance 0.1 bar plus 4 spreads of a
-    10 s mean, short_sigma·√(2·30 s / 10 s) each, in bar."""
-    return 0.1 + 4 * SIGMA * np.sqrt(6.0) * 2.0
+def _verdict_limit_bar(noise_ratio: float = 1.0) -> float:
+    """θ_d at 1000 L/min (θ̄_d = 2 bar): the zero-error allowance 0.1 bar plus 4.5 spreads of a 5 s mean,
+    short_sigma·√(2·30 s / 5 s) each at the noise ratio, in bar."""
+    return 0.1 + 4.5 * SIGMA * np.sqrt(12.0) * noise_ratio * 2.0
 
 
 def _after_a_ramp(offset_bar: float, settle_n: int = 300, ref_n: int = 300):
@@ -37,11 +37,12 @@ def test_a_shift_beyond_the_guard_opens_detection_once_the_verdict_window_is_ful
     assert tr.early_rejections == 1 and tr.rejected_references == 1
     assert np.all(tr.plateau == 0.0)  # kept on the calibrated prediction, as a rejection at the end does
     window = round(SETTINGS.verdict_window_s / DT)
-    # NaN through the ramp and the first window - 1 samples of settling, then the residual of θ_d:
-    # the offset against the calibrated prediction, relative to θ̄_d (noise ratio 1).
-    assert np.all(np.isnan(x[:window]))
-    assert np.all(np.isfinite(x[window:]))
-    assert x[window:, 0] == pytest.approx(1.02 * _verdict_limit_bar() / 2.0)
+    # NaN through the first window - 1 samples of the transient (the ramp's sample counts: the observer
+    # adapts in it), then the residual of θ_d: the offset against the calibrated prediction, relative to
+    # θ̄_d (noise ratio 1).
+    assert np.all(np.isnan(x[: window - 1]))
+    assert np.all(np.isfinite(x[window - 1 :]))
+    assert x[window - 1 :, 0] == pytest.approx(1.02 * _verdict_limit_bar() / 2.0)
 
 
 def test_a_shift_within_the_verdict_limit_waits_for_the_guard_at_the_end():
@@ -52,20 +53,58 @@ def test_a_shift_within_the_verdict_limit_waits_for_the_guard_at_the_end():
     assert tr.rejected_references == 1
 
 
-def test_the_verdict_window_restarts_after_each_ramp():
-    """Only samples since the ramp ended count: a shift that lasted less than the window before a new ramp
-    raises no verdict."""
+def test_the_verdict_window_restarts_after_each_transient():
+    """Only samples of the current transient count: a shift that lasted less than the window before the
+    pumps stopped (or the rig went back to circulating) raises no verdict."""
     tr = ReferenceTracker(flat_reference_model(SIGMA), SETTINGS, DT)
     raw = np.array(tr.model.prediction(1000.0))
     raw[0] += 2 * _verdict_limit_bar()
-    for _ in range(3):
-        for _ in range(99):
+    window = round(SETTINGS.verdict_window_s / DT)
+    for between in (rigstate.PUMPS_OFF, rigstate.CIRCULATING, rigstate.PUMPS_OFF):
+        for _ in range(window - 1):
             tr.push(raw, 1000.0, rigstate.SETTLING)
-        tr.push(raw, 1000.0, rigstate.PUMP_RAMP)
+        tr.push(raw, 1000.0, between)
     assert tr.early_rejections == 0
-    for _ in range(100):
+    for _ in range(window):
         tr.push(raw, 1000.0, rigstate.SETTLING)
     assert tr.early_rejections == 1
+
+
+def test_the_verdict_watches_the_pump_ramp_and_keeps_the_window_into_settling():
+    """A ramp in which the observer adapts is part of the transient: a shift there opens detection in the
+    ramp itself, and a window begun in the ramp runs on into settling."""
+    tr = ReferenceTracker(flat_reference_model(SIGMA), SETTINGS, DT)
+    raw = np.array(tr.model.prediction(1000.0))
+    raw[0] += 1.02 * _verdict_limit_bar()
+    window = round(SETTINGS.verdict_window_s / DT)
+    x = [tr.push(raw, 1000.0, rigstate.PUMP_RAMP) for _ in range(window)]
+    assert tr.early_rejections == 1
+    assert np.all(np.isnan(x[:-1])) and np.all(np.isfinite(x[-1]))  # the residual flows from the ramp on
+    tr.reset()
+    for _ in range(window // 2):
+        tr.push(raw, 1000.0, rigstate.PUMP_RAMP)
+    assert tr.early_rejections == 0
+    for _ in range(window - window // 2):
+        tr.push(raw, 1000.0, rigstate.SETTLING)
+    assert tr.early_rejections == 1
+
+
+@pytest.mark.parametrize(("shift", "fires"), [(0.98, False), (1.02, True)])
+def test_the_verdict_spread_follows_the_window_own_noise(shift, fires):
+    """θ_d alternating ±2 bar about the shift: sample-to-sample steps of 2 in residual units (θ̄_d = 2) against
+    the model's H0 step of 1, a noise ratio of 2 measured in the window itself (the plateau's is 1), so the
+    limit is the one at ratio 2; the mean over the (even) window is the shift alone."""
+    tr = ReferenceTracker(flat_reference_model(SIGMA), SETTINGS, DT)
+    base = np.array(tr.model.prediction(1000.0))
+    window = round(SETTINGS.verdict_window_s / DT)
+    for k in range(3 * window):
+        raw = base.copy()
+        raw[0] += shift * _verdict_limit_bar(2.0) + (2.0 if k % 2 else -2.0)
+        tr.push(raw, 1000.0, rigstate.SETTLING)
+    assert tr.early_rejections == int(fires)
+    assert shift * _verdict_limit_bar(2.0) > 1.5 * _verdict_limit_bar(
+        1.0
+    )  # at the plateau's ratio: a verdict
 
 
 def test_the_flow_channel_is_left_to_the_flow_balance():
