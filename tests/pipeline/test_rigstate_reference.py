@@ -155,7 +155,10 @@ def test_drift_tracking_allows_for_the_error_of_a_re_referenced_offset():
 
 
 def test_noise_ratio_rescales_residuals_of_a_noisier_plateau():
-    model = _model()
+    # The short spread matches the white noise fed (std 0.2 a sample: 0.2·√(0.1 s / 60 s) ≈ 0.008 for the
+    # 30 s average), as a calibration on that noise would give; with _model()'s 1e-3 the spread of a 5 s
+    # mean of that noise (0.028) would be 8 of the model's (1e-3·√12), an incident to the early verdict.
+    model = flat_reference_model(0.01)
     rng = np.random.default_rng(1)
     tr = ReferenceTracker(model, ReferenceSettings(drift_time_s=1e12), DT)
     mu = np.array(model.prediction(1000.0))
