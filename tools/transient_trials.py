@@ -16,6 +16,10 @@ connections an hour, a 10 °C temperature swing). Two kinds of trial, calibratio
 * ``h0 HOURS [PROFILE] [--first-seed=N]`` — incident-free hours (seeds N to N + HOURS − 1) of the
   profile ``busy`` (270-1500 L/min), ``low`` (270-500 L/min) or ``noisy`` (noise scale 2): events per
   hour and the monitored share of pumps-on time.
+* ``verdicts HOURS [PROFILE] [--first-seed=N]`` — the same hours through the observer, the rig state and
+  the reference tracker only (no GLRT, a few CPU-s an hour): the early verdicts (every one is false on an
+  incident-free log) and the rejected references. With neither, the diagnosis of the hour is the one
+  the tracker gave before the verdict existed.
 
 ``--contexts=ramp_up,restart`` limits the incident trials to those contexts; ``--glrt-only`` turns
 the flow balance and the connection check off: the diagnosis as it was before them (the baseline).
@@ -26,6 +30,7 @@ changed diagnosis is re-measured on the same logs without simulating again.
     .venv/bin/python tools/transient_trials.py incidents 1
     .venv/bin/python tools/transient_trials.py incidents 1 lost_circulation_50 gas_influx_60
     .venv/bin/python tools/transient_trials.py h0 4 busy
+    .venv/bin/python tools/transient_trials.py verdicts 7 noisy --first-seed=8
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from drilldiag import Diagnoser, load_well, read_log
+from drilldiag.estimation.observer import AdaptiveObserver
 from drilldiag.evaluation.scenarios import transient_incident_runs
 from drilldiag.evaluation.spec import ONSET_CONTEXTS, load_spec
 from drilldiag.evaluation.trial import scenario_for
@@ -48,6 +54,8 @@ from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.connections import ConnectionSettings
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings
+from drilldiag.pipeline.front_end import observe
+from drilldiag.pipeline.reference import ReferenceTracker
 from drilldiag.simulate.busy import (
     CONNECTION,
     PUMP_STEP,
@@ -91,9 +99,8 @@ INCIDENTS = (
 INCIDENT_S = 240.0
 
 
-def diagnose(scenario: Scenario, balance: bool = True):
-    """(log, diagnosis) of a scenario, the simulated log cached as parquet; ``balance=False`` turns the
-    flow balance and the connection check off (the GLRTs alone: the diagnosis before issue 14)."""
+def simulated(scenario: Scenario):
+    """The scenario's simulated log, cached as parquet."""
     well = load_well()
     CACHE.mkdir(parents=True, exist_ok=True)
     path = CACHE / f"{scenario.name}.parquet"
@@ -101,7 +108,14 @@ def diagnose(scenario: Scenario, balance: bool = True):
         buf = io.BytesIO()
         simulate(scenario, well).frame.to_parquet(buf, index=False)
         path.write_bytes(buf.getvalue())
-    log = read_log(path.read_bytes(), well=well, name=path.name)
+    return read_log(path.read_bytes(), well=well, name=path.name)
+
+
+def diagnose(scenario: Scenario, balance: bool = True):
+    """(log, diagnosis) of a scenario; ``balance=False`` turns the flow balance and the connection check
+    off (the GLRTs alone: the diagnosis before issue 14)."""
+    well = load_well()
+    log = simulated(scenario)
     off = FlowBalanceSettings(limit_lpm=math.inf)
     shut = ConnectionSettings(limit_lpm=math.inf)
     diagnoser = Diagnoser(well, flow_balance=None if balance else off, connections=None if balance else shut)
@@ -274,6 +288,28 @@ def h0(hours: int, profile_name: str, balance: bool, first: int = 1) -> None:
     )
 
 
+def verdicts(hours: int, profile_name: str, first: int = 1) -> None:
+    profile = PROFILES[profile_name]
+    total = 0
+    for seed in range(first, first + hours):
+        scenario, _ = busy_schedule(profile, seed, name=f"h0_{profile_name}")
+        log = simulated(scenario)
+        well = load_well()
+        models = Diagnoser(well).calibrate(log, (0.0, scenario.calibration_s)).front_end_models
+        observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
+        _, raw, q_p, state = observe(well, log, observer, models.rig)
+        tracker = ReferenceTracker(models.reference, models.reference_settings, log.sample_period_s)
+        times = []
+        for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
+            before = tracker.early_rejections
+            tracker.push(r, float(q), str(s))
+            if tracker.early_rejections != before:
+                times.append(round(float(log.time_s[k]), 1))
+        total += len(times)
+        print(f"{scenario.name}: early verdicts {times}, rejected {tracker.rejected_references}", flush=True)
+    print(f"{profile_name}: {total} early verdicts in {hours} h")
+
+
 def main() -> None:
     balance = "--glrt-only" not in sys.argv
     contexts = next((a.split("=")[1].split(",") for a in sys.argv if a.startswith("--contexts=")), CONTEXTS)
@@ -283,7 +319,11 @@ def main() -> None:
         incidents(int(args[1]) if len(args) > 1 else 1, args[2:], balance, tuple(contexts))
     else:
         first = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--first-seed=")), 1)
-        h0(int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy", balance, first)
+        hours, profile = int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy"
+        if what == "verdicts":
+            verdicts(hours, profile, first)
+        else:
+            h0(hours, profile, balance, first)
 
 
 if __name__ == "__main__":
