@@ -4,17 +4,22 @@ Busy operation from :mod:`drilldiag.simulate.busy` (an operating change every 3-
 connections an hour, a 10 °C temperature swing). Two kinds of trial, calibration on the first 600 s:
 
 * ``incidents [SEEDS [KIND_MAGNITUDE ...]]`` — one incident per log, its onset placed in an operating
-  context. ``ramp_up`` / ``ramp_down`` (mid-way along a 20 s pump ramp), ``restart`` (15 s after the
-  pumps restart from a stop), ``setpoint`` (mid-way along a choke set-point move): the evaluation's
-  transient incident logs (``scenarios.transient_changes``; 1200 L/min and 15 bar for odd seeds, 800 L/min
-  and 25 bar for even ones). On busy schedules: ``steady`` (mid-plateau), ``slow_ramp`` (2-5 L/min/s),
-  ``steps`` (amid pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart),
+  context. ``ramp_up`` / ``ramp_down`` (mid-way along a 20 s pump ramp), ``steps`` (mid-way along the
+  third of five pump steps 90 s apart), ``restart`` (15 s after the pumps restart from a stop),
+  ``setpoint`` (mid-way along a choke set-point move): the evaluation's transient incident logs
+  (``scenarios.transient_changes``; 1200 L/min and 15 bar for odd seeds, 800 L/min and 25 bar for even
+  ones). On busy schedules: ``steady`` (mid-plateau), ``slow_ramp`` (2-5 L/min/s), ``busy_steps`` (amid
+  pump steps every 60-120 s), ``busy_restart`` (15 s after a connection's restart),
   ``connection`` (60 s into a connection's stop, the pumps off).
   Prints per trial the delay of the first event overlapping the incident and its type, then the median
   delay and typed share per context.
 * ``h0 HOURS [PROFILE] [--first-seed=N]`` — incident-free hours (seeds N to N + HOURS − 1) of the
   profile ``busy`` (270-1500 L/min), ``low`` (270-500 L/min) or ``noisy`` (noise scale 2): events per
   hour and the monitored share of pumps-on time.
+* ``verdicts HOURS [PROFILE] [--first-seed=N]`` — the same hours through the observer, the rig state and
+  the reference tracker only (no GLRT, a few CPU-s an hour): the early verdicts (every one is false on an
+  incident-free log) and the rejected references. With neither, the diagnosis of the hour is the one
+  the tracker gave before the verdict existed.
 
 ``--contexts=ramp_up,restart`` limits the incident trials to those contexts; ``--glrt-only`` turns
 the flow balance and the connection check off: the diagnosis as it was before them (the baseline).
@@ -25,6 +30,7 @@ changed diagnosis is re-measured on the same logs without simulating again.
     .venv/bin/python tools/transient_trials.py incidents 1
     .venv/bin/python tools/transient_trials.py incidents 1 lost_circulation_50 gas_influx_60
     .venv/bin/python tools/transient_trials.py h0 4 busy
+    .venv/bin/python tools/transient_trials.py verdicts 7 noisy --first-seed=8
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from drilldiag import Diagnoser, load_well, read_log
+from drilldiag.estimation.observer import AdaptiveObserver
 from drilldiag.evaluation.scenarios import transient_incident_runs
 from drilldiag.evaluation.spec import ONSET_CONTEXTS, load_spec
 from drilldiag.evaluation.trial import scenario_for
@@ -47,6 +54,8 @@ from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.connections import ConnectionSettings
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings
+from drilldiag.pipeline.front_end import observe
+from drilldiag.pipeline.reference import ReferenceTracker
 from drilldiag.simulate.busy import (
     CONNECTION,
     PUMP_STEP,
@@ -70,10 +79,11 @@ CONTEXTS = (
     "steady",
     "ramp_up",
     "ramp_down",
+    "steps",
     "restart",
     "setpoint",
     "slow_ramp",
-    "steps",
+    "busy_steps",
     "busy_restart",
     "connection",
 )
@@ -89,9 +99,8 @@ INCIDENTS = (
 INCIDENT_S = 240.0
 
 
-def diagnose(scenario: Scenario, balance: bool = True):
-    """(log, diagnosis) of a scenario, the simulated log cached as parquet; ``balance=False`` turns the
-    flow balance and the connection check off (the GLRTs alone: the diagnosis before issue 14)."""
+def simulated(scenario: Scenario):
+    """The scenario's simulated log, cached as parquet."""
     well = load_well()
     CACHE.mkdir(parents=True, exist_ok=True)
     path = CACHE / f"{scenario.name}.parquet"
@@ -99,7 +108,14 @@ def diagnose(scenario: Scenario, balance: bool = True):
         buf = io.BytesIO()
         simulate(scenario, well).frame.to_parquet(buf, index=False)
         path.write_bytes(buf.getvalue())
-    log = read_log(path.read_bytes(), well=well, name=path.name)
+    return read_log(path.read_bytes(), well=well, name=path.name)
+
+
+def diagnose(scenario: Scenario, balance: bool = True):
+    """(log, diagnosis) of a scenario; ``balance=False`` turns the flow balance and the connection check
+    off (the GLRTs alone: the diagnosis before issue 14)."""
+    well = load_well()
+    log = simulated(scenario)
     off = FlowBalanceSettings(limit_lpm=math.inf)
     shut = ConnectionSettings(limit_lpm=math.inf)
     diagnoser = Diagnoser(well, flow_balance=None if balance else off, connections=None if balance else shut)
@@ -126,7 +142,7 @@ def onset(context: str, ops: list[Operation], flows, after_s: float) -> float | 
         if op.start_s < after_s:
             continue
         mid = 0.5 * (op.start_s + op.end_s)
-        if context in ("ramp_up", "ramp_down", "steps") and op.kind == PUMP_STEP:
+        if context in ("ramp_up", "ramp_down", "busy_steps") and op.kind == PUMP_STEP:
             rising = q_at(op.end_s) > q_at(op.start_s)
             if (context == "ramp_down") != rising and op.end_s - op.start_s >= 6.0:
                 return mid
@@ -150,6 +166,7 @@ def spec_scenario(context: str, spec: tuple, seed: int) -> tuple[Scenario, float
     the context, with this incident, at the nominal operating point (odd seeds) or the low-flow one."""
     kind, magnitude, position, ramp = spec
     full = load_spec("full")
+    full = replace(full, transient_incidents=replace(full.transient_incidents, contexts=ONSET_CONTEXTS))
     op = full.operating_points[(seed - 1) % len(full.operating_points)].name
     run = next(
         r
@@ -170,7 +187,9 @@ def incident_trial(context: str, spec: tuple, seed: int, balance: bool) -> dict 
     if context in ONSET_CONTEXTS:
         scenario, t0 = spec_scenario(context, spec, seed)
         return score(scenario, context, kind, t0, spec, balance)
-    profile = BusyProfile(duration_s=2400.0, hold_s=(60.0, 120.0) if context == "steps" else (180.0, 420.0))
+    profile = BusyProfile(
+        duration_s=2400.0, hold_s=(60.0, 120.0) if context == "busy_steps" else (180.0, 420.0)
+    )
     if context in ("busy_restart", "connection"):
         profile = replace(profile, connections_per_hour=4.0)
     # The first schedule from the seed on (in steps of 100) that has the context.
@@ -269,6 +288,28 @@ def h0(hours: int, profile_name: str, balance: bool, first: int = 1) -> None:
     )
 
 
+def verdicts(hours: int, profile_name: str, first: int = 1) -> None:
+    profile = PROFILES[profile_name]
+    total = 0
+    for seed in range(first, first + hours):
+        scenario, _ = busy_schedule(profile, seed, name=f"h0_{profile_name}")
+        log = simulated(scenario)
+        well = load_well()
+        models = Diagnoser(well).calibrate(log, (0.0, scenario.calibration_s)).front_end_models
+        observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
+        _, raw, q_p, state = observe(well, log, observer, models.rig)
+        tracker = ReferenceTracker(models.reference, models.reference_settings, log.sample_period_s)
+        times = []
+        for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
+            before = tracker.early_rejections
+            tracker.push(r, float(q), str(s))
+            if tracker.early_rejections != before:
+                times.append(round(float(log.time_s[k]), 1))
+        total += len(times)
+        print(f"{scenario.name}: early verdicts {times}, rejected {tracker.rejected_references}", flush=True)
+    print(f"{profile_name}: {total} early verdicts in {hours} h")
+
+
 def main() -> None:
     balance = "--glrt-only" not in sys.argv
     contexts = next((a.split("=")[1].split(",") for a in sys.argv if a.startswith("--contexts=")), CONTEXTS)
@@ -278,7 +319,11 @@ def main() -> None:
         incidents(int(args[1]) if len(args) > 1 else 1, args[2:], balance, tuple(contexts))
     else:
         first = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--first-seed=")), 1)
-        h0(int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy", balance, first)
+        hours, profile = int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy"
+        if what == "verdicts":
+            verdicts(hours, profile, first)
+        else:
+            h0(hours, profile, balance, first)
 
 
 if __name__ == "__main__":
