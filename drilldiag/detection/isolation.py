@@ -14,8 +14,8 @@ Both rules compare the change seen over the detector's best window [j*, k] with 
 
 Where (eq. 20-22) the likelihood rule compares positions at the size Θ_D already gave
 (:func:`isolate_segments`): the mean change of Θ_I over the window since the onset, against what each
-position's flow split (or pack-off) predicts at that size, with the share of its own segment left open
-and each coordinate's prediction known only to a relative model error.
+position's flow split (or pack-off) predicts at that size, with the share of its own segment unknown
+(integrated over) and each coordinate's prediction known only to a relative model error.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import logsumexp
 
 IRLS_ITERATIONS = 30
 
@@ -61,8 +62,11 @@ def isolate_paper(mean_change: np.ndarray, candidates: list[Candidate]) -> Choic
     return _choice(candidates, v, v)
 
 
-#: Shares f of the own segment on the incident's affected side that the segment rule tries (0.05 apart).
+#: Shares f of the own segment on the incident's affected side that the segment rule integrates over
+#: (0.05 apart).
 SHARE_GRID = np.linspace(0.0, 1.0, 21)
+#: Trapezoid weights of :data:`SHARE_GRID` for the mean over a uniform f on [0, 1] (they sum to 1).
+SHARE_WEIGHTS = np.r_[0.5, np.ones(len(SHARE_GRID) - 2), 0.5] / (len(SHARE_GRID) - 1)
 
 
 def isolate_segments(
@@ -84,15 +88,21 @@ def isolate_segments(
     predicted change is itself known only to a relative ``model_sd`` (how well the observer's segment
     estimates follow a flow split, independently per coordinate), so the mean is compared with the
     prediction under Σ = C + model_sd²·diag(μ²), C = ``mean_cov`` the H0 covariance of the window mean.
-    Each position scores its best Gaussian log-likelihood gain over no change, maximised over s in
-    closed form and over f on :data:`SHARE_GRID`:
+    Per share f and scale s the Gaussian log-likelihood gain over no change is
 
         gain(f, s) = s·μᵀΣ⁻¹m − ½ s²·μᵀΣ⁻¹μ − ½ mᵀ(Σ⁻¹ − C⁻¹)m − ½ log(|Σ|/|C|) − ½ (s − 1)² / size_sd²,
 
-    μ = fixed_c + f·own_c (Σ = C, and the two middle terms vanish, with ``model_sd`` 0). With the size
+    μ = fixed_c + f·own_c (Σ = C, and the two middle terms vanish, with ``model_sd`` 0), maximised over
+    s in closed form (the size is known to ``size_sd``, a nuisance). The share f is not known at all:
+    each position scores its *marginal* likelihood over f, uniform on [0, 1] (the incident is equally
+    likely anywhere in its segment), ``log ∫₀¹ exp(max_s gain(f, s)) df`` by the trapezoid rule on
+    :data:`SHARE_GRID`. So the margin between two positions is the log Bayes factor of "somewhere in
+    segment j" against "somewhere in segment k". A profile maximum over f instead ties two neighbours
+    whenever the best share of either lies at the sensor between them (f = 1 of one is f = 0 of the
+    other: the same point), however much of the likelihood lies inside one segment. With the size
     known, no change at all is evidence too: a washout just above the bit, or a loss just below the
     choke, changes no segment, and every other position predicts a change that is not there.
-    ``magnitude`` is the best f.
+    ``magnitude`` is the most likely f.
     """
     mu = fixed.T[:, None, :] + SHARE_GRID[None, :, None] * own.T[:, None, :]  # (C, F, N)
     sigma = mean_cov + model_sd**2 * (mu[..., :, None] ** 2 * np.eye(len(mean_change)))  # (C, F, N, N)
@@ -113,7 +123,7 @@ def isolate_segments(
         - 0.5 * logdet
     )
     best = np.argmax(gain, axis=1)
-    score = gain[np.arange(len(best)), best]
+    score = logsumexp(gain + np.log(SHARE_WEIGHTS), axis=1)
     candidates = [Candidate(incident, c + 1, fixed[:, c]) for c in range(fixed.shape[1])]
     return _choice(candidates, score, SHARE_GRID[best])
 

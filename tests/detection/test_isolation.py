@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from scipy import stats
+from scipy import integrate, stats
 
 from drilldiag.detection import isolation, signatures
 from drilldiag.well import load_well
@@ -136,23 +136,29 @@ def test_segment_signatures_are_the_flow_split_under_power_law_friction(kind, di
 
 
 def _brute_force_segments(m, cov, fixed, own, size_sd, model_sd=0.0):
+    """Per position: log ∫₀¹ max_s exp(gain(f, s)) df, the gain from scipy's multivariate normal, the
+    maximum over s on a grid 0.0005 apart, the integral over f by the trapezoid rule on a grid four
+    times finer than the rule's (so both grids' error, not only the rule's algebra, is tested)."""
     scales = np.linspace(0.0, 2.0, 4001)
+    shares = np.linspace(0.0, 1.0, 81)
     h0 = stats.multivariate_normal(np.zeros(len(m)), cov).logpdf(m)
-    best = []
+    out = []
     for c in range(fixed.shape[1]):
         gains = []
-        for f in isolation.SHARE_GRID:
+        for f in shares:
             mu = fixed[:, c] + f * own[:, c]
             sigma = cov + model_sd**2 * np.diag(mu**2)
             fit = stats.multivariate_normal(np.zeros(len(m)), sigma).logpdf(m - scales[:, None] * mu)
             gains.append(np.max(fit - h0 - (scales - 1) ** 2 / 2 / size_sd**2))
-        best.append(max(gains))
-    return np.array(best)
+        top = max(gains)
+        out.append(top + np.log(integrate.trapezoid(np.exp(np.array(gains) - top), shares)))
+    return np.array(out)
 
 
-def test_segment_rule_is_the_profile_likelihood_over_share_and_size():
-    """Brute force: the closed-form s and the share grid give the grid maximum of the Gaussian
-    log-likelihood gain with the size prior N(1, sd²), per position; the margin is best − next."""
+def test_segment_rule_is_the_marginal_likelihood_over_the_share_at_the_best_size():
+    """Brute force: per position the closed-form s and the share grid give the log of the mean over a
+    uniform share f of the best (over s) Gaussian log-likelihood gain with the size prior N(1, sd²);
+    the margin is best − next (a log Bayes factor between segments)."""
     rng = np.random.default_rng(5)
     sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["washout"]
     fixed = np.vstack([sig.drillstring_fixed, sig.fixed]) * 0.1
@@ -164,15 +170,31 @@ def test_segment_rule_is_the_profile_likelihood_over_share_and_size():
     gains = _brute_force_segments(m, cov, fixed, own, 0.05)
     order = np.argsort(gains)[::-1]
     assert choice.position == 1 + order[0]
-    # The closed-form s is exact; the brute force's s grid (0.0005 apart) is within 1e-4 nats of it.
-    assert choice.score == pytest.approx(gains[order[0]], abs=1e-4)
-    assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=1e-4)
+    # s is exact in closed form; the tolerance is the two share grids' trapezoid error on this case.
+    assert choice.score == pytest.approx(gains[order[0]], abs=0.05)
+    assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=0.05)
+
+
+def test_a_loss_inside_a_segment_near_its_sensor_is_placed_where_the_profile_abstained():
+    """A loss 30 % of its segment's length above the sensor below it (f = 0.7 of segment 2 above the
+    loss), noise-free mean, a wholly affected segment's change 12 standard deviations, 10 % model
+    error: the best share of the segment below (f = 0, "at the sensor") is the same point as f = 1 of
+    segment 2, and a profile maximum over f led by 2.6 nats, under the margin (the rule before); the
+    marginal likelihood weighs how much of each segment fits and places the loss by 3.5."""
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["lost_circulation"]
+    fixed, own = sig.fixed * 0.12, sig.own * 0.12
+    cov = np.eye(4) * 0.01**2
+    m = fixed[:, 1] + 0.7 * own[:, 1]
+    choice = isolation.isolate_segments(m, cov, fixed, own, 0.05, "lost_circulation", 0.1)
+    assert choice.position == 2
+    assert choice.margin >= 3.0
+    assert choice.magnitude == pytest.approx(0.7, abs=1e-9)  # the most likely share
 
 
 def test_with_a_model_error_the_rule_is_the_gaussian_likelihood_with_the_predictions_own_spread():
     """Brute force (scipy's multivariate normal): with ``model_sd`` each coordinate's prediction carries
     a relative spread, Σ = C + model_sd²·diag(μ²), and the gain is log N(m; sμ, Σ) − log N(m; 0, C)
-    less the size prior, maximised over s and f."""
+    less the size prior, maximised over s and averaged over f."""
     rng = np.random.default_rng(6)
     sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["lost_circulation"]
     fixed, own = sig.fixed * 0.1, sig.own * 0.1
@@ -183,8 +205,8 @@ def test_with_a_model_error_the_rule_is_the_gaussian_likelihood_with_the_predict
     gains = _brute_force_segments(m, cov, fixed, own, 0.05, 0.1)
     order = np.argsort(gains)[::-1]
     assert choice.position == 1 + order[0]
-    assert choice.score == pytest.approx(gains[order[0]], abs=1e-4)
-    assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=1e-4)
+    assert choice.score == pytest.approx(gains[order[0]], abs=0.05)
+    assert choice.margin == pytest.approx(gains[order[0]] - gains[order[1]], abs=0.05)
 
 
 def test_with_a_model_error_segments_off_their_prediction_rarely_place_a_loss_wrongly():
