@@ -105,6 +105,19 @@ class Judge:
         at_q_bar = [float(t * c.value(ref.q_bar)) for t, c in zip(theta0, chars, strict=True)]
         self.part_shares = identifiability.part_shares(layout, at_q_bar)
         self.part_channel = {j: g for g, group in enumerate(layout.friction_groups) for j in group}
+        # A segment's θ̄ holds its two transmitters' zero offsets, which a calibration at one flow cannot
+        # tell from friction (pipeline/reference.py); on a segment of 0.1-0.4 bar they are 7-30 % of it
+        # (2 × 0.02 bar on the flow loop), and a flow split changes the segment's *true* friction by ρ.
+        # The annulus total between p_a1 and p_c carries only those two offsets (2-4 % of it), so each
+        # segment's true friction is read as the geometry's share of the calibrated total
+        # (docs/method.md "Localization: transmitter offsets in a segment's friction").
+        nominal = np.asarray(nominal_theta(well).a_segments, dtype=float)
+        calibrated = np.asarray(segments, dtype=float)
+        self.true_over_calibrated = (
+            nominal / nominal.sum() * calibrated.sum() / calibrated
+            if layout.has_positions and len(nominal) == len(calibrated)
+            else np.ones(len(calibrated))
+        )
         self.physics = identifiability.project(
             signatures.physics_signatures(well, shares), layout, self.part_shares
         )
@@ -341,16 +354,19 @@ class Judge:
         return located, choice.margin
 
     def _segment_sizes(self, kind: str, change: np.ndarray, q_p: float) -> np.ndarray:
-        """Per segment, the relative friction change (of its H0 value) the incident of the size that the
-        Θ_D change means makes where it acts (signatures' module docstring): a flow split's
-        |f_i((1 − ε) q_p)/f_i(q_p) − 1| with the observer's own segment characteristics f_i, a pack-off's
-        extra pressure loss over each segment's H0 friction."""
+        """Per segment, the relative friction change (of its H0 value θ̄_i) the incident of the size that
+        the Θ_D change means makes where it acts (signatures' module docstring): a flow split's
+        |f_i((1 − ε) q_p)/f_i(q_p) − 1| with the observer's own segment characteristics f_i, times the
+        segment's true friction over θ̄_i (``true_over_calibrated``: θ̄_i also holds transmitter
+        offsets); a pack-off's extra pressure loss over each segment's θ̄_i (a pressure, so no offset
+        enters it)."""
         theta_bar = np.asarray(self.cal.reference.theta_bar[self.n_d :])
         if kind == "pack_off":
             relative_a = self._relative(change, 2, self._phi(q_p))
             return np.full(len(theta_bar), max(relative_a, 0.0)) * self._part_theta_bar(2) / theta_bar
         chars = self.cal.friction.annulus_segments
-        return np.array([self._flow_split_change(kind, change, q_p, c) for c in chars])
+        split = np.array([self._flow_split_change(kind, change, q_p, c) for c in chars])
+        return split * self.true_over_calibrated
 
     def _flow_split_change(
         self, kind: str, change: np.ndarray, q_p: float, char: FrictionCharacteristic

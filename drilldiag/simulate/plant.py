@@ -81,7 +81,8 @@ class Record:
     gas_volume_l: np.ndarray
     bit_plugged_fraction: np.ndarray
     packoff_dp_bar: np.ndarray
-    packoff_coefficient: np.ndarray  # bar/(L/min)² of the pack-off in force (for the sensor model)
+    #: bar/(L/min)² of the pack-off in force in each annulus face that holds one (for the sensor model)
+    packoff_coefficient: dict[int, np.ndarray]
 
 
 class Plant:
@@ -205,7 +206,11 @@ class Plant:
 
         rec = {
             k: np.zeros(n_samples)
-            for k in ("u", "qc", "qp", "loss", "wash", "gas_in", "gas_vol", "plug", "po_dp", "po_k")
+            for k in ("u", "qc", "qp", "loss", "wash", "gas_in", "gas_vol", "plug", "po_dp")
+        }
+        # Per face: a sensor inside a face sees only the pack-off in force in that face, not another's.
+        rec_po = {
+            pl.annulus_face: np.zeros(n_samples) for pl in self.incidents if pl.annulus_face is not None
         }
         rec_p = np.zeros((n_samples, n_nodes))
         rec_q = np.zeros((n_samples, n_faces))
@@ -234,8 +239,8 @@ class Plant:
             )
             rec["gas_vol"][k] = 1000.0 * float(np.sum(alpha * self.ann_volume))
             rec["plug"][k] = plugged
-            po = sum(packoff.values())
-            rec["po_k"][k] = po
+            for face, c in packoff.items():
+                rec_po[face][k] = c
             rec["po_dp"][k] = sum(c * q[f] * abs(q[f]) for f, c in packoff.items())
             if progress is not None and k % 600 == 0:
                 progress(k)
@@ -291,7 +296,7 @@ class Plant:
             gas_volume_l=rec["gas_vol"],
             bit_plugged_fraction=rec["plug"],
             packoff_dp_bar=rec["po_dp"],
-            packoff_coefficient=rec["po_k"],
+            packoff_coefficient=rec_po,
         )
 
     def _active(

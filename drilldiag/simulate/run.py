@@ -172,9 +172,8 @@ def sensor_pressures(plant: Plant, record: Record, viscosity: np.ndarray) -> dic
         )
         rise = annulus_height_m(well, s) - g.node_height_m[g.annulus_node(k)]
         value = p[:, g.annulus_node(k)] - friction - rho * GRAVITY_M_S2 * rise / PA_PER_BAR
-        for placed in plant.incidents:
-            if placed.annulus_face == face and s > placed.distance_m:
-                value = value - record.packoff_coefficient * q[:, face] * np.abs(q[:, face])
+        if any(placed.annulus_face == face and s > placed.distance_m for placed in plant.incidents):
+            value = value - record.packoff_coefficient[face] * q[:, face] * np.abs(q[:, face])
         out[columns.annulus_pressure(i)] = value
     return out
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -179,3 +180,31 @@ def test_converges_when_the_internal_step_is_halved():
     reference = simulate(replace(rippled, plant=replace(rippled.plant, step_s=0.00625))).frame
     default = simulate(rippled).frame
     assert np.abs(default[PRESSURES].to_numpy() - reference[PRESSURES].to_numpy()).mean() < 0.02
+
+
+def test_a_sensor_inside_a_faces_pack_off_does_not_see_another_pack_off(tmp_path):
+    """p_a3 at 680 m lies inside the annulus face 600-700 m, whose pack-off (at its mid, 650 m) it
+    reads as upstream (segment 2, 350-680 m); a pack-off elsewhere (150 m, segment 1) must leave p_a3
+    where it is. The sensor
+    model had subtracted the pack-off *in force* for any pack-off placed in the sensor's face, so during
+    the second incident p_a3 fell by its 3 bar (segment 3 rose, segment 4 fell: a wrong position)."""
+    text = (resources.files("drilldiag.data") / "flow_loop.toml").read_text(encoding="utf-8")
+    text = text.replace(
+        "positions_m = [2.0, 350.0, 600.0, 900.0]", "positions_m = [2.0, 350.0, 680.0, 900.0]"
+    )
+    path = tmp_path / "sensor_in_a_face.well.toml"
+    path.write_text(text, encoding="utf-8")
+    well = load_well(path)
+    elsewhere = Incident(
+        "pack_off", start_s=25.0, end_s=90.0, magnitude=3.0, position=1, ramp_s=5.0, distance_m=150.0
+    )
+    in_face = Incident(
+        "pack_off", start_s=95.0, end_s=99.0, magnitude=3.0, position=2, ramp_s=1.0, distance_m=650.0
+    )
+    frame = simulate(clean(100.0, incidents=[elsewhere, in_face]), well).frame
+    delta = mean(frame, PRESSURES, 60.0, 90.0) - mean(frame, PRESSURES, 10.0, 20.0)
+    assert delta["p_a1_bar"] > 2.5  # the pack-off below p_a2 (2.8 bar here: the choke loop's answer)
+    # Every segment above the pack-off keeps its pressure drop (the whole annulus above it moves with
+    # the choke loop's answer, 0.05 bar here, alike).
+    for upper, lower in [("p_a2_bar", "p_a3_bar"), ("p_a3_bar", "p_a4_bar"), ("p_a4_bar", "p_c_bar")]:
+        assert abs(delta[upper] - delta[lower]) < 0.01, (upper, lower)
