@@ -49,6 +49,7 @@ The paper's set: Υ_I of eq. 22 as ``fixed``, ``own`` zero.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -200,3 +201,19 @@ def paper_signatures(n_annulus: int) -> Signatures:
     zero = np.zeros((n_annulus, n_annulus))
     segments = {t: SegmentSignature(d, zero) for t, d in localization.items()}
     return Signatures("paper", detection, localization, segments)
+
+
+def true_over_calibrated(nominal: Sequence[float], calibrated: Sequence[float]) -> np.ndarray:
+    """Per annulus segment, its true H0 friction over its calibrated θ̄_i, for a flow split's prediction.
+
+    θ̄_i holds the zero offsets of the segment's two transmitters, which a calibration at one flow cannot
+    tell from friction (:mod:`drilldiag.pipeline.reference`); on a segment of 0.1-0.4 bar, offsets of
+    ±0.02 bar are 7-30 % of it. A flow split changes the segment's *true* friction by ρ, so the residual,
+    taken relative to θ̄_i, moves by ρ · θ_true,i / θ̄_i. The annulus total between p_a1 and p_c carries
+    only the offsets of those two (2-4 % of it), so θ_true,i is read as the geometry's share of the
+    calibrated total: (nominal_i / Σ nominal) · Σ θ̄ / θ̄_i (docs/method.md "Localization: where the
+    evidence went"). ``nominal``: each segment's friction from the well's geometry (same units).
+    """
+    nominal_ = np.asarray(nominal, dtype=float)
+    calibrated_ = np.asarray(calibrated, dtype=float)
+    return nominal_ / nominal_.sum() * calibrated_.sum() / calibrated_

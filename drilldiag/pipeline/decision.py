@@ -105,18 +105,12 @@ class Judge:
         at_q_bar = [float(t * c.value(ref.q_bar)) for t, c in zip(theta0, chars, strict=True)]
         self.part_shares = identifiability.part_shares(layout, at_q_bar)
         self.part_channel = {j: g for g, group in enumerate(layout.friction_groups) for j in group}
-        # A segment's θ̄ holds its two transmitters' zero offsets, which a calibration at one flow cannot
-        # tell from friction (pipeline/reference.py); on a segment of 0.1-0.4 bar they are 7-30 % of it
-        # (2 × 0.02 bar on the flow loop), and a flow split changes the segment's *true* friction by ρ.
-        # The annulus total between p_a1 and p_c carries only those two offsets (2-4 % of it), so each
-        # segment's true friction is read as the geometry's share of the calibrated total
-        # (docs/method.md "Localization: transmitter offsets in a segment's friction").
-        nominal = np.asarray(nominal_theta(well).a_segments, dtype=float)
-        calibrated = np.asarray(segments, dtype=float)
+        # θ̄_i also holds transmitter offsets; a flow split changes the true friction (signatures.py).
+        nominal = nominal_theta(well).a_segments
         self.true_over_calibrated = (
-            nominal / nominal.sum() * calibrated.sum() / calibrated
-            if layout.has_positions and len(nominal) == len(calibrated)
-            else np.ones(len(calibrated))
+            signatures.true_over_calibrated(nominal, segments)
+            if layout.has_positions and len(nominal) == len(segments)
+            else np.ones(len(segments))
         )
         self.physics = identifiability.project(
             signatures.physics_signatures(well, shares), layout, self.part_shares

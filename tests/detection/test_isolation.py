@@ -254,3 +254,16 @@ def test_with_the_size_known_a_change_that_is_absent_places_the_incident(kind):
         placed += choice.position == end and choice.margin >= 3.0
         assert choice.position == end or choice.margin < 3.0  # never placed elsewhere with confidence
     assert placed >= 190
+
+
+def test_a_segments_true_friction_is_the_geometrys_share_of_the_calibrated_total():
+    """Closed form: calibrated θ̄_i = true_i + b_i − b_(i+1) (each transmitter's zero offset b, p_c's
+    last), so the offsets cancel in the annulus total except p_a1's and p_c's; the ratio the rule reads
+    is then true_i / θ̄_i up to that total's relative offset, and exactly so when p_a1 and p_c carry none.
+    """
+    true = np.array([0.20, 0.14, 0.17, 0.28])  # bar: the flow loop's segments at 1000 L/min
+    offsets = np.array([0.0, 0.03, -0.02, 0.025, 0.0])  # p_a1..p_a4, p_c
+    calibrated = true + offsets[:-1] - offsets[1:]
+    got = signatures.true_over_calibrated(true * 7.0, calibrated)  # the geometry's units do not matter
+    assert got == pytest.approx(true / calibrated, rel=1e-12)
+    assert abs(calibrated[1] / true[1] - 1) > 0.3  # what the old prediction was off by on segment 2
