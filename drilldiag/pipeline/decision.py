@@ -42,7 +42,9 @@ LOCALIZATION_SIZE_SD = 0.05
 #: Relative standard deviation of each coordinate's predicted change (θ_d, θ_a,1..θ_a,N) about the flow
 #: split's: how closely the observer's per-segment estimates follow the physics, segment by segment
 #: (the observer's coupling between neighbouring segments and θ_d/θ_b is not in the signature). Measured
-#: on independent simulations, docs/method.md "Localization: the signature's own error".
+#: on independent simulations, docs/method.md "Localization: the signature's own error", and against
+#: the true share, "Localization: where the evidence went" (0.09-0.13 with θ̄_i's transmitter offsets,
+#: 0-0.07 without; kept for the geometry's own split error in a real well).
 LOCALIZATION_MODEL_SD = 0.1
 
 
