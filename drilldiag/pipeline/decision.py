@@ -42,7 +42,9 @@ LOCALIZATION_SIZE_SD = 0.05
 #: Relative standard deviation of each coordinate's predicted change (θ_d, θ_a,1..θ_a,N) about the flow
 #: split's: how closely the observer's per-segment estimates follow the physics, segment by segment
 #: (the observer's coupling between neighbouring segments and θ_d/θ_b is not in the signature). Measured
-#: on independent simulations, docs/method.md "Localization: the signature's own error".
+#: on independent simulations, docs/method.md "Localization: the signature's own error", and against
+#: the true share, "Localization: where the evidence went" (0.09-0.13 with θ̄_i's transmitter offsets,
+#: 0-0.07 without; kept for the geometry's own split error in a real well).
 LOCALIZATION_MODEL_SD = 0.1
 
 
@@ -105,6 +107,13 @@ class Judge:
         at_q_bar = [float(t * c.value(ref.q_bar)) for t, c in zip(theta0, chars, strict=True)]
         self.part_shares = identifiability.part_shares(layout, at_q_bar)
         self.part_channel = {j: g for g, group in enumerate(layout.friction_groups) for j in group}
+        # θ̄_i also holds transmitter offsets; a flow split changes the true friction (signatures.py).
+        nominal = nominal_theta(well).a_segments
+        self.true_over_calibrated = (
+            signatures.true_over_calibrated(nominal, segments)
+            if layout.has_positions and len(nominal) == len(segments)
+            else np.ones(len(segments))
+        )
         self.physics = identifiability.project(
             signatures.physics_signatures(well, shares), layout, self.part_shares
         )
@@ -341,16 +350,19 @@ class Judge:
         return located, choice.margin
 
     def _segment_sizes(self, kind: str, change: np.ndarray, q_p: float) -> np.ndarray:
-        """Per segment, the relative friction change (of its H0 value) the incident of the size that the
-        Θ_D change means makes where it acts (signatures' module docstring): a flow split's
-        |f_i((1 − ε) q_p)/f_i(q_p) − 1| with the observer's own segment characteristics f_i, a pack-off's
-        extra pressure loss over each segment's H0 friction."""
+        """Per segment, the relative friction change (of its H0 value θ̄_i) the incident of the size that
+        the Θ_D change means makes where it acts (signatures' module docstring): a flow split's
+        |f_i((1 − ε) q_p)/f_i(q_p) − 1| with the observer's own segment characteristics f_i, times the
+        segment's true friction over θ̄_i (``true_over_calibrated``: θ̄_i also holds transmitter
+        offsets); a pack-off's extra pressure loss over each segment's θ̄_i (a pressure, so no offset
+        enters it)."""
         theta_bar = np.asarray(self.cal.reference.theta_bar[self.n_d :])
         if kind == "pack_off":
             relative_a = self._relative(change, 2, self._phi(q_p))
             return np.full(len(theta_bar), max(relative_a, 0.0)) * self._part_theta_bar(2) / theta_bar
         chars = self.cal.friction.annulus_segments
-        return np.array([self._flow_split_change(kind, change, q_p, c) for c in chars])
+        split = np.array([self._flow_split_change(kind, change, q_p, c) for c in chars])
+        return split * self.true_over_calibrated
 
     def _flow_split_change(
         self, kind: str, change: np.ndarray, q_p: float, char: FrictionCharacteristic
