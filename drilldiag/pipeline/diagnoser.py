@@ -35,16 +35,17 @@ from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.account import monitoring_note, unreported_note
 from drilldiag.pipeline.calibration import Calibration, calibrate_windows, check_layout, with_run_settings
+from drilldiag.pipeline.chunked import CHUNK_ROWS, ChunkedRun, Glrts, Watch, run_in_chunks
 from drilldiag.pipeline.connections import ConnectionSettings, check_connections
 from drilldiag.pipeline.decision import DecisionTrace, Judge, decide_samples
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings, check_flow_balance, combined
-from drilldiag.pipeline.front_end import FrontEndTrace, run_front_end
+from drilldiag.pipeline.front_end import FrontEndTrace
 from drilldiag.pipeline.progress import Progress, ProgressCallback
 from drilldiag.pipeline.reduced import LayoutRun, continue_on_reduced_layouts
 from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis, compact_names
 from drilldiag.pipeline.settings import DiagnoserSettings
-from drilldiag.pipeline.statistics import detection_glrts, localization_glrts, traces
+from drilldiag.pipeline.statistics import detection_glrts, localization_glrts
 from drilldiag.pipeline.stream import DiagnosisStream
 from drilldiag.pipeline.well_fit import check_well_fit
 from drilldiag.sensors import SensorCheck, check_sensors, repaired
@@ -66,6 +67,7 @@ class Diagnoser:
         floors: ReportingFloors | None = None,
         flow_balance: FlowBalanceSettings | None = None,
         connections: ConnectionSettings | None = None,
+        chunk_rows: int = CHUNK_ROWS,
     ) -> None:
         self.well = well
         self.settings = settings or DiagnoserSettings()
@@ -76,6 +78,8 @@ class Diagnoser:
         self.floors = floors or ReportingFloors()
         self.flow_balance = flow_balance or FlowBalanceSettings()
         self.connections = connections or ConnectionSettings()
+        # Rows a batch run tracks, whitens and traces at a time (:mod:`.chunked`): no number depends on it.
+        self.chunk_rows = chunk_rows
 
     # ------------------------------------------------------------------------------------ calibration
     def calibrate(self, log: Log, interval: tuple[float, float]) -> Calibration:
@@ -178,64 +182,52 @@ class Diagnoser:
         for cal in cals:
             check_layout(log, cal)
         judges = [Judge(well, cal, self.floors, self.event_rules.merge_gap_s) for cal in cals]
-        front: dict[tuple, FrontEndTrace] = {}
+        # Calibrations that share their fitted models share one front end, and the GLRT traces they share.
+        groups: dict[tuple, list[int]] = {}
+        for i, cal in enumerate(cals):
+            groups.setdefault(_models_key(cal), []).append(i)
+        chunked: dict[tuple, ChunkedRun] = {}
         sensors: dict[tuple, SensorCheck] = {}
-        detection: dict[tuple, tuple[dict, dict]] = {}
-        for cal in cals:
-            n_d = len(cal.sensor_layout.detection_channels)
-            if _models_key(cal) not in front:
-                told.stage("checking the sensors")
-                check = check_sensors(sensed or log, cal.sensor_noise, cal.rig.min_flow_lpm)
-                sensors[_models_key(cal)] = check
-                muted = check.muting(detection_fed(log)) if check.masks else None
-                front[_models_key(cal)] = run_front_end(
-                    well, repaired(log, check), cal.front_end_models, muted, told
+        for key, members in groups.items():
+            first = cals[members[0]]
+            told.stage("checking the sensors")
+            check = check_sensors(sensed or log, first.sensor_noise, first.rig.min_flow_lpm)
+            sensors[key] = check
+            muted = check.muting(detection_fed(log)) if check.masks else None
+            detection, localization = _glrts([cals[i] for i in members])
+            watches = [
+                Watch(
+                    _detection_key(cals[i]),
+                    _localization_key(cals[i]),
+                    judges[i].detector_alarm,
+                    judges[i].tail_length,
                 )
-            fe = front[_models_key(cal)]
-            if _detection_key(cal) not in detection:
-                told.stage("detection GLRTs")
-                detection[_detection_key(cal)] = traces(
-                    detection_glrts(cal.t_detection, cal.gauss_detection),
-                    fe.whitened[:, :n_d],
-                    fe.residual[:, :n_d],
-                    fe.valid,
-                    cal.settings.window_detection,
-                    cal.settings.min_window,
-                    progress=told.rows,
-                )
-        # Localization is subject to prior detection (paper, Sec. 8): computed only where some run alarms.
-        alarms = []
-        wanted: dict[tuple, np.ndarray] = {}
-        for cal, judge in zip(cals, judges, strict=True):
-            fe = front[_models_key(cal)]
-            alarm = fe.valid & judge.detector_alarm(detection[_detection_key(cal)][0])
-            alarms.append(alarm)
-            key = _localization_key(cal)
-            wanted[key] = wanted[key] | alarm if key in wanted else alarm
-        localization = {}
-        for cal in cals:
-            key = _localization_key(cal)
-            if key not in localization:
-                told.stage("localization GLRTs")
-                n_d = len(cal.sensor_layout.detection_channels)
-                fe = front[_models_key(cal)]
-                localization[key] = traces(
-                    localization_glrts(cal.t_localization, cal.gauss_localization),
-                    fe.whitened[:, n_d:],
-                    fe.residual[:, n_d:],
-                    fe.valid,
-                    cal.settings.window_localization,
-                    cal.settings.min_window,
-                    wanted[key],
-                    told.rows,
-                )
+                for i in members
+            ]
+            chunked[key] = run_in_chunks(
+                well,
+                repaired(log, check),
+                first.front_end_models,
+                detection,
+                localization,
+                watches,
+                self.chunk_rows,
+                muted,
+                told,
+            )
+        front = {key: run.fe for key, run in chunked.items()}
+        alarms = [None] * len(cals)
+        for key, members in groups.items():
+            for i, alarm in zip(members, chunked[key].alarms, strict=True):
+                alarms[i] = alarm
         told.stage("decisions")
         out = []
         for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
-            det_g, det_start = detection[_detection_key(cal)]
-            loc_g, loc_start = localization[_localization_key(cal)]
-            key = _localization_key(cal)
-            if wanted[key] is alarmed:  # computed where this run alarms only: already NaN elsewhere
+            run = chunked[_models_key(cal)]
+            det_g, det_start = run.detection[_detection_key(cal)]
+            loc_g, loc_start = run.localization[_localization_key(cal)]
+            # Computed where this run alarms only: already NaN elsewhere.
+            if run.wanted[_localization_key(cal)] is alarmed:
                 stats, starts = {**det_g, **loc_g}, {**det_start, **loc_start}
             else:
                 stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
@@ -253,11 +245,12 @@ class Diagnoser:
             decisions = combined(decisions, connection)
             watched = watched | stopped_watch  # detection on with the pumps off: account.py reports it apart
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
-        # What follows the decisions reads the estimates and the rig state only: the residual and whitened
-        # traces go (128 B a row with the full layout) before the Diagnosis builds its own arrays.
+        # What follows the decisions reads the estimates and the rig state only: the kept residual and
+        # whitened rows go before the Diagnosis builds its own arrays.
         told.stage("events")
         decided = {key: fe.decided() for key, fe in front.items()}
         front.clear()
+        chunked.clear()
         return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
@@ -333,6 +326,25 @@ def _pwd_residual(cal: Calibration, sensed: Log, log: Log, fe: FrontEndTrace) ->
     q_bit = fe.estimates["q_bit_hat"].to_numpy(dtype=float)
     f_q = annulus_friction_at_arrivals(p_a1, q_bit, cal.friction.annulus.scalar())
     return arrival_residuals(model, p_a1, log.column(columns.CHOKE_PRESSURE), f_q)
+
+
+def _glrts(cals: Sequence[Calibration]) -> tuple[dict[tuple, Glrts], dict[tuple, Glrts]]:
+    """The detection and localization GLRTs that calibrations sharing one front end trace, each set once
+    by its key (:func:`_detection_key`, :func:`_localization_key`)."""
+    n_d = len(cals[0].sensor_layout.detection_channels)
+    detection, localization = {}, {}
+    for cal in cals:
+        s = cal.settings
+        if _detection_key(cal) not in detection:
+            statistics = detection_glrts(cal.t_detection, cal.gauss_detection)
+            window = s.window_detection
+            detection[_detection_key(cal)] = Glrts(statistics, slice(0, n_d), window, s.min_window)
+        if _localization_key(cal) not in localization:
+            # Subject to prior detection (paper, Sec. 8): computed only where some run alarms.
+            statistics = localization_glrts(cal.t_localization, cal.gauss_localization)
+            window = s.window_localization
+            localization[_localization_key(cal)] = Glrts(statistics, slice(n_d, None), window, s.min_window)
+    return detection, localization
 
 
 def _models_key(cal: Calibration) -> tuple:

@@ -7,13 +7,15 @@
 3. residuals against the H0 reference that follows the operating point (:mod:`.reference`);
 4. white-filtering fitted on H0, each monitored stretch with a fresh warm start.
 
-:func:`run_front_end` does it for a whole log and :class:`FrontEndStream` one sample at a time, with the
-same numbers; both read the fitted models as a :class:`FrontEndModels`.
+:func:`drilldiag.pipeline.chunked.run_in_chunks` does it for a whole log, chunk by chunk (with the GLRTs
+of stage 5), and :class:`FrontEndStream` one sample at a time, with the same numbers; both read the
+fitted models as a :class:`FrontEndModels`.
 """
 
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
@@ -28,7 +30,6 @@ from drilldiag.logs.layout import SensorLayout
 from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
-from drilldiag.pipeline.progress import Progress
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
 from drilldiag.pipeline.results import compact_names
 from drilldiag.well import WellConfig
@@ -97,25 +98,56 @@ class NoiseSteps:
 
 
 @dataclass(frozen=True)
+class KeptRows:
+    """A per-sample (n, c) trace of which only some stretches of rows are kept: in a batch run, the
+    residual and whitened rows that a decision reads, the window ending at each alarmed sample
+    (:mod:`drilldiag.pipeline.chunked`); the rest of a day's 64 B a row each is never held.
+    ``trace[a:b]`` gives rows a..b−1 when one kept stretch holds them all."""
+
+    starts: tuple[int, ...]  # the first row of each kept stretch, ascending
+    blocks: tuple[np.ndarray, ...]  # (its rows, c) each
+    shape: tuple[int, int]
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def __getitem__(self, rows: slice) -> np.ndarray:
+        if not isinstance(rows, slice):
+            raise TypeError(f"a kept-rows trace is read by slices of rows, not {rows!r}")
+        a, b, step = rows.indices(self.shape[0])
+        if step != 1:
+            raise IndexError(f"a kept-rows trace is read by contiguous rows, not a step of {step}")
+        if b <= a:
+            return np.empty((0, self.shape[1]))
+        i = bisect_right(self.starts, a) - 1
+        if i >= 0 and b <= self.starts[i] + len(self.blocks[i]):
+            return self.blocks[i][a - self.starts[i] : b - self.starts[i]]
+        raise IndexError(
+            f"rows {a}..{b - 1} of the trace were not kept (only the windows ending at alarmed samples are)"
+        )
+
+
+@dataclass(frozen=True)
 class FrontEndTrace:
     """Per-sample results of stages 1-4 over a log (the raw channels are the ``estimates`` columns of
     :func:`channel_names`; not kept twice: a day at 10 Hz holds them in 53 MB).
 
-    The residual, whitened and noise traces are what stages 5-7 read; once a run has decided,
-    :meth:`decided` drops them (the Diagnosis does not hold them)."""
+    The residual, whitened and noise traces are what stages 5-7 read: a batch run keeps of the first two
+    only the rows its decisions read (:class:`KeptRows`); once a run has decided, :meth:`decided` drops
+    them (the Diagnosis does not hold them)."""
 
     estimates: pd.DataFrame
     q_p: np.ndarray
     state: pd.Categorical  # rig state, one byte a sample (compact_names)
-    residual: np.ndarray
+    residual: np.ndarray | KeptRows
     noise: NoiseSteps
-    whitened: np.ndarray
+    whitened: np.ndarray | KeptRows
     valid: np.ndarray  # every residual channel finite: the samples the GLRTs may read
     flow_deviation: np.ndarray  # Δq̂ − μ_Δq in L/min, also through transients (.flow_balance)
 
     def decided(self) -> FrontEndTrace:
-        """The trace without the residual, whitened and noise traces (no sample of them: 128 B a row
-        with the full layout, 110 MB for a day at 10 Hz), for what follows the decisions."""
+        """The trace without the residual, whitened and noise traces (no row of them), for what follows
+        the decisions."""
         c = self.residual.shape[1]
         empty = np.empty((0, c))
         return replace(self, residual=empty, whitened=empty, noise=NoiseSteps(np.zeros(0, int), empty, 0))
@@ -147,6 +179,42 @@ def observe(
     return estimates, raw, q_p, compact_names(state)
 
 
+class Tracking:
+    """Stage 3 over consecutive pieces of a log, the reference tracker carried from each piece to the
+    next (a piece's residuals are those of the whole log's run on its rows): :meth:`rows` gives each
+    piece's residuals and flow deviation, :meth:`noise` the noise ratio's steps over all of them."""
+
+    def __init__(self, model: ReferenceModel, settings: ReferenceSettings, dt: float) -> None:
+        self._tracker = ReferenceTracker(model, settings, dt)
+        # The tracker replaces its noise array when the ratio changes (never writes into it).
+        self._starts: list[int] = []
+        self._values: list[np.ndarray] = []
+        self._current: np.ndarray | None = None
+        self._done = 0
+
+    def rows(
+        self, raw: np.ndarray, q_p: np.ndarray, state: np.ndarray | pd.Categorical
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals (n, c) and flow deviation (n,) in L/min of the next n rows."""
+        tracker = self._tracker
+        residual = np.empty_like(raw)
+        flow = np.empty(len(raw))
+        for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
+            residual[k] = tracker.push(r, float(q), str(s))
+            if tracker.noise is not self._current:
+                self._current = tracker.noise
+                self._starts.append(self._done + k)
+                self._values.append(self._current.copy())
+            flow[k] = tracker.flow_deviation_lpm
+        self._done += len(raw)
+        return residual, flow
+
+    def noise(self, channels: int) -> NoiseSteps:
+        """The noise ratio in force at each row so far, as its steps."""
+        steps = np.array(self._values).reshape(len(self._values), channels)
+        return NoiseSteps(np.array(self._starts, dtype=int), steps, self._done)
+
+
 def track(
     raw: np.ndarray,
     q_p: np.ndarray,
@@ -154,23 +222,12 @@ def track(
     model: ReferenceModel,
     settings: ReferenceSettings,
     dt: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, NoiseSteps, np.ndarray]:
     """Stage 3: residuals (n, c), the noise ratio in force at each sample (its steps), and the flow
     deviation (n,) in L/min that the flow balance reads through transients."""
-    tracker = ReferenceTracker(model, settings, dt)
-    residual = np.empty_like(raw)
-    flow = np.empty(len(raw))
-    # The tracker replaces its noise array when the ratio changes (never writes into it).
-    starts, values, current = [], [], None
-    for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
-        residual[k] = tracker.push(r, float(q), str(s))
-        if tracker.noise is not current:
-            current = tracker.noise
-            starts.append(k)
-            values.append(current.copy())
-        flow[k] = tracker.flow_deviation_lpm
-    steps = np.array(values).reshape(len(values), raw.shape[1])
-    return residual, NoiseSteps(np.array(starts, dtype=int), steps, len(raw)), flow
+    tracking = Tracking(model, settings, dt)
+    residual, flow = tracking.rows(raw, q_p, state)
+    return residual, tracking.noise(raw.shape[1]), flow
 
 
 def whiten(
@@ -184,30 +241,6 @@ def whiten(
     out[:, :n_d] = detection.apply(residual[:, :n_d], segments)
     out[:, n_d:] = localization.apply(residual[:, n_d:], segments)
     return out
-
-
-def run_front_end(
-    well: WellConfig,
-    log: Log,
-    models: FrontEndModels,
-    sensor_fault: np.ndarray | None = None,
-    told: Progress | None = None,
-) -> FrontEndTrace:
-    """Stages 1-4 over a whole log (``sensor_fault``: see :func:`observe`; ``told``: :mod:`.progress`)."""
-    told = told or Progress()
-    observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
-    told.stage("observer")
-    estimates, raw, q_p, state = observe(well, log, observer, models.rig, sensor_fault, told.rows)
-    told.stage("reference tracking")
-    residual, noise, flow = track(
-        raw, q_p, state, models.reference, models.reference_settings, log.sample_period_s
-    )
-    del raw  # the estimates hold these channels
-    n_d = len(models.layout.detection_channels)
-    told.stage("whitening")
-    whitened = whiten(residual, models.whitening_detection, models.whitening_localization, n_d)
-    valid = np.all(np.isfinite(residual), axis=1)
-    return FrontEndTrace(estimates, q_p, state, residual, noise, whitened, valid, flow)
 
 
 @dataclass(frozen=True)
@@ -226,7 +259,7 @@ class FrontEndStep:
 
 
 class FrontEndStream:
-    """Stages 1-4 one sample at a time (the numbers of :func:`run_front_end`); a time gap longer than
+    """Stages 1-4 one sample at a time (the numbers of a batch run); a time gap longer than
     two sample periods restarts the observer."""
 
     def __init__(self, well: WellConfig, models: FrontEndModels, sample_period_s: float) -> None:

@@ -2,6 +2,8 @@
 
 :meth:`drilldiag.pipeline.diagnoser.Diagnoser.run` takes an optional callback. It is called at the start
 of each stage and, inside the long ones (the observer, the GLRT traces), every ``ROWS_PER_REPORT`` rows.
+The stages that a batch run does chunk by chunk (:mod:`.chunked`: reference tracking to the localization
+GLRTs) take turns; each reports how far through the log it is (:meth:`Progress.part`).
 The fraction rises monotonically from 0 to 1; it is the stages' shares of a run's time (``STAGE_SHARES``)
 filled in as their rows are done, so it is an estimate of the time done, not a promise of the time left.
 Without a callback nothing is reported and every stage runs exactly as it would without this module.
@@ -45,6 +47,7 @@ class Progress:
             self._starts[name] = (start, share)
             start += share
         self._stage, self._reported = STAGE_SHARES[0][0], 0.0
+        self._parts: dict[str, float] = {}
 
     def stage(self, name: str) -> None:
         self._stage = name
@@ -55,6 +58,14 @@ class Progress:
         """The hook a long stage calls with its fraction done (None without a callback: the stage then
         runs its unreported path)."""
         return None if self._callback is None else self._within
+
+    def part(self, name: str, fraction: float) -> None:
+        """Stage ``name``, one of stages that take turns chunk by chunk, has done ``fraction`` of the log:
+        the run is at the first of them plus each one's share times its fraction."""
+        self._stage = name
+        self._parts[name] = min(max(fraction, 0.0), 1.0)
+        first = min(self._starts[n][0] for n in self._parts)
+        self._report(first + sum(self._starts[n][1] * f for n, f in self._parts.items()))
 
     def done(self) -> None:
         self._stage = DONE
