@@ -260,5 +260,8 @@ class _Keeper:
         self._until = first + len(rows)
 
     def rows(self, shape: tuple[int, int]) -> KeptRows:
-        blocks = tuple(np.concatenate(p) for p in self._pieces)
+        # Column-major, as the whole-log trace made from the estimates frame is: a decision's window
+        # means then sum each channel's contiguous values pairwise, as they always did (row-major rows
+        # would be summed one after the other, different in the last bit).
+        blocks = tuple(np.asfortranarray(np.concatenate(p)) for p in self._pieces)
         return KeptRows(tuple(self._starts), blocks, shape)
