@@ -37,7 +37,7 @@ from drilldiag.pipeline.front_end import (
     KeptRows,
     Tracking,
     channel_names,
-    observe,
+    observe_states,
     raw_channels,
     whiten,
 )
@@ -106,8 +106,8 @@ def run_in_chunks(
     told = told or Progress()
     observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
     told.stage("observer")
-    estimates, raw, q_p, state = observe(well, log, observer, models.rig, sensor_fault, told.rows)
-    del raw  # 64 B a row: each chunk takes its own rows from the estimates
+    # Without the raw channels (64 B a row): each chunk takes its own rows from the estimates.
+    estimates, q_p, state = observe_states(well, log, observer, models.rig, sensor_fault, told.rows)
     n, c = len(estimates), len(channel_names(models.layout))
     n_d = len(models.layout.detection_channels)
     order = max(models.whitening_detection.order, models.whitening_localization.order)

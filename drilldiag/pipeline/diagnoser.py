@@ -14,8 +14,10 @@ Stages (each causal, in this order, for every sample k), one module each:
      balance against the shut choke (:mod:`.connections`);
 8.   events (:mod:`drilldiag.detection.events`).
 
-This module only orchestrates them: :meth:`Diagnoser.run_many` shares the work that several runs have in
-common, and :meth:`Diagnoser.stream` hands the same stage objects to :class:`.stream.DiagnosisStream`.
+A batch run does stages 3-5 chunk by chunk (:mod:`.chunked`: the residual and whitened traces of a long
+log are never held whole; the numbers are those of one chunk). This module only orchestrates them:
+:meth:`Diagnoser.run_many` shares the work that several runs have in common, and
+:meth:`Diagnoser.stream` hands the same stage objects to :class:`.stream.DiagnosisStream`.
 """
 
 from __future__ import annotations

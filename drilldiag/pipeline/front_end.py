@@ -31,7 +31,7 @@ from drilldiag.logs.log import Log
 from drilldiag.masks import true_runs
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.reference import ReferenceModel, ReferenceSettings, ReferenceTracker
-from drilldiag.pipeline.results import compact_names
+from drilldiag.pipeline.results import compact_codes
 from drilldiag.well import WellConfig
 
 #: Θ_D of eq. 4 with the full layout, the detection channels, in the order of every residual array.
@@ -138,7 +138,7 @@ class FrontEndTrace:
 
     estimates: pd.DataFrame
     q_p: np.ndarray
-    state: pd.Categorical  # rig state, one byte a sample (compact_names)
+    state: pd.Categorical  # rig state, one byte a sample (results.compact_codes)
     residual: np.ndarray | KeptRows
     noise: NoiseSteps
     whitened: np.ndarray | KeptRows
@@ -161,22 +161,40 @@ def observe(
     sensor_fault: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, pd.Categorical]:
-    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample (held
-    compactly: :func:`~drilldiag.pipeline.results.compact_names`).
+    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample
+    (:func:`observe_states`, with the raw channels)."""
+    estimates, q_p, state = observe_states(well, log, observer, rig, sensor_fault, progress)
+    return estimates, raw_channels(estimates, observer.layout), q_p, state
+
+
+def observe_states(
+    well: WellConfig,
+    log: Log,
+    observer: AdaptiveObserver,
+    rig: rigstate.RigStateSettings,
+    sensor_fault: np.ndarray | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> tuple[pd.DataFrame, np.ndarray, pd.Categorical]:
+    """Stages 1-2: observer estimates, pump flow and rig state per sample (held compactly:
+    :func:`~drilldiag.pipeline.results.compact_codes`), with no full-length copy of the raw channels
+    or of the states' names.
 
     ``sensor_fault``: samples where a faulty transmitter mutes the diagnosis (drilldiag.sensors); the rig
     state machine reads them as the observer's condition failing, and they are labelled ``sensor_fault``.
     """
     estimates = observer.run(log, progress).frame
-    raw = raw_channels(estimates, observer.layout)
     q_p = log.column(columns.PUMP_FLOW)
-    ok = observer_ok(estimates["adapting"].to_numpy(dtype=bool), raw)
+    # observer_ok, one channel at a time: the estimates' columns are read where they are.
+    ok = estimates["adapting"].to_numpy(dtype=bool).copy()
+    for name in channel_names(observer.layout):
+        ok &= np.isfinite(estimates[name].to_numpy(dtype=float))
     if sensor_fault is not None:
         ok = ok & ~sensor_fault
-    state = rigstate.classify(q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW))
+    bpp = log.column(columns.BACKPRESSURE_PUMP_FLOW)
+    codes = rigstate.classify_codes(q_p, ok, rig, log.sample_period_s, bpp)
     if sensor_fault is not None:
-        state = np.where(sensor_fault, rigstate.SENSOR_FAULT, state)
-    return estimates, raw, q_p, compact_names(state)
+        codes = np.where(sensor_fault, rigstate.RIG_STATES.index(rigstate.SENSOR_FAULT), codes)
+    return estimates, q_p, compact_codes(codes, rigstate.RIG_STATES)
 
 
 class Tracking:

@@ -7,6 +7,7 @@ allowed, these keep their meaning.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,7 +16,7 @@ import pandas as pd
 from drilldiag.detection.events import Event
 from drilldiag.sensors import SensorFault
 
-__all__ = ["Diagnosis", "Event", "compact_names"]
+__all__ = ["Diagnosis", "Event", "compact_codes", "compact_names"]
 
 
 def compact_names(names: np.ndarray | pd.Categorical) -> pd.Categorical:
@@ -25,6 +26,17 @@ def compact_names(names: np.ndarray | pd.Categorical) -> pd.Categorical:
     index the log's own names. A day at 10 Hz holds its rig states in 0.9 MB instead of 48 MB as
     ``'<U14'`` strings, and its isolated types in 0.9 MB instead of up to 55 MB (``'<U16'``)."""
     return pd.Categorical(names)
+
+
+def compact_codes(codes: np.ndarray, names: Sequence[str]) -> pd.Categorical:
+    """:func:`compact_names` of ``np.asarray(names)[codes]`` (the same categories, sorted, and codes),
+    made from the codes without building the string array (56 B a row for the rig states)."""
+    codes = np.asarray(codes)
+    present = [int(i) for i in np.flatnonzero(np.bincount(codes, minlength=len(names)))]
+    order = sorted(present, key=lambda i: names[i])
+    recode = np.full(len(names), -1, dtype=np.int8)
+    recode[order] = np.arange(len(order))
+    return pd.Categorical.from_codes(recode[codes], categories=[names[i] for i in order])
 
 
 @dataclass(frozen=True)

@@ -8,11 +8,12 @@ element, every ``== name`` mask and the names as an array must be those of the s
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 
 from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.front_end import observer_ok, raw_channels
-from drilldiag.pipeline.results import compact_names
+from drilldiag.pipeline.results import compact_codes, compact_names
 from drilldiag.vocabulary import INCIDENT_TYPES
 
 
@@ -35,6 +36,17 @@ def test_every_rig_state_and_incident_type_decodes_to_its_name():
     for vocabulary in (rigstate.RIG_STATES, ("", *INCIDENT_TYPES)):
         names = np.asarray(vocabulary)[rng.integers(0, len(vocabulary), 5000)]
         _reads_as(compact_names(names), names)
+
+
+def test_states_compacted_from_their_codes_are_those_compacted_from_their_names():
+    rng = np.random.default_rng(1)
+    for used in ((0, 1, 2, 3, 4, 5), (4, 0, 2), (3,)):  # every state, some (out of order), one
+        codes = np.asarray(used)[rng.integers(0, len(used), 3000)]
+        names = np.asarray(rigstate.RIG_STATES)[codes]
+        from_codes = compact_codes(codes, rigstate.RIG_STATES)
+        pd.testing.assert_extension_array_equal(from_codes, compact_names(names))
+        assert list(from_codes.categories) == list(compact_names(names).categories)
+        _reads_as(from_codes, names)
 
 
 def test_the_diagnosis_rig_state_decodes_to_the_classifiers_names(calibrated, loss_log, diagnosis):
