@@ -38,6 +38,7 @@ from drilldiag.pipeline.front_end import (
     DETECTION_CHANNELS,
     FrontEndModels,
     observe,
+    raw_channels,
     track,
     whiten,
 )
@@ -188,9 +189,10 @@ def calibrate_windows(
     head = log.slice_time(t[0], end_s)
     layout = log.layout
     friction = fit_friction_model(log, well, start_s, end_s)
-    estimates, raw, q_p, state = observe(
+    estimates, q_p, state = observe(
         well, head, AdaptiveObserver(well, observer_settings, friction, layout=layout), rig_settings
     )
+    raw = raw_channels(estimates, layout)
     in_h0 = (head.time_s >= start_s) & (state == rigstate.CIRCULATING)
     n_h0 = int(in_h0.sum())
     needed = samples_needed(settings, head.sample_period_s)

@@ -37,7 +37,7 @@ from drilldiag.pipeline.front_end import (
     KeptRows,
     Tracking,
     channel_names,
-    observe_states,
+    observe,
     raw_channels,
     whiten,
 )
@@ -107,7 +107,7 @@ def run_in_chunks(
     observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
     told.stage("observer")
     # Without the raw channels (64 B a row): each chunk takes its own rows from the estimates.
-    estimates, q_p, state = observe_states(well, log, observer, models.rig, sensor_fault, told.rows)
+    estimates, q_p, state = observe(well, log, observer, models.rig, sensor_fault, told.rows)
     n, c = len(estimates), len(channel_names(models.layout))
     n_d = len(models.layout.detection_channels)
     order = max(models.whitening_detection.order, models.whitening_localization.order)

@@ -160,24 +160,10 @@ def observe(
     rig: rigstate.RigStateSettings,
     sensor_fault: np.ndarray | None = None,
     progress: Callable[[float], None] | None = None,
-) -> tuple[pd.DataFrame, np.ndarray, np.ndarray, pd.Categorical]:
-    """Stages 1-2: observer estimates, the raw Θ_D/Θ_I channels, pump flow and rig state per sample
-    (:func:`observe_states`, with the raw channels)."""
-    estimates, q_p, state = observe_states(well, log, observer, rig, sensor_fault, progress)
-    return estimates, raw_channels(estimates, observer.layout), q_p, state
-
-
-def observe_states(
-    well: WellConfig,
-    log: Log,
-    observer: AdaptiveObserver,
-    rig: rigstate.RigStateSettings,
-    sensor_fault: np.ndarray | None = None,
-    progress: Callable[[float], None] | None = None,
 ) -> tuple[pd.DataFrame, np.ndarray, pd.Categorical]:
     """Stages 1-2: observer estimates, pump flow and rig state per sample (held compactly:
     :func:`~drilldiag.pipeline.results.compact_codes`), with no full-length copy of the raw channels
-    or of the states' names.
+    (:func:`raw_channels` of the estimates) or of the states' names.
 
     ``sensor_fault``: samples where a faulty transmitter mutes the diagnosis (drilldiag.sensors); the rig
     state machine reads them as the observer's condition failing, and they are labelled ``sensor_fault``.
@@ -190,8 +176,9 @@ def observe_states(
         ok &= np.isfinite(estimates[name].to_numpy(dtype=float))
     if sensor_fault is not None:
         ok = ok & ~sensor_fault
-    bpp = log.column(columns.BACKPRESSURE_PUMP_FLOW)
-    codes = rigstate.classify_codes(q_p, ok, rig, log.sample_period_s, bpp)
+    # rigstate.classify as codes (indices into RIG_STATES): no string array of the states.
+    machine = rigstate.RigStateMachine(rig, log.sample_period_s)
+    codes = machine.run(q_p, ok, log.column(columns.BACKPRESSURE_PUMP_FLOW))
     if sensor_fault is not None:
         codes = np.where(sensor_fault, rigstate.RIG_STATES.index(rigstate.SENSOR_FAULT), codes)
     return estimates, q_p, compact_codes(codes, rigstate.RIG_STATES)

@@ -193,18 +193,6 @@ def classify(
     q_bpp: np.ndarray | None = None,
 ) -> np.ndarray:
     """Rig state of every sample (batch form of :class:`RigStateMachine`, same numbers)."""
-    return np.array(RIG_STATES)[classify_codes(q_p, observer_ok, settings, dt, q_bpp)]
-
-
-def classify_codes(
-    q_p: np.ndarray,
-    observer_ok: np.ndarray,
-    settings: RigStateSettings,
-    dt: float,
-    q_bpp: np.ndarray | None = None,
-) -> np.ndarray:
-    """:func:`classify` as codes, indices into RIG_STATES (a long log's states without 56 B a row of
-    strings)."""
     machine = RigStateMachine(settings, dt)
     bpp = np.zeros(len(q_p)) if q_bpp is None else q_bpp
-    return machine.run(np.asarray(q_p, dtype=float), observer_ok, bpp)
+    return np.array(RIG_STATES)[machine.run(np.asarray(q_p, dtype=float), observer_ok, bpp)]
