@@ -165,10 +165,16 @@ def _maximise(values: np.ndarray, first: np.ndarray, last: int) -> tuple[np.ndar
 
 
 def _run_batch(
-    y: np.ndarray, valid: np.ndarray, kernel: Kernel, window: int, min_window: int, block: int
+    y: np.ndarray,
+    valid: np.ndarray,
+    kernel: Kernel,
+    window: int,
+    min_window: int,
+    block: int,
+    first_output: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     n, p = y.shape
-    if n == 0:
+    if n <= first_output:
         shape = (0, *kernel(np.zeros((1, 1, p))).shape[2:])  # (0,) or (0, p), as the kernel gives
         return np.empty(shape), np.empty(shape, dtype=int)
     y = np.where(valid[:, None], y, 0.0)
@@ -185,17 +191,17 @@ def _run_batch(
         b = min(a + block, n)
         return _maximise(kernel(np.ascontiguousarray(windows[a:b])), first[a:b], last)
 
-    starts = range(0, n, block)
-    work = n * window * window
+    starts = range(first_output, n, block)
+    work = (n - first_output) * window * window
     workers = min(2, os.cpu_count() or 1)
-    if workers > 1 and work >= _PARALLEL_MIN_WORK and n > block:
+    if workers > 1 and work >= _PARALLEL_MIN_WORK and n - first_output > block:
         with ThreadPoolExecutor(max_workers=workers) as pool:
             parts = list(pool.map(one_block, starts))
     else:
         parts = [one_block(a) for a in starts]
     g = np.concatenate([gp for gp, _ in parts])
     pos = np.concatenate([sp for _, sp in parts])
-    offset = (k - window + 1).reshape((n,) + (1,) * (pos.ndim - 1))
+    offset = (k[first_output:] - window + 1).reshape((n - first_output,) + (1,) * (pos.ndim - 1))
     start = np.where(pos >= 0, pos + offset, -1)
     return g, start
 
@@ -297,13 +303,23 @@ def glrt(
     window: int,
     min_window: int = 0,
     valid: np.ndarray | None = None,
+    first_output: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """g and the maximising window start j (−1 where g is NaN) of every sample: (n,) each, or (n, p)
-    each for the univariate statistic. The window convention is the module docstring's."""
+    each for the univariate statistic. The window convention is the module docstring's.
+
+    ``first_output``: g and j only for samples k ≥ first_output ((n − first_output,) each, j still
+    counted from row 0); the rows before are history that their windows read. The values are those
+    of the whole run's (g at k reads only the window ending at k), without computing g where it is not
+    wanted: a short stretch's history is N − 1 rows.
+    """
     window, min_window = _settings(window, min_window)
+    if int(first_output) != first_output or first_output < 0:
+        raise DrilldiagError(f"GLRT first_output must be a non-negative integer, got {first_output}")
     x, ok = _rows(x, statistic.p, valid)
     y = statistic.rows(x, ok)
-    return _run_batch(y, ok, statistic.kernel, window, min_window, statistic.block(window))
+    block = statistic.block(window)
+    return _run_batch(y, ok, statistic.kernel, window, min_window, block, int(first_output))
 
 
 def glrt_t(

@@ -76,8 +76,8 @@ def traces(
         told = progress if name in WHITENED else None
         x = whitened if name in WHITENED else residual
 
-        def kernel(a: int, b: int, ok: np.ndarray, statistic=statistic, x=x):
-            return glrt.glrt(statistic, x[a:b], window, min_window, ok)
+        def kernel(a: int, b: int, ok: np.ndarray, skip: int = 0, statistic=statistic, x=x):
+            return glrt.glrt(statistic, x[a:b], window, min_window, ok, skip)
 
         g[name], starts = _where(kernel, valid, window, mask, told)
         # int32 holds any row of a log (2³¹ rows is 7 years at 10 Hz) in half the memory of int64.
@@ -86,13 +86,14 @@ def traces(
 
 
 def _where(
-    kernel: Callable[[int, int, np.ndarray], tuple[np.ndarray, np.ndarray]],
+    kernel: Callable[[int, int, np.ndarray, int], tuple[np.ndarray, np.ndarray]],
     valid: np.ndarray,
     window: int,
     mask: np.ndarray | None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Run ``kernel(a, b, valid[a:b])`` over the stretches of ``mask`` (all samples when None); with
+    """Run ``kernel(a, b, valid[a:b], skip)`` over the stretches of ``mask`` (all samples when None):
+    g of rows a + skip .. b − 1, the ``skip`` rows before being the stretch's history; with
     ``progress``, in pieces of at most ROWS_PER_REPORT rows, each told when done (the same numbers: g at
     k reads only the window ending at k)."""
     n = len(valid)
@@ -105,13 +106,13 @@ def _where(
         ]
     total, done = sum(b - a for a, b in stretches), 0
     # (n,), or (n, p) for the univariate statistic: the shape of the kernel's output on no rows.
-    shape = (n, *kernel(0, 0, valid[:0])[0].shape[1:])
+    shape = (n, *kernel(0, 0, valid[:0], 0)[0].shape[1:])
     g, start = np.full(shape, np.nan), np.full(shape, -1, dtype=int)
     for a, b in stretches:
         lo = max(0, a - window + 1)
-        gs, ss = kernel(lo, b, valid[lo:b])
-        g[a:b] = gs[a - lo :]
-        start[a:b] = np.where(ss[a - lo :] >= 0, ss[a - lo :] + lo, -1)
+        gs, ss = kernel(lo, b, valid[lo:b], a - lo)
+        g[a:b] = gs
+        start[a:b] = np.where(ss >= 0, ss + lo, -1)
         done += b - a
         if progress is not None:
             progress(done / total)

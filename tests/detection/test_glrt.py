@@ -247,3 +247,30 @@ def test_t_glrt_stays_exact_across_a_large_step():
     g_ref, start_ref = reference_t(x, mu0, S, 4.0, 20, 1)
     _close(g, g_ref)
     assert np.array_equal(start, start_ref)
+
+
+@pytest.mark.parametrize("masked", [False, True])
+@pytest.mark.parametrize("first_output", [0, 1, 11, 35, 69, 70])
+def test_first_output_gives_the_whole_runs_numbers_from_that_row(first_output, masked, blocks):
+    # The earlier rows are history only: g and j of the later rows are the whole run's, bit for bit
+    # (g at k reads only the window ending at k), with j still counted from row 0.
+    x, mu0, S = _case(3, seed=21)
+    valid = _mask(len(x)) if masked else None
+    statistics = [
+        glrt.t_statistic(mu0, S, 4.0),
+        glrt.gaussian_statistic(mu0, S),
+        glrt.univariate_statistic(mu0, np.diag(S)),
+    ]
+    for statistic in statistics:
+        g, start = glrt.glrt(statistic, x, 12, 2, valid=valid)
+        g_from, start_from = glrt.glrt(statistic, x, 12, 2, valid=valid, first_output=first_output)
+        assert g_from.shape == g[first_output:].shape
+        assert np.array_equal(g_from, g[first_output:], equal_nan=True)
+        assert np.array_equal(start_from, start[first_output:])
+
+
+@pytest.mark.parametrize("first_output", [-1, 2.5])
+def test_bad_first_output_is_refused(first_output):
+    x, mu0, S = _case(2, seed=3)
+    with pytest.raises(DrilldiagError, match="first_output"):
+        glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, 10, first_output=first_output)

@@ -22,6 +22,7 @@ def test_masked_traces_equal_the_full_traces_on_the_mask():
     valid[300:320] = False  # a pump stop: the windows restart after it
     mask = np.zeros(n, dtype=bool)
     mask[10:100] = mask[310:480] = mask[470:700] = mask[880:] = True  # from the first rows, overlapping
+    mask[0:2] = mask[200:203] = mask[720] = True  # stretches shorter than their history
     stats = detection_glrts(
         MultivariateT(np.zeros(p), np.eye(p), 5.0, 0, True, 0.0), GaussianFit(np.zeros(p), np.eye(p))
     )
