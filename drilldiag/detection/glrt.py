@@ -53,11 +53,6 @@ _PARALLEL_MIN_WORK = 5_000_000  # n·N² below which threads cost more than they
 # ---------------------------------------------------------------------------------------------- kernels
 
 
-def _suffix_sums(a: np.ndarray) -> np.ndarray:
-    """s[..., m, ...] = Σ_{i ≥ m} a[..., i, ...] along axis 1 (window position)."""
-    return np.cumsum(a[:, ::-1], axis=1)[:, ::-1]
-
-
 def _compiled(fn: Callable) -> Callable:
     """``fn`` compiled (drilldiag.compiled), GIL released for the thread pool."""
     return compiled(fn, nogil=True)
@@ -138,27 +133,57 @@ def _gaussian_kernel(w: np.ndarray) -> np.ndarray:
     return _gaussian_window_values(np.ascontiguousarray(w, dtype=float))
 
 
+@_compiled
+def _univariate_window_values(w: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """(Σᵢ₌ⱼ wᵢ,c)² / (2(N−j)) for every window start j and column c: (B, N, p)."""
+    b, n_win, p = w.shape
+    out = np.empty((b, n_win, p))
+    total = np.empty(p)
+    for s in range(b):
+        total[:] = 0.0
+        for m in range(n_win - 1, -1, -1):
+            count = 2.0 * (n_win - m)
+            for c in range(p):
+                total[c] += w[s, m, c]
+                out[s, m, c] = total[c] * total[c] / count
+    return out
+
+
 def _univariate_kernel(w: np.ndarray) -> np.ndarray:
-    sums = _suffix_sums(w)
-    counts = np.arange(w.shape[1], 0, -1, dtype=float)
-    return sums * sums / (2.0 * counts[None, :, None])
+    return _univariate_window_values(np.ascontiguousarray(w, dtype=float))
+
+
+@_compiled
+def _best_windows(values, first, last):  # pragma: no cover - compiled
+    """Max and argmax over m of values (B, N, p) with m outside first[b] ≤ m ≤ last read as −∞, as
+    numpy's argmax finds them (the first maximum; the first NaN, should one occur); NaN / −1 where the
+    range is empty."""
+    b, n_win, p = values.shape
+    g = np.empty((b, p))
+    arg = np.empty((b, p), dtype=np.int64)
+    for s in range(b):
+        lo = first[s]
+        for c in range(p):
+            if lo > last:
+                g[s, c], arg[s, c] = np.nan, -1
+                continue
+            best = values[s, 0, c] if lo <= 0 <= last else -np.inf
+            at = 0
+            if best == best:
+                for m in range(1, n_win):
+                    v = values[s, m, c] if lo <= m <= last else -np.inf
+                    if not v <= best:
+                        best, at = v, m
+                        if v != v:
+                            break
+            g[s, c], arg[s, c] = best, at
+    return g, arg
 
 
 def _maximise(values: np.ndarray, first: np.ndarray, last: int) -> tuple[np.ndarray, np.ndarray]:
     """Max and argmax over window positions first[b] ≤ m ≤ last; NaN / −1 where that range is empty."""
-    n_win = values.shape[1]
-    m = np.arange(n_win)
-    allowed = (m[None, :] >= first[:, None]) & (m[None, :] <= last)
-    if values.ndim == 3:
-        allowed = allowed[:, :, None]
-    masked = np.where(allowed, values, -np.inf)
-    arg = np.argmax(masked, axis=1)
-    g = np.take_along_axis(masked, np.expand_dims(arg, 1), axis=1).squeeze(1)
-    empty = first > last
-    if values.ndim == 3:
-        empty = np.broadcast_to(empty[:, None], g.shape)
-    g = np.where(empty, np.nan, g)
-    return g, np.where(empty, -1, arg)
+    g, arg = _best_windows(values if values.ndim == 3 else values[:, :, None], first, last)
+    return (g, arg) if values.ndim == 3 else (g[:, 0], arg[:, 0])
 
 
 # ---------------------------------------------------------------------------------------------- batch

@@ -274,3 +274,47 @@ def test_bad_first_output_is_refused(first_output):
     x, mu0, S = _case(2, seed=3)
     with pytest.raises(DrilldiagError, match="first_output"):
         glrt.glrt(glrt.t_statistic(mu0, S, 4.0), x, 10, first_output=first_output)
+
+
+def test_compiled_univariate_kernel_equals_the_numpy_expression_it_replaced():
+    # The suffix sums by numpy's cumsum (one addition at a time, newest row first), squared over 2(N−j).
+    rng = np.random.default_rng(8)
+    w = rng.standard_t(3, size=(40, 25, 3)) * 10.0 ** rng.integers(-3, 4, size=(40, 1, 1))
+    sums = np.cumsum(w[:, ::-1], axis=1)[:, ::-1]
+    counts = np.arange(w.shape[1], 0, -1, dtype=float)
+    assert np.array_equal(glrt._univariate_kernel(w), sums * sums / (2.0 * counts[None, :, None]))
+
+
+def _numpy_maximise(values, first, last):
+    """The numpy expression glrt._maximise replaced (masked argmax along the window positions)."""
+    m = np.arange(values.shape[1])
+    allowed = (m[None, :] >= first[:, None]) & (m[None, :] <= last)
+    if values.ndim == 3:
+        allowed = allowed[:, :, None]
+    masked = np.where(allowed, values, -np.inf)
+    arg = np.argmax(masked, axis=1)
+    g = np.take_along_axis(masked, np.expand_dims(arg, 1), axis=1).squeeze(1)
+    empty = first > last
+    if values.ndim == 3:
+        empty = np.broadcast_to(empty[:, None], g.shape)
+    return np.where(empty, np.nan, g), np.where(empty, -1, arg)
+
+
+@pytest.mark.parametrize("shape", [(300, 12), (300, 12, 3)])
+def test_compiled_maximise_equals_the_numpy_expression_it_replaced(shape):
+    # Ties (values rounded to a few levels), −∞, +∞ and NaN inside and outside the allowed range, and
+    # ranges that are empty, start at 0 or begin past the last position.
+    rng = np.random.default_rng(5)
+    values = np.round(rng.normal(size=shape), 1)
+    specials = rng.random(size=shape)
+    values[specials < 0.03] = -np.inf
+    values[(specials >= 0.03) & (specials < 0.05)] = np.inf
+    values[(specials >= 0.05) & (specials < 0.07)] = np.nan
+    values[:20] = -np.inf  # every allowed value −∞: numpy's argmax answers 0
+    first = rng.integers(0, 14, size=shape[0])
+    for last in (0, 5, 11):
+        g, arg = glrt._maximise(values, first, last)
+        g_ref, arg_ref = _numpy_maximise(values, first, last)
+        assert np.array_equal(g, g_ref, equal_nan=True)
+        assert np.array_equal(arg, arg_ref)
+        assert arg.dtype == arg_ref.dtype and g.shape == g_ref.shape
