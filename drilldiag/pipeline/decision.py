@@ -116,6 +116,7 @@ class Judge:
             "paper": identifiability.confusable(self.paper),
         }
         self.n_d = n_d
+        self.flow_channel = layout.flow_channel  # read every decided sample: not rebuilt each time
         self.l_d = linalg.cholesky(linalg.inv(cal.t_detection.S), lower=True)
         self.step_d = _step_response(cal.whitening_detection, n_d)
         # Long-run covariance of the Θ_I residuals, and of θ_d's, for means over a window.
@@ -177,19 +178,26 @@ class Judge:
 
     def _detector(self, at_k: dict, lengths: dict) -> tuple[bool, int]:
         """Is the chosen detector above its threshold, and over how many samples is its best window?"""
-        name = self.detection_name
         if not self.alarmed_at(at_k):
             return False, 0
-        if self.s.detector != "univariate":
-            return True, int(lengths[name])
-        c = int(np.nanargmax(at_k[name] / self._limits()))  # the channel furthest above its threshold
-        return True, int(lengths[name][c])
+        return True, int(self.best_windows(at_k, lengths)[0])
 
-    def quiet(self) -> None:
-        """A sample without alarm: the next alarm decides type and position afresh (from the same onset
-        when it comes within the merge gap, as the same event)."""
-        self._age = -1
-        self._quiet_samples += 1
+    def best_windows(self, stats: Mapping[str, np.ndarray], lengths: Mapping[str, np.ndarray]) -> np.ndarray:
+        """(m,) samples in the chosen detector's best window at m alarmed samples, from the statistics
+        and their window lengths (:func:`~drilldiag.pipeline.statistics.window_lengths`) at them."""
+        name = self.detection_name
+        if self.s.detector != "univariate":
+            return np.reshape(lengths[name], -1)
+        # The channel furthest above its threshold.
+        c = np.nanargmax(np.reshape(stats[name], (-1, self.n_d)) / self._limits(), axis=1)
+        return np.reshape(lengths[name], (-1, self.n_d))[np.arange(len(c)), c]
+
+    def quiet(self, samples: int = 1) -> None:
+        """``samples`` samples without alarm: the next alarm decides type and position afresh (from the
+        same onset when it comes within the merge gap, as the same event)."""
+        if samples > 0:
+            self._age = -1
+            self._quiet_samples += samples
 
     def decide(
         self,
@@ -211,7 +219,26 @@ class Judge:
         ``residual`` (NaN where no value arrived).
         """
         on, m = self._detector(at_k, lengths)
-        if not (on and valid and m > 0):
+        if not on:
+            self.quiet()
+            return NO_ALARM
+        return self.decide_alarmed(m, at_k, lengths, residual, whitened, q_p, noise, valid, pwd_residual)
+
+    def decide_alarmed(
+        self,
+        m: int,
+        at_k: dict,
+        lengths: dict,
+        residual: np.ndarray,
+        whitened: np.ndarray,
+        q_p: float,
+        noise: np.ndarray,
+        valid: bool,
+        pwd_residual: np.ndarray | None = None,
+    ) -> Decision:
+        """:meth:`decide` at a sample where the chosen detector is above its threshold, its best window
+        ``m`` samples long (:meth:`best_windows`): a batch run knows both for every sample at once."""
+        if not (valid and m > 0):
             self.quiet()
             return NO_ALARM
         n_d = self.n_d
@@ -275,7 +302,7 @@ class Judge:
     def _candidates(self, q_p: float, noise: np.ndarray) -> list[isolation.Candidate]:
         ref = self.cal.reference
         phi = self._phi(q_p)
-        to_residual = np.array([phi] * self.layout.flow_channel + [q_p / ref.q_bar]) / noise
+        to_residual = np.array([phi] * self.flow_channel + [q_p / ref.q_bar]) / noise
         out = []
         for kind, rows in self._signatures().detection.items():
             for r, d in enumerate(rows):
@@ -391,7 +418,7 @@ class Judge:
         """Per-sample size in the event's unit (L/min, plugged area fraction, bar)."""
         ref = self.cal.reference
         phi = self._phi(q_p)
-        flow = self.layout.flow_channel
+        flow = self.flow_channel
         if kind == "lost_circulation":
             return float(-mean_change[flow] * ref.q_bar)
         if kind == "gas_influx":
@@ -427,25 +454,31 @@ def decide_samples(
     margin = np.full(n, np.nan)
     alternatives: list[tuple[str, ...]] = [()] * n
     tail = judge.tail_length
-    for k in range(n):
-        if not alarmed[k]:  # what decide() would conclude at once; skip building its inputs
-            judge.quiet()
-            continue
-        at_k = {name: g[k] for name, g in stats.items()}
-        lengths = window_lengths({name: st[k] for name, st in starts.items()}, k)
+    # Only the alarmed samples reach decide() (elsewhere it would conclude NO_ALARM at once): their
+    # inputs are gathered for all of them at once, the samples between count as quiet ones.
+    decided = np.flatnonzero(alarmed)
+    at = {name: g[decided] for name, g in stats.items()}
+    lengths = window_lengths({name: st[decided] for name, st in starts.items()}, decided)
+    best = judge.best_windows(at, lengths).tolist()
+    noise = fe.noise.values[np.searchsorted(fe.noise.starts, decided, side="right") - 1]
+    quiet_before = (np.diff(decided, prepend=-1) - 1).tolist()
+    for i, k in enumerate(decided.tolist()):
+        judge.quiet(quiet_before[i])
         lo = max(0, k - tail + 1)
-        d = judge.decide(
-            at_k,
-            lengths,
+        d = judge.decide_alarmed(
+            best[i],
+            {name: a[i] for name, a in at.items()},
+            {name: a[i] for name, a in lengths.items()},
             fe.residual[lo : k + 1],
             fe.whitened[lo : k + 1],
             fe.q_p[k],
-            fe.noise[k],
+            noise[i],
             fe.valid[k],
             None if pwd_residual is None else pwd_residual[lo : k + 1],
         )
         alarm[k], kinds[k], where[k], magnitude[k] = d.alarm, d.incident, d.position, d.magnitude
         alternatives[k], margin[k] = d.alternatives, d.position_margin
+    judge.quiet(n - 1 - int(decided[-1]) if len(decided) else n)
     return DecisionTrace(alarm, kinds, where, magnitude, tuple(alternatives), margin)
 
 

@@ -119,9 +119,15 @@ def _where(
     return g, start
 
 
-def window_lengths(starts: Mapping[str, np.ndarray | int], k: int) -> dict[str, np.ndarray]:
-    """Samples in each statistic's best window at sample k (0 where it has none)."""
-    return {name: np.where(np.asarray(st) >= 0, k - np.asarray(st) + 1, 0) for name, st in starts.items()}
+def window_lengths(starts: Mapping[str, np.ndarray | int], k: int | np.ndarray) -> dict[str, np.ndarray]:
+    """Samples in each statistic's best window at sample k (0 where it has none); ``k`` may be an array
+    of samples (m,), ``starts`` then each statistic's starts at them ((m,) or (m, p))."""
+    out = {}
+    for name, st in starts.items():
+        st = np.asarray(st)
+        at = k if np.ndim(k) == 0 else np.reshape(k, np.shape(k) + (1,) * (st.ndim - np.ndim(k)))
+        out[name] = np.where(st >= 0, at - st + 1, 0)
+    return out
 
 
 class StatisticsStream:
