@@ -30,6 +30,7 @@ from typing import Literal
 
 import numpy as np
 
+from drilldiag.compiled import compiled
 from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 from drilldiag.well import M3S_PER_LPM, Conduit, WellConfig
 
@@ -39,12 +40,21 @@ TURBULENT_REYNOLDS = 4000.0
 Shape = Literal["darcy", "orifice", "power"]
 
 
-def darcy_factor(reynolds: float, relative_roughness: float) -> float:
-    """Darcy friction factor f_D(Re): laminar 64/Re, Swamee–Jain turbulent, linear blend between."""
+#: Shape codes of the compiled f(q) (:func:`shape_value`).
+ORIFICE, POWER, DARCY = 0, 1, 2
+SHAPE_CODES = {"orifice": ORIFICE, "power": POWER, "darcy": DARCY}
+#: The exponent 2 is passed to the compiled shapes at run time: LLVM rewrites a constant x ** 2.0 as
+#: x * x, which differs from the C library's pow (Python's **) in the last bit for about one value in
+#: 1,000.
+TWO = 2.0
+
+
+@compiled
+def _darcy_factor(reynolds, relative_roughness, two):  # pragma: no cover - compiled
     if reynolds <= LAMINAR_REYNOLDS:
         return 64.0 / max(reynolds, 1e-12)
     turbulent = (
-        0.25 / math.log10(relative_roughness / 3.7 + 5.74 / max(reynolds, TURBULENT_REYNOLDS) ** 0.9) ** 2
+        0.25 / math.log10(relative_roughness / 3.7 + 5.74 / max(reynolds, TURBULENT_REYNOLDS) ** 0.9) ** two
     )
     if reynolds >= TURBULENT_REYNOLDS:
         return turbulent
@@ -52,28 +62,28 @@ def darcy_factor(reynolds: float, relative_roughness: float) -> float:
     return (1.0 - w) * 64.0 / LAMINAR_REYNOLDS + w * turbulent
 
 
-def _scalar_shape(c: FrictionCharacteristic) -> Callable[[float], float]:
-    """f(q) as a closure over the characteristic's constants (a hot path: no attribute lookups)."""
+def darcy_factor(reynolds: float, relative_roughness: float) -> float:
+    """Darcy friction factor f_D(Re): laminar 64/Re, Swamee–Jain turbulent, linear blend between."""
+    return _darcy_factor(float(reynolds), float(relative_roughness), TWO)
+
+
+@compiled
+def shape_value(kind, c, q, two):  # pragma: no cover - compiled
+    """f(q) of a characteristic of shape code ``kind``, ``c`` its :attr:`FrictionCharacteristic.constants`,
+    ``two`` = TWO: the one f(q) of the library, for Python (:meth:`FrictionCharacteristic.value`) and for
+    the compiled observer (drilldiag.estimation.observer_step) alike."""
     inv_ref = 1.0 / REFERENCE_FLOW_LPM
-    if c.shape == "orifice":
-        return lambda q: q * inv_ref * abs(q * inv_ref)
-    if c.shape == "power":
-        e = c.exponent
-        return lambda q: math.copysign(abs(q * inv_ref) ** e, q)
-    re_per_lpm, eps = c.reynolds_per_lpm, c.relative_roughness
-    inv_factor_ref = 1.0 / darcy_factor(re_per_lpm * REFERENCE_FLOW_LPM, eps)
-    rough, log10 = eps / 3.7, math.log10
-
-    def darcy(q: float) -> float:
-        r = q * inv_ref
-        re = re_per_lpm * abs(q)
-        if re >= TURBULENT_REYNOLDS:
-            factor = 0.25 / log10(rough + 5.74 * re**-0.9) ** 2
-        else:
-            factor = darcy_factor(re, eps)
-        return factor * inv_factor_ref * r * abs(r)
-
-    return darcy
+    if kind == ORIFICE:
+        return q * inv_ref * abs(q * inv_ref)
+    if kind == POWER:
+        return math.copysign(abs(q * inv_ref) ** c[0], q)
+    r = q * inv_ref
+    re = c[1] * abs(q)
+    if re >= TURBULENT_REYNOLDS:
+        factor = 0.25 / math.log10(c[3] + 5.74 * re**-0.9) ** two
+    else:
+        factor = _darcy_factor(re, c[2], two)
+    return factor * c[4] * r * abs(r)
 
 
 @dataclass(frozen=True)
@@ -93,24 +103,49 @@ class FrictionCharacteristic:
     offset_bar: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_scalar", _scalar_shape(self))
+        object.__setattr__(self, "_code", SHAPE_CODES[self.shape])
+        object.__setattr__(self, "_constants", self._shape_constants())
 
     def __getstate__(self) -> dict:
-        # The float closure is rebuilt from the constants, so a pickled characteristic (the dashboard's
-        # disk cache keeps each run's Calibration) carries only them.
-        return {k: v for k, v in self.__dict__.items() if k != "_scalar"}
+        # The compiled shape's inputs are rebuilt from the fields, so a pickled characteristic (the
+        # dashboard's disk cache keeps each run's Calibration) carries only them.
+        return {k: v for k, v in self.__dict__.items() if k not in ("_code", "_constants")}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        object.__setattr__(self, "_scalar", _scalar_shape(self))
+        self.__post_init__()
+
+    def _shape_constants(self) -> np.ndarray:
+        darcy = self.shape == "darcy"
+        inv_factor_ref = (
+            1.0 / darcy_factor(self.reynolds_per_lpm * REFERENCE_FLOW_LPM, self.relative_roughness)
+            if darcy
+            else 1.0
+        )
+        eps = self.relative_roughness
+        out = np.array([self.exponent, self.reynolds_per_lpm, eps, eps / 3.7, inv_factor_ref], dtype=float)
+        out.setflags(write=False)
+        return out
+
+    @property
+    def code(self) -> int:
+        """The shape's code for :func:`shape_value` (ORIFICE, POWER or DARCY)."""
+        return self._code
+
+    @property
+    def constants(self) -> np.ndarray:
+        """(5,) what :func:`shape_value` reads: exponent, Re per L/min, ε/D_h, ε/(3.7 D_h), 1/f_D(Re_ref)
+        (the last 1 for the shapes other than ``darcy``). Read-only."""
+        return self._constants
 
     def value(self, q_lpm: float) -> float:
-        """f(q) for one flow in L/min (plain float arithmetic: the observer calls it every sample)."""
-        return self._scalar(q_lpm)
+        """f(q) for one flow in L/min."""
+        return shape_value(self._code, self._constants, float(q_lpm), TWO)
 
     def scalar(self) -> Callable[[float], float]:
         """The float function behind :meth:`value`, for loops that call it many times per sample."""
-        return self._scalar
+        code, constants = self._code, self._constants
+        return lambda q_lpm: shape_value(code, constants, float(q_lpm), TWO)
 
     def __call__(self, q_lpm: np.ndarray | float) -> np.ndarray:
         """f(q) element-wise for an array of flows in L/min."""

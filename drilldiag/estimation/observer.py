@@ -79,12 +79,11 @@ from scipy.linalg import expm
 from drilldiag.errors import ConfigError
 from drilldiag.estimation import observer_step
 from drilldiag.estimation.observer_step import PUMP_AVERAGE_S, PUMP_CHANGE_FRACTION, ObserverArrays
-from drilldiag.friction_laws import FrictionModel, darcy_factor, physics_friction_model
+from drilldiag.friction_laws import FrictionModel, physics_friction_model
 from drilldiag.hydraulics.model import ScaledWell, nominal_theta, scaled_well
 from drilldiag.logs import columns
 from drilldiag.logs.layout import SensorLayout, full_layout
 from drilldiag.logs.log import Log
-from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 from drilldiag.well import WellConfig
 
 __all__ = ["PUMP_AVERAGE_S", "PUMP_CHANGE_FRACTION"]  # defined beside the compiled update
@@ -324,19 +323,7 @@ class AdaptiveObserver:
     def _as_arrays(self, chars: tuple) -> ObserverArrays:
         """The constants of the update as the compiled one takes them (observer_step)."""
         s, sw = self.settings, self._sw
-        codes = {"orifice": observer_step.ORIFICE, "power": observer_step.POWER, "darcy": observer_step.DARCY}
-        shape_constants = [
-            [
-                c.exponent,
-                c.reynolds_per_lpm,
-                c.relative_roughness,
-                c.relative_roughness / 3.7,
-                1.0 / darcy_factor(c.reynolds_per_lpm * REFERENCE_FLOW_LPM, c.relative_roughness)
-                if c.shape == "darcy"
-                else 1.0,
-            ]
-            for c in chars
-        ]
+        shape_constants = [c.constants for c in chars]
         if self._groups is None:  # every parameter free on its own: groups of one, weight 1
             members = [(j,) for j in range(4 + self._n)]
             weights = [(1.0,)] * len(members)
@@ -366,7 +353,7 @@ class AdaptiveObserver:
             ),
             choke_opening=np.array(self.well.choke.opening_pct, dtype=float),
             choke_coefficient=np.array(self.well.choke.coefficient_lpm_per_sqrt_bar, dtype=float),
-            shape=np.array([codes[c.shape] for c in chars], dtype=np.int64),
+            shape=np.array([c.code for c in chars], dtype=np.int64),
             shape_constants=np.array(shape_constants, dtype=float).reshape(len(chars), 5),
             flow_fractions=np.array(self._flow_fractions, dtype=float),
             inertia=np.array(self._inertia, dtype=float),

@@ -21,11 +21,8 @@ from typing import NamedTuple
 import numpy as np
 
 from drilldiag.compiled import compiled
-from drilldiag.friction_laws import LAMINAR_REYNOLDS, TURBULENT_REYNOLDS
-from drilldiag.vocabulary import REFERENCE_FLOW_LPM
+from drilldiag.friction_laws import TWO, shape_value
 
-#: Friction shapes by code (drilldiag.friction_laws): orifice, power, darcy.
-ORIFICE, POWER, DARCY = 0, 1, 2
 #: A pump-rate change is the stroke-counter flow leaving its PUMP_AVERAGE_S average by this fraction.
 PUMP_AVERAGE_S = 2.0
 PUMP_CHANGE_FRACTION = 0.01
@@ -46,8 +43,8 @@ class ObserverArrays(NamedTuple):
     limits: np.ndarray  # (14,) settings and well constants, indexed as above
     choke_opening: np.ndarray  # the choke table's openings (%)
     choke_coefficient: np.ndarray  # and its coefficients (L/min per √bar)
-    shape: np.ndarray  # (3+N,) int: ORIFICE, POWER or DARCY per friction part
-    shape_constants: np.ndarray  # (3+N, 5): exponent, Re per L/min, ε/D_h, ε/(3.7 D_h), 1/f_D(Re_ref)
+    shape: np.ndarray  # (3+N,) int: each friction part's shape code (friction_laws.shape_value)
+    shape_constants: np.ndarray  # (3+N, 5): each part's FrictionCharacteristic.constants
     flow_fractions: np.ndarray  # (1+N,) s of each annulus part
     inertia: np.ndarray  # (3+N,)
     constants: np.ndarray  # (3+N,) hydrostatics minus offsets
@@ -55,40 +52,8 @@ class ObserverArrays(NamedTuple):
     members: np.ndarray  # (n_free, M) int: the θ indices of each free parameter (−1 padding)
     weights: np.ndarray  # (n_free, M): θ⁰_j of each member (1 for a group of one)
     merged: np.ndarray  # (G,) int: the free parameters that are groups of several parts
-    #: 2.0, passed at run time: LLVM rewrites a constant x ** 2.0 as x * x, which differs from the C
-    #: library's pow (Python's **) in the last bit for about one value in 1,000.
-    two: float = 2.0
-
-
-@compiled
-def _darcy_factor(reynolds, relative_roughness, two):  # pragma: no cover - compiled
-    """friction_laws.darcy_factor, the same expressions."""
-    if reynolds <= LAMINAR_REYNOLDS:
-        return 64.0 / max(reynolds, 1e-12)
-    turbulent = (
-        0.25 / math.log10(relative_roughness / 3.7 + 5.74 / max(reynolds, TURBULENT_REYNOLDS) ** 0.9) ** two
-    )
-    if reynolds >= TURBULENT_REYNOLDS:
-        return turbulent
-    w = (reynolds - LAMINAR_REYNOLDS) / (TURBULENT_REYNOLDS - LAMINAR_REYNOLDS)
-    return (1.0 - w) * 64.0 / LAMINAR_REYNOLDS + w * turbulent
-
-
-@compiled
-def _shape(kind, c, q, two):  # pragma: no cover - compiled
-    """f(q) of friction_laws._scalar_shape; c = that part's row of shape_constants."""
-    inv_ref = 1.0 / REFERENCE_FLOW_LPM
-    if kind == ORIFICE:
-        return q * inv_ref * abs(q * inv_ref)
-    if kind == POWER:
-        return math.copysign(abs(q * inv_ref) ** c[0], q)
-    r = q * inv_ref
-    re = c[1] * abs(q)
-    if re >= TURBULENT_REYNOLDS:
-        factor = 0.25 / math.log10(c[3] + 5.74 * re**-0.9) ** two
-    else:
-        factor = _darcy_factor(re, c[2], two)
-    return factor * c[4] * r * abs(r)
+    #: friction_laws.TWO, passed at run time (see there).
+    two: float = TWO
 
 
 @compiled
@@ -253,7 +218,7 @@ def advance(
                 flows[2 + i] = q_bit - compression_a * a.flow_fractions[i]
             regressors[0] = q_choke_model
             for i in range(n_parts):
-                regressors[1 + i] = _shape(a.shape[i], a.shape_constants[i], flows[i], a.two)
+                regressors[1 + i] = shape_value(a.shape[i], a.shape_constants[i], flows[i], a.two)
 
             alpha = _py_min(1.0, dt / PUMP_AVERAGE_S) if math.isfinite(dt) else 1.0
             slow = clock[Q_P_SLOW]
