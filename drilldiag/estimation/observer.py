@@ -317,7 +317,15 @@ class AdaptiveObserver:
         self._total_inertia = sw.inertia
         self._total_offset = sum(self._offsets[:3])
         self._transitions: dict[float, np.ndarray] = {}
+        self._no_transition = np.zeros((1, 5, 10))  # the table of rows none of which steps the states
         self._arrays = self._as_arrays(chars)
+        # step()'s inputs and output: surface, annulus, transition index and estimates of one row.
+        self._one_row = (
+            np.empty((1, 8)),
+            np.empty((1, self._n)),
+            np.empty(1, dtype=np.int64),
+            np.empty((1, len(self._names))),
+        )
         self.reset()
 
     def _as_arrays(self, chars: tuple) -> ObserverArrays:
@@ -383,23 +391,33 @@ class AdaptiveObserver:
         self._waiting_s = np.zeros(n_free)
 
     def step(self, row: Mapping[str, float]) -> dict[str, float | bool]:
-        """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict."""
-        surface = np.array(
-            [
-                [
-                    float(row[columns.TIME]),
-                    float(row[columns.PUMP_FLOW]),
-                    float(row.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)),
-                    float(row[columns.CHOKE_OPENING]),
-                    float(row[columns.PUMP_PRESSURE]),
-                    float(row[columns.CHOKE_PRESSURE]),
-                    float(row[columns.CHOKE_FLOW]),
-                    float(row[columns.BIT_PRESSURE]) if self.layout.bit_pressure else 0.0,
-                ]
-            ]
+        """One sample (a mapping of canonical column names) → one row of Estimates.frame as a dict.
+
+        The batch update on one row (observer_step.advance), with its inputs written into buffers kept
+        for the purpose: :meth:`_advance`'s array work for many rows costs more than the update itself.
+        """
+        t, q_p, q_bpp, u_c, p_p, p_c, q_c = values = (
+            float(row[columns.TIME]),
+            float(row[columns.PUMP_FLOW]),
+            float(row.get(columns.BACKPRESSURE_PUMP_FLOW, 0.0)),
+            float(row[columns.CHOKE_OPENING]),
+            float(row[columns.PUMP_PRESSURE]),
+            float(row[columns.CHOKE_PRESSURE]),
+            float(row[columns.CHOKE_FLOW]),
         )
-        annulus = np.array([[float(row[c]) for c in self._pa_columns]]).reshape(1, self._n)
-        out = self._advance(surface, annulus)
+        surface, annulus, index, out = self._one_row
+        surface[0, :7] = values
+        surface[0, 7] = float(row[columns.BIT_PRESSURE]) if self.layout.bit_pressure else 0.0
+        annulus[0] = [float(row[c]) for c in self._pa_columns]
+        # As _advance decides for its rows: a sample with every surface value steps the states over the
+        # time since the last one, once the states exist.
+        q_bpp = 0.0 if math.isnan(q_bpp) else q_bpp
+        table = self._no_transition
+        index[0] = -1
+        if math.isfinite(t + q_p + p_p + q_bpp + p_c + u_c + q_c) and self._flags[observer_step.HAS_STATE]:
+            table = self._transition(round(float(t - self._clock[observer_step.LAST_T]), 9))[None]
+            index[0] = 0
+        self._update(surface, annulus, index, table, out)
         values: dict[str, float | bool] = dict(zip(self._names, out[0].tolist(), strict=True))
         values["adapting"] = bool(values["adapting"])
         return values
@@ -478,11 +496,18 @@ class AdaptiveObserver:
                 index[r] = keys.setdefault(round(dt, 9), len(keys))
         table = np.array([self._transition(k) for k in keys]).reshape(len(keys), 5, 10)
         if not len(keys):
-            table = np.zeros((1, 5, 10))
+            table = self._no_transition
         out = np.empty((len(t), len(self._names)))
+        self._update(np.ascontiguousarray(surface, dtype=float), annulus, index, table, out)
+        return out
+
+    def _update(
+        self, surface: np.ndarray, annulus: np.ndarray, index: np.ndarray, table: np.ndarray, out: np.ndarray
+    ) -> None:
+        """observer_step.advance on these rows, from and into the observer's memory."""
         observer_step.advance(
             self._arrays,
-            np.ascontiguousarray(surface, dtype=float),
+            surface,
             annulus,
             index,
             table,
@@ -497,4 +522,3 @@ class AdaptiveObserver:
             self._waiting_s,
             out,
         )
-        return out
