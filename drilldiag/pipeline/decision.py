@@ -209,6 +209,7 @@ class Judge:
         noise: np.ndarray,
         valid: bool,
         pwd_residual: np.ndarray | None = None,
+        best_window: int | None = None,
     ) -> Decision:
         """Alarm, type, position (0 = none) and magnitude at sample k.
 
@@ -216,29 +217,15 @@ class Judge:
         residual, whitened: the latest rows up to and including k (at least the longest window);
         noise: the reference tracker's noise ratios at k (residual = deviation / (scale · noise));
         pwd_residual: with a mud-pulse p_a1 (``cal.arrivals``), its residuals on the same rows as
-        ``residual`` (NaN where no value arrived).
+        ``residual`` (NaN where no value arrived); ``best_window``: where the caller knows that the chosen
+        detector alarms, the samples in its best window (:meth:`best_windows`: a batch run knows both
+        for every sample at once), else None and decide() reads them from ``at_k`` and ``lengths``.
         """
-        on, m = self._detector(at_k, lengths)
-        if not on:
-            self.quiet()
-            return NO_ALARM
-        return self.decide_alarmed(m, at_k, lengths, residual, whitened, q_p, noise, valid, pwd_residual)
-
-    def decide_alarmed(
-        self,
-        m: int,
-        at_k: dict,
-        lengths: dict,
-        residual: np.ndarray,
-        whitened: np.ndarray,
-        q_p: float,
-        noise: np.ndarray,
-        valid: bool,
-        pwd_residual: np.ndarray | None = None,
-    ) -> Decision:
-        """:meth:`decide` at a sample where the chosen detector is above its threshold, its best window
-        ``m`` samples long (:meth:`best_windows`): a batch run knows both for every sample at once."""
-        if not (valid and m > 0):
+        if best_window is None:
+            on, m = self._detector(at_k, lengths)
+        else:
+            on, m = True, best_window
+        if not (on and valid and m > 0):
             self.quiet()
             return NO_ALARM
         n_d = self.n_d
@@ -465,8 +452,7 @@ def decide_samples(
     for i, k in enumerate(decided.tolist()):
         judge.quiet(quiet_before[i])
         lo = max(0, k - tail + 1)
-        d = judge.decide_alarmed(
-            best[i],
+        d = judge.decide(
             {name: a[i] for name, a in at.items()},
             {name: a[i] for name, a in lengths.items()},
             fe.residual[lo : k + 1],
@@ -475,6 +461,7 @@ def decide_samples(
             noise[i],
             fe.valid[k],
             None if pwd_residual is None else pwd_residual[lo : k + 1],
+            best[i],
         )
         alarm[k], kinds[k], where[k], magnitude[k] = d.alarm, d.incident, d.position, d.magnitude
         alternatives[k], margin[k] = d.alternatives, d.position_margin
