@@ -16,6 +16,10 @@ Shapes
 - ``orifice``: q|q| — the bit nozzles (Bernoulli).
 - ``power``: sgn(q)|q/q_ref|^e, the empirical shape fitted from a flow sweep (paper Fig. 5).
 
+Each shape is computed by one compiled function, :func:`shape_value`, which
+:meth:`FrictionCharacteristic.value` and the compiled observer (drilldiag.estimation.observer_step)
+both call.
+
 ``offset_bar`` is a constant added to the pressure difference the characteristic explains (transmitter
 zero offsets, unmodelled static heads); the observer subtracts it before solving for θ, so it never shows
 up as a friction change when the pump rate moves.
