@@ -46,7 +46,10 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    includes the plateau offset's own error (a mean over the short reference window): otherwise a
    reference that happened to land ~3 H0 spreads off halts drift tracking for the whole plateau and
    keeps its bias (measured at twice the default noise: a 0.057 bar bias for 30 minutes, 0.1 bar
-   pack-off events whenever the detector fired).
+   pack-off events whenever the detector fired). A friction sample's gain is weighted by its inverse
+   error variance relative to the calibration flow, min(1, (q_p/q̄)^(2e)): θ̂'s error grows as (q̄/q_p)^e,
+   and at full weight the low-flow plateaus' leftover biases ratcheted the drift over hours (measured on
+   an 8-hour busy log calibrated once: θ_d's drift +0.09, five false pluggings; weighted, +0.01 and none).
 6. **Gives an early verdict** on a transient that holds an incident: from the first sample of a pump
    ramp in which the observer adapts (:mod:`.rigstate`: a ramp whose adaptation is frozen is
    ``pumps_off``), through settling and re-referencing, the guard's friction test on the mean of the last
@@ -274,8 +277,23 @@ class ReferenceTracker:
         self._short += min(1.0, self.dt / s.short_time_s) * (x - self._short)
         pending = s.pending_sigmas * self._sigma * np.sqrt(1.0 + self._offset_variance)
         if not np.any(np.abs(self._short) > pending):
-            self.drift += min(1.0, self.dt / s.drift_time_s) * deviation
+            self.drift += min(1.0, self.dt / s.drift_time_s) * self._drift_weight(q_p) * deviation
         return x
+
+    def _drift_weight(self, q_p: float) -> np.ndarray:
+        """How much a sample at pump flow q_p teaches the drift of each channel: 1 for Δq̂, and for a
+        friction parameter its inverse error variance relative to the calibration flow's,
+        min(1, (q_p/q̄)^(2e)). θ̂'s error (transmitter noise and zero offsets over the friction
+        characteristic) grows as (q̄/q_p)^e, so at 300 L/min a plateau's leftover bias in θ units is
+        tens of times the calibration flow's, and learning from it at full weight ratchets the drift:
+        measured on an 8-hour busy log calibrated once, θ_d's drift climbed to +0.09 (5 % of θ̄_d)
+        against a one-hour temperature sine, and the re-reference guard then rejected plateaus and
+        raised false pluggings (docs/method.md, "Drift tracking over hours")."""
+        w = np.ones(self.model.n_channels)
+        w[self._friction] = min(
+            1.0, (max(q_p, 0.0) / self.model.q_bar) ** (2.0 * self.model.friction_exponent)
+        )
+        return w
 
     def _accept_reference(self) -> None:
         s = self.settings

@@ -201,3 +201,20 @@ def test_a_slow_ramp_is_an_operational_change_and_keeps_monitoring_off():
     during = st[1500 + 400 : 4500]
     assert rigstate.CIRCULATING not in set(during)
     assert st[-1] == rigstate.CIRCULATING
+
+
+def test_drift_learns_a_friction_bias_at_its_inverse_error_variance_below_the_calibration_flow():
+    """The same small θ_d bias, seen on the calibrated reference at q̄ and at q̄/2: the drift is its
+    exponential average with gain α = dt/drift_time_s at q̄, and α·(1/2)^(2e) at q̄/2 (θ̂'s error grows
+    as (q̄/q)^e); above q̄ the gain stays α. Closed form: drift_n = bias·(1 − (1 − gain)^n)."""
+    model = flat_reference_model(0.01)
+    settings = ReferenceSettings()
+    alpha, n = DT / settings.drift_time_s, 3000
+    bias = 0.1 * 0.01 * model.theta_bar[0]  # 0.1 short spreads: never a pending change
+    for q, weight in ((1000.0, 1.0), (500.0, 0.5 ** (2 * model.friction_exponent)), (1500.0, 1.0)):
+        raw = np.array(model.prediction(q))
+        raw[0] += bias
+        tracker = ReferenceTracker(model, settings, DT)
+        _feed(tracker, raw, q, rigstate.CIRCULATING, n)
+        assert tracker.drift[0] == pytest.approx(bias * (1 - (1 - alpha * weight) ** n), rel=1e-9)
+        assert tracker.drift[3] == 0.0  # Δq̂ carries no bias here
