@@ -45,13 +45,19 @@ def test_a_calibration_saved_before_the_split_diagnoses_like_a_fresh_one(washout
     diagnoser, log, fresh, fresh_events = washout
     old = load_calibration(OLD_FILE)
     assert isinstance(old, Calibration)
-    # The compiled GLRT kernel (issue 17) sums in another order than the code that saved the file: the
-    # thresholds agree to rounding, and the events exactly.
-    assert old.thresholds == pytest.approx(fresh.thresholds, rel=1e-12)
+    # The thresholds are the file's: the calibration's H0 traces have changed since f82c439 (the compiled
+    # GLRT kernel sums in another order; the drift tracker weights its gain by flow, which moves the
+    # traces on the calibration interval by ~1e-4), so they agree with a fresh calibration's to that, and
+    # the events exactly but for the position margin, which reads the file's localization fit (to 1e-4).
+    assert old.thresholds == pytest.approx(fresh.thresholds, rel=1e-4)
     assert old.h0_band == fresh.h0_band
-    events = diagnoser.run(log, old).events
-    assert [e.to_dict() for e in events] == fresh_events
-    assert [(e.type, e.position) for e in events] == [("washout", 3)]
+    events = [e.to_dict() for e in diagnoser.run(log, old).events]
+    margin = "position_margin_nats"
+    assert [{k: v for k, v in e.items() if k != margin} for e in events] == [
+        {k: v for k, v in e.items() if k != margin} for e in fresh_events
+    ]
+    assert [e[margin] for e in events] == pytest.approx([e[margin] for e in fresh_events], rel=1e-4)
+    assert [(e["type"], e["position"]) for e in events] == [("washout", 3)]
 
 
 def test_a_saved_calibration_names_its_format_version_and_reloads(washout, tmp_path):
