@@ -147,9 +147,9 @@ class FrictionCharacteristic:
         return shape_value(self._code, self._constants, float(q_lpm), TWO)
 
     def scalar(self) -> Callable[[float], float]:
-        """The float function behind :meth:`value`, for loops that call it many times per sample."""
-        code, constants = self._code, self._constants
-        return lambda q_lpm: shape_value(code, constants, float(q_lpm), TWO)
+        """The float function behind :meth:`value` (that method itself), for loops that call it many
+        times per sample."""
+        return self.value
 
     def __call__(self, q_lpm: np.ndarray | float) -> np.ndarray:
         """f(q) element-wise for an array of flows in L/min."""

@@ -176,9 +176,10 @@ def observe(
         ok &= np.isfinite(estimates[name].to_numpy(dtype=float))
     if sensor_fault is not None:
         ok = ok & ~sensor_fault
-    # rigstate.classify as codes (indices into RIG_STATES): no string array of the states.
-    machine = rigstate.RigStateMachine(rig, log.sample_period_s)
-    codes = machine.run(q_p, ok, log.column(columns.BACKPRESSURE_PUMP_FLOW))
+    # As codes (indices into RIG_STATES): no string array of the states.
+    codes = rigstate.classify_codes(
+        q_p, ok, rig, log.sample_period_s, log.column(columns.BACKPRESSURE_PUMP_FLOW)
+    )
     if sensor_fault is not None:
         codes = np.where(sensor_fault, rigstate.RIG_STATES.index(rigstate.SENSOR_FAULT), codes)
     return estimates, q_p, compact_codes(codes, rigstate.RIG_STATES)

@@ -187,6 +187,20 @@ def _advance(
     return codes
 
 
+def classify_codes(
+    q_p: np.ndarray,
+    observer_ok: np.ndarray,
+    settings: RigStateSettings,
+    dt: float,
+    q_bpp: np.ndarray | None = None,
+) -> np.ndarray:
+    """Rig state of every sample as its code, an index into RIG_STATES (batch form of
+    :class:`RigStateMachine`, same numbers), without the array of names."""
+    machine = RigStateMachine(settings, dt)
+    bpp = np.zeros(len(q_p)) if q_bpp is None else q_bpp
+    return machine.run(np.asarray(q_p, dtype=float), observer_ok, bpp)
+
+
 def classify(
     q_p: np.ndarray,
     observer_ok: np.ndarray,
@@ -194,7 +208,5 @@ def classify(
     dt: float,
     q_bpp: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Rig state of every sample (batch form of :class:`RigStateMachine`, same numbers)."""
-    machine = RigStateMachine(settings, dt)
-    bpp = np.zeros(len(q_p)) if q_bpp is None else q_bpp
-    return np.array(RIG_STATES)[machine.run(np.asarray(q_p, dtype=float), observer_ok, bpp)]
+    """Rig state of every sample by name (:func:`classify_codes`)."""
+    return np.array(RIG_STATES)[classify_codes(q_p, observer_ok, settings, dt, q_bpp)]
