@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import logsumexp
 
+from drilldiag.detection import line_fit
+
 IRLS_ITERATIONS = 30
 
 
@@ -151,29 +153,17 @@ def isolate_likelihood(
     whitened: (m, p) whitened residuals of the window; profile: (m, p) step profile (:func:`step_profile`);
     scale_inv_chol: L with S⁻¹ = L Lᵀ. The 1-D maximisation in v is iteratively reweighted least squares,
     the EM update for a t location along a line (monotone in the likelihood), run for all candidates at
-    once: with yᵢ and sᵢ the S-whitened sample and step, |yᵢ − v sᵢ|² = yᵢ·yᵢ − 2v sᵢ·yᵢ + v² sᵢ·sᵢ.
+    once: with yᵢ and sᵢ the S-whitened sample and step, |yᵢ − v sᵢ|² = yᵢ·yᵢ − 2v sᵢ·yᵢ + v² sᵢ·sᵢ
+    (compiled: :func:`drilldiag.detection.line_fit.t_line_fits`).
     """
-    p = whitened.shape[1]
-    y = (whitened - mu0) @ scale_inv_chol  # (m, p)
-    directions = np.array([c.direction for c in candidates])  # (C, p)
-    s = (profile[None, :, :] * directions[:, None, :]) @ scale_inv_chol  # (C, m, p)
-    yy = (y * y).sum(axis=1)
-    sy = (s * y[None]).sum(axis=2)
-    ss = (s * s).sum(axis=2)
-    v = np.zeros(len(candidates))
-    for _ in range(IRLS_ITERATIONS):
-        r2 = yy - 2 * v[:, None] * sy + v[:, None] ** 2 * ss
-        w = (nu + p) / (nu + np.maximum(r2, 0.0))
-        denom = np.einsum("cm,cm->c", w, ss)
-        v_new = np.where(
-            denom > 0, np.maximum(0.0, np.einsum("cm,cm->c", w, sy) / np.where(denom > 0, denom, 1)), 0
-        )
-        done = np.all(np.abs(v_new - v) <= 1e-10 * np.maximum(1.0, np.abs(v)))
-        v = v_new
-        if done:
-            break
-    r2 = np.maximum(yy - 2 * v[:, None] * sy + v[:, None] ** 2 * ss, 0.0)
-    gain = (nu + p) / 2 * np.sum(np.log1p(yy / nu) - np.log1p(r2 / nu), axis=1)
+    directions = np.array([c.direction for c in candidates], dtype=float)  # (C, p)
+    gain, v = line_fit.t_line_fits(
+        *(np.ascontiguousarray(a, dtype=float) for a in (whitened, mu0, scale_inv_chol)),
+        float(nu),
+        np.ascontiguousarray(profile, dtype=float),
+        directions,
+        IRLS_ITERATIONS,
+    )
     return _choice(candidates, gain, v)
 
 

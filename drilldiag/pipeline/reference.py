@@ -73,7 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drilldiag.pipeline import rigstate
+from drilldiag.pipeline import reference_step, rigstate
 from drilldiag.vocabulary import REFERENCE_FLOW_LPM
 
 
@@ -240,9 +240,8 @@ class ReferenceTracker:
 
     def push(self, raw: np.ndarray, q_p: float, state: str) -> np.ndarray:
         s = self.settings
-        nan = np.full(self.model.n_channels, np.nan)
         flow = self.model.flow_channel
-        finite = bool(np.all(np.isfinite(raw)))
+        finite = bool(np.isfinite(raw).all())
         predicted = self.model.prediction(q_p)
         # The flow balance (:mod:`.flow_balance`) reads this in every state with the pumps on, against
         # the reference in force before this sample (in L/min, not scaled by the noise ratio).
@@ -266,34 +265,29 @@ class ReferenceTracker:
             self._previous = scaled
             self._ref_count += 1
             self._ref_q += q_p
-            return nan
+            return np.full(self.model.n_channels, np.nan)
         if self._ref_count:
             self._accept_reference()
         if state != rigstate.CIRCULATING or not finite:
             self._short[:] = 0.0
-            return nan
-        deviation = raw - (predicted + self.drift + self.plateau)
-        x = deviation / (self.model.scale(q_p) * self.noise)
-        self._short += min(1.0, self.dt / s.short_time_s) * (x - self._short)
-        pending = s.pending_sigmas * self._sigma * np.sqrt(1.0 + self._offset_variance)
-        if not np.any(np.abs(self._short) > pending):
-            self.drift += min(1.0, self.dt / s.drift_time_s) * self._drift_weight(q_p) * deviation
-        return x
+            return np.full(self.model.n_channels, np.nan)
+        # x = deviation / (scale · noise), the 30 s average, the pending test and the drift, compiled.
+        return reference_step.circulating_residual(
+            raw, predicted, self.drift, self.plateau, self.model.scale(q_p), self.noise, self._short,
+            self._sigma, self._friction, min(1.0, self.dt / s.short_time_s), s.pending_sigmas,
+            self._offset_variance, min(1.0, self.dt / s.drift_time_s), self._drift_weight(q_p),
+        )  # fmt: skip
 
-    def _drift_weight(self, q_p: float) -> np.ndarray:
-        """How much a sample at pump flow q_p teaches the drift of each channel: 1 for Δq̂, and for a
-        friction parameter its inverse error variance relative to the calibration flow's,
-        min(1, (q_p/q̄)^(2e)). θ̂'s error (transmitter noise and zero offsets over the friction
-        characteristic) grows as (q̄/q_p)^e, so at 300 L/min a plateau's leftover bias in θ units is
-        tens of times the calibration flow's, and learning from it at full weight ratchets the drift:
-        measured on an 8-hour busy log calibrated once, θ_d's drift climbed to +0.09 (5 % of θ̄_d)
-        against a one-hour temperature sine, and the re-reference guard then rejected plateaus and
-        raised false pluggings (docs/method.md, "Drift tracking over hours")."""
-        w = np.ones(self.model.n_channels)
-        w[self._friction] = min(
-            1.0, (max(q_p, 0.0) / self.model.q_bar) ** (2.0 * self.model.friction_exponent)
-        )
-        return w
+    def _drift_weight(self, q_p: float) -> float:
+        """How much a sample at pump flow q_p teaches the drift of a friction parameter (Δq̂'s: 1): its
+        inverse error variance relative to the calibration flow's, min(1, (q_p/q̄)^(2e)). θ̂'s error
+        (transmitter noise and zero offsets over the friction characteristic) grows as (q̄/q_p)^e, so at
+        300 L/min a plateau's leftover bias in θ units is tens of times the calibration flow's, and
+        learning from it at full weight ratchets the drift: measured on an 8-hour busy log calibrated
+        once, θ_d's drift climbed to +0.09 (5 % of θ̄_d) against a one-hour temperature sine, and the
+        re-reference guard then rejected plateaus and raised false pluggings (docs/method.md, "Drift
+        tracking over hours")."""
+        return min(1.0, (max(q_p, 0.0) / self.model.q_bar) ** (2.0 * self.model.friction_exponent))
 
     def _accept_reference(self) -> None:
         s = self.settings
