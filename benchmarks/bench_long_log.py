@@ -41,6 +41,8 @@ from drilldiag.pipeline.settings import DiagnoserSettings
 
 SAMPLE = Path(__file__).resolve().parent.parent / "sample_data" / "incident_free_1h.parquet"
 CALIBRATION = (0.0, 600.0)
+#: The stages drilldiag.pipeline.chunked runs chunk by chunk, each reporting at the end of its part.
+CHUNKED_STAGES = frozenset({"reference tracking", "whitening", "detection GLRTs", "localization GLRTs"})
 
 
 def tiled(hours: int, folder: Path) -> Path:
@@ -89,21 +91,28 @@ def _gnu_time(report: str, label: str) -> str:
 def stage_times(log_path: Path) -> list[tuple[str, float, float]]:
     """(stage, CPU-s, wall-s) of ``drilldiag diagnose LOG --calibration 0:600`` run in this process:
     reading, calibration, then each stage the diagnoser reports (drilldiag.pipeline.progress), then
-    the events table the command prints. CPU counts every thread of the process."""
+    the events table the command prints. CPU counts every thread of the process.
+
+    A stage that the chunked run does chunk by chunk reports at the *end* of each chunk's part (and
+    within it): the time since the last report is that stage's. Any other stage reports at its start
+    (and within it): the time up to its first report is the previous stage's. Each stage's chunks are
+    summed into one row."""
     from drilldiag.logs import read_log
     from drilldiag.memory import keep_large_arrays_mapped, release_freed_memory
     from drilldiag.pipeline.diagnoser import Diagnoser
     from drilldiag.pipeline.report import events_table
     from drilldiag.well import load_well
 
-    rows: list[tuple[str, float, float]] = []
+    totals: dict[str, list[float]] = {}
     clock = [time.process_time(), time.perf_counter(), "reading"]
 
     def mark(name: str) -> None:
         cpu, wall = time.process_time(), time.perf_counter()
-        if name != clock[2]:
-            rows.append((clock[2], cpu - clock[0], wall - clock[1]))
-            clock[:] = [cpu, wall, name]
+        stage = name if name in CHUNKED_STAGES else clock[2]
+        spent = totals.setdefault(stage, [0.0, 0.0])
+        spent[0] += cpu - clock[0]
+        spent[1] += wall - clock[1]
+        clock[:] = [cpu, wall, name]
 
     keep_large_arrays_mapped()
     well = load_well(None)
@@ -117,7 +126,7 @@ def stage_times(log_path: Path) -> list[tuple[str, float, float]]:
     mark("events table")
     events_table(diagnosis.events)
     mark("end")
-    return rows
+    return [(stage, cpu, wall) for stage, (cpu, wall) in totals.items()]
 
 
 def main() -> None:
