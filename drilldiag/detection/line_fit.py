@@ -10,8 +10,10 @@ iteratively reweighted least squares (the EM update for a t location along a lin
 over v = 0. All candidates iterate together and stop when every one has converged, as the numpy
 expression did, so each gets the same number of updates. The sum over i is numpy's pairwise summation
 (:func:`_pairwise_sum`), the per-row dot products run in index order: against the former numpy
-expression (BLAS products, einsum's SIMD sums) the gains agree to rounding, ~1e-15 relative
-(tests/detection/test_line_fit.py).
+expression (BLAS products, einsum's SIMD sums) the gains and magnitudes agree to rounding
+(tests/detection/test_line_fit.py asks 1e-12 of the sum's scale (ν+p)/2·Σ|terms| and of v; on 48
+decisions recorded from a tiled log the scores differed by at most 8e-16 relative, and every choice,
+ranking and runner-up was the same).
 """
 
 from __future__ import annotations
