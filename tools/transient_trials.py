@@ -21,6 +21,15 @@ connections an hour, a 10 °C temperature swing). Two kinds of trial, calibratio
   incident-free log) and the rejected references. With neither, the diagnosis of the hour is the one
   the tracker gave before the verdict existed.
 
+* ``long HOURS_EACH PROFILE[,PROFILE...] [--first-seed=N]`` — one incident-free log per profile, each
+  ``HOURS_EACH`` hours long on **one** calibration (its first 600 s), as an operator's shift or day runs:
+  the drift tracker and the re-references carry their state across the whole log, which the one-hour
+  trials (a fresh calibration every hour) cannot build up. Prints per log its events (each with the
+  tracker's suspects at its start: early verdicts and rejected references in the 10 minutes before,
+  and the drift state), the monitored share, then events per hour over all logs with the 95 % Poisson
+  upper bound. Seeds are the 1-hour trials' plus 100 by default (independent of them and of the
+  simulated day's 24).
+
 ``--contexts=ramp_up,restart`` limits the incident trials to those contexts; ``--glrt-only`` turns
 the flow balance and the connection check off: the diagnosis as it was before them (the baseline).
 
@@ -31,6 +40,7 @@ changed diagnosis is re-measured on the same logs without simulating again.
     .venv/bin/python tools/transient_trials.py incidents 1 lost_circulation_50 gas_influx_60
     .venv/bin/python tools/transient_trials.py h0 4 busy
     .venv/bin/python tools/transient_trials.py verdicts 7 noisy --first-seed=8
+    .venv/bin/python tools/transient_trials.py long 8 busy,low,noisy --first-seed=101
 """
 
 from __future__ import annotations
@@ -44,6 +54,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import chi2
 
 from drilldiag import Diagnoser, load_well, read_log
 from drilldiag.estimation.observer import AdaptiveObserver
@@ -54,7 +65,7 @@ from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.connections import ConnectionSettings
 from drilldiag.pipeline.flow_balance import FlowBalanceSettings
-from drilldiag.pipeline.front_end import observe
+from drilldiag.pipeline.front_end import observe, raw_channels
 from drilldiag.pipeline.reference import ReferenceTracker
 from drilldiag.simulate.busy import (
     CONNECTION,
@@ -68,6 +79,7 @@ from drilldiag.simulate.busy import (
 )
 from drilldiag.simulate.run import simulate
 from drilldiag.simulate.scenario import Incident, Scenario
+from drilldiag.vocabulary import format_clock
 
 CACHE = Path(os.environ.get("TRANSIENT_CACHE", "/tmp/transient_trials_cache"))
 PROFILES = {
@@ -297,7 +309,8 @@ def verdicts(hours: int, profile_name: str, first: int = 1) -> None:
         well = load_well()
         models = Diagnoser(well).calibrate(log, (0.0, scenario.calibration_s)).front_end_models
         observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
-        _, raw, q_p, state = observe(well, log, observer, models.rig)
+        estimates, q_p, state = observe(well, log, observer, models.rig)
+        raw = raw_channels(estimates, models.layout)
         tracker = ReferenceTracker(models.reference, models.reference_settings, log.sample_period_s)
         times = []
         for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
@@ -310,15 +323,90 @@ def verdicts(hours: int, profile_name: str, first: int = 1) -> None:
     print(f"{profile_name}: {total} early verdicts in {hours} h")
 
 
+def poisson_upper(events: int, confidence: float = 0.95) -> float:
+    """One-sided upper confidence bound on a Poisson mean from ``events`` counts (Garwood's exact bound,
+    chi2.ppf(c, 2(k + 1)) / 2; 2.996 for no event)."""
+    return float(chi2.ppf(confidence, 2 * (events + 1)) / 2.0)
+
+
+def tracker_trace(log, models) -> tuple[list[float], list[float], np.ndarray, np.ndarray]:
+    """(early-verdict times, rejected-reference times, sample times, drift state per sample) of the
+    observer, rig state and reference tracker run over the log with the calibration's models."""
+    well = load_well()
+    observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
+    estimates, q_p, state = observe(well, log, observer, models.rig)
+    raw = raw_channels(estimates, models.layout)
+    tracker = ReferenceTracker(models.reference, models.reference_settings, log.sample_period_s)
+    verdict_times, rejected_times, drift = [], [], []
+    for k, (r, q, s) in enumerate(zip(raw, q_p, state, strict=True)):
+        early, rejected = tracker.early_rejections, tracker.rejected_references
+        tracker.push(r, float(q), str(s))
+        if tracker.early_rejections != early:
+            verdict_times.append(float(log.time_s[k]))
+        if tracker.rejected_references != rejected:
+            rejected_times.append(float(log.time_s[k]))
+        drift.append(tracker.drift.copy())
+    return verdict_times, rejected_times, np.asarray(log.time_s), np.asarray(drift)
+
+
+def long_logs(hours_each: float, profile_names: list[str], first: int) -> None:
+    total_events, total_h, shares = 0, 0.0, []
+    for offset, name in enumerate(profile_names):
+        seed = first + offset
+        profile = replace(PROFILES[name], duration_s=hours_each * 3600.0)
+        scenario, _ = busy_schedule(profile, seed, name=f"long{hours_each:g}h_{name}")
+        log, diagnosis = diagnose(scenario)
+        models = Diagnoser(load_well()).calibrate(log, (0.0, scenario.calibration_s)).front_end_models
+        verdict_times, rejected_times, t, drift = tracker_trace(log, models)
+        share = monitored_share(log, diagnosis)
+        shares.append(share)
+        hours = (scenario.duration_s - scenario.calibration_s) / 3600.0
+        total_h += hours
+        total_events += len(diagnosis.events)
+        print(
+            f"{scenario.name}: {hours:.2f} h monitored {share:.3f}, {len(diagnosis.events)} events, "
+            f"{len(verdict_times)} early verdicts, {len(rejected_times)} rejected references, "
+            f"drift at end {np.round(drift[-1], 4).tolist()}, largest |drift| "
+            f"{np.round(np.max(np.abs(drift), axis=0), 4).tolist()}",
+            flush=True,
+        )
+        for e in diagnosis.events:
+            k = int(np.searchsorted(t, e.start_s))
+
+            def near(times: list[float], start: float = e.start_s) -> list[int]:
+                return [round(x) for x in times if start - 600.0 <= x <= start]
+
+            print(
+                f"  {e.type} {format_clock(e.start_s)}-{format_clock(e.end_s)} magnitude "
+                f"{e.magnitude or 0:.3g}, q_p {log.column(columns.PUMP_FLOW)[k]:.0f} L/min; verdicts in the "
+                f"10 min before {near(verdict_times)}, rejected {near(rejected_times)}, drift "
+                f"{np.round(drift[k], 4).tolist()}",
+                flush=True,
+            )
+    print(
+        f"{len(profile_names)} logs, {total_h:.2f} h after calibration: {total_events} events, "
+        f"{total_events / total_h:.3f} per hour "
+        f"(95 % upper bound {poisson_upper(total_events) / total_h:.3f}), "
+        f"monitored share {np.mean(shares):.3f} (min {min(shares):.3f})"
+    )
+
+
 def main() -> None:
     balance = "--glrt-only" not in sys.argv
     contexts = next((a.split("=")[1].split(",") for a in sys.argv if a.startswith("--contexts=")), CONTEXTS)
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     what = args[0] if args else "incidents"
+    first = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--first-seed=")), None)
     if what == "incidents":
         incidents(int(args[1]) if len(args) > 1 else 1, args[2:], balance, tuple(contexts))
+    elif what == "long":
+        hours, names = (
+            float(args[1]) if len(args) > 1 else 8.0,
+            args[2] if len(args) > 2 else "busy,low,noisy",
+        )
+        long_logs(hours, names.split(","), 101 if first is None else first)
     else:
-        first = next((int(a.split("=")[1]) for a in sys.argv if a.startswith("--first-seed=")), 1)
+        first = 1 if first is None else first
         hours, profile = int(args[1]) if len(args) > 1 else 4, args[2] if len(args) > 2 else "busy"
         if what == "verdicts":
             verdicts(hours, profile, first)

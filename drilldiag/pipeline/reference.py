@@ -50,20 +50,21 @@ flow, meter errors do) and tilts isolation under slow temperature drift of frict
    error variance relative to the calibration flow, min(1, (q_p/q̄)^(2e)): θ̂'s error grows as (q̄/q_p)^e,
    and at full weight the low-flow plateaus' leftover biases ratcheted the drift over hours (measured on
    an 8-hour busy log calibrated once: θ_d's drift +0.09, five false pluggings; weighted, +0.01 and none).
-6. **Gives an early verdict** on a transient that holds an incident: from the first sample of a pump
-   ramp in which the observer adapts (:mod:`.rigstate`: a ramp whose adaptation is frozen is
-   ``pumps_off``), through settling and re-referencing, the guard's friction test on the mean of the last
+6. **Gives an early verdict** on a transient that holds an incident: from the first sample of a pump ramp
+   in which the observer adapts (:mod:`.rigstate`: a ramp whose adaptation is frozen is ``pumps_off``),
+   through settling and re-referencing, the guard's friction test on the mean of the last
    ``verdict_window_s``, with ``verdict_sigmas`` spreads of that shorter mean. The spread takes the larger
    of the previous plateau's noise ratio and the window's own (its mean absolute sample-to-sample change
-   against the H0 figure, as the re-reference measures it), so that a plateau or ramp noisier than the
-   last one does not pass for an incident. 4.5 spreads rather than the guard's 3: the test repeats over
-   the ramp and the minute after it, ~16 windows of 5 s × 7 channels, and 4.5σ (two-sided 6.8e-6) keeps a
-   false verdict per transient under 0.1 %. When it fails the reference is rejected there instead of at
-   the end of re-referencing, and the residuals flow to the GLRTs from that sample on, through the rest
-   of the transient (a washout, plugging or pack-off begun in a ramp or a restart is then seen within a
-   few seconds of its onset instead of a minute after the ramp; measured in docs/method.md "Detection
-   through transients"). Friction channels only: the flow balance (:mod:`.flow_balance`) watches Δq
-   there. A verdict that does not fire changes nothing.
+   against the H0 figure; about the window's trend where the trend carries the deviation away from zero,
+   :meth:`ReferenceTracker._window_noise_ratio`), so that a plateau or ramp noisier than the last one does
+   not pass for an incident, while an incident's own fast growth does not widen the spread. 4.5 spreads
+   rather than the guard's 3: the test repeats over the ramp and the minute after it, ~16 windows of 5 s ×
+   7 channels, and 4.5σ (two-sided 6.8e-6) keeps a false verdict per transient under 0.1 %. When it fails
+   the reference is rejected there instead of at the end of re-referencing, and the residuals flow to the
+   GLRTs from that sample on, through the rest of the transient (a washout, plugging or pack-off begun in a
+   ramp or a restart is then seen within a few seconds of its onset instead of a minute after the ramp;
+   measured in docs/method.md "Detection through transients"). Friction channels only: the flow balance
+   (:mod:`.flow_balance`) watches Δq there. A verdict that does not fire changes nothing.
 """
 
 from __future__ import annotations
@@ -197,6 +198,26 @@ def _ewma(x: np.ndarray, alpha: float) -> np.ndarray:
     return out
 
 
+def step_spread_about_trend(x: np.ndarray) -> np.ndarray:
+    """Mean absolute deviation of the sample-to-sample changes d_k = x_k − x_{k−1} of a window x (m, c)
+    about their own mean d̄, per column: the verdict window's own noise, against the H0 mean absolute
+    change (``ReferenceModel.step_spread``).
+
+    About their mean, so that a trend does not pass for noise: a ramp-like change (an incident's fast
+    growth, an estimate following the flow) adds the same amount to every d_k and nothing to d_k − d̄.
+    The plain mean |d_k| grows with the trend's slope, and with it the verdict's spread: measured on a
+    0.3 % bit plugging 15 s into a restart, θ_b's own ratio was 28 by the plain mean and 6 about the
+    mean, and the verdict waited until after the ramp (28.9 s instead of 10.6 s after onset).
+
+    Closed form under white noise of spread σ (n = m − 1 changes): d̄ = (x_{m−1} − x_0)/n telescopes, so
+    Var(d_k − d̄) = 2σ²(1 − 1/n + 1/n²) for the first and last change and 2σ²(1 + 1/n²) for the others,
+    and E|d_k − d̄| = √(2 Var/π): at n = 49 (5 s at 10 Hz) their mean is 0.99979 · E|d_k| (E|d_k| = 2σ/√π),
+    so the H0 figure of the plain mean serves without a factor (tests/pipeline/test_early_verdict.py).
+    """
+    steps = np.diff(x, axis=0)
+    return np.mean(np.abs(steps - steps.mean(axis=0)), axis=0)
+
+
 class ReferenceTracker:
     """Causal residuals: ``push(raw, q_p, state) -> x`` (NaN where the rig state stops monitoring).
 
@@ -228,13 +249,11 @@ class ReferenceTracker:
         self.rejected_references = 0
         self.flow_deviation_lpm = np.nan
         # The early verdict (:meth:`_verdict`): the running window since the transient began (deviation,
-        # flow and scaled absolute step of each sample), and whether it found an incident, after which the
+        # flow and scaled deviation of each sample), and whether it found an incident, after which the
         # residuals flow through the rest of the transient.
         self._verdict_rows: deque[tuple[np.ndarray, float, np.ndarray]] = deque()
         self._verdict_sum = np.zeros(n)
         self._verdict_q = 0.0
-        self._verdict_steps = np.zeros(n)
-        self._verdict_previous: np.ndarray | None = None
         self.early_rejections = 0
         self._opened = False
 
@@ -354,24 +373,17 @@ class ReferenceTracker:
         re-referencing) and the detectors watch from this sample instead of a minute later."""
         s = self.settings
         scaled = deviation / self.model.scale(q_p)
-        previous = self._verdict_previous
-        step = np.zeros_like(scaled) if previous is None else np.abs(scaled - previous)
-        self._verdict_previous = scaled
-        self._verdict_rows.append((deviation, q_p, step))
+        self._verdict_rows.append((deviation, q_p, scaled))
         self._verdict_sum += deviation
         self._verdict_q += q_p
-        self._verdict_steps += step
-        m = max(2, round(s.verdict_window_s / self.dt))
+        m = max(3, round(s.verdict_window_s / self.dt))
         if len(self._verdict_rows) > m:
-            old, q_old, step_old = self._verdict_rows.popleft()
+            old, q_old, _ = self._verdict_rows.popleft()
             self._verdict_sum -= old
             self._verdict_q -= q_old
-            self._verdict_steps -= step_old
         if len(self._verdict_rows) < m:
             return False
-        # The oldest row's step reaches outside the window (or is the transient's first, zero): m - 1 steps.
-        own = (self._verdict_steps - self._verdict_rows[0][2]) / (m - 1) / self._spread
-        noise = np.maximum(self.noise, own)
+        noise = np.maximum(self.noise, self._window_noise_ratio())
         mean, q = self._verdict_sum / m, self._verdict_q / m
         ok, _ = self._friction_within_guard(mean, q, m * self.dt, s.verdict_sigmas, noise)
         if ok:
@@ -383,10 +395,28 @@ class ReferenceTracker:
         self.early_rejections += 1
         return True
 
+    def _window_noise_ratio(self) -> np.ndarray:
+        """The verdict window's own noise ratio per channel: its mean absolute sample-to-sample change
+        against the H0 figure (``step_spread``), taken about the window's trend where the trend carries
+        the deviation away from zero (:func:`step_spread_about_trend`), plainly where it brings it back.
+
+        Growth away from zero is what an incident's onset looks like, and its slope is no noise (measured:
+        a 0.3 % plugging 15 s into a restart read θ_b's ratio as 28 by the plain mean, 6 about the trend,
+        and the verdict waited until after the ramp). A deviation shrinking towards zero is the observer
+        converging, which it does after every hold of its adaptation (the estimates are held while the
+        pumps come up, then catch up within a few seconds): measured on an incident-free restart
+        (busy hour 2 of the trials, 3510 s), θ_a3's deviation fell from 0.46 to 0.13 bar in the window's
+        5 s, its mean 0.28 bar lay above the limit at the trend-free ratio (0.24 bar) and inside the one
+        at the plain ratio (0.38 bar). The plain mean is the conservative figure there."""
+        scaled = np.array([row[2] for row in self._verdict_rows])
+        steps = np.diff(scaled, axis=0)
+        trend = steps.mean(axis=0)
+        away = trend * scaled.mean(axis=0) > 0.0
+        plain = np.mean(np.abs(steps), axis=0)
+        return np.where(away, step_spread_about_trend(scaled), plain) / self._spread
+
     def _clear_verdict(self) -> None:
         self._verdict_rows.clear()
         self._verdict_sum[:] = 0.0
         self._verdict_q = 0.0
-        self._verdict_steps[:] = 0.0
-        self._verdict_previous = None
         self._opened = False

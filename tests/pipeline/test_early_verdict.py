@@ -1,12 +1,14 @@
 """The re-reference guard's early verdict (reference.py 6) and the pumps-off share of the account."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from reference_models import flat_reference_model
 
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.account import monitored_fraction, monitoring_note, pumps_off_monitored_fraction
-from drilldiag.pipeline.reference import ReferenceSettings, ReferenceTracker
+from drilldiag.pipeline.reference import ReferenceSettings, ReferenceTracker, step_spread_about_trend
 
 DT = 0.1
 SIGMA = 0.01  # residual units: the H0 spread of a 30 s average of each channel
@@ -131,3 +133,64 @@ def test_the_pumps_off_share_is_reported_beside_the_pumps_on_share():
         "monitoring was off for 5.0 % of the log (30 s of 10 min): pumps off 30 s; "
         "the connection check watched 1 min 30 s with the pumps off"
     )
+
+
+def _white_noise_expectation(n: int, sigma: float) -> float:
+    """E of the mean over n changes of |d_k − d̄| for white noise of spread σ: d̄ = (x_n − x_0)/n, so
+    Var(d_k − d̄) = 2σ²(1 − 1/n + 1/n²) at the two ends and 2σ²(1 + 1/n²) inside; E|N(0, v)| = √(2v/π)."""
+    ends = 2.0 * np.sqrt(2.0 * 2.0 * sigma**2 * (1.0 - 1.0 / n + 1.0 / n**2) / np.pi)
+    inside = (n - 2) * np.sqrt(2.0 * 2.0 * sigma**2 * (1.0 + 1.0 / n**2) / np.pi)
+    return (ends + inside) / n
+
+
+@pytest.mark.parametrize("m", [5, 50])
+def test_the_window_step_spread_about_its_trend_has_the_white_noise_closed_form(m):
+    """20,000 windows (columns) of white noise (σ = 0.3): the mean over windows is the closed form within
+    4 of its standard errors; at m = 50 (5 s at 10 Hz) the closed form is E|d_k| = 2σ/√π within 0.03 %, so the
+    H0 mean absolute change serves as its reference without a factor."""
+    sigma, windows = 0.3, 20_000
+    values = step_spread_about_trend(np.random.default_rng(14).normal(0.0, sigma, (m, windows)))
+    expected = _white_noise_expectation(m - 1, sigma)
+    assert abs(values.mean() - expected) < 4.0 * values.std() / np.sqrt(windows)
+    if m == 50:
+        assert expected == pytest.approx(2.0 * sigma / np.sqrt(np.pi), rel=3e-4)
+
+
+def test_a_linear_trend_adds_nothing_to_the_window_step_spread():
+    x = np.random.default_rng(3).normal(0.0, 0.1, (50, 3))
+    trend = np.arange(50.0)[:, None] * np.array([0.0, 0.5, -20.0]) + 7.0
+    assert step_spread_about_trend(x + trend) == pytest.approx(step_spread_about_trend(x), abs=1e-12)
+    plain = np.mean(np.abs(np.diff(x + trend, axis=0)), axis=0)
+    assert plain[2] > 19.0  # the plain mean |d_k| is the slope itself
+
+
+def _trend_through_a_ramp(mean_bar: float, slope_bar: float) -> ReferenceTracker:
+    """A tracker fed one verdict window of θ_d changing by ``slope_bar`` a sample (0.004 bar = 0.002 in
+    residual units, twice the model's H0 step of 0.001) about a window mean of ``mean_bar``."""
+    model = replace(flat_reference_model(SIGMA), step_spread=(0.001,) * 5)
+    tr = ReferenceTracker(model, SETTINGS, DT)
+    base = np.array(tr.model.prediction(1000.0))
+    window = round(SETTINGS.verdict_window_s / DT)
+    for k in range(window):
+        raw = base.copy()
+        raw[0] += mean_bar + slope_bar * (k - (window - 1) / 2.0)
+        tr.push(raw, 1000.0, rigstate.PUMP_RAMP)
+    return tr
+
+
+@pytest.mark.parametrize(("shift", "fires"), [(0.98, False), (1.02, True)])
+def test_a_deviation_growing_away_from_zero_is_judged_at_the_plateau_noise_not_its_slope(shift, fires):
+    """An incident's onset: θ_d's deviation rising from zero at 0.004 bar a sample. The plain mean |d_k|
+    would read a noise ratio of 2 and double the spread; about the trend it is 0, so the limit at the
+    first full window is the one at the plateau's ratio 1."""
+    tr = _trend_through_a_ramp(shift * _verdict_limit_bar(1.0), 0.004)
+    assert tr.early_rejections == int(fires)
+    assert 1.02 * _verdict_limit_bar(1.0) < 0.6 * _verdict_limit_bar(2.0)  # at ratio 2: no verdict
+
+
+def test_a_deviation_shrinking_towards_zero_keeps_the_plain_noise_ratio():
+    """The observer catching up after a hold of its adaptation: θ_d's deviation falling at 0.004 bar a
+    sample through a window whose mean lies above the limit at ratio 1 but inside the one at ratio 2
+    (the plain mean |d_k|): no verdict."""
+    assert _trend_through_a_ramp(1.02 * _verdict_limit_bar(1.0), -0.004).early_rejections == 0
+    assert _trend_through_a_ramp(1.02 * _verdict_limit_bar(2.0), -0.004).early_rejections == 1
