@@ -356,8 +356,11 @@ def long_logs(hours_each: float, profile_names: list[str], first: int) -> None:
         profile = replace(PROFILES[name], duration_s=hours_each * 3600.0)
         scenario, _ = busy_schedule(profile, seed, name=f"long{hours_each:g}h_{name}")
         log, diagnosis = diagnose(scenario)
+        # The tracker's run again (about half a diagnosis's CPU), only to tell the events' causes.
         models = Diagnoser(load_well()).calibrate(log, (0.0, scenario.calibration_s)).front_end_models
-        verdict_times, rejected_times, t, drift = tracker_trace(log, models)
+        verdict_times, rejected_times, t, drift = (
+            tracker_trace(log, models) if diagnosis.events else ([], [], None, np.zeros((1, 1)))
+        )
         share = monitored_share(log, diagnosis)
         shares.append(share)
         hours = (scenario.duration_s - scenario.calibration_s) / 3600.0
@@ -367,7 +370,7 @@ def long_logs(hours_each: float, profile_names: list[str], first: int) -> None:
             f"{scenario.name}: {hours:.2f} h monitored {share:.3f}, {len(diagnosis.events)} events, "
             f"{len(verdict_times)} early verdicts, {len(rejected_times)} rejected references, "
             f"drift at end {np.round(drift[-1], 4).tolist()}, largest |drift| "
-            f"{np.round(np.max(np.abs(drift), axis=0), 4).tolist()}",
+            f"{np.round(np.max(np.abs(drift), axis=0), 4).tolist()} (the tracker's, with events only)",
             flush=True,
         )
         for e in diagnosis.events:
