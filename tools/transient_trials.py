@@ -27,7 +27,8 @@ connections an hour, a 10 °C temperature swing). Two kinds of trial, calibratio
   trials (a fresh calibration every hour) cannot build up. Prints per log its events (each with the
   tracker's suspects at its start: early verdicts and rejected references in the 10 minutes before,
   and the drift state), the monitored share, then events per hour over all logs with the 95 % Poisson
-  upper bound. Seeds are the 1-hour trials' plus 100 by default (independent of them and of the
+  upper bound (the upper end of the two-sided 90 % Garwood interval: 3.0 / hours with no event).
+  Seeds are the 1-hour trials' plus 100 by default (independent of them and of the
   simulated day's 24).
 
 ``--contexts=ramp_up,restart`` limits the incident trials to those contexts; ``--glrt-only`` turns
@@ -54,10 +55,10 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chi2
 
 from drilldiag import Diagnoser, load_well, read_log
 from drilldiag.estimation.observer import AdaptiveObserver
+from drilldiag.evaluation.metrics import rate_with_interval
 from drilldiag.evaluation.scenarios import transient_incident_runs
 from drilldiag.evaluation.spec import ONSET_CONTEXTS, load_spec
 from drilldiag.evaluation.trial import scenario_for
@@ -323,12 +324,6 @@ def verdicts(hours: int, profile_name: str, first: int = 1) -> None:
     print(f"{profile_name}: {total} early verdicts in {hours} h")
 
 
-def poisson_upper(events: int, confidence: float = 0.95) -> float:
-    """One-sided upper confidence bound on a Poisson mean from ``events`` counts (Garwood's exact bound,
-    chi2.ppf(c, 2(k + 1)) / 2; 2.996 for no event)."""
-    return float(chi2.ppf(confidence, 2 * (events + 1)) / 2.0)
-
-
 def tracker_trace(log, models) -> tuple[list[float], list[float], np.ndarray, np.ndarray]:
     """(early-verdict times, rejected-reference times, sample times, drift state per sample) of the
     observer, rig state and reference tracker run over the log with the calibration's models."""
@@ -366,11 +361,15 @@ def long_logs(hours_each: float, profile_names: list[str], first: int) -> None:
         hours = (scenario.duration_s - scenario.calibration_s) / 3600.0
         total_h += hours
         total_events += len(diagnosis.events)
-        print(
-            f"{scenario.name}: {hours:.2f} h monitored {share:.3f}, {len(diagnosis.events)} events, "
+        traced = (
             f"{len(verdict_times)} early verdicts, {len(rejected_times)} rejected references, "
             f"drift at end {np.round(drift[-1], 4).tolist()}, largest |drift| "
-            f"{np.round(np.max(np.abs(drift), axis=0), 4).tolist()} (the tracker's, with events only)",
+            f"{np.round(np.max(np.abs(drift), axis=0), 4).tolist()}"
+            if diagnosis.events
+            else "tracker not traced (no event)"
+        )
+        print(
+            f"{scenario.name}: {hours:.2f} h monitored {share:.3f}, {len(diagnosis.events)} events, {traced}",
             flush=True,
         )
         for e in diagnosis.events:
@@ -389,7 +388,7 @@ def long_logs(hours_each: float, profile_names: list[str], first: int) -> None:
     print(
         f"{len(profile_names)} logs, {total_h:.2f} h after calibration: {total_events} events, "
         f"{total_events / total_h:.3f} per hour "
-        f"(95 % upper bound {poisson_upper(total_events) / total_h:.3f}), "
+        f"(one-sided 95 % upper bound {rate_with_interval(total_events, total_h, 0.90)[2]:.3f}), "
         f"monitored share {np.mean(shares):.3f} (min {min(shares):.3f})"
     )
 
