@@ -198,23 +198,20 @@ def _ewma(x: np.ndarray, alpha: float) -> np.ndarray:
     return out
 
 
-def step_spread_about_trend(x: np.ndarray) -> np.ndarray:
-    """Mean absolute deviation of the sample-to-sample changes d_k = x_k − x_{k−1} of a window x (m, c)
-    about their own mean d̄, per column: the verdict window's own noise, against the H0 mean absolute
-    change (``ReferenceModel.step_spread``).
+def step_spread_about_trend(steps: np.ndarray) -> np.ndarray:
+    """Mean absolute deviation of a window's sample-to-sample changes d_k (n, c) about their own mean d̄,
+    per column: the verdict window's own noise, against the H0 mean absolute change
+    (``ReferenceModel.step_spread``). The order of the rows does not matter.
 
-    About their mean, so that a trend does not pass for noise: a ramp-like change (an incident's fast
-    growth, an estimate following the flow) adds the same amount to every d_k and nothing to d_k − d̄.
-    The plain mean |d_k| grows with the trend's slope, and with it the verdict's spread: measured on a
-    0.3 % bit plugging 15 s into a restart, θ_b's own ratio was 28 by the plain mean and 6 about the
-    mean, and the verdict waited until after the ramp (28.9 s instead of 10.6 s after onset).
+    About their mean, so that a trend does not pass for noise: a ramp-like change adds the same amount
+    to every d_k and nothing to d_k − d̄, while the plain mean |d_k| grows with the slope.
 
-    Closed form under white noise of spread σ (n = m − 1 changes): d̄ = (x_{m−1} − x_0)/n telescopes, so
-    Var(d_k − d̄) = 2σ²(1 − 1/n + 1/n²) for the first and last change and 2σ²(1 + 1/n²) for the others,
-    and E|d_k − d̄| = √(2 Var/π): at n = 49 (5 s at 10 Hz) their mean is 0.99979 · E|d_k| (E|d_k| = 2σ/√π),
-    so the H0 figure of the plain mean serves without a factor (tests/pipeline/test_early_verdict.py).
+    Closed form under white noise of spread σ (n changes of a window of n + 1 samples x_0..x_n): d̄ =
+    (x_n − x_0)/n telescopes, so Var(d_k − d̄) = 2σ²(1 − 1/n + 1/n²) for the first and last change and
+    2σ²(1 + 1/n²) for the others, and E|d_k − d̄| = √(2 Var/π): at n = 49 (5 s at 10 Hz) their mean is
+    0.99979 · E|d_k| (E|d_k| = 2σ/√π), so the H0 figure of the plain mean serves without a factor
+    (tests/pipeline/test_early_verdict.py).
     """
-    steps = np.diff(x, axis=0)
     return np.mean(np.abs(steps - steps.mean(axis=0)), axis=0)
 
 
@@ -248,12 +245,18 @@ class ReferenceTracker:
         self._offset_variance = 0.0
         self.rejected_references = 0
         self.flow_deviation_lpm = np.nan
-        # The early verdict (:meth:`_verdict`): the running window since the transient began (deviation,
-        # flow and scaled deviation of each sample), and whether it found an incident, after which the
-        # residuals flow through the rest of the transient.
-        self._verdict_rows: deque[tuple[np.ndarray, float, np.ndarray]] = deque()
+        # The early verdict (:meth:`_verdict`): the running window since the transient began (deviation
+        # and flow of each sample), its m − 1 scaled sample-to-sample changes (a ring: their order does
+        # not matter) with the sum of their absolute values, and whether it found an incident, after
+        # which the residuals flow through the rest of the transient.
+        self._verdict_rows: deque[tuple[np.ndarray, float]] = deque()
         self._verdict_sum = np.zeros(n)
         self._verdict_q = 0.0
+        m = max(3, round(self.settings.verdict_window_s / self.dt))
+        self._verdict_steps = np.zeros((m - 1, n))
+        self._verdict_abs_sum = np.zeros(n)
+        self._verdict_previous: np.ndarray | None = None
+        self._verdict_next = 0
         self.early_rejections = 0
         self._opened = False
 
@@ -373,20 +376,32 @@ class ReferenceTracker:
         re-referencing) and the detectors watch from this sample instead of a minute later."""
         s = self.settings
         scaled = deviation / self.model.scale(q_p)
-        self._verdict_rows.append((deviation, q_p, scaled))
+        if self._verdict_previous is not None:
+            # The ring holds the last m − 1 changes: the one overwritten left the window with its oldest row.
+            step = scaled - self._verdict_previous
+            slot = self._verdict_next % len(self._verdict_steps)
+            self._verdict_abs_sum += np.abs(step) - np.abs(self._verdict_steps[slot])
+            self._verdict_steps[slot] = step
+            self._verdict_next += 1
+        self._verdict_previous = scaled
+        self._verdict_rows.append((deviation, q_p))
         self._verdict_sum += deviation
         self._verdict_q += q_p
-        m = max(3, round(s.verdict_window_s / self.dt))
+        m = len(self._verdict_steps) + 1
         if len(self._verdict_rows) > m:
-            old, q_old, _ = self._verdict_rows.popleft()
+            old, q_old = self._verdict_rows.popleft()
             self._verdict_sum -= old
             self._verdict_q -= q_old
         if len(self._verdict_rows) < m:
             return False
-        noise = np.maximum(self.noise, self._window_noise_ratio())
         mean, q = self._verdict_sum / m, self._verdict_q / m
-        ok, _ = self._friction_within_guard(mean, q, m * self.dt, s.verdict_sigmas, noise)
-        if ok:
+        # The limit grows with the noise ratio, so a mean within it at the plateau's ratio alone is within
+        # it at any own ratio: the window's own is needed only beyond that (most samples are not).
+        window_s = m * self.dt
+        if self._friction_within_guard(mean, q, window_s, s.verdict_sigmas, self.noise)[0]:
+            return False
+        noise = np.maximum(self.noise, self._window_noise_ratio())
+        if self._friction_within_guard(mean, q, window_s, s.verdict_sigmas, noise)[0]:
             return False
         self._ref_sum[:] = 0.0
         self._step_sum[:] = 0.0
@@ -401,22 +416,25 @@ class ReferenceTracker:
         the deviation away from zero (:func:`step_spread_about_trend`), plainly where it brings it back.
 
         Growth away from zero is what an incident's onset looks like, and its slope is no noise (measured:
-        a 0.3 % plugging 15 s into a restart read θ_b's ratio as 28 by the plain mean, 6 about the trend,
-        and the verdict waited until after the ramp). A deviation shrinking towards zero is the observer
-        converging, which it does after every hold of its adaptation (the estimates are held while the
-        pumps come up, then catch up within a few seconds): measured on an incident-free restart
+        a 30 % bit plugging 15 s into a restart read θ_b's ratio as 28 by the plain mean, 6 about the
+        trend, and the verdict waited until after the ramp). A deviation shrinking towards zero is the
+        observer converging, which it does after every hold of its adaptation (the estimates are held
+        while the pumps come up, then catch up within a few seconds): measured on an incident-free restart
         (busy hour 2 of the trials, 3510 s), θ_a3's deviation fell from 0.46 to 0.13 bar in the window's
         5 s, its mean 0.28 bar lay above the limit at the trend-free ratio (0.24 bar) and inside the one
         at the plain ratio (0.38 bar). The plain mean is the conservative figure there."""
-        scaled = np.array([row[2] for row in self._verdict_rows])
-        steps = np.diff(scaled, axis=0)
+        steps = self._verdict_steps
         trend = steps.mean(axis=0)
-        away = trend * scaled.mean(axis=0) > 0.0
-        plain = np.mean(np.abs(steps), axis=0)
-        return np.where(away, step_spread_about_trend(scaled), plain) / self._spread
+        away = trend * self._verdict_sum > 0.0  # the window's mean deviation, in raw units: same sign
+        plain = self._verdict_abs_sum / len(steps)
+        return np.where(away, step_spread_about_trend(steps), plain) / self._spread
 
     def _clear_verdict(self) -> None:
         self._verdict_rows.clear()
         self._verdict_sum[:] = 0.0
         self._verdict_q = 0.0
+        self._verdict_steps[:] = 0.0
+        self._verdict_abs_sum[:] = 0.0
+        self._verdict_previous = None
+        self._verdict_next = 0
         self._opened = False

@@ -149,7 +149,8 @@ def test_the_window_step_spread_about_its_trend_has_the_white_noise_closed_form(
     4 of its standard errors; at m = 50 (5 s at 10 Hz) the closed form is E|d_k| = 2σ/√π within 0.03 %, so the
     H0 mean absolute change serves as its reference without a factor."""
     sigma, windows = 0.3, 20_000
-    values = step_spread_about_trend(np.random.default_rng(14).normal(0.0, sigma, (m, windows)))
+    x = np.random.default_rng(14).normal(0.0, sigma, (m, windows))
+    values = step_spread_about_trend(np.diff(x, axis=0))
     expected = _white_noise_expectation(m - 1, sigma)
     assert abs(values.mean() - expected) < 4.0 * values.std() / np.sqrt(windows)
     if m == 50:
@@ -159,7 +160,8 @@ def test_the_window_step_spread_about_its_trend_has_the_white_noise_closed_form(
 def test_a_linear_trend_adds_nothing_to_the_window_step_spread():
     x = np.random.default_rng(3).normal(0.0, 0.1, (50, 3))
     trend = np.arange(50.0)[:, None] * np.array([0.0, 0.5, -20.0]) + 7.0
-    assert step_spread_about_trend(x + trend) == pytest.approx(step_spread_about_trend(x), abs=1e-12)
+    about = step_spread_about_trend(np.diff(x + trend, axis=0))
+    assert about == pytest.approx(step_spread_about_trend(np.diff(x, axis=0)), abs=1e-12)
     plain = np.mean(np.abs(np.diff(x + trend, axis=0)), axis=0)
     assert plain[2] > 19.0  # the plain mean |d_k| is the slope itself
 
