@@ -267,3 +267,26 @@ def test_a_segments_true_friction_is_the_geometrys_share_of_the_calibrated_total
     got = signatures.true_over_calibrated(true * 7.0, calibrated)  # the geometry's units do not matter
     assert got == pytest.approx(true / calibrated, rel=1e-12)
     assert abs(calibrated[1] / true[1] - 1) > 0.3  # what the old prediction was off by on segment 2
+
+
+@pytest.mark.parametrize("factor", [1e-3, -0.5, 40.0])
+def test_the_segment_rule_does_not_depend_on_the_scale_of_a_coordinate(factor):
+    """A segment's residual is its change over θ̄_i, and the prediction carries true_over_calibrated ∝
+    1/θ̄_i, so a θ̄_i near zero (transmitter offsets the size of the segment's friction) or below it
+    rescales that coordinate's data, noise and prediction alike. The Gaussian gain is invariant under
+    any nonzero rescaling D of the coordinates (m → Dm, μ → Dμ, C → DCD, so Σ → DΣD with the
+    relative model error, and |Σ|/|C| is unchanged): scores and margin stay the same to rounding."""
+    rng = np.random.default_rng(7)
+    sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["lost_circulation"]
+    fixed, own = sig.fixed * 0.1, sig.own * 0.1
+    a = rng.standard_normal((4, 4))
+    cov = (a @ a.T + 5 * np.eye(4)) * 1e-4
+    m = fixed[:, 2] + 0.6 * own[:, 2] + rng.multivariate_normal(np.zeros(4), cov)
+    d = np.array([1.0, factor, 1.0, 1.0])
+    base = isolation.isolate_segments(m, cov, fixed, own, 0.05, "lost_circulation", 0.1)
+    scaled = isolation.isolate_segments(
+        d * m, cov * np.outer(d, d), fixed * d[:, None], own * d[:, None], 0.05, "lost_circulation", 0.1
+    )
+    assert scaled.position == base.position
+    assert scaled.score == pytest.approx(base.score, abs=1e-6)
+    assert scaled.margin == pytest.approx(base.margin, abs=1e-6)
