@@ -24,7 +24,7 @@ An incident's outcome is read from the first event that starts within it: ``righ
 ``--logs DIR`` keeps the simulated logs there and reuses them on the next run (the diagnosis is always
 run afresh). One JSON line per incident (``placed_m``: where the simulator put it), then the tables
 (``--quiet``: tables only). The tool runs OpenBLAS on one thread: the simulator's dense solve of a 20 m
-grid (142 unknowns) is about 15 times slower on two threads of a shared 2-core machine.
+grid (142 unknowns) was 12-19 times slower on two threads of a shared 2-core machine.
 """
 
 from __future__ import annotations
