@@ -276,12 +276,12 @@ def test_the_segment_rule_does_not_depend_on_the_scale_of_a_coordinate(factor):
     rescales that coordinate's data, noise and prediction alike. The Gaussian gain is invariant under
     any nonzero rescaling D of the coordinates (m → Dm, μ → Dμ, C → DCD, so Σ → DΣD with the
     relative model error, and |Σ|/|C| is unchanged): scores and margin stay the same to rounding."""
-    rng = np.random.default_rng(7)
     sig = signatures.flow_split_segments(BOUNDS, WELL.drillstring.length_m)["lost_circulation"]
     fixed, own = sig.fixed * 0.1, sig.own * 0.1
-    a = rng.standard_normal((4, 4))
-    cov = (a @ a.T + 5 * np.eye(4)) * 1e-4
-    m = fixed[:, 2] + 0.6 * own[:, 2] + rng.multivariate_normal(np.zeros(4), cov)
+    # Neighbouring segments share a transmitter, so their noise is anticorrelated.
+    cov = (np.diag([2.0, 3.0, 2.5, 1.5]) - 0.6 * (np.eye(4, k=1) + np.eye(4, k=-1))) * 1e-4
+    noise = np.random.default_rng(7).multivariate_normal(np.zeros(4), cov)
+    m = fixed[:, 2] + 0.6 * own[:, 2] + noise
     d = np.array([1.0, factor, 1.0, 1.0])
     base = isolation.isolate_segments(m, cov, fixed, own, 0.05, "lost_circulation", 0.1)
     scaled = isolation.isolate_segments(
