@@ -43,6 +43,7 @@ from drilldiag.pipeline.front_end import (
 )
 from drilldiag.pipeline.progress import Progress
 from drilldiag.pipeline.statistics import traces
+from drilldiag.pipeline.stored import Scratch
 from drilldiag.well import WellConfig
 
 #: Rows per chunk: one hour at 10 Hz. The working arrays of a chunk are a few MB; the history carried
@@ -98,16 +99,21 @@ def run_in_chunks(
     chunk_rows: int = CHUNK_ROWS,
     sensor_fault: np.ndarray | None = None,
     told: Progress | None = None,
+    scratch: Scratch | None = None,
 ) -> ChunkedRun:
     """Stages 1-5 over a whole log (``sensor_fault``: see :func:`~.front_end.observe`; ``told``:
-    :mod:`.progress`), the tracking, whitening and GLRTs ``chunk_rows`` rows at a time."""
+    :mod:`.progress`), the tracking, whitening and GLRTs ``chunk_rows`` rows at a time; ``scratch``:
+    where the estimates, traces and window starts are held (:class:`~.stored.Scratch`; in memory by
+    default), its pages released after each chunk."""
     if int(chunk_rows) != chunk_rows or chunk_rows < 1:
         raise DrilldiagError(f"chunk_rows must be a positive integer, got {chunk_rows}")
     told = told or Progress()
     observer = AdaptiveObserver(well, models.observer_settings, models.friction, layout=models.layout)
     told.stage("observer")
     # Without the raw channels (64 B a row): each chunk takes its own rows from the estimates.
+    scratch = scratch or Scratch()
     estimates, q_p, state = observe(well, log, observer, models.rig, sensor_fault, told.rows)
+    estimates = scratch.frame("estimates", estimates)
     n, c = len(estimates), len(channel_names(models.layout))
     n_d = len(models.layout.detection_channels)
     order = max(models.whitening_detection.order, models.whitening_localization.order)
@@ -117,8 +123,8 @@ def run_in_chunks(
 
     tracking = Tracking(models.reference, models.reference_settings, log.sample_period_s)
     flow, valid = np.empty(n), np.empty(n, dtype=bool)
-    det = {key: _Trace(n) for key in detection}
-    loc = {key: _Trace(n) for key in localization}
+    det = {key: _Trace(n, scratch, f"detection-{i}") for i, key in enumerate(detection)}
+    loc = {key: _Trace(n, scratch, f"localization-{i}") for i, key in enumerate(localization)}
     alarms = [np.zeros(n, dtype=bool) for _ in watches]
     readers = {key: [i for i, w in enumerate(watches) if w.localization == key] for key in localization}
     wanted = {key: alarms[i[0]] if len(i) == 1 else np.zeros(n, dtype=bool) for key, i in readers.items()}
@@ -167,6 +173,7 @@ def run_in_chunks(
             kept_residual.add(a - h + s, x[s:e])
             kept_whitened.add(a - h + s, w[s:e])
         past = (x[-history:].copy(), w[-history:].copy(), okx[-history:].copy())
+        scratch.release()
 
     fe = FrontEndTrace(
         estimates,
@@ -212,8 +219,8 @@ def _inside(told: Progress, stage: str, a: int, b: int, n: int) -> Callable[[flo
 class _Trace:
     """Whole-log traces and window starts filled chunk by chunk (NaN and −1 where not computed)."""
 
-    def __init__(self, n: int) -> None:
-        self._n = n
+    def __init__(self, n: int, scratch: Scratch, name: str) -> None:
+        self._n, self._scratch, self._name = n, scratch, name
         self._g: dict[str, np.ndarray] = {}
         self._start: dict[str, np.ndarray] = {}
 
@@ -222,10 +229,12 @@ class _Trace:
         g, start = chunk
         for name in g:
             if name not in self._g:
-                shape = (self._n, *g[name].shape[1:])
+                row = g[name].shape[1:]
                 # int32 holds any row of a log (2³¹ rows is 7 years at 10 Hz) in half of int64's memory.
-                self._g[name] = np.full(shape, np.nan)
-                self._start[name] = np.full(shape, -1, dtype=np.int32)
+                layout = {"g": (np.dtype(float), row), "start": (np.dtype(np.int32), row)}
+                # Not filled: every chunk sets all of its rows (NaN and −1 where not computed).
+                made = self._scratch.arrays(f"{self._name}-{name}", self._n, layout)
+                self._g[name], self._start[name] = made["g"], made["start"]
             b = a + len(g[name]) - h
             self._g[name][a:b] = g[name][h:]
             st = start[name][h:]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -48,6 +49,7 @@ from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis, compact_names
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.statistics import detection_glrts, localization_glrts
+from drilldiag.pipeline.stored import Scratch, mapped_samples, save_samples
 from drilldiag.pipeline.stream import DiagnosisStream
 from drilldiag.pipeline.well_fit import check_well_fit
 from drilldiag.sensors import SensorCheck, check_sensors, repaired
@@ -111,16 +113,27 @@ class Diagnoser:
         )
 
     # ---------------------------------------------------------------------------------------- batch
-    def run(self, log: Log, calibration: Calibration, progress: ProgressCallback | None = None) -> Diagnosis:
+    def run(
+        self,
+        log: Log,
+        calibration: Calibration,
+        progress: ProgressCallback | None = None,
+        samples_file: str | Path | None = None,
+    ) -> Diagnosis:
         """Diagnose a whole log (vectorised where the stages allow; same numbers as :meth:`stream`).
-        ``progress(fraction, stage)``: told how far the run has gone (:mod:`.progress`)."""
-        return self.run_many(log, [(calibration, self.settings)], progress)[0]
+        ``progress(fraction, stage)``: told how far the run has gone (:mod:`.progress`).
+        ``samples_file``: write the per-sample results there (:mod:`.stored`, an Arrow IPC file), and
+        hold its working arrays in a temporary folder beside it; the Diagnosis then reads its per-sample
+        arrays from that file, memory-mapped. Without it everything is held in memory."""
+        files = None if samples_file is None else [samples_file]
+        return self.run_many(log, [(calibration, self.settings)], progress, files)[0]
 
     def run_many(
         self,
         log: Log,
         runs: Sequence[tuple[Calibration, DiagnoserSettings]],
         progress: ProgressCallback | None = None,
+        samples_files: Sequence[str | Path] | None = None,
     ) -> list[Diagnosis]:
         """:meth:`run` for several (calibration, settings) pairs on one log; each Diagnosis is the one its
         own run gives.
@@ -129,14 +142,25 @@ class Diagnoser:
         fitted models (one :meth:`calibrate_windows` call), the detection GLRTs per window N_D, and the
         localization GLRTs over the union of the runs' alarms (each run keeps them only where it alarms).
         Diagnoses that share a front end share its ``estimates`` frame (read-only by convention).
+        ``samples_files``: one per run, see :meth:`run`.
         """
+        if samples_files is not None and len(samples_files) != len(runs):
+            raise ValueError(f"{len(samples_files)} samples files for {len(runs)} runs")
+        scratch = Scratch(None if samples_files is None else Path(samples_files[0]).parent)
+        try:
+            return self._run_many(log, runs, progress, samples_files, scratch)
+        finally:
+            scratch.close()
+
+    def _run_many(self, log, runs, progress, samples_files, scratch: Scratch) -> list[Diagnosis]:
         cals = [with_run_settings(cal, settings) for cal, settings in runs]
         # The sensor rules see every channel (a silent mud-pulse PWD is reported); the stages read the
         # channels sampled at the log's rate.
         every_channel = log
         log, well = self._at_log_rate(log)
         out, told = [], Progress(progress)
-        for cal, run in zip(cals, self._decide_many(log, cals, well, every_channel, told), strict=True):
+        decided = self._decide_many(log, cals, well, every_channel, told, scratch)
+        for i, (cal, run) in enumerate(zip(cals, decided, strict=True)):
             decisions, state, alarmed, watched, notes = (
                 run.decisions,
                 run.fe.state,
@@ -165,7 +189,13 @@ class Diagnoser:
                 log, run.fe, run.stats, cal, decisions, state, watched, self.event_rules, self.floors
             )
             diagnosis = replace(diagnosis, sensor_faults=run.check.faults(log.time_s))
+            kept = None
+            if samples_files is not None:
+                samples, kept = mapped_samples(save_samples(diagnosis, samples_files[i]))
+                diagnosis = replace(diagnosis, **samples)
             out.append(self._with_account(log, well, cal, diagnosis, alarmed, notes))
+            if kept is not None:
+                kept.release()
         told.done()
         return out
 
@@ -176,10 +206,13 @@ class Diagnoser:
         well: WellConfig,
         sensed: Log | None = None,
         told: Progress | None = None,
+        scratch: Scratch | None = None,
     ) -> list[LayoutRun]:
         """Stages 1-7 of :meth:`run_many` for calibrations already carrying their run settings, on a log of
         channels sampled at its rate and the well of those channels (:meth:`_at_log_rate`); ``sensed``:
-        the log whose every channel the sensor rules check (``log`` itself by default)."""
+        the log whose every channel the sensor rules check (``log`` itself by default); ``scratch``:
+        where the full-length working arrays are held (:mod:`.stored`, in memory by default)."""
+        scratch = scratch or Scratch()
         told = told or Progress()
         for cal in cals:
             check_layout(log, cal)
@@ -216,6 +249,7 @@ class Diagnoser:
                 self.chunk_rows,
                 muted,
                 told,
+                scratch,
             )
         front = {key: run.fe for key, run in chunked.items()}
         alarms = [None] * len(cals)
@@ -247,6 +281,7 @@ class Diagnoser:
             decisions = combined(decisions, connection)
             watched = watched | stopped_watch  # detection on with the pumps off: account.py reports it apart
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
+            scratch.release()  # the traces' pages the decisions read
         # What follows the decisions reads the estimates and the rig state only: the kept residual and
         # whitened rows go before the Diagnosis builds its own arrays.
         told.stage("events")
