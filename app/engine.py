@@ -25,7 +25,7 @@ import weakref
 from collections import OrderedDict
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -40,6 +40,7 @@ from drilldiag.pipeline.auto_interval import choose_calibration_interval
 from drilldiag.pipeline.calibration import Calibration, check_calibration_interval, check_windows_fit
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.pipeline.stored import SUFFIX, attached, detached, save_samples
 from drilldiag.reviews import DiagnosisRecord, EventReview, ReviewStore, content_hash, diagnosis_record
 from drilldiag.well import WellConfig, load_well
 
@@ -664,6 +665,9 @@ class Engine:
                 diagnosis, calibration = self._diagnose_with_progress(
                     log, interval_s, settings, self.well_config(well_id), progress
                 )
+            # The per-sample arrays in a file of their own, mapped back (drilldiag.pipeline.stored): the
+            # cache pickles the rest, and a process reading the run pages in only what it draws.
+            diagnosis = attached(diagnosis, save_samples(diagnosis, self._samples_file(key)))
             result = RunResult(
                 key,
                 log_id,
@@ -675,7 +679,7 @@ class Engine:
                 well_id=well_id,
                 mapping_id=mapping_id,
             )
-            self.cache.set(f"run:{key}", result)
+            self.cache.set(f"run:{key}", replace(result, diagnosis=detached(diagnosis)))
             self._memory.put(f"run:{key}", result)  # what this process makes of it next needs no unpickling
         self.record(key)
         return key
@@ -755,9 +759,15 @@ class Engine:
             result = self.cache.get(f"run:{key}")
             if result is None:
                 raise DrilldiagError("that diagnosis is no longer on the server; run it again")
-            return result
+            return replace(result, diagnosis=attached(result.diagnosis, self._samples_file(key)))
 
         return self._memory.get(f"run:{key}", load)
+
+    def _samples_file(self, key: str) -> Path:
+        """Where the run ``key`` keeps its per-sample results (beside the cache, owner-only)."""
+        folder = self.cache_dir / "samples"
+        folder.mkdir(mode=0o700, exist_ok=True)
+        return folder / f"{key}{SUFFIX}"
 
     def derived(self, kind: str, key: str, make: Callable[[], Any]) -> Any:
         """A value made from the run ``key`` (its review's first view), made once and kept on disk beside

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import dataclass, replace
+import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from drilldiag.commands.output import output_path, write_text
@@ -13,7 +14,7 @@ from drilldiag.commands.review import add_db_argument
 from drilldiag.errors import ConfigError
 from drilldiag.logs import read_log
 from drilldiag.logs.log import Log
-from drilldiag.memory import keep_large_arrays_mapped, release_freed_memory
+from drilldiag.memory import keep_large_arrays_mapped
 from drilldiag.pipeline.auto_interval import ChosenInterval, choose_calibration_interval
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.diagnoser import Diagnoser
@@ -21,6 +22,7 @@ from drilldiag.pipeline.report import diagnosis_json, events_table, sensor_fault
 from drilldiag.pipeline.results import Diagnosis
 from drilldiag.pipeline.serialize import save_calibration
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.pipeline.stored import SUFFIX
 from drilldiag.reviews import ReviewStore, content_hash, diagnosis_record
 from drilldiag.vocabulary import DETECTORS, ISOLATION_RULES, SIGNATURE_SETS, THRESHOLD_METHODS
 from drilldiag.well import WellConfig, load_well
@@ -49,7 +51,13 @@ def parse_interval(text: str) -> tuple[float, float] | None:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_diagnosis_arguments(parser)
-    parser.add_argument("--json", metavar="OUT", help="write events, settings and thresholds as JSON")
+    parser.add_argument(
+        "--json",
+        metavar="OUT",
+        help="write events, settings and thresholds as JSON, and the per-sample results (estimates, "
+        f"GLRT traces, decisions) beside it as OUT without its suffix + {SUFFIX} (an Arrow IPC file; "
+        "without --json they go to a temporary folder removed at exit)",
+    )
     add_db_argument(parser, "also record the diagnosis in this review log")
     parser.add_argument(
         "--save-calibration", metavar="FILE", help="save the calibration (for monitor --calibration-file)"
@@ -119,7 +127,13 @@ def run(args: argparse.Namespace) -> int:
     json_path = output_path(args.json, "--json") if args.json else None
     save_to = output_path(args.save_calibration, "--save-calibration") if args.save_calibration else None
     store = ReviewStore(args.db) if args.db else None
-    done = diagnose_from_args(args, interval, settings, keep_references=False)
+    with tempfile.TemporaryDirectory(prefix="drilldiag-", ignore_cleanup_errors=True) as folder:
+        samples = json_path.with_suffix(SUFFIX) if json_path else Path(folder) / f"diagnosis{SUFFIX}"
+        return _run(args, interval, settings, json_path, save_to, store, samples)
+
+
+def _run(args, interval, settings, json_path, save_to, store, samples: Path) -> int:
+    done = diagnose_from_args(args, interval, settings, keep_references=False, samples_file=samples)
     if save_to is not None:
         save_calibration(done.calibration, save_to)
         print(f"wrote {save_to}", file=sys.stderr)
@@ -142,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         if done.chosen is not None:
             payload["settings"]["calibration_chosen"] = f"{AUTO}: {done.chosen.reason}"
         write_text(json_path, json.dumps(payload, indent=2), "--json")
-        print(f"wrote {json_path}", file=sys.stderr)
+        print(f"wrote {json_path} and {samples}", file=sys.stderr)
     return 0
 
 
@@ -151,16 +165,16 @@ def diagnose_from_args(
     interval: tuple[float, float] | None,
     settings: DiagnoserSettings,
     keep_references: bool = True,
+    samples_file: Path | None = None,
 ) -> Diagnosed:
     """Read the log (its notices to standard error), choose the interval if asked, calibrate and run;
     the diagnosis's notes and warnings go to standard error too. ``keep_references``: keep the log's
-    ``ref_`` columns (a report plots them)."""
+    ``ref_`` columns (a report plots them). ``samples_file``: where the run keeps its per-sample
+    results (:meth:`Diagnoser.run`; in memory when None)."""
     keep_large_arrays_mapped()  # a long log's freed arrays go back whole (drilldiag.memory)
     well = load_well(args.well)
-    log = read_log(args.log, mapping=args.mapping, well=well)
-    if not keep_references:  # ground truth for plots, never read by the diagnosis: not held through a day
-        log = replace(log, frame=log.frame.drop(columns=list(log.reference_columns())))
-        release_freed_memory()  # their pages, which Arrow's pool would keep (82 MB of a day at 10 Hz)
+    # The ref_ columns are ground truth for plots, never read by the diagnosis: not held through a day.
+    log = read_log(args.log, mapping=args.mapping, well=well, references=keep_references)
     for notice in log.notices:
         print(f"note: {notice}", file=sys.stderr)
     diagnoser = Diagnoser(well, settings)
@@ -173,7 +187,7 @@ def diagnose_from_args(
             file=sys.stderr,
         )
     calibration = diagnoser.calibrate(log, interval)
-    diagnosis = diagnoser.run(log, calibration)
+    diagnosis = diagnoser.run(log, calibration, samples_file=samples_file)
     for note in diagnosis.notes:
         print(f"note: {note}", file=sys.stderr)
     for warning in diagnosis.warnings:

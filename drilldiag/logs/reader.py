@@ -46,6 +46,7 @@ def read_log(
     *,
     name: str | None = None,
     row_offset: int = 0,
+    references: bool = True,
 ) -> Log:
     """Read, map, convert and validate a log; see the module docstring for every step.
 
@@ -53,13 +54,16 @@ def read_log(
     decides the format) is ``name``. ``mapping`` is a :class:`Mapping` or a mapping TOML path. ``well``
     (default: the bundled flow loop) fixes the number of annulus pressure columns. ``row_offset``: the
     source is a CSV piece of a longer file, its data rows coming after ``row_offset`` others (messages
-    then name the rows of the whole file).
+    then name the rows of the whole file). ``references=False``: leave out the ``ref_`` columns (ground
+    truth for plots, never read by the diagnosis; a Parquet file's are then not even decoded).
     """
     if not isinstance(well, WellConfig):
         well = load_well(well)
-    table, mapping = _parse(source, mapping, name, row_offset)
+    table, mapping = _parse(source, mapping, name, row_offset, references)
     name = table.name
     frame, declared, notices = _rename(table, mapping)
+    if not references:
+        frame = frame.drop(columns=[c for c in frame.columns if c.startswith(columns.REFERENCE_PREFIX)])
     validation.check_columns(list(frame.columns), well.n_annulus, name, well.source)
 
     measured = [c for c in columns.canonical(well.n_annulus) if c in frame]
@@ -127,16 +131,31 @@ def read_channels(
 
 
 def _parse(
-    source: Source, mapping: Mapping | str | Path | None, name: str | None, row_offset: int = 0
+    source: Source,
+    mapping: Mapping | str | Path | None,
+    name: str | None,
+    row_offset: int = 0,
+    references: bool = True,
 ) -> tuple[RawTable, Mapping]:
-    """Step 1: the file's raw table, and the mapping it is read with (``row_offset``: see read_log)."""
+    """Step 1: the file's raw table, and the mapping it is read with (``row_offset``, ``references``: see
+    read_log)."""
     data, name = _load(source, name)
     if mapping is not None and not isinstance(mapping, Mapping):
         mapping = load_mapping(mapping)
     mapping = mapping or Mapping()
+    mapped = {c.source.lower() for c in mapping.channels}
+
+    def unread(column: str) -> bool:  # a ref_ column that no mapping renames into a channel
+        return column.strip().startswith(columns.REFERENCE_PREFIX) and column.strip().lower() not in mapped
+
     try:
         table = read_table(
-            data, name, delimiter=mapping.delimiter, decimal=mapping.decimal, row_offset=row_offset
+            data,
+            name,
+            delimiter=mapping.delimiter,
+            decimal=mapping.decimal,
+            row_offset=row_offset,
+            skip=None if references else unread,
         )
     finally:
         if not isinstance(data, bytes):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO
@@ -61,12 +62,19 @@ def format_of(name: str) -> str:
 
 
 def read_table(
-    data: bytes | BinaryIO, name: str, *, delimiter: str = ",", decimal: str = ".", row_offset: int = 0
+    data: bytes | BinaryIO,
+    name: str,
+    *,
+    delimiter: str = ",",
+    decimal: str = ".",
+    row_offset: int = 0,
+    skip: Callable[[str], bool] | None = None,
 ) -> RawTable:
     """Parse ``data`` according to the extension of ``name``; a WITSML file may come as a binary stream.
 
     ``row_offset``: for a CSV that is a piece of a longer file (its header, then data rows that come after
-    ``row_offset`` others), messages count rows and lines of the whole file."""
+    ``row_offset`` others), messages count rows and lines of the whole file. ``skip(column)``: columns
+    a Parquet file need not decode (the other formats parse them all)."""
     suffix = format_of(name)
     if suffix == ".xml":
         frame, file_units = read_witsml(data, name)
@@ -74,7 +82,7 @@ def read_table(
     if not data.strip():
         raise LogError(f"{name}: the file is empty")
     if suffix == ".parquet":
-        return _read_parquet(data, name)
+        return _read_parquet(data, name, skip)
     text = _decode(data, name)
     if suffix == ".las":
         from drilldiag.logs.las import read_las
@@ -97,9 +105,9 @@ def _decode(data: bytes, name: str) -> str:
     return text
 
 
-def _read_parquet(data: bytes, name: str) -> RawTable:
+def _read_parquet(data: bytes, name: str, skip: Callable[[str], bool] | None = None) -> RawTable:
     try:
-        frame = _parquet_by_column(data)
+        frame = _parquet_by_column(data, skip)
     except Exception as exc:  # pyarrow raises many types for a damaged file; all mean "cannot read"
         raise LogError(f"{name}: not a readable Parquet file ({type(exc).__name__}: {exc})") from None
     frame.columns = [str(c).strip() for c in frame.columns]
@@ -109,13 +117,15 @@ def _read_parquet(data: bytes, name: str) -> RawTable:
     return RawTable(frame.reset_index(drop=True), name, "plain")
 
 
-def _parquet_by_column(data: bytes) -> pd.DataFrame:
+def _parquet_by_column(data: bytes, skip: Callable[[str], bool] | None = None) -> pd.DataFrame:
     """``pandas.read_parquet``, one column at a time: Arrow decodes into its own memory pool and keeps
     what it took there, so a whole table at once (about 3× the frame: 0.45 GB for a day at 10 Hz) would
-    stay held beside the frame; a column at a time it is one column's worth."""
+    stay held beside the frame; a column at a time it is one column's worth. Columns that ``skip``
+    names are not decoded."""
     schema = pq.read_schema(io.BytesIO(data))
     index = {c for c in (schema.pandas_metadata or {}).get("index_columns", []) if isinstance(c, str)}
-    pieces = [pd.read_parquet(io.BytesIO(data), columns=[c]) for c in schema.names if c not in index]
+    wanted = [c for c in schema.names if c not in index and not (skip and skip(c))]
+    pieces = [pd.read_parquet(io.BytesIO(data), columns=[c]) for c in wanted]
     if not pieces:
         return pd.read_parquet(io.BytesIO(data))
     return pd.DataFrame({p.columns[0]: p.iloc[:, 0] for p in pieces}, copy=False)

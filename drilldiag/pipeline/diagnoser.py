@@ -257,7 +257,7 @@ class Diagnoser:
             for i, alarm in zip(members, chunked[key].alarms, strict=True):
                 alarms[i] = alarm
         told.stage("decisions")
-        out = []
+        glrt_decisions = []
         for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
             run = chunked[_models_key(cal)]
             det_g, det_start = run.detection[_detection_key(cal)]
@@ -268,10 +268,22 @@ class Diagnoser:
             else:
                 stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
                 starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
-            fe = front[_models_key(cal)]
+            fe = run.fe
             decisions = decide_samples(
                 judge, fe, stats, starts, alarmed, _pwd_residual(cal, sensed or log, log, fe)
             )
+            glrt_decisions.append((stats, decisions))
+            scratch.release()  # the traces' pages the decisions read
+        # What follows reads the estimates and the rig state only: the kept residual and whitened rows go
+        # before the flow balance, the connection check and the Diagnosis build their arrays.
+        told.stage("events")
+        front = {key: run.fe.decided() for key, run in chunked.items()}
+        chunked.clear()
+        del run, fe
+        out = []
+        for cal, alarmed in zip(cals, alarms, strict=True):
+            stats, decisions = glrt_decisions.pop(0)  # not held beside what it is combined into
+            fe = front[_models_key(cal)]
             balance, watched = check_flow_balance(
                 fe.flow_deviation, fe.q_p, fe.state, self.flow_balance, log.sample_period_s
             )
@@ -281,14 +293,7 @@ class Diagnoser:
             decisions = combined(decisions, connection)
             watched = watched | stopped_watch  # detection on with the pumps off: account.py reports it apart
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
-            scratch.release()  # the traces' pages the decisions read
-        # What follows the decisions reads the estimates and the rig state only: the kept residual and
-        # whitened rows go before the Diagnosis builds its own arrays.
-        told.stage("events")
-        decided = {key: fe.decided() for key, fe in front.items()}
-        front.clear()
-        chunked.clear()
-        return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]
+        return out
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
         """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well without the

@@ -1,4 +1,4 @@
-"""Saving and reloading calibrations (JSON) and diagnoses (Parquet + JSON) for later sessions.
+"""Saving and reloading calibrations (JSON) and diagnoses (Arrow IPC + JSON) for later sessions.
 
 A saved file is {"format_version": FORMAT_VERSION, "content": ...}. Inside, dataclasses are written as
 {"__dataclass__": "module:Class", field: value, ...}, numpy arrays as {"__ndarray__": nested list,
@@ -24,6 +24,7 @@ import pandas as pd
 from drilldiag.errors import DrilldiagError
 from drilldiag.pipeline.calibration import Calibration
 from drilldiag.pipeline.results import Diagnosis, compact_names
+from drilldiag.pipeline.stored import SUFFIX, load_samples, save_samples
 
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -127,27 +128,10 @@ def load_calibration(path: str | Path) -> Calibration:
 
 
 def save_diagnosis(diagnosis: Diagnosis, path: str | Path) -> tuple[Path, Path]:
-    """Per-sample arrays to PATH.parquet, events/thresholds/settings to PATH.json (PATH without suffix)."""
+    """Per-sample arrays to PATH.samples.arrow (:mod:`.stored`, read back memory-mapped),
+    events/thresholds/settings to PATH.json (PATH without suffix)."""
     base = Path(path)
-    frame = pd.concat(
-        [
-            pd.DataFrame({"time_s": diagnosis.time_s}),
-            diagnosis.estimates.drop(columns=["time_s"], errors="ignore"),
-            diagnosis.statistics,
-            pd.DataFrame(
-                {
-                    "alarm": diagnosis.alarm,
-                    "isolated_type": diagnosis.isolated_type.astype(str),
-                    "position": diagnosis.position,
-                    "monitoring": diagnosis.monitoring,
-                    "rig_state": diagnosis.rig_state.astype(str),
-                }
-            ),
-        ],
-        axis=1,
-    )
-    table, meta = base.with_suffix(".parquet"), base.with_suffix(".json")
-    frame.to_parquet(table, index=False)
+    table, meta = save_samples(diagnosis, base.with_suffix(SUFFIX)), base.with_suffix(".json")
     save_json(
         {
             "events": list(diagnosis.events),
@@ -156,6 +140,8 @@ def save_diagnosis(diagnosis: Diagnosis, path: str | Path) -> tuple[Path, Path]:
             "estimate_columns": list(diagnosis.estimates.columns),
             "statistic_columns": list(diagnosis.statistics.columns),
             "sensor_faults": list(diagnosis.sensor_faults),
+            "notes": list(diagnosis.notes),
+            "warnings": list(diagnosis.warnings),
         },
         meta,
     )
@@ -163,23 +149,36 @@ def save_diagnosis(diagnosis: Diagnosis, path: str | Path) -> tuple[Path, Path]:
 
 
 def load_diagnosis(path: str | Path) -> Diagnosis:
+    """A diagnosis written by :func:`save_diagnosis`: its per-sample arrays memory-mapped from
+    PATH.samples.arrow, or read from PATH.parquet as drilldiag wrote them up to this version."""
     base = Path(path)
     meta = load_json(base.with_suffix(".json"))
-    try:
-        frame = pd.read_parquet(base.with_suffix(".parquet"))
-    except (OSError, ValueError) as exc:
-        raise DrilldiagError(f"{base.with_suffix('.parquet')}: not readable ({exc})") from None
+    old = base.with_suffix(".parquet")
+    samples = _parquet_samples(old, meta) if old.is_file() else load_samples(base.with_suffix(SUFFIX))
     return Diagnosis(
-        time_s=frame["time_s"].to_numpy(dtype=float),
-        estimates=frame[meta["estimate_columns"]].reset_index(drop=True),
-        statistics=frame[meta["statistic_columns"]].reset_index(drop=True),
+        **samples,
         thresholds=meta["thresholds"],
-        alarm=frame["alarm"].to_numpy(dtype=bool),
-        isolated_type=compact_names(frame["isolated_type"].to_numpy(dtype=str)),
-        position=frame["position"].to_numpy(dtype=int),
-        monitoring=frame["monitoring"].to_numpy(dtype=bool),
-        rig_state=compact_names(frame["rig_state"].to_numpy(dtype=str)),
         events=tuple(meta["events"]),
         settings=meta["settings"],
+        notes=tuple(meta.get("notes", ())),
+        warnings=tuple(meta.get("warnings", ())),
         sensor_faults=tuple(meta.get("sensor_faults", ())),
     )
+
+
+def _parquet_samples(path: Path, meta: dict) -> dict:
+    """The per-sample fields of a Parquet file of an older :func:`save_diagnosis`."""
+    try:
+        frame = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise DrilldiagError(f"{path}: not readable ({exc})") from None
+    return {
+        "time_s": frame["time_s"].to_numpy(dtype=float),
+        "estimates": frame[meta["estimate_columns"]].reset_index(drop=True),
+        "statistics": frame[meta["statistic_columns"]].reset_index(drop=True),
+        "alarm": frame["alarm"].to_numpy(dtype=bool),
+        "isolated_type": compact_names(frame["isolated_type"].to_numpy(dtype=str)),
+        "position": frame["position"].to_numpy(dtype=int),
+        "monitoring": frame["monitoring"].to_numpy(dtype=bool),
+        "rig_state": compact_names(frame["rig_state"].to_numpy(dtype=str)),
+    }

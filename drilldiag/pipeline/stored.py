@@ -27,12 +27,15 @@ import mmap
 import shutil
 import tempfile
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 
 from drilldiag.errors import DrilldiagError
+from drilldiag.pipeline.results import Diagnosis, compact_names
 
 #: The per-sample results file of a diagnosis: ``RUN.json``'s is ``RUN.samples.arrow``.
 SUFFIX = ".samples.arrow"
@@ -147,11 +150,9 @@ class Scratch:
         self._files.append(file)
         return file.columns
 
-    def frame(self, name: str, frame):
+    def frame(self, name: str, frame: pd.DataFrame) -> pd.DataFrame:
         """``frame`` itself in memory; on disk, a frame of the same columns over a file of them (the
         caller drops ``frame``)."""
-        import pandas as pd
-
         if self._dir is None:
             return frame
         columns = {c: frame[c].to_numpy() for c in frame.columns}
@@ -197,7 +198,7 @@ _FRAMES = ("estimates", "statistics")
 _NAMES = ("isolated_type", "rig_state")
 
 
-def save_samples(diagnosis, path: str | Path) -> Path:
+def save_samples(diagnosis: Diagnosis, path: str | Path) -> Path:
     """Write the per-sample arrays of ``diagnosis`` (:data:`SAMPLE_FIELDS`) to a results file at ``path``
     (an existing one is replaced); the file's pages are released as each column is written."""
     path = Path(path)
@@ -209,8 +210,9 @@ def save_samples(diagnosis, path: str | Path) -> Path:
             meta[name] = [str(c) for c in value.columns]
             columns.update({f"{name}/{c}": value[c].to_numpy() for c in value.columns})
         elif name in _NAMES:
-            meta[name] = [str(c) for c in value.categories]
-            columns[name] = np.asarray(value.codes, dtype=np.int8)
+            names = compact_names(value)  # already compact in a Diagnoser's results
+            meta[name] = [str(c) for c in names.categories]
+            columns[name] = np.asarray(names.codes, dtype=np.int8)
         else:
             columns[name] = np.asarray(value)
     file = ColumnFile.create(path, len(diagnosis.time_s), layout_of(columns), meta)
@@ -225,8 +227,6 @@ def load_samples(path: str | Path) -> dict:
 
 def mapped_samples(path: str | Path) -> tuple[dict, ColumnFile]:
     """:func:`load_samples` and the file they map (whose :meth:`~ColumnFile.release` drops the pages read)."""
-    import pandas as pd
-
     file = ColumnFile.open(path)
     meta, cols = file.meta, file.columns
     try:
@@ -241,3 +241,21 @@ def mapped_samples(path: str | Path) -> tuple[dict, ColumnFile]:
     except (KeyError, ValueError) as exc:
         raise DrilldiagError(f"{file.path}: not a diagnosis's per-sample results file ({exc})") from None
     return out, file
+
+
+def detached(diagnosis: Diagnosis) -> Diagnosis:
+    """``diagnosis`` without its per-sample arrays (no row of them): what is kept beside a results file
+    that :func:`attached` reads them back from."""
+    return replace(
+        diagnosis,
+        **{
+            name: getattr(diagnosis, name).iloc[:0] if name in _FRAMES else getattr(diagnosis, name)[:0]
+            for name in SAMPLE_FIELDS
+        },
+    )
+
+
+def attached(diagnosis: Diagnosis, path: str | Path) -> Diagnosis:
+    """A :func:`detached` diagnosis with its per-sample arrays memory-mapped from ``path`` (an error
+    naming the file when it is missing or unreadable)."""
+    return replace(diagnosis, **load_samples(path))

@@ -11,6 +11,8 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
+import pandas as pd
 import pytest
 from app_fakes import FakeCore, synthetic_frame
 from drilldiag_app.engine import Engine
@@ -22,6 +24,7 @@ from drilldiag_app.views.settings.parsing import parse_settings
 from drilldiag.errors import ConfigError, DrilldiagError, LogError
 from drilldiag.pipeline.results import Event
 from drilldiag.pipeline.settings import DiagnoserSettings
+from drilldiag.pipeline.stored import SAMPLE_FIELDS, SUFFIX
 
 
 @pytest.fixture
@@ -48,6 +51,23 @@ def test_a_diagnosis_is_computed_once_per_log_interval_and_settings(engine, fake
     changed = engine.run("loss_demo", (0.0, 600.0), dataclasses.replace(s, window_detection=100))
     assert changed != key and fake_core.diagnoses == 2
     assert engine.run("loss_demo", (0.0, 500.0), s) not in (key, changed)
+
+
+def test_a_cached_diagnosis_reads_its_per_sample_results_from_disk(engine, tmp_path, sample_dir):
+    key = engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
+    made = engine.result(key).diagnosis
+    read = Engine(sample_dir, tmp_path / "cache", core=FakeCore()).result(key).diagnosis
+    assert read.events == made.events and read.thresholds == made.thresholds
+    for name in SAMPLE_FIELDS:
+        a, b = getattr(made, name), getattr(read, name)
+        if name in ("estimates", "statistics"):
+            pd.testing.assert_frame_equal(a, b)
+        else:
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    samples = tmp_path / "cache" / "samples" / f"{key}{SUFFIX}"
+    samples.unlink()
+    with pytest.raises(DrilldiagError, match=f"{samples}: per-sample results file not found"):
+        Engine(sample_dir, tmp_path / "cache", core=FakeCore()).result(key)
 
 
 def test_two_sessions_on_different_logs_get_their_own_results(engine):

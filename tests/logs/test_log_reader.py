@@ -51,6 +51,25 @@ def test_ref_and_unknown_columns_kept_untouched_after_canonical(tmp_log, log_fra
     assert log.reference_columns() == ("ref_q_loss_lpm",)
 
 
+@pytest.mark.parametrize("name", ["log.csv", "log.parquet"])
+def test_references_left_out_on_request(tmp_log, log_frame, name):
+    frame = log_frame()
+    frame.insert(0, "ref_q_loss_lpm", np.arange(len(frame), dtype=float))
+    frame["operator_note"] = ["ok"] * len(frame)
+    path = tmp_log(frame, name=name)
+    whole, lean = read_log(path), read_log(path, references=False)
+    pd.testing.assert_frame_equal(lean.frame, whole.frame.drop(columns=["ref_q_loss_lpm"]))
+    assert lean.reference_columns() == ()
+    assert (lean.segments, lean.notices) == (whole.segments, whole.notices)
+
+
+def test_a_ref_column_a_mapping_renames_is_read_without_references(tmp_path, tmp_log, log_frame):
+    frame = log_frame().rename(columns={columns.CHOKE_PRESSURE: "ref_choke"})
+    mapping = parse_mapping({"columns": {columns.CHOKE_PRESSURE: "ref_choke"}})
+    log = read_log(tmp_log(frame, name="log.parquet"), mapping=mapping, references=False)
+    np.testing.assert_array_equal(log.column(columns.CHOKE_PRESSURE), frame["ref_choke"])
+
+
 def test_bytes_and_file_objects_with_name(tmp_log, log_frame):
     path = tmp_log(log_frame(), name="up.parquet")
     data = path.read_bytes()
