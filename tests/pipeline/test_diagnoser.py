@@ -78,7 +78,7 @@ def test_calibration_round_trips_through_json(tmp_path, calibrated, loss_log, di
     )
 
 
-def test_diagnosis_round_trips_through_parquet(tmp_path, diagnosis):
+def test_diagnosis_round_trips_through_its_files(tmp_path, diagnosis):
     save_diagnosis(diagnosis, tmp_path / "run")
     back = load_diagnosis(tmp_path / "run")
     assert back.events == diagnosis.events
