@@ -129,10 +129,18 @@ def run(args: argparse.Namespace) -> int:
     store = ReviewStore(args.db) if args.db else None
     with tempfile.TemporaryDirectory(prefix="drilldiag-", ignore_cleanup_errors=True) as folder:
         samples = json_path.with_suffix(SUFFIX) if json_path else Path(folder) / f"diagnosis{SUFFIX}"
-        return _run(args, interval, settings, json_path, save_to, store, samples)
+        return _diagnose_and_write(args, interval, settings, json_path, save_to, store, samples)
 
 
-def _run(args, interval, settings, json_path, save_to, store, samples: Path) -> int:
+def _diagnose_and_write(
+    args: argparse.Namespace,
+    interval: tuple[float, float] | None,
+    settings: DiagnoserSettings,
+    json_path: Path | None,
+    save_to: Path | None,
+    store: ReviewStore | None,
+    samples: Path,
+) -> int:
     done = diagnose_from_args(args, interval, settings, keep_references=False, samples_file=samples)
     if save_to is not None:
         save_calibration(done.calibration, save_to)

@@ -152,7 +152,14 @@ class Diagnoser:
         finally:
             scratch.close()
 
-    def _run_many(self, log, runs, progress, samples_files, scratch: Scratch) -> list[Diagnosis]:
+    def _run_many(
+        self,
+        log: Log,
+        runs: Sequence[tuple[Calibration, DiagnoserSettings]],
+        progress: ProgressCallback | None,
+        samples_files: Sequence[str | Path] | None,
+        scratch: Scratch,
+    ) -> list[Diagnosis]:
         cals = [with_run_settings(cal, settings) for cal, settings in runs]
         # The sensor rules see every channel (a silent mud-pulse PWD is reported); the stages read the
         # channels sampled at the log's rate.

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import mmap
+import os
 import shutil
 import tempfile
 from collections.abc import Mapping
@@ -200,7 +201,7 @@ _NAMES = ("isolated_type", "rig_state")
 
 def save_samples(diagnosis: Diagnosis, path: str | Path) -> Path:
     """Write the per-sample arrays of ``diagnosis`` (:data:`SAMPLE_FIELDS`) to a results file at ``path``
-    (an existing one is replaced); the file's pages are released as each column is written."""
+    (an existing one is replaced whole); the file's pages are released as each column is written."""
     path = Path(path)
     columns: dict[str, np.ndarray] = {}
     meta: dict = {}
@@ -215,8 +216,15 @@ def save_samples(diagnosis: Diagnosis, path: str | Path) -> Path:
             columns[name] = np.asarray(names.codes, dtype=np.int8)
         else:
             columns[name] = np.asarray(value)
-    file = ColumnFile.create(path, len(diagnosis.time_s), layout_of(columns), meta)
-    copy_into(file, columns)
+    # Made under another name and moved into place whole: a process that has the old file mapped keeps
+    # reading it (replacing it in place would cut its pages short), and a failed write leaves no file.
+    part = path.with_name(f".{path.name}.{os.getpid()}.part")
+    try:
+        file = ColumnFile.create(part, len(diagnosis.time_s), layout_of(columns), meta)
+        copy_into(file, columns)
+        os.replace(part, path)
+    finally:
+        part.unlink(missing_ok=True)
     return path
 
 

@@ -2,8 +2,11 @@
 
 import json
 
+import numpy as np
+
 from drilldiag.cli import main
 from drilldiag.logs import write_log
+from drilldiag.pipeline.stored import SUFFIX, load_samples
 
 
 def test_diagnose_writes_the_design_json_and_a_table(tmp_path, loss_log, capsys):
@@ -31,6 +34,11 @@ def test_diagnose_writes_the_design_json_and_a_table(tmp_path, loss_log, capsys)
     assert payload["settings"]["calibration"] == [0.0, 600.0]
     assert payload["settings"]["window_localization"] == 200
     assert payload["thresholds"]["det_t"] > 0
+    # The per-sample results beside it, and nothing else left behind (the run's working folder is gone).
+    samples = load_samples(tmp_path / f"events{SUFFIX}")
+    np.testing.assert_allclose(samples["time_s"], loss_log.time_s, rtol=0, atol=1e-9)  # through the CSV
+    assert samples["alarm"].any()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["events.json", f"events{SUFFIX}", "loss.csv"]
 
 
 def test_bad_interval_and_short_calibration_are_plain_errors(tmp_path, loss_log, capsys):

@@ -3,6 +3,7 @@ gives the in-memory run's diagnosis bit for bit; the file round-trips through sa
 plain pyarrow; a missing or damaged file is an error naming it."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -134,6 +135,16 @@ def test_a_missing_or_damaged_results_file_is_named(runs, tmp_path):
     path.unlink()
     with pytest.raises(DrilldiagError, match=f"{path}: per-sample results file not found"):
         attached(detached(in_memory), path)
+
+
+def test_a_results_file_replaced_while_mapped_leaves_the_reader_its_rows(runs, tmp_path):
+    in_memory, _, _ = runs
+    path = save_samples(in_memory, tmp_path / f"run{SUFFIX}")
+    before = load_samples(path)
+    save_samples(replace(in_memory, time_s=in_memory.time_s + 1.0), path)
+    assert np.array_equal(before["time_s"], in_memory.time_s)  # the old file, still mapped
+    assert np.array_equal(load_samples(path)["time_s"], in_memory.time_s + 1.0)
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no part file left
 
 
 def test_a_column_file_holds_rows_of_several_values_booleans_and_no_rows(tmp_path):
