@@ -442,10 +442,14 @@ def decide_samples(
     starts: Mapping[str, np.ndarray],
     alarmed: np.ndarray,
     pwd_residual: np.ndarray | None = None,
+    rows: tuple[int, int] | None = None,
 ) -> DecisionTrace:
     """:meth:`Judge.decide` over the samples of a log; ``alarmed``: where the detector alarms;
-    ``pwd_residual``: a mud-pulse p_a1's residuals per row (see :meth:`Judge.decide`)."""
-    n = len(alarmed)
+    ``pwd_residual``: a mud-pulse p_a1's residuals per row (see :meth:`Judge.decide`). ``rows=(a, b)``:
+    only rows a..b−1, the trace of those rows; consecutive ranges with the same judge give the whole
+    log's trace in pieces (the quiet samples are counted up to b, the next range counts on from b)."""
+    first, last = (0, len(alarmed)) if rows is None else rows
+    n = last - first
     alarm = np.zeros(n, dtype=bool)
     kinds = np.full(n, "", dtype=object)
     where = np.zeros(n, dtype=int)
@@ -455,12 +459,12 @@ def decide_samples(
     tail = judge.tail_length
     # Only the alarmed samples reach decide() (elsewhere it would conclude NO_ALARM at once): their
     # inputs are gathered for all of them at once, the samples between count as quiet ones.
-    decided = np.flatnonzero(alarmed)
+    decided = np.flatnonzero(alarmed[first:last]) + first
     at = {name: g[decided] for name, g in stats.items()}
     lengths = window_lengths({name: st[decided] for name, st in starts.items()}, decided)
     best = judge.best_windows(at, lengths).tolist()
     noise = fe.noise.values[np.searchsorted(fe.noise.starts, decided, side="right") - 1]
-    quiet_before = (np.diff(decided, prepend=-1) - 1).tolist()
+    quiet_before = (np.diff(decided, prepend=first - 1) - 1).tolist()
     for i, k in enumerate(decided.tolist()):
         judge.quiet(quiet_before[i])
         lo = max(0, k - tail + 1)
@@ -475,9 +479,10 @@ def decide_samples(
             None if pwd_residual is None else pwd_residual[lo : k + 1],
             best[i],
         )
-        alarm[k], kinds[k], where[k], magnitude[k] = d.alarm, d.incident, d.position, d.magnitude
-        alternatives[k], margin[k] = d.alternatives, d.position_margin
-    judge.quiet(n - 1 - int(decided[-1]) if len(decided) else n)
+        r = k - first
+        alarm[r], kinds[r], where[r], magnitude[r] = d.alarm, d.incident, d.position, d.magnitude
+        alternatives[r], margin[r] = d.alternatives, d.position_margin
+    judge.quiet(last - 1 - int(decided[-1]) if len(decided) else n)
     return DecisionTrace(alarm, kinds, where, magnitude, tuple(alternatives), margin)
 
 

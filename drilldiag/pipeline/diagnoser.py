@@ -276,11 +276,9 @@ class Diagnoser:
                 stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
                 starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
             fe = run.fe
-            decisions = decide_samples(
-                judge, fe, stats, starts, alarmed, _pwd_residual(cal, sensed or log, log, fe)
-            )
+            pwd = _pwd_residual(cal, sensed or log, log, fe)
+            decisions = _decide_in_chunks(judge, fe, stats, starts, alarmed, pwd, self.chunk_rows, scratch)
             glrt_decisions.append((stats, decisions))
-            scratch.release()  # the traces' pages the decisions read
         # What follows reads the estimates and the rig state only: the kept residual and whitened rows go
         # before the flow balance, the connection check and the Diagnosis build their arrays.
         told.stage("events")
@@ -375,6 +373,31 @@ def _pwd_residual(cal: Calibration, sensed: Log, log: Log, fe: FrontEndTrace) ->
     q_bit = fe.estimates["q_bit_hat"].to_numpy(dtype=float)
     f_q = annulus_friction_at_arrivals(p_a1, q_bit, cal.friction.annulus.scalar())
     return arrival_residuals(model, p_a1, log.column(columns.CHOKE_PRESSURE), f_q)
+
+
+def _decide_in_chunks(
+    judge: Judge,
+    fe: FrontEndTrace,
+    stats: dict[str, np.ndarray],
+    starts: dict[str, np.ndarray],
+    alarmed: np.ndarray,
+    pwd_residual: np.ndarray | None,
+    chunk_rows: int,
+    scratch: Scratch,
+) -> DecisionTrace:
+    """:func:`~.decision.decide_samples` ``chunk_rows`` rows at a time, the judge carried from one to the
+    next (the same trace as one call), the scratch pages each chunk's decisions read released after it:
+    gathering a long log's alarmed samples at once had held every page of its traces and starts."""
+    n = len(alarmed)
+    parts = []
+    for a in range(0, max(n, 1), chunk_rows):
+        rows = (a, min(a + chunk_rows, n))
+        parts.append(decide_samples(judge, fe, stats, starts, alarmed, pwd_residual, rows))
+        scratch.release()
+    arrays = ("alarm", "incident", "position", "magnitude", "position_margin")
+    joined = {name: np.concatenate([getattr(p, name) for p in parts]) for name in arrays}
+    alternatives = tuple(a for p in parts for a in p.alternatives)
+    return DecisionTrace(**joined, alternatives=alternatives)
 
 
 def _glrts(cals: Sequence[Calibration]) -> tuple[dict[tuple, Glrts], dict[tuple, Glrts]]:
