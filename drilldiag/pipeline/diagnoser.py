@@ -15,7 +15,8 @@ Stages (each causal, in this order, for every sample k), one module each:
 8.   events (:mod:`drilldiag.detection.events`).
 
 A batch run does stages 3-5 chunk by chunk (:mod:`.chunked`: the residual and whitened traces of a long
-log are never held whole; the numbers are those of one chunk). This module only orchestrates them:
+log are never held whole; the numbers are those of one chunk), and the decisions too; with a samples
+file it keeps its per-sample results on disk (:mod:`.stored`). This module only orchestrates them:
 :meth:`Diagnoser.run_many` shares the work that several runs have in common, and
 :meth:`Diagnoser.stream` hands the same stage objects to :class:`.stream.DiagnosisStream`.
 """
