@@ -259,7 +259,6 @@ class Diagnoser:
                 told,
                 scratch,
             )
-        front = {key: run.fe for key, run in chunked.items()}
         alarms = [None] * len(cals)
         for key, members in groups.items():
             for i, alarm in zip(members, chunked[key].alarms, strict=True):
