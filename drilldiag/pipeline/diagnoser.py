@@ -15,7 +15,8 @@ Stages (each causal, in this order, for every sample k), one module each:
 8.   events (:mod:`drilldiag.detection.events`).
 
 A batch run does stages 3-5 chunk by chunk (:mod:`.chunked`: the residual and whitened traces of a long
-log are never held whole; the numbers are those of one chunk). This module only orchestrates them:
+log are never held whole; the numbers are those of one chunk), and the decisions too; with a samples
+file it keeps its per-sample results on disk (:mod:`.stored`). This module only orchestrates them:
 :meth:`Diagnoser.run_many` shares the work that several runs have in common, and
 :meth:`Diagnoser.stream` hands the same stage objects to :class:`.stream.DiagnosisStream`.
 """
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, replace
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -48,6 +50,7 @@ from drilldiag.pipeline.reference import ReferenceSettings
 from drilldiag.pipeline.results import Diagnosis, compact_names
 from drilldiag.pipeline.settings import DiagnoserSettings
 from drilldiag.pipeline.statistics import detection_glrts, localization_glrts
+from drilldiag.pipeline.stored import Scratch, mapped_samples, save_samples
 from drilldiag.pipeline.stream import DiagnosisStream
 from drilldiag.pipeline.well_fit import check_well_fit
 from drilldiag.sensors import SensorCheck, check_sensors, repaired
@@ -111,16 +114,27 @@ class Diagnoser:
         )
 
     # ---------------------------------------------------------------------------------------- batch
-    def run(self, log: Log, calibration: Calibration, progress: ProgressCallback | None = None) -> Diagnosis:
+    def run(
+        self,
+        log: Log,
+        calibration: Calibration,
+        progress: ProgressCallback | None = None,
+        samples_file: str | Path | None = None,
+    ) -> Diagnosis:
         """Diagnose a whole log (vectorised where the stages allow; same numbers as :meth:`stream`).
-        ``progress(fraction, stage)``: told how far the run has gone (:mod:`.progress`)."""
-        return self.run_many(log, [(calibration, self.settings)], progress)[0]
+        ``progress(fraction, stage)``: told how far the run has gone (:mod:`.progress`).
+        ``samples_file``: write the per-sample results there (:mod:`.stored`, an Arrow IPC file), and
+        hold its working arrays in a temporary folder beside it; the Diagnosis then reads its per-sample
+        arrays from that file, memory-mapped. Without it everything is held in memory."""
+        files = None if samples_file is None else [samples_file]
+        return self.run_many(log, [(calibration, self.settings)], progress, files)[0]
 
     def run_many(
         self,
         log: Log,
         runs: Sequence[tuple[Calibration, DiagnoserSettings]],
         progress: ProgressCallback | None = None,
+        samples_files: Sequence[str | Path] | None = None,
     ) -> list[Diagnosis]:
         """:meth:`run` for several (calibration, settings) pairs on one log; each Diagnosis is the one its
         own run gives.
@@ -129,14 +143,32 @@ class Diagnoser:
         fitted models (one :meth:`calibrate_windows` call), the detection GLRTs per window N_D, and the
         localization GLRTs over the union of the runs' alarms (each run keeps them only where it alarms).
         Diagnoses that share a front end share its ``estimates`` frame (read-only by convention).
+        ``samples_files``: one per run, see :meth:`run`.
         """
+        if samples_files is not None and len(samples_files) != len(runs):
+            raise ValueError(f"{len(samples_files)} samples files for {len(runs)} runs")
+        scratch = Scratch(None if samples_files is None else Path(samples_files[0]).parent)
+        try:
+            return self._run_many(log, runs, progress, samples_files, scratch)
+        finally:
+            scratch.close()
+
+    def _run_many(
+        self,
+        log: Log,
+        runs: Sequence[tuple[Calibration, DiagnoserSettings]],
+        progress: ProgressCallback | None,
+        samples_files: Sequence[str | Path] | None,
+        scratch: Scratch,
+    ) -> list[Diagnosis]:
         cals = [with_run_settings(cal, settings) for cal, settings in runs]
         # The sensor rules see every channel (a silent mud-pulse PWD is reported); the stages read the
         # channels sampled at the log's rate.
         every_channel = log
         log, well = self._at_log_rate(log)
         out, told = [], Progress(progress)
-        for cal, run in zip(cals, self._decide_many(log, cals, well, every_channel, told), strict=True):
+        decided = self._decide_many(log, cals, well, every_channel, told, scratch)
+        for i, (cal, run) in enumerate(zip(cals, decided, strict=True)):
             decisions, state, alarmed, watched, notes = (
                 run.decisions,
                 run.fe.state,
@@ -165,7 +197,13 @@ class Diagnoser:
                 log, run.fe, run.stats, cal, decisions, state, watched, self.event_rules, self.floors
             )
             diagnosis = replace(diagnosis, sensor_faults=run.check.faults(log.time_s))
+            kept = None
+            if samples_files is not None:
+                samples, kept = mapped_samples(save_samples(diagnosis, samples_files[i]))
+                diagnosis = replace(diagnosis, **samples)
             out.append(self._with_account(log, well, cal, diagnosis, alarmed, notes))
+            if kept is not None:
+                kept.release()
         told.done()
         return out
 
@@ -176,10 +214,13 @@ class Diagnoser:
         well: WellConfig,
         sensed: Log | None = None,
         told: Progress | None = None,
+        scratch: Scratch | None = None,
     ) -> list[LayoutRun]:
         """Stages 1-7 of :meth:`run_many` for calibrations already carrying their run settings, on a log of
         channels sampled at its rate and the well of those channels (:meth:`_at_log_rate`); ``sensed``:
-        the log whose every channel the sensor rules check (``log`` itself by default)."""
+        the log whose every channel the sensor rules check (``log`` itself by default); ``scratch``:
+        where the full-length working arrays are held (:mod:`.stored`, in memory by default)."""
+        scratch = scratch or Scratch()
         told = told or Progress()
         for cal in cals:
             check_layout(log, cal)
@@ -216,14 +257,14 @@ class Diagnoser:
                 self.chunk_rows,
                 muted,
                 told,
+                scratch,
             )
-        front = {key: run.fe for key, run in chunked.items()}
         alarms = [None] * len(cals)
         for key, members in groups.items():
             for i, alarm in zip(members, chunked[key].alarms, strict=True):
                 alarms[i] = alarm
         told.stage("decisions")
-        out = []
+        glrt_decisions = []
         for cal, judge, alarmed in zip(cals, judges, alarms, strict=True):
             run = chunked[_models_key(cal)]
             det_g, det_start = run.detection[_detection_key(cal)]
@@ -234,10 +275,20 @@ class Diagnoser:
             else:
                 stats = {**det_g, **{k: np.where(alarmed, g, np.nan) for k, g in loc_g.items()}}
                 starts = {**det_start, **{k: np.where(alarmed, st, -1) for k, st in loc_start.items()}}
+            fe = run.fe
+            pwd = _pwd_residual(cal, sensed or log, log, fe)
+            decisions = _decide_in_chunks(judge, fe, stats, starts, alarmed, pwd, self.chunk_rows, scratch)
+            glrt_decisions.append((stats, decisions))
+        # What follows reads the estimates and the rig state only: the kept residual and whitened rows go
+        # before the flow balance, the connection check and the Diagnosis build their arrays.
+        told.stage("events")
+        front = {key: run.fe.decided() for key, run in chunked.items()}
+        chunked.clear()
+        del run, fe
+        out = []
+        for cal, alarmed in zip(cals, alarms, strict=True):
+            stats, decisions = glrt_decisions.pop(0)  # not held beside what it is combined into
             fe = front[_models_key(cal)]
-            decisions = decide_samples(
-                judge, fe, stats, starts, alarmed, _pwd_residual(cal, sensed or log, log, fe)
-            )
             balance, watched = check_flow_balance(
                 fe.flow_deviation, fe.q_p, fe.state, self.flow_balance, log.sample_period_s
             )
@@ -247,13 +298,7 @@ class Diagnoser:
             decisions = combined(decisions, connection)
             watched = watched | stopped_watch  # detection on with the pumps off: account.py reports it apart
             out.append(LayoutRun(fe, stats, decisions, alarmed, sensors[_models_key(cal)], watched))
-        # What follows the decisions reads the estimates and the rig state only: the kept residual and
-        # whitened rows go before the Diagnosis builds its own arrays.
-        told.stage("events")
-        decided = {key: fe.decided() for key, fe in front.items()}
-        front.clear()
-        chunked.clear()
-        return [replace(run, fe=decided[_models_key(cal)]) for cal, run in zip(cals, out, strict=True)]
+        return out
 
     def _at_log_rate(self, log: Log) -> tuple[Log, WellConfig]:
         """The log's channels sampled at its rate (:meth:`Log.at_log_rate`) and the well without the
@@ -328,6 +373,31 @@ def _pwd_residual(cal: Calibration, sensed: Log, log: Log, fe: FrontEndTrace) ->
     q_bit = fe.estimates["q_bit_hat"].to_numpy(dtype=float)
     f_q = annulus_friction_at_arrivals(p_a1, q_bit, cal.friction.annulus.scalar())
     return arrival_residuals(model, p_a1, log.column(columns.CHOKE_PRESSURE), f_q)
+
+
+def _decide_in_chunks(
+    judge: Judge,
+    fe: FrontEndTrace,
+    stats: dict[str, np.ndarray],
+    starts: dict[str, np.ndarray],
+    alarmed: np.ndarray,
+    pwd_residual: np.ndarray | None,
+    chunk_rows: int,
+    scratch: Scratch,
+) -> DecisionTrace:
+    """:func:`~.decision.decide_samples` ``chunk_rows`` rows at a time, the judge carried from one to the
+    next (the same trace as one call), the scratch pages each chunk's decisions read released after it:
+    gathering a long log's alarmed samples at once had held every page of its traces and starts."""
+    n = len(alarmed)
+    parts = []
+    for a in range(0, max(n, 1), chunk_rows):
+        rows = (a, min(a + chunk_rows, n))
+        parts.append(decide_samples(judge, fe, stats, starts, alarmed, pwd_residual, rows))
+        scratch.release()
+    arrays = ("alarm", "incident", "position", "magnitude", "position_margin")
+    joined = {name: np.concatenate([getattr(p, name) for p in parts]) for name in arrays}
+    alternatives = tuple(a for p in parts for a in p.alternatives)
+    return DecisionTrace(**joined, alternatives=alternatives)
 
 
 def _glrts(cals: Sequence[Calibration]) -> tuple[dict[tuple, Glrts], dict[tuple, Glrts]]:
