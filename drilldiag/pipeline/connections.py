@@ -33,11 +33,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
 from drilldiag.logs import columns
 from drilldiag.logs.log import Log
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.decision import NO_ALARM, Decision, DecisionTrace
+from drilldiag.pipeline.results import name_in
 from drilldiag.well import WellConfig
 
 #: Seconds per minute: the compliance term is in L/s, the balance in L/min.
@@ -161,7 +163,7 @@ def connection_columns(compliance: WellCompliance) -> tuple[str, ...]:
 
 
 def check_connections(
-    log: Log, state: np.ndarray, well: WellConfig, settings: ConnectionSettings
+    log: Log, state: np.ndarray | pd.Categorical, well: WellConfig, settings: ConnectionSettings
 ) -> tuple[DecisionTrace, np.ndarray]:
     """:class:`ConnectionCheck` over a log: its decisions and where it watched."""
     compliance = WellCompliance.of(well, log.bit_pressure, log.n_annulus)
@@ -176,7 +178,7 @@ def check_connections(
     magnitude = np.full(n, np.nan)
     # With the pumps running ``push`` only ends a stop (no alarm, not watching): on a day's log only the
     # stopped samples and the one after each stretch of them need it.
-    stopped = (np.asarray(state) == rigstate.PUMPS_OFF) & (data[columns.PUMP_FLOW] <= settings.limit_lpm)
+    stopped = name_in(state, (rigstate.PUMPS_OFF,)) & (data[columns.PUMP_FLOW] <= settings.limit_lpm)
     for k in np.flatnonzero(stopped | np.r_[False, stopped[:-1]]):
         d = check.push({c: float(v[k]) for c, v in data.items()}, str(state[k]))
         alarm[k], kinds[k], magnitude[k], watching[k] = d.alarm, d.incident, d.magnitude, check.watching

@@ -28,9 +28,11 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.decision import NO_ALARM, Decision, DecisionTrace
+from drilldiag.pipeline.results import name_in
 
 #: The rig states in which the flow balance watches (the GLRTs are off in them).
 WATCHED_STATES = rigstate.TRANSIENT_STATES
@@ -75,35 +77,48 @@ class FlowBalanceCheck:
 def check_flow_balance(
     deviation_lpm: np.ndarray,
     q_p: np.ndarray,
-    state: np.ndarray,
+    state: np.ndarray | pd.Categorical,
     settings: FlowBalanceSettings,
     sample_period_s: float,
 ) -> tuple[DecisionTrace, np.ndarray]:
     """:class:`FlowBalanceCheck` over a log, vectorised: its decisions and where it watched, the very
     numbers of ``push`` sample by sample (tests/pipeline/test_flow_balance_batch.py)."""
-    deviation_lpm, q_p, state = np.asarray(deviation_lpm, float), np.asarray(q_p, float), np.asarray(state)
+    deviation_lpm, q_p = np.asarray(deviation_lpm, float), np.asarray(q_p, float)
     n = len(q_p)
     m = max(1, round(settings.window_s / sample_period_s))
+    # Each full-length intermediate is freed once read: on a 48-hour log each is 14 MB, and this check
+    # runs at the end of a batch run, on top of everything the run keeps.
     # After a sensor fault the check waits for circulating: the last of the two states decides.
-    marks = np.isin(state, (rigstate.SENSOR_FAULT, rigstate.CIRCULATING))
-    last_mark = np.maximum.accumulate(np.where(marks, np.arange(n), -1))
-    after_fault = (last_mark >= 0) & (state[np.maximum(last_mark, 0)] == rigstate.SENSOR_FAULT)
-    watching = np.isin(state, WATCHED_STATES) & ~after_fault & np.isfinite(deviation_lpm)
+    index = np.arange(n)
+    fault = name_in(state, (rigstate.SENSOR_FAULT,))
+    last = np.where(fault | name_in(state, (rigstate.CIRCULATING,)), index, -1)
+    np.maximum.accumulate(last, out=last)
+    after_fault = last >= 0
+    np.maximum(last, 0, out=last)
+    after_fault &= fault[last]
+    watching = name_in(state, WATCHED_STATES) & ~after_fault & np.isfinite(deviation_lpm)
+    del after_fault, fault
     # The window is cleared whenever the check is off: a full one needs m watched samples in a row.
-    run_start = np.maximum.accumulate(np.where(watching, -1, np.arange(n))) + 1
-    full = watching & (np.arange(n) - run_start + 1 >= m)
-    mean = np.full(n, np.nan)
-    k = np.flatnonzero(full)
-    if len(k):
-        # Left to right, as Python's sum over the window does, so that the means are the stream's bits.
-        total = deviation_lpm[k - m + 1].copy()
-        for j in range(m - 2, -1, -1):
-            total += deviation_lpm[k - j]
-        mean[k] = total / m
-    alarm = full & ~(np.abs(mean) <= settings.limit_lpm + settings.limit_fraction * np.abs(q_p))
+    last[:] = index  # the last sample off, then the length of the watched run since it
+    last[watching] = -1
+    np.maximum.accumulate(last, out=last)
+    np.subtract(index, last, out=last)
+    del index
+    k = np.flatnonzero(watching & (last >= m))  # the samples with a full window
+    del last
+    # Left to right, as Python's sum over the window does, so that the means are the stream's bits.
+    total = deviation_lpm[k - m + 1].copy()
+    for j in range(m - 2, -1, -1):
+        total += deviation_lpm[k - j]
+    mean = total / m
+    out = ~(np.abs(mean) <= settings.limit_lpm + settings.limit_fraction * np.abs(q_p[k]))
+    rows, mean = k[out], mean[out]
+    alarm = np.zeros(n, dtype=bool)
+    alarm[rows] = True
     kinds = np.full(n, "", dtype=object)
-    kinds[alarm] = np.where(mean[alarm] < 0, "lost_circulation", "gas_influx")
-    magnitude = np.where(alarm, np.abs(mean), np.nan)
+    kinds[rows] = np.where(mean < 0, "lost_circulation", "gas_influx")
+    magnitude = np.full(n, np.nan)
+    magnitude[rows] = np.abs(mean)
     none = np.zeros(n, dtype=int)
     return DecisionTrace(alarm, kinds, none, magnitude, ((),) * n, np.full(n, np.nan)), watching
 

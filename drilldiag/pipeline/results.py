@@ -16,7 +16,7 @@ import pandas as pd
 from drilldiag.detection.events import Event
 from drilldiag.sensors import SensorFault
 
-__all__ = ["Diagnosis", "Event", "compact_codes", "compact_names"]
+__all__ = ["Diagnosis", "Event", "compact_codes", "compact_names", "name_in"]
 
 
 def compact_names(names: np.ndarray | pd.Categorical) -> pd.Categorical:
@@ -37,6 +37,14 @@ def compact_codes(codes: np.ndarray, names: Sequence[str]) -> pd.Categorical:
     recode = np.full(len(names), -1, dtype=np.int8)
     recode[order] = np.arange(len(order))
     return pd.Categorical.from_codes(recode[codes], categories=[names[i] for i in order])
+
+
+def name_in(names: np.ndarray | pd.Categorical, wanted: Sequence[str]) -> np.ndarray:
+    """Whether each sample's name is one of ``wanted``, a bool mask: a :func:`compact_names` Categorical is
+    read by its codes (``np.isin`` on it would first decode every sample, 70 B a row in all)."""
+    if isinstance(names, pd.Categorical):
+        return np.r_[np.isin(names.categories, wanted), False][names.codes]  # code -1 (none) is False
+    return np.isin(names, wanted)
 
 
 @dataclass(frozen=True)

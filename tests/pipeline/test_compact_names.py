@@ -13,7 +13,7 @@ import pandas as pd
 from drilldiag.logs import columns
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.front_end import observer_ok, raw_channels
-from drilldiag.pipeline.results import compact_codes, compact_names
+from drilldiag.pipeline.results import compact_codes, compact_names, name_in
 from drilldiag.vocabulary import INCIDENT_TYPES
 
 
@@ -24,9 +24,13 @@ def _reads_as(compact, names: np.ndarray) -> None:
     assert list(compact) == names.tolist()
     for name in (*rigstate.RIG_STATES, *INCIDENT_TYPES, "", "not_a_name"):
         np.testing.assert_array_equal(compact == name, names == name)
+        np.testing.assert_array_equal(name_in(compact, (name, "not_a_name")), np.isin(names, (name,)))
         np.testing.assert_array_equal(compact != name, names != name)
     for k in (0, len(names) // 2, len(names) - 1):
         assert compact[k] == names[k] and isinstance(compact[k], str)
+    np.testing.assert_array_equal(
+        name_in(compact, rigstate.TRANSIENT_STATES), np.isin(names, rigstate.TRANSIENT_STATES)
+    )
     rows = slice(len(names) // 3, 2 * len(names) // 3)
     np.testing.assert_array_equal(np.asarray(compact[rows], dtype=str), names[rows])
 

@@ -13,6 +13,7 @@ import pytest
 
 from drilldiag.pipeline import rigstate
 from drilldiag.pipeline.flow_balance import FlowBalanceCheck, FlowBalanceSettings, check_flow_balance
+from drilldiag.pipeline.results import compact_names
 
 STATES = (
     rigstate.CIRCULATING,
@@ -56,6 +57,11 @@ def test_batch_equals_the_stream_exactly(seed, window_s, dt):
     # Bit for bit, NaN where no alarm (assert_array_equal treats NaN as equal to NaN).
     np.testing.assert_array_equal(trace.magnitude, [d.magnitude for d in decisions])
     np.testing.assert_array_equal(trace.position, 0)
+    # The rig state as the pipeline holds it (one-byte codes) gives the same decisions.
+    compact, compact_watching = check_flow_balance(deviation, q_p, compact_names(state), settings, dt)
+    np.testing.assert_array_equal(compact_watching, watching)
+    np.testing.assert_array_equal(compact.magnitude, trace.magnitude)
+    np.testing.assert_array_equal(compact.incident, trace.incident)
 
 
 def test_an_empty_log_gives_empty_traces():
