@@ -199,7 +199,7 @@ class Diagnoser:
             diagnosis = replace(diagnosis, sensor_faults=run.check.faults(log.time_s))
             kept = None
             if samples_files is not None:
-                samples, kept = mapped_samples(save_samples(diagnosis, samples_files[i]))
+                samples, kept = mapped_samples(save_samples(diagnosis, samples_files[i], scratch.release))
                 diagnosis = replace(diagnosis, **samples)
             out.append(self._with_account(log, well, cal, diagnosis, alarmed, notes))
             if kept is not None:

@@ -27,7 +27,7 @@ import mmap
 import os
 import shutil
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
 
@@ -177,11 +177,18 @@ def layout_of(arrays: Mapping[str, np.ndarray]) -> dict[str, tuple[np.dtype, tup
     return {name: (a.dtype, a.shape[1:]) for name, a in arrays.items()}
 
 
-def copy_into(file: ColumnFile, arrays: Mapping[str, np.ndarray]) -> None:
-    """Each array into its column, one column at a time, its pages released after it."""
+def copy_into(
+    file: ColumnFile, arrays: Mapping[str, np.ndarray], release_sources: Callable[[], None] | None = None
+) -> None:
+    """Each array into its column, one column at a time, its pages released after it; and the pages the
+    copy read, by ``release_sources``, when the arrays are themselves mapped from files (a Diagnosis
+    whose arrays live in a run's scratch files would otherwise page all of them back in while it is
+    saved: 250 MB at the end of a 48-hour log)."""
     for name, a in arrays.items():
         file.columns[name][...] = a
         file.release()
+        if release_sources is not None:
+            release_sources()
 
 
 #: The per-sample fields of a :class:`~.results.Diagnosis`, the columns of its results file.
@@ -199,9 +206,12 @@ _FRAMES = ("estimates", "statistics")
 _NAMES = ("isolated_type", "rig_state")
 
 
-def save_samples(diagnosis: Diagnosis, path: str | Path) -> Path:
+def save_samples(
+    diagnosis: Diagnosis, path: str | Path, release_sources: Callable[[], None] | None = None
+) -> Path:
     """Write the per-sample arrays of ``diagnosis`` (:data:`SAMPLE_FIELDS`) to a results file at ``path``
-    (an existing one is replaced whole); the file's pages are released as each column is written."""
+    (an existing one is replaced whole); the file's pages are released as each column is written, and
+    the pages read from ``diagnosis``'s own files by ``release_sources`` (:func:`copy_into`)."""
     path = Path(path)
     columns: dict[str, np.ndarray] = {}
     meta: dict = {}
@@ -221,7 +231,7 @@ def save_samples(diagnosis: Diagnosis, path: str | Path) -> Path:
     part = path.with_name(f".{path.name}.{os.getpid()}.part")
     try:
         file = ColumnFile.create(part, len(diagnosis.time_s), layout_of(columns), meta)
-        copy_into(file, columns)
+        copy_into(file, columns, release_sources)
         os.replace(part, path)
     finally:
         part.unlink(missing_ok=True)
