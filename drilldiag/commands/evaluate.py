@@ -108,6 +108,7 @@ def _meta(
         planned_runs=planned,
         incident_runs=sum(t.kind == "incident" for t in trials),
         h0_runs=sum(t.kind == "h0" for t in trials),
+        transient_runs=sum(t.kind == "transient" for t in trials),
         simulated_hours=sum(t.run["duration_s"] for t in trials) / 3600.0,
         wall_minutes=(time.monotonic() - started) / 60.0,
         compute_minutes=sum(t.seconds for t in trials) / 60.0,

@@ -231,7 +231,7 @@ class StoredTrial:
 
     @property
     def kind(self) -> str:
-        """ "incident" or "h0" (incident-free)."""
+        """ "incident", "transient" (one begun inside an operating transient) or "h0" (incident-free)."""
         return self.run["kind"]
 
     @classmethod
