@@ -299,7 +299,9 @@ def plot_blind_time(blind: pd.DataFrame, variant: str, path: Path, images: list[
     ax.bar(x, 100 * table["blind_share"].to_numpy(dtype=float), 0.6, label="detection off")
     ax.plot(x, 100 * table["glrt_blind_share"].to_numpy(dtype=float), "_", markersize=18, color="black")
     ax.plot([], [], "_", color="black", label="GLRTs off (flow balance aside)")
-    ax.set_xticks(x, [p.replace("_", " ") for p in table["profile"]], fontsize=7)
+    # "kind, what it holds" on two lines: on one, neighbouring labels ran into each other.
+    labels = [p.replace("_", " ").replace(", ", ",\n") for p in table["profile"]]
+    ax.set_xticks(x, labels, fontsize=7)
     ax.set_ylabel("share of pumps-on time (%)", fontsize=8)
     ax.set_title(f"blind time per operating profile, run {variant}", fontsize=9)
     _save(fig, path, images, legend_from=ax)
