@@ -21,6 +21,7 @@ import hashlib
 import json
 import os
 import threading
+import time
 import weakref
 from collections import OrderedDict
 from collections.abc import Callable
@@ -57,6 +58,9 @@ MAPPING_UPLOAD_PREFIX = "mapping-upload:"
 LOG_SUFFIXES = (".csv", ".parquet", ".las", ".xml")
 MEMORY_ITEMS = 6
 MIN_FIT_SAMPLES = 20
+#: Age [s] beyond which a per-sample results file whose run the disk cache no longer holds is removed: a
+#: run's file is written seconds before its cache entry, and no run takes an hour between the two.
+ORPHAN_SAMPLES_AGE_S = 3600.0
 #: Live sessions one process keeps (the oldest is dropped beyond it): each holds a replay's stream.
 LIVE_SESSIONS = 16
 #: Decimals of the automatic calibration interval's ends shown in the page's fields [s].
@@ -681,6 +685,7 @@ class Engine:
             )
             self.cache.set(f"run:{key}", replace(result, diagnosis=detached(diagnosis)))
             self._memory.put(f"run:{key}", result)  # what this process makes of it next needs no unpickling
+            self.remove_orphan_samples()
         self.record(key)
         return key
 
@@ -762,6 +767,23 @@ class Engine:
             return replace(result, diagnosis=attached(result.diagnosis, self._samples_file(key)))
 
         return self._memory.get(f"run:{key}", load)
+
+    def remove_orphan_samples(self, min_age_s: float = ORPHAN_SAMPLES_AGE_S) -> list[Path]:
+        """Remove the per-sample results files of runs the disk cache has dropped (its size limit evicts
+        the oldest entries, and the files beside it would otherwise pile up); return them. A file younger
+        than ``min_age_s`` is kept: its run may be between writing it and storing its entry. A process
+        that still has a removed file mapped keeps reading it (POSIX keeps an open file's data)."""
+        removed = []
+        now = time.time()
+        for path in (self.cache_dir / "samples").glob(f"*{SUFFIX}"):
+            key = path.name.removesuffix(SUFFIX)
+            try:
+                if f"run:{key}" not in self.cache and now - path.stat().st_mtime > min_age_s:
+                    path.unlink()
+                    removed.append(path)
+            except FileNotFoundError:  # another process of the server removed it first
+                continue
+        return removed
 
     def _samples_file(self, key: str) -> Path:
         """Where the run ``key`` keeps its per-sample results (beside the cache, owner-only)."""

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from app_fakes import FakeCore, synthetic_frame
-from drilldiag_app.engine import Engine
+from drilldiag_app.engine import ORPHAN_SAMPLES_AGE_S, Engine
 from drilldiag_app.urlstate import ViewState, parse_query
 from drilldiag_app.views.review.navigation import NO_ZOOM, event_window, range_from_relayout
 from drilldiag_app.views.schematic.state import schematic_state
@@ -68,6 +68,22 @@ def test_a_cached_diagnosis_reads_its_per_sample_results_from_disk(engine, tmp_p
     samples.unlink()
     with pytest.raises(DrilldiagError, match=f"{samples}: per-sample results file not found"):
         Engine(sample_dir, tmp_path / "cache", core=FakeCore()).result(key)
+
+
+def test_the_results_file_of_a_run_the_cache_dropped_is_removed_once_old(engine, tmp_path, sample_dir):
+    key = engine.run("loss_demo", (0.0, 600.0), DiagnoserSettings())
+    kept = tmp_path / "cache" / "samples" / f"{key}{SUFFIX}"
+    orphan = kept.with_name(f"{'0' * len(key)}{SUFFIX}")  # a run the cache has evicted
+    young = kept.with_name(f"{'1' * len(key)}{SUFFIX}")  # a run between its file and its cache entry
+    orphan.write_bytes(b"x")
+    young.write_bytes(b"x")
+    old = time.time() - 2 * ORPHAN_SAMPLES_AGE_S
+    os.utime(orphan, (old, old))
+    os.utime(kept, (old, old))
+    assert engine.remove_orphan_samples() == [orphan]
+    assert kept.exists() and young.exists() and not orphan.exists()
+    other = Engine(sample_dir, tmp_path / "cache", core=FakeCore())  # reads the run from disk
+    assert other.result(key).diagnosis.events == engine.result(key).diagnosis.events
 
 
 def test_two_sessions_on_different_logs_get_their_own_results(engine):
