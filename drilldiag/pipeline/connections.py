@@ -182,5 +182,4 @@ def check_connections(
     for k in np.flatnonzero(stopped | np.r_[False, stopped[:-1]]):
         d = check.push({c: float(v[k]) for c, v in data.items()}, str(state[k]))
         alarm[k], kinds[k], magnitude[k], watching[k] = d.alarm, d.incident, d.magnitude, check.watching
-    none = np.zeros(n, dtype=int)
-    return DecisionTrace(alarm, kinds, none, magnitude, ((),) * n, np.full(n, np.nan)), watching
+    return DecisionTrace.unplaced(alarm, kinds, magnitude), watching

@@ -76,6 +76,13 @@ class DecisionTrace:
     alternatives: tuple[tuple[str, ...], ...]  # per sample
     position_margin: np.ndarray  # nats, NaN where localization did not run
 
+    @classmethod
+    def unplaced(cls, alarm: np.ndarray, incident: np.ndarray, magnitude: np.ndarray) -> DecisionTrace:
+        """The trace of a check that names no position and no alternatives (the flow balance, the
+        connection check): position 0 and no margin at every sample."""
+        n = len(alarm)
+        return cls(alarm, incident, np.zeros(n, dtype=int), magnitude, ((),) * n, np.full(n, np.nan))
+
 
 class Judge:
     """Stages 6-7 per sample: is the chosen detector above its threshold, which incident (eq. 16-19, or

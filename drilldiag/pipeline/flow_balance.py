@@ -119,8 +119,7 @@ def check_flow_balance(
     kinds[rows] = np.where(mean < 0, "lost_circulation", "gas_influx")
     magnitude = np.full(n, np.nan)
     magnitude[rows] = np.abs(mean)
-    none = np.zeros(n, dtype=int)
-    return DecisionTrace(alarm, kinds, none, magnitude, ((),) * n, np.full(n, np.nan)), watching
+    return DecisionTrace.unplaced(alarm, kinds, magnitude), watching
 
 
 def combined(glrt: DecisionTrace, balance: DecisionTrace) -> DecisionTrace:

@@ -13,7 +13,8 @@ the resident memory holds only the pages being read or written:
 * :class:`Scratch` gives a run its full-length working arrays in such files (a temporary folder,
   removed when the run ends), or in memory when it has no folder (small logs, tests).
 * :func:`save_samples` writes a :class:`~.results.Diagnosis`'s per-sample arrays to a file that
-  :func:`load_samples` maps back (:func:`~.results.Diagnosis.from_file`): the same values, bit for bit.
+  :func:`load_samples` maps back (:func:`attached` puts them back into a Diagnosis): the same values,
+  bit for bit.
 
 The file is a plain Arrow IPC file (``pyarrow.ipc.open_file`` reads it): booleans are stored as uint8
 (Arrow's booleans are bits, which numpy cannot view), names as int8 codes with their categories in the
